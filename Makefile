@@ -1,0 +1,35 @@
+# ddarm — the quick start is `make demo` and `make test`.
+PYTHON ?= python3
+VENV   := .venv
+BIN    := $(VENV)/bin
+STAMP  := $(VENV)/.installed
+OUT    ?= out/demo
+
+.PHONY: demo test lint bench convergence clean
+
+$(STAMP): pyproject.toml
+	$(PYTHON) -m venv $(VENV)
+	$(BIN)/python -m pip install --quiet --upgrade pip
+	$(BIN)/python -m pip install --quiet -e ".[dev]"
+	touch $(STAMP)
+
+demo: $(STAMP)
+	$(BIN)/ddarm run scenarios/press_soft.toml --out $(OUT)
+	@echo "Outputs: $(OUT)/run.npz, $(OUT)/summary.json, $(OUT)/plots/"
+
+lint: $(STAMP)
+	$(BIN)/ruff check src tests benchmarks
+	$(BIN)/ruff format --check src tests benchmarks
+	$(BIN)/mypy
+
+test: $(STAMP) lint
+	$(BIN)/pytest -q
+
+bench: $(STAMP)
+	$(BIN)/python benchmarks/bench_loop.py
+
+convergence: $(STAMP)
+	$(BIN)/python -m ddarm.plant.convergence
+
+clean:
+	rm -rf $(VENV) out .pytest_cache .mypy_cache .ruff_cache

@@ -1,0 +1,45 @@
+"""Full loop against bare physics on a 10 s press, in one process (``make bench``).
+
+Bare physics: ``mj_step`` with the same model and the same substeps per tick, torques held.
+Full loop: sensors, Pinocchio, controller and recording (``ddarm.loop.run``). The target is
+full / bare <= 1.3. Each is timed as the best of ``REPEATS`` runs.
+"""
+
+from __future__ import annotations
+
+import time
+
+import mujoco
+
+from ddarm import loop
+from ddarm.scenario import load_scenario
+
+REPEATS = 3
+DURATION_S = 10.0
+
+
+def bare_physics(sim: loop.Simulation) -> float:
+    m, d = sim.plant.model, sim.plant.data
+    d.ctrl[:] = 0.0
+    d.ctrl[2] = 15.3 - 20.0  # gravity compensation minus the press, held
+    t0 = time.perf_counter()
+    for _ in range(sim.n_ticks):
+        mujoco.mj_step(m, d, nstep=sim.substeps)
+    return time.perf_counter() - t0
+
+
+def main() -> None:
+    over = [f"duration_s={DURATION_S}"]
+    bare = min(bare_physics(loop.build(load_scenario("press_soft", over))) for _ in range(REPEATS))
+    full = min(
+        loop.run(loop.build(load_scenario("press_soft", over))).wall_time_s for _ in range(REPEATS)
+    )
+    ratio = full / bare
+    print(f"press_soft, {DURATION_S:.0f} s simulated, best of {REPEATS}")
+    print(f"  bare physics : {bare:.3f} s  (real-time factor {DURATION_S / bare:.1f})")
+    print(f"  full loop    : {full:.3f} s  (real-time factor {DURATION_S / full:.1f})")
+    print(f"  ratio full / bare = {ratio:.2f}  (target <= 1.3)")
+
+
+if __name__ == "__main__":
+    main()

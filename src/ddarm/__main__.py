@@ -1,0 +1,3 @@
+from ddarm.cli.app import main
+
+main()

@@ -1,0 +1,101 @@
+"""Linearize the MuJoCo plant in contact under the ideal (continuous, noise-free) control law.
+
+The loop's controller sees quantized, delayed, sampled signals; for comparison with the
+thesis' continuous model the law is closed here on the true state at every physics step.
+``mujoco.mjd_transitionFD`` gives the discrete open-loop (A, B); the law's state feedback K
+comes from central differences; the continuous poles are log(eig(A + B K)) / dt.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from ddarm.loop import Simulation
+from ddarm.reference import ReferenceSample
+from ddarm.sensing import Observation
+
+
+@dataclass(frozen=True)
+class ContactLinearization:
+    """Continuous poles of the closed loop and which of them belong to the force axis."""
+
+    poles: np.ndarray  # (2 nv,) [1/s]
+    axis_share: np.ndarray  # (2 nv,) fraction of each mode's eigenvector on the force-axis dofs
+    equilibrium_force_N: float  # spring force along the force axis at the equilibrium
+
+    def axis_poles(self, threshold: float = 0.9) -> np.ndarray:
+        """Poles whose modes live on the force axis (arm joint 3, sensor z, environment)."""
+        return self.poles[self.axis_share >= threshold]
+
+    def environment_pole(self) -> complex:
+        """The slowest complex force-axis pole (upper half plane)."""
+        p = self.axis_poles()
+        c = p[(np.abs(p.imag) > 1e-6) & (p.imag > 0)]
+        return complex(c[np.argmin(np.abs(c))])
+
+    def slow_sensor_pole(self) -> float:
+        """The slowest real force-axis pole."""
+        p = self.axis_poles()
+        r = p[np.abs(p.imag) <= 1e-6].real
+        return float(r[np.argmin(np.abs(r))])
+
+
+def _ideal_torque(
+    sim: Simulation, ref: ReferenceSample, qpos: np.ndarray, qvel: np.ndarray
+) -> np.ndarray:
+    lay = sim.plant.layout
+    q, qd = qpos[lay.arm_qpos], qvel[lay.arm_dof]
+    kin = sim.arm.kinematics(q)
+    f = sim.sensors.true_force_world_N(kin.R_tool_world, qpos[lay.sensor_qpos])
+    obs = Observation(ref.t_s, q, qd, kin.x_tool_world_m, kin.J_tool_world[:3] @ qd, f, 0.0, kin)
+    cmd = sim.controller.compute(obs, ref)
+    tau = cmd.tau_joint_Nm + kin.gravity_Nm
+    tau[:3] += kin.J_tool_world[:3, :3].T @ cmd.force_world_N
+    return tau
+
+
+def linearize_in_contact(
+    sim: Simulation,
+    settle_s: float = 2.0,
+    axis_dofs: tuple[str, ...] = ("j3", "sensor_z", "env_normal"),
+) -> ContactLinearization:
+    """Settle ``sim``'s plant under the ideal law at its t = 0 references, then linearize."""
+    m, d = sim.plant.model, sim.plant.data
+    ref = sim.references.at(0.0)
+    for _ in range(round(settle_s / m.opt.timestep)):
+        d.ctrl[:] = _ideal_torque(sim, ref, d.qpos, d.qvel)
+        mujoco.mj_step(m, d)
+    qpos0, qvel0 = d.qpos.copy(), d.qvel.copy()
+    u0 = _ideal_torque(sim, ref, qpos0, qvel0)
+    nv, nu = m.nv, m.nu
+    # State feedback K = ∂τ/∂(dq, v) by central differences (all joints are hinges or slides).
+    K = np.zeros((nu, 2 * nv))
+    eps = 1e-6
+    for i in range(2 * nv):
+        dp, dm = qpos0.copy(), qpos0.copy()
+        vp, vm = qvel0.copy(), qvel0.copy()
+        if i < nv:
+            dp[i] += eps
+            dm[i] -= eps
+        else:
+            vp[i - nv] += eps
+            vm[i - nv] -= eps
+        K[:, i] = (_ideal_torque(sim, ref, dp, vp) - _ideal_torque(sim, ref, dm, vm)) / (2 * eps)
+    d.qpos[:], d.qvel[:], d.ctrl[:] = qpos0, qvel0, u0
+    mujoco.mj_forward(m, d)
+    A = np.zeros((2 * nv, 2 * nv))
+    B = np.zeros((2 * nv, nu))
+    mujoco.mjd_transitionFD(m, d, 1e-7, True, A, B, None, None)
+    lam, vec = np.linalg.eig(A + B @ K)
+    poles = np.log(lam.astype(complex)) / m.opt.timestep
+    names = sim.plant.layout.dof_names
+    idx = [i for i, n in enumerate(names) if n in axis_dofs]
+    rows = idx + [nv + i for i in idx]
+    share = np.sum(np.abs(vec[rows]) ** 2, axis=0) / np.sum(np.abs(vec) ** 2, axis=0)
+    force = float(
+        sim.plant.layout.sensor_stiffness_N_per_m * qpos0[sim.plant.layout.sensor_qpos][2]
+    )
+    return ContactLinearization(poles, share, force)

@@ -1,0 +1,58 @@
+"""Open-loop force command (feedforward only) along one axis, position control elsewhere."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydantic import ConfigDict
+
+from ddarm.control.controller import Command, Controller, Mode
+from ddarm.control.position import PositionGains, PositionLaw
+from ddarm.reference import ReferenceSample
+from ddarm.sensing import Observation
+
+
+@dataclass(frozen=True)
+class OpenLoopForceGains:
+    """Feedforward gain, active damping along the force axis, and the other axes' PD gains."""
+
+    __pydantic_config__ = ConfigDict(extra="forbid")
+
+    k_ff: float = 1.0
+    kv_Ns_per_m: float = 10.0
+    position: PositionGains = field(default_factory=PositionGains)
+
+    def __post_init__(self) -> None:
+        if not np.isfinite(self.k_ff) or not 0.0 <= self.k_ff <= 5.0:
+            raise ValueError(f"k_ff must be in [0, 5], got {self.k_ff}")
+        if not np.isfinite(self.kv_Ns_per_m) or not 0.0 <= self.kv_Ns_per_m <= 1000.0:
+            raise ValueError(f"kv_Ns_per_m must be in [0, 1000], got {self.kv_Ns_per_m}")
+
+
+class OpenLoopForceController(Controller):
+    """Open-loop force with active damping along the force direction n (thesis §2.7.4):
+
+    f = n (K_ff f_c − K_v n·ẋ) + (I − n nᵀ) f_pos [N],
+
+    where f_c [N] is the commanded force magnitude, K_v [N·s/m] the active damping that is the
+    fourth-order model's c1 (eq. 2.32), and f_pos the position PD force on the other axes.
+    No force feedback: this is the tap test's and the open-loop deficit's law.
+    """
+
+    law = "open_loop_force"
+    description = "feedforward force along one axis with active damping K_v; PD elsewhere"
+    mode = Mode.FORCE
+    Gains = OpenLoopForceGains
+
+    def __init__(self, gains: OpenLoopForceGains | None = None) -> None:
+        self.gains = gains or OpenLoopForceGains()
+        self._position = PositionLaw(self.gains.position)
+
+    def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
+        g = self.gains
+        n = ref.force_direction_world
+        f_pos, tau = self._position(obs, ref)
+        along = g.k_ff * ref.force_N - g.kv_Ns_per_m * float(n @ obs.xd_tool_world_m_s)
+        f = f_pos + n * (along - float(n @ f_pos))
+        return Command(f, tau)

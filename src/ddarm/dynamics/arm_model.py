@@ -1,0 +1,131 @@
+"""ArmModel: forward kinematics, tool Jacobian, mass matrix, gravity, bias forces, Λ.
+
+Built with ``pinocchio.buildModelFromMJCF`` from the same MJCF file as the plant, reduced to the
+arm's six joints: the sensor slides are locked at zero (the tool becomes rigid) and the
+environment, a second body tree, is not read at all.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from ddarm.errors import ModelFileError
+from ddarm.paths import MODELS_DIR
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+@dataclass(frozen=True, slots=True)
+class Kinematics:
+    """The arm's kinematics at one configuration, as the controller computes it."""
+
+    x_tool_world_m: np.ndarray  # (3,) tool-tip position [m]
+    R_tool_world: np.ndarray  # (3, 3) tool frame orientation in world
+    J_tool_world: np.ndarray  # (6, 6) [linear m/rad or m/m; angular rad/rad] world-aligned
+    gravity_Nm: np.ndarray  # (6,) joint torques that hold the arm against gravity [N·m or N]
+
+
+class ArmModel:
+    """Pinocchio model of the six-joint arm with a rigid tool.
+
+    ``tool_mass_error_kg`` adds a point mass at the tool (positive: the model believes the
+    tool heavier than it is), one of the modelling errors of the default plant.
+    """
+
+    TOOL_FRAME = "tool_tip"
+
+    def __init__(self, model_name: str = "ddarm2", *, tool_mass_error_kg: float = 0.0) -> None:
+        path = MODELS_DIR / f"{model_name}.xml"
+        self.path = Path(path)
+        try:
+            full = pin.buildModelFromMJCF(str(path))
+        except Exception as exc:
+            raise ModelFileError(str(path), str(exc)) from exc
+        lock = [
+            j
+            for j in range(1, full.njoints)
+            if full.names[j].startswith(("sensor", "Composite_sensor"))
+        ]
+        if not lock:
+            raise ModelFileError(str(path), "no sensor joints found to lock")
+        self.full_model = full
+        self.model = pin.buildReducedModel(full, lock, pin.neutral(full))
+        if self.model.nq != 6:
+            raise ModelFileError(str(path), f"expected 6 arm joints, got {self.model.nq}")
+        self.tool_frame_id = self.model.getFrameId(self.TOOL_FRAME)
+        if tool_mass_error_kg != 0.0:
+            tool = self.model.frames[self.model.getFrameId("tool")]
+            extra = pin.Inertia(tool_mass_error_kg, np.zeros(3), np.zeros((3, 3)))
+            self.model.inertias[tool.parentJoint] += tool.placement.act(extra)
+        self.data = self.model.createData()
+        self.joint_names = tuple(self.model.names[1:])
+
+    # -- per-tick quantities ---------------------------------------------------------------------
+    def kinematics(self, q: np.ndarray) -> Kinematics:
+        """Tool pose, Jacobian and gravity torques at ``q`` (6,)."""
+        m, d = self.model, self.data
+        pin.computeJointJacobians(m, d, q)
+        pin.updateFramePlacement(m, d, self.tool_frame_id)
+        J = pin.getFrameJacobian(m, d, self.tool_frame_id, _LWA)
+        g = pin.computeGeneralizedGravity(m, d, q)
+        oMf = d.oMf[self.tool_frame_id]
+        return Kinematics(oMf.translation.copy(), oMf.rotation.copy(), J.copy(), g.copy())
+
+    # -- dynamics --------------------------------------------------------------------------
+    def tool_position(self, q: np.ndarray) -> np.ndarray:
+        """Tool-tip position (3,) [m] at ``q``."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return self.data.oMf[self.tool_frame_id].translation.copy()
+
+    def jacobian(self, q: np.ndarray) -> np.ndarray:
+        """Tool Jacobian (6, 6) in the world-aligned frame at the tool tip."""
+        return pin.computeFrameJacobian(self.model, self.data, q, self.tool_frame_id, _LWA).copy()
+
+    def mass_matrix(self, q: np.ndarray) -> np.ndarray:
+        """Joint-space mass matrix M(q) (6, 6) [kg, kg·m, kg·m²]."""
+        M = pin.crba(self.model, self.data, q)
+        return np.triu(M) + np.triu(M, 1).T
+
+    def gravity(self, q: np.ndarray) -> np.ndarray:
+        """Gravity torques g(q) (6,)."""
+        return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
+
+    def bias(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Bias torques C(q, q̇) q̇ + g(q) (6,)."""
+        return pin.nonLinearEffects(self.model, self.data, q, qd).copy()
+
+    def cartesian_inertia(self, q: np.ndarray) -> np.ndarray:
+        """Translational Cartesian inertia at the tool tip, Λ = (J_v M⁻¹ J_vᵀ)⁻¹ (3, 3) [kg].
+
+        Only the linear rows J_v of the Jacobian are used: with the tool hanging straight down
+        the roll-pitch-roll wrist is at its singularity (joints 4 and 6 share an axis, and both
+        are parallel to joints 1 and 2), so the full 6x6 Λ does not exist there.
+        """
+        Jv = self.jacobian(q)[:3]
+        M = self.mass_matrix(q)
+        return np.linalg.inv(Jv @ np.linalg.solve(M, Jv.T))
+
+    def inverse_kinematics(
+        self,
+        x_tool_world_m: np.ndarray,
+        wrist_rad: np.ndarray | None = None,
+        q_guess: np.ndarray | None = None,
+    ) -> np.ndarray:
+        """Joints (6,) that put the tool tip at ``x_tool_world_m`` with the wrist at
+        ``wrist_rad`` (3,), by damped least squares on joints 1-3 from ``q_guess``."""
+        q = np.array(q_guess if q_guess is not None else [0.0, np.pi / 2, 0.0, 0.0, 0.0, 0.0])
+        q[3:] = wrist_rad if wrist_rad is not None else 0.0
+        target = np.asarray(x_tool_world_m, dtype=float)
+        for _ in range(100):
+            err = target - self.tool_position(q)
+            if np.linalg.norm(err) < 1e-12:
+                break
+            J = self.jacobian(q)[:3, :3]
+            q[:3] += np.linalg.solve(J.T @ J + 1e-9 * np.eye(3), J.T @ err)
+        if np.linalg.norm(target - self.tool_position(q)) > 1e-6:
+            raise ValueError(f"tool position {target.tolist()} is out of the arm's reach")
+        return q

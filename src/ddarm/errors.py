@@ -1,0 +1,87 @@
+"""The one error hierarchy of ddarm.
+
+Every error a user can cause or meet derives from :class:`DdarmError`. Each carries structured
+fields and a message that says what was expected, what was got and, where there is a choice,
+the valid names. The command line maps :class:`InputError` to exit code 2 and
+:class:`RunFailedError` to exit code 1.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+
+class DdarmError(Exception):
+    """Root of all ddarm errors."""
+
+
+class InputError(DdarmError):
+    """Bad input: a file, key, type or value the user supplied (exit code 2)."""
+
+
+class ScenarioError(InputError):
+    """A scenario or controller file (or a ``--set`` override) failed validation.
+
+    ``file`` is the file concerned, ``problems`` a list of ``(key_path, message)`` pairs.
+    """
+
+    def __init__(self, file: str, problems: Iterable[tuple[str, str]]) -> None:
+        self.file = file
+        self.problems = list(problems)
+        lines = [f"{file}: invalid scenario"] + [f"  {key}: {msg}" for key, msg in self.problems]
+        super().__init__("\n".join(lines))
+
+
+class UnknownNameError(InputError):
+    """A name (scenario, controller, model, environment) that does not exist."""
+
+    def __init__(self, kind: str, name: str, valid: Iterable[str]) -> None:
+        self.kind = kind
+        self.name = name
+        self.valid = sorted(valid)
+        super().__init__(
+            f"unknown {kind} {name!r}; expected one of: {', '.join(self.valid) or '(none)'}"
+        )
+
+
+class ModelFileError(InputError):
+    """A model file that is missing or that MuJoCo or Pinocchio cannot compile."""
+
+    def __init__(self, path: str, reason: str) -> None:
+        self.path = path
+        self.reason = reason
+        super().__init__(f"{path}: cannot load model: {reason}")
+
+
+class RunFailedError(DdarmError):
+    """The run itself failed (exit code 1); the partial log has been written."""
+
+
+class SimulationUnstableError(RunFailedError):
+    """MuJoCo flagged a bad state: the simulation diverged.
+
+    ``sim_time_s`` is the time of the last good tick, ``dof`` the name of the offending degree
+    of freedom and ``warning`` MuJoCo's warning name.
+    """
+
+    def __init__(self, sim_time_s: float, dof: str, warning: str) -> None:
+        self.sim_time_s = sim_time_s
+        self.dof = dof
+        self.warning = warning
+        super().__init__(
+            f"simulation went unstable at t = {sim_time_s:.4f} s: MuJoCo reported {warning} "
+            f"at degree of freedom {dof!r}"
+        )
+
+
+class NonFiniteTorqueError(RunFailedError):
+    """A controller produced a NaN or infinite torque; it never reaches the motors."""
+
+    def __init__(self, sim_time_s: float, joint: str, value: float) -> None:
+        self.sim_time_s = sim_time_s
+        self.joint = joint
+        self.value = value
+        super().__init__(
+            f"non-finite torque {value} commanded for joint {joint!r} at t = {sim_time_s:.4f} s; "
+            "expected a finite number"
+        )

@@ -1,0 +1,194 @@
+"""The fixed-rate control loop: sensors → controller → torques → physics, one row per tick."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from ddarm.control import Controller
+from ddarm.dynamics import ArmModel
+from ddarm.errors import RunFailedError
+from ddarm.plant import EnvironmentSpec, Plant, compose_model
+from ddarm.reference import DIRECTIONS, ForceProfile, PositionPath, References
+from ddarm.runlog import Recorder, RunLog
+from ddarm.scenario import ResolvedScenario
+from ddarm.sensing import AveragedVelocity, ForceSensor, ForceSensorParams, Resolvers, SensorSuite
+
+
+@dataclass
+class Simulation:
+    """Everything one run needs, built from a resolved scenario by :func:`build`."""
+
+    resolved: ResolvedScenario
+    plant: Plant
+    arm: ArmModel
+    sensors: SensorSuite
+    controller: Controller
+    references: References
+    n_ticks: int
+    substeps: int
+    period_s: float
+    disturbance_ticks: list[tuple[int, int, int, np.ndarray]]  # (first, last+1, body, force)
+
+
+def build(resolved: ResolvedScenario) -> Simulation:
+    """Compose the plant, the controller's model, the sensors and the references."""
+    sc = resolved.scenario
+    ideal = sc.plant.ideal
+    imp = sc.plant.imperfections
+    ep = sc.plant.environment_params
+    model = compose_model(
+        sc.plant.model,
+        EnvironmentSpec(
+            sc.plant.environment, ep.stiffness_N_per_m, ep.damping_Ns_per_m, ep.mass_kg
+        ),
+        timestep_s=sc.plant.timestep_s,
+        integrator=sc.plant.integrator,
+        torque_scale=1.0 if ideal else imp.torque_scale,
+    )
+    plant = Plant(model)
+    arm = ArmModel(
+        sc.plant.model, tool_mass_error_kg=0.0 if ideal else imp.model_tool_mass_error_kg
+    )
+    try:
+        q0 = arm.inverse_kinematics(np.array(sc.start.tool_world_m), np.array(sc.start.wrist_rad))
+    except ValueError as exc:
+        from ddarm.errors import ScenarioError
+
+        raise ScenarioError(resolved.source, [("start.tool_world_m", str(exc))]) from None
+    plant.set_arm(q0)
+
+    period = 1.0 / sc.loop.rate_hz
+    substeps = round(period / sc.plant.timestep_s)
+    n_ticks = round(sc.duration_s / period)
+    rng = np.random.default_rng(np.random.SeedSequence(sc.seed))
+    s = sc.sensors
+    phase = (
+        s.force_phase_s
+        if s.force_phase_s is not None
+        else float(rng.uniform(0, 1 / s.force_rate_hz))
+    )
+    n_samples = int(np.ceil(sc.duration_s * s.force_rate_hz)) + 2
+    noise = rng.normal(0.0, s.force_noise_N, size=(n_samples, 3))
+    lay = plant.layout
+    fparams = ForceSensorParams(
+        stiffness_N_per_m=s.force_stiffness_N_per_m or lay.sensor_stiffness_N_per_m,
+        rate_hz=s.force_rate_hz,
+        phase_s=phase,
+        noise_N=s.force_noise_N,
+        tool_mass_kg=lay.tool_mass_kg if s.tool_mass_kg is None else s.tool_mass_kg,
+    )
+    spans = np.array(
+        [
+            (model.jnt_range[j, 1] - model.jnt_range[j, 0])
+            if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE
+            else 2 * np.pi
+            for j in model.dof_jntid[lay.arm_dof]
+        ]
+    )
+    sensors = SensorSuite(
+        arm,
+        Resolvers(spans, s.resolver_bits),
+        AveragedVelocity(s.velocity_cycles, period),
+        ForceSensor(fparams, noise),
+        model.opt.gravity.copy(),
+    )
+    sensors.reset(plant.data.qpos[lay.arm_qpos], plant.sensor_deflection_m())
+
+    x0 = arm.tool_position(q0)
+    r = sc.reference
+    waypoints = np.array([x0, *r.path.waypoints_world_m], dtype=float)
+    force = None
+    if r.force is not None:
+        seg = r.force.segments
+        force = ForceProfile(
+            tuple(x.start_s for x in seg),
+            tuple(x.force_N for x in seg),
+            tuple(x.rate_N_per_s for x in seg),
+            DIRECTIONS[r.force.direction],
+        )
+    refs = References(
+        force, PositionPath(waypoints, r.path.speed_m_per_s), np.array(sc.start.wrist_rad)
+    )
+
+    dist = []
+    for dd in sc.disturbances:
+        body = lay.env_body if dd.body == "surface" else lay.tool_body
+        if body < 0:
+            from ddarm.errors import ScenarioError
+
+            raise ScenarioError(
+                resolved.source,
+                [("disturbances.body", "'surface' needs an environment other than 'none'")],
+            )
+        first = int(np.ceil(dd.start_s / period - 1e-9))
+        last = int(np.ceil((dd.start_s + dd.duration_s) / period - 1e-9))
+        dist.append((first, max(last, first + 1), body, np.array(dd.force_N, dtype=float)))
+
+    controller = resolved.make_controller()
+    controller.reset()
+    return Simulation(
+        resolved, plant, arm, sensors, controller, refs, n_ticks, substeps, period, dist
+    )
+
+
+def run(sim: Simulation, progress: Callable[[int, int], None] | None = None) -> RunLog:
+    """Run ``sim`` to the end, or to the tick where it fails.
+
+    Returns the run's log; a failed run's log holds every tick up to the failure and carries
+    the error in ``RunLog.error`` (the caller writes it, then reports the failure).
+    """
+    plant, sensors, ctrl, refs = sim.plant, sim.sensors, sim.controller, sim.references
+    d = plant.data
+    lay = plant.layout
+    arm_q = lay.arm_qpos
+    sens_q = lay.sensor_qpos
+    fs = sensors.force
+    T, nsub, dt = sim.period_s, sim.substeps, plant.dt_s
+    rec = Recorder(sim.n_ticks, plant.model.nq, plant.model.nv)
+    # tick -> [(body, force)]: the disturbances switched on or off at that tick
+    starts: dict[int, list[tuple[int, np.ndarray]]] = {}
+    for first, last, body, f in sim.disturbance_ticks:
+        starts.setdefault(first, []).append((body, f))
+        starts.setdefault(last, []).append((body, np.zeros(3)))
+    error: RunFailedError | None = None
+    wall0 = time.perf_counter()
+    every = max(1, sim.n_ticks // 100)
+    k = 0
+    try:
+        for k in range(sim.n_ticks):
+            t = k * T
+            obs = sensors.observe(t, d.qpos[arm_q])
+            ref = refs.at(t)
+            cmd = ctrl.compute(obs, ref)
+            kin = obs.kin
+            # The Cartesian force acts through joints 1-3; the wrist is held in joint space.
+            tau = cmd.tau_joint_Nm + kin.gravity_Nm
+            tau[:3] += kin.J_tool_world[:3, :3].T @ cmd.force_world_N
+            applied = plant.set_torque(tau)
+            if k in starts:
+                for body, f in starts[k]:
+                    d.xfrc_applied[body, :3] = f
+            rec.add(k, t, d.qpos, d.qvel, obs, ref, cmd, applied, int(ctrl.mode), d.ncon > 0)
+            ts = fs.last_sample_time(t, t + T)
+            if ts is None:
+                plant.step(nsub)
+            else:
+                j = min(nsub, max(0, round((ts - t) / dt)))
+                plant.step(j)
+                fs.sample(d.qpos[sens_q], ts)
+                plant.step(nsub - j)
+            plant.check_stable(t)
+            if progress is not None and k % every == 0:
+                progress(k, sim.n_ticks)
+        k = sim.n_ticks
+    except RunFailedError as exc:
+        error = exc
+    wall = time.perf_counter() - wall0
+    if progress is not None:
+        progress(rec.filled, sim.n_ticks)
+    return rec.finish(sim, wall, error)

@@ -1,0 +1,182 @@
+"""Compose the MuJoCo model of a run: the arm, one environment, and the plant's imperfections.
+
+The arm comes from ``models/<name>.xml``; an environment from ``models/environments/<env>.xml``
+is attached as a second body tree (Pinocchio, which reads only the first tree, never sees it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from ddarm.errors import ModelFileError, UnknownNameError
+from ddarm.paths import ENVIRONMENTS_DIR, MODELS_DIR
+
+#: Environments a scenario may name, with a one-line description each.
+ENVIRONMENTS: dict[str, str] = {
+    "soft": "the thesis' modelled surface: 0.04 kg on k3 = 13000 N/m, c3 = 26.3 N·s/m, along -z",
+    "steel_z": "steel pedestal top, the stiffest point: 1 kg on 2e6 N/m, 400 N·s/m, along -z",
+    "steel_x": "angle-iron face, pressed along +x: 1 kg on 4e5 N/m, 200 N·s/m",
+    "none": "free space: no environment",
+}
+
+ARM_JOINTS = ("j1", "j2", "j3", "j4", "j5", "j6")
+SENSOR_JOINTS = ("sensor_x", "sensor_y", "sensor_z")
+TOOL_BODY = "tool"
+TOOL_SITE = "tool_tip"
+ENV_PREFIX = "env_"
+
+
+def available_models() -> list[str]:
+    """Names of the arm models in ``models/``."""
+    return sorted(p.stem for p in MODELS_DIR.glob("*.xml"))
+
+
+def available_environments() -> list[str]:
+    """Names of the environments a scenario may select."""
+    return list(ENVIRONMENTS)
+
+
+@dataclass(frozen=True)
+class EnvironmentSpec:
+    """Which environment to attach and the overrides of its spring-damper mount.
+
+    ``None`` keeps the value of the environment's MJCF file.
+    """
+
+    name: str = "soft"
+    stiffness_N_per_m: float | None = None
+    damping_Ns_per_m: float | None = None
+    mass_kg: float | None = None
+
+
+@dataclass(frozen=True)
+class ArmLayout:
+    """Indices into a compiled model, resolved once so the loop never looks names up."""
+
+    arm_qpos: slice  # qpos of j1..j6 (contiguous, so indexing makes a view)
+    arm_dof: slice  # dofs of j1..j6
+    sensor_qpos: slice  # qpos of the sensor slides (tool frame x, y, z)
+    sensor_dof: slice
+    sensor_stiffness_N_per_m: float
+    tool_body: int
+    tool_site: int
+    tool_mass_kg: float  # mass beyond the sensor spring
+    env_body: int  # -1 without an environment
+    env_qpos: int  # -1 without an environment
+    env_dof: int
+    env_axis_world: np.ndarray  # (3,) direction of the environment's slide joint
+    dof_names: tuple[str, ...]
+
+    @staticmethod
+    def of(model: mujoco.MjModel) -> ArmLayout:
+        """Resolve the layout of ``model``."""
+
+        def jid(name: str) -> int:
+            return int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name))
+
+        arm = [jid(n) for n in ARM_JOINTS]
+        sensor = [jid(n) for n in SENSOR_JOINTS]
+        if min(arm + sensor) < 0:
+            raise ModelFileError(
+                model.names.decode(errors="ignore")[:40] or "model",
+                f"expected joints {ARM_JOINTS + SENSOR_JOINTS}",
+            )
+        stiff = {float(model.jnt_stiffness[j]) for j in sensor}
+        if len(stiff) != 1:
+            raise ModelFileError("model", "the three sensor slides must share one stiffness")
+        tool_body = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, TOOL_BODY))
+        tool_site = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, TOOL_SITE))
+        env_body = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, ENV_PREFIX + "surface"))
+        env_j = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, ENV_PREFIX + "normal"))
+        env_axis = np.zeros(3)
+        if env_j >= 0:
+            d = mujoco.MjData(model)
+            mujoco.mj_kinematics(model, d)
+            env_axis = d.xaxis[env_j].copy()
+        names = []
+        for dof in range(model.nv):
+            names.append(model.joint(int(model.dof_jntid[dof])).name)
+        return ArmLayout(
+            arm_qpos=_contiguous([model.jnt_qposadr[j] for j in arm]),
+            arm_dof=_contiguous([model.jnt_dofadr[j] for j in arm]),
+            sensor_qpos=_contiguous([model.jnt_qposadr[j] for j in sensor]),
+            sensor_dof=_contiguous([model.jnt_dofadr[j] for j in sensor]),
+            sensor_stiffness_N_per_m=stiff.pop(),
+            tool_body=tool_body,
+            tool_site=tool_site,
+            tool_mass_kg=float(model.body_subtreemass[tool_body]),
+            env_body=env_body,
+            env_qpos=int(model.jnt_qposadr[env_j]) if env_j >= 0 else -1,
+            env_dof=int(model.jnt_dofadr[env_j]) if env_j >= 0 else -1,
+            env_axis_world=env_axis,
+            dof_names=tuple(names),
+        )
+
+
+def _contiguous(addresses: list[int]) -> slice:
+    a = [int(x) for x in addresses]
+    if a != list(range(a[0], a[0] + len(a))):
+        raise ModelFileError("model", f"expected consecutive joint addresses, got {a}")
+    return slice(a[0], a[0] + len(a))
+
+
+def compose_model(
+    model_name: str = "ddarm2",
+    environment: EnvironmentSpec | None = None,
+    *,
+    timestep_s: float = 1.0 / 3000.0,
+    integrator: str = "implicitfast",
+    torque_scale: float = 1.0,
+) -> mujoco.MjModel:
+    """Compile the arm ``model_name`` with ``environment`` attached.
+
+    ``torque_scale`` is the fraction of the commanded torque the motors deliver (1 for ideal
+    motors); it becomes the actuators' gain. Auto-reset on instability is disabled so that a
+    diverging run is reported, not silently restarted.
+    """
+    environment = environment or EnvironmentSpec()
+    path = MODELS_DIR / f"{model_name}.xml"
+    if not path.is_file():
+        raise UnknownNameError("model", model_name, available_models())
+    if environment.name not in ENVIRONMENTS:
+        raise UnknownNameError("environment", environment.name, ENVIRONMENTS)
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except Exception as exc:
+        raise ModelFileError(str(path), str(exc)) from exc
+    if environment.name != "none":
+        env_path = ENVIRONMENTS_DIR / f"{environment.name}.xml"
+        try:
+            env_spec = mujoco.MjSpec.from_file(str(env_path))
+        except Exception as exc:
+            raise ModelFileError(str(env_path), str(exc)) from exc
+        surface = env_spec.body("surface")
+        joint = env_spec.joint("normal")
+        if environment.stiffness_N_per_m is not None:
+            joint.stiffness = [environment.stiffness_N_per_m] + [0.0] * (len(joint.stiffness) - 1)
+        if environment.damping_Ns_per_m is not None:
+            joint.damping = [environment.damping_Ns_per_m] + [0.0] * (len(joint.damping) - 1)
+        if environment.mass_kg is not None:
+            env_spec.geom("surface").mass = environment.mass_kg
+        frame = spec.worldbody.add_frame()
+        frame.attach_body(surface, ENV_PREFIX, "")
+    integrators = {
+        "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
+        "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
+        "Euler": mujoco.mjtIntegrator.mjINT_EULER,
+        "RK4": mujoco.mjtIntegrator.mjINT_RK4,
+    }
+    if integrator not in integrators:
+        raise UnknownNameError("integrator", integrator, integrators)
+    try:
+        model = spec.compile()
+    except Exception as exc:
+        raise ModelFileError(str(path), str(exc)) from exc
+    model.opt.timestep = timestep_s
+    model.opt.integrator = integrators[integrator]
+    model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
+    model.actuator_gainprm[:, 0] = torque_scale
+    return model

@@ -1,0 +1,100 @@
+"""The plant: one MuJoCo model and its data, stepped under zero-order-hold torques."""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+
+from ddarm.errors import NonFiniteTorqueError, SimulationUnstableError
+from ddarm.plant.compose import ArmLayout
+
+_BAD_STATE_WARNINGS = (
+    (int(mujoco.mjtWarning.mjWARN_BADQPOS), "bad qpos"),
+    (int(mujoco.mjtWarning.mjWARN_BADQVEL), "bad qvel"),
+    (int(mujoco.mjtWarning.mjWARN_BADQACC), "bad qacc"),
+    (int(mujoco.mjtWarning.mjWARN_BADCTRL), "bad ctrl"),
+)
+
+
+class Plant:
+    """A compiled model, its state, and the motors' torque limits.
+
+    The controller never reads this object: the loop hands its state to the sensors only.
+    """
+
+    def __init__(self, model: mujoco.MjModel) -> None:
+        self.model = model
+        self.data = mujoco.MjData(model)
+        self.layout = ArmLayout.of(model)
+        self.dt_s = float(model.opt.timestep)
+        self.torque_limit_Nm = model.actuator_ctrlrange[:, 1].copy()  # (6,) [N·m or N]
+        self.clamp_count = 0
+        self._warn_counts = np.zeros(len(_BAD_STATE_WARNINGS), dtype=np.int64)
+
+    # -- state ------------------------------------------------------------------------------
+    def set_arm(self, q_arm: np.ndarray) -> None:
+        """Place the arm at joint angles ``q_arm`` (6,), at rest, with every spring at its
+        static equilibrium under gravity (sensor sag, environment sag)."""
+        m, d, lay = self.model, self.data, self.layout
+        mujoco.mj_resetData(m, d)
+        d.qpos[lay.arm_qpos] = q_arm
+        g = -float(m.opt.gravity[2])
+        mujoco.mj_kinematics(m, d)
+        # The sensor slides carry the tool weight; their axes are the tool frame's.
+        R = d.xmat[lay.tool_body].reshape(3, 3)
+        weight_tool = R.T @ np.array([0.0, 0.0, -lay.tool_mass_kg * g])
+        d.qpos[lay.sensor_qpos] = weight_tool / lay.sensor_stiffness_N_per_m
+        if lay.env_qpos >= 0:
+            k = float(m.jnt_stiffness[m.dof_jntid[lay.env_dof]])
+            w = float(m.body_subtreemass[lay.env_body]) * g
+            d.qpos[lay.env_qpos] = -w * float(lay.env_axis_world[2]) / k
+        mujoco.mj_forward(m, d)
+        self._warn_counts[:] = 0
+
+    @property
+    def time_s(self) -> float:
+        return float(self.data.time)
+
+    def sensor_deflection_m(self) -> np.ndarray:
+        """Deflection of the sensor slides in the tool frame, (3,) [m] (a copy)."""
+        return self.data.qpos[self.layout.sensor_qpos].copy()
+
+    # -- actuation and stepping ---------------------------------------------------------------
+    def set_torque(self, tau_Nm: np.ndarray) -> np.ndarray:
+        """Send commanded torques (6,) to the motors, clamped to their limits.
+
+        Raises :class:`NonFiniteTorqueError` before anything reaches ``data.ctrl`` if a torque
+        is NaN or infinite. Returns the clamped torque actually commanded.
+        """
+        lim = self.torque_limit_Nm
+        if (np.abs(tau_Nm) <= lim).all():  # the common case; False for NaN too
+            self.data.ctrl[:] = tau_Nm
+            return tau_Nm
+        if not np.isfinite(tau_Nm).all():
+            j = int(np.flatnonzero(~np.isfinite(tau_Nm))[0])
+            raise NonFiniteTorqueError(self.time_s, self.model.actuator(j).name, float(tau_Nm[j]))
+        clamped = np.clip(tau_Nm, -lim, lim)
+        self.clamp_count += 1
+        self.data.ctrl[:] = clamped
+        return clamped
+
+    def step(self, n: int) -> None:
+        """Advance ``n`` physics substeps under the held torques."""
+        if n > 0:
+            mujoco.mj_step(self.model, self.data, nstep=n)
+
+    def check_stable(self, last_good_time_s: float) -> None:
+        """Raise :class:`SimulationUnstableError` if MuJoCo flagged a bad state (a non-finite or
+        huge qpos, qvel, qacc or ctrl)."""
+        w = self.data.warning
+        for i, (code, label) in enumerate(_BAD_STATE_WARNINGS):
+            n = w[code].number
+            if n != self._warn_counts[i]:
+                self._warn_counts[i] = n
+                info = int(w[code].lastinfo)
+                dof = (
+                    self.layout.dof_names[info]
+                    if label != "bad ctrl" and 0 <= info < len(self.layout.dof_names)
+                    else str(info)
+                )
+                raise SimulationUnstableError(last_good_time_s, dof, label)

@@ -1,0 +1,97 @@
+"""References: the force profile and the position path a scenario asks the arm to follow."""
+
+from __future__ import annotations
+
+import bisect
+from dataclasses import dataclass
+
+import numpy as np
+
+#: Unit vectors of the force directions a scenario may name.
+DIRECTIONS: dict[str, tuple[float, float, float]] = {
+    "+x": (1.0, 0.0, 0.0),
+    "-x": (-1.0, 0.0, 0.0),
+    "+y": (0.0, 1.0, 0.0),
+    "-y": (0.0, -1.0, 0.0),
+    "+z": (0.0, 0.0, 1.0),
+    "-z": (0.0, 0.0, -1.0),
+}
+
+
+@dataclass(frozen=True)
+class ForceProfile:
+    """Piecewise-linear force magnitude [N] along a fixed world direction.
+
+    Segment i starts at ``starts_s[i]`` with value ``values_N[i]`` and changes at
+    ``rates_N_per_s[i]`` until the next segment starts. Before the first segment the force
+    is zero.
+    """
+
+    starts_s: tuple[float, ...]
+    values_N: tuple[float, ...]
+    rates_N_per_s: tuple[float, ...]
+    direction_world: tuple[float, float, float]
+
+    def at(self, t_s: float) -> float:
+        """Commanded force magnitude at ``t_s``."""
+        i = bisect.bisect_right(self.starts_s, t_s) - 1
+        if i < 0:
+            return 0.0
+        return self.values_N[i] + self.rates_N_per_s[i] * (t_s - self.starts_s[i])
+
+
+@dataclass(frozen=True)
+class PositionPath:
+    """A straight-line path through waypoints [m] at a constant speed [m/s], then a hold."""
+
+    waypoints_world_m: np.ndarray  # (n, 3), the first is the start
+    speed_m_per_s: float
+
+    def __post_init__(self) -> None:
+        seg = np.diff(self.waypoints_world_m, axis=0)
+        lengths = np.linalg.norm(seg, axis=1)
+        times = np.concatenate([[0.0], np.cumsum(lengths / self.speed_m_per_s)])
+        object.__setattr__(self, "_times", times)
+        object.__setattr__(self, "_times_list", times.tolist())
+        object.__setattr__(
+            self, "_vel", seg / np.maximum(lengths, 1e-12)[:, None] * self.speed_m_per_s
+        )
+
+    def at(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """Desired tool position (3,) [m] and velocity (3,) [m/s] at ``t_s``."""
+        times: list[float] = self._times_list  # type: ignore[attr-defined]
+        if t_s >= times[-1] or len(times) == 1:
+            return self.waypoints_world_m[-1], np.zeros(3)
+        i = bisect.bisect_right(times, t_s) - 1
+        v = self._vel[i]  # type: ignore[attr-defined]
+        return self.waypoints_world_m[i] + v * (t_s - times[i]), v
+
+
+@dataclass(frozen=True, slots=True)
+class ReferenceSample:
+    """The references at one tick."""
+
+    t_s: float
+    force_N: float  # commanded force magnitude along ``force_direction_world``
+    force_direction_world: np.ndarray  # (3,) unit vector into the environment
+    x_world_m: np.ndarray  # (3,) desired tool position
+    xd_world_m_s: np.ndarray  # (3,) desired tool velocity
+    wrist_rad: np.ndarray  # (3,) desired wrist joint angles
+
+
+class References:
+    """Force profile, position path and wrist angles, sampled per tick."""
+
+    def __init__(
+        self, force: ForceProfile | None, path: PositionPath, wrist_rad: np.ndarray
+    ) -> None:
+        self.force = force
+        self.path = path
+        self.wrist_rad = np.asarray(wrist_rad, dtype=float)
+        self._dir = np.asarray(force.direction_world if force else (0.0, 0.0, -1.0))
+
+    def at(self, t_s: float) -> ReferenceSample:
+        """All references at ``t_s``."""
+        x, xd = self.path.at(t_s)
+        f = self.force.at(t_s) if self.force else 0.0
+        return ReferenceSample(t_s, f, self._dir, x, xd, self.wrist_rad)

@@ -1,0 +1,346 @@
+"""Columnar results of a run: the arrays of ``run.npz``, the metrics and ``summary.json``."""
+
+from __future__ import annotations
+
+import json
+import platform
+import subprocess
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import mujoco
+import numpy as np
+
+from ddarm.errors import RunFailedError
+from ddarm.plant.compose import ArmLayout
+
+if TYPE_CHECKING:
+    from ddarm.control import Command
+    from ddarm.loop import Simulation
+    from ddarm.reference import ReferenceSample
+    from ddarm.sensing import Observation
+
+#: The steady-state window at the end of a run [s].
+STEADY_WINDOW_S = 0.5
+
+#: Every array of run.npz: (shape, unit, frame, meaning). n is the number of ticks.
+ARRAYS: dict[str, tuple[str, str, str, str]] = {
+    "t_s": ("(n,)", "s", "-", "tick time"),
+    "q": ("(n, 6)", "rad, rad, m, rad, rad, rad", "joint", "true arm joint positions j1-j6"),
+    "qd": ("(n, 6)", "rad/s or m/s", "joint", "true arm joint velocities"),
+    "qpos": ("(n, nq)", "mixed", "MuJoCo", "full MuJoCo qpos (arm, sensor slides, environment)"),
+    "qvel": ("(n, nv)", "mixed", "MuJoCo", "full MuJoCo qvel"),
+    "q_meas": ("(n, 6)", "rad / m", "joint", "resolver readings the controller saw"),
+    "qd_meas": (
+        "(n, 6)",
+        "rad/s or m/s",
+        "joint",
+        "averaged velocities the controller saw (eq. 6.11)",
+    ),
+    "sensor_deflection_m": ("(n, 3)", "m", "tool", "deflection of the sensor slides"),
+    "force_meas_world_N": (
+        "(n, 3)",
+        "N",
+        "world",
+        "measured force, tool on environment, weight-compensated",
+    ),
+    "force_true_world_N": (
+        "(n, 3)",
+        "N",
+        "world",
+        "k_s × deflection in the true tool frame at the tick: no noise, sampling, resolver error",
+    ),
+    "force_meas_N": (
+        "(n,)",
+        "N",
+        "along force direction",
+        "measured force along the reference direction",
+    ),
+    "force_true_N": (
+        "(n,)",
+        "N",
+        "along force direction",
+        "true force along the reference direction",
+    ),
+    "force_ref_N": ("(n,)", "N", "along force direction", "reference force magnitude"),
+    "force_age_s": ("(n,)", "s", "-", "age of the held force sample (< 1/400 s)"),
+    "force_cmd_world_N": ("(n, 3)", "N", "world", "Cartesian force the controller commanded"),
+    "tau_Nm": ("(n, 6)", "N·m or N", "joint", "torques sent to the motors, after clamping"),
+    "x_tool_world_m": ("(n, 3)", "m", "world", "true tool-tip position"),
+    "xd_tool_world_m_s": ("(n, 3)", "m/s", "world", "true tool-tip velocity"),
+    "x_tool_meas_world_m": ("(n, 3)", "m", "world", "tool-tip position the controller computed"),
+    "xd_tool_meas_world_m_s": (
+        "(n, 3)",
+        "m/s",
+        "world",
+        "tool-tip velocity the controller computed",
+    ),
+    "x_ref_world_m": ("(n, 3)", "m", "world", "reference tool position"),
+    "mode": ("(n,)", "-", "-", "controller mode: 0 position, 1 impact, 2 transition, 3 force"),
+    "in_contact": ("(n,)", "bool", "-", "the tool tip touches the environment (MuJoCo contact)"),
+}
+
+
+class Recorder:
+    """Preallocated columns, one row per tick, filled by the loop."""
+
+    def __init__(self, n: int, nq: int, nv: int) -> None:
+        self.n = n
+        self.filled = 0
+        z = np.zeros
+        self.t_s = z(n)
+        self.qpos = z((n, nq))
+        self.qvel = z((n, nv))
+        self.q_meas = z((n, 6))
+        self.qd_meas = z((n, 6))
+        self.force_meas_world_N = z((n, 3))
+        self.force_ref_N = z(n)
+        self.force_dir = z((n, 3))
+        self.force_age_s = z(n)
+        self.force_cmd_world_N = z((n, 3))
+        self.tau_Nm = z((n, 6))
+        self.x_tool_meas_world_m = z((n, 3))
+        self.xd_tool_meas_world_m_s = z((n, 3))
+        self.x_ref_world_m = z((n, 3))
+        self.mode = z(n, dtype=np.int8)
+        self.in_contact = z(n, dtype=bool)
+
+    def add(
+        self,
+        k: int,
+        t: float,
+        qpos: np.ndarray,
+        qvel: np.ndarray,
+        obs: Observation,
+        ref: ReferenceSample,
+        cmd: Command,
+        tau: np.ndarray,
+        mode: int,
+        in_contact: bool,
+    ) -> None:
+        self.t_s[k] = t
+        self.qpos[k] = qpos
+        self.qvel[k] = qvel
+        self.q_meas[k] = obs.q
+        self.qd_meas[k] = obs.qd
+        self.force_meas_world_N[k] = obs.f_world_N
+        self.force_ref_N[k] = ref.force_N
+        self.force_dir[k] = ref.force_direction_world
+        self.force_age_s[k] = obs.force_age_s
+        self.force_cmd_world_N[k] = cmd.force_world_N
+        self.tau_Nm[k] = tau
+        self.x_tool_meas_world_m[k] = obs.x_tool_world_m
+        self.xd_tool_meas_world_m_s[k] = obs.xd_tool_world_m_s
+        self.x_ref_world_m[k] = ref.x_world_m
+        self.mode[k] = mode
+        self.in_contact[k] = in_contact
+        self.filled = k + 1
+
+    def finish(self, sim: Simulation, wall_s: float, error: RunFailedError | None) -> RunLog:
+        n = self.filled
+        lay = sim.plant.layout
+        m = sim.plant.model
+        qpos = self.qpos[:n].copy()
+        qvel = self.qvel[:n].copy()
+        x_true, xd_true, R_true = _true_tool_motion(m, lay, qpos, qvel)
+        # What a perfect sensor reads: k_s × deflection in the true tool frame, weight-compensated
+        k_s = sim.sensors.force.params.stiffness_N_per_m
+        f_true = np.einsum("nij,nj->ni", R_true, -k_s * qpos[:, lay.sensor_qpos])
+        f_true += sim.sensors.weight_compensation_N
+        dirs = self.force_dir[:n]
+        arrays = {
+            "t_s": self.t_s[:n].copy(),
+            "q": qpos[:, lay.arm_qpos],
+            "qd": qvel[:, lay.arm_dof],
+            "qpos": qpos,
+            "qvel": qvel,
+            "q_meas": self.q_meas[:n].copy(),
+            "qd_meas": self.qd_meas[:n].copy(),
+            "sensor_deflection_m": qpos[:, lay.sensor_qpos],
+            "force_meas_world_N": self.force_meas_world_N[:n].copy(),
+            "force_true_world_N": f_true,
+            "force_meas_N": np.einsum("ij,ij->i", self.force_meas_world_N[:n], dirs),
+            "force_true_N": np.einsum("ij,ij->i", f_true, dirs),
+            "force_ref_N": self.force_ref_N[:n].copy(),
+            "force_age_s": self.force_age_s[:n].copy(),
+            "force_cmd_world_N": self.force_cmd_world_N[:n].copy(),
+            "tau_Nm": self.tau_Nm[:n].copy(),
+            "x_tool_world_m": x_true,
+            "xd_tool_world_m_s": xd_true,
+            "x_tool_meas_world_m": self.x_tool_meas_world_m[:n].copy(),
+            "xd_tool_meas_world_m_s": self.xd_tool_meas_world_m_s[:n].copy(),
+            "x_ref_world_m": self.x_ref_world_m[:n].copy(),
+            "mode": self.mode[:n].copy(),
+            "in_contact": self.in_contact[:n].copy(),
+        }
+        for a in arrays.values():
+            a.flags.writeable = False
+        sim_time = n * sim.period_s
+        metrics = compute_metrics(arrays, sim.resolved.scenario.disturbances)
+        metrics["torque_clamp_ticks"] = sim.plant.clamp_count
+        return RunLog(
+            arrays=arrays,
+            metrics=metrics,
+            sim_time_s=sim_time,
+            wall_time_s=wall_s,
+            error=error,
+            scenario=sim.resolved.as_dict(),
+            scenario_name=sim.resolved.scenario.name,
+            scenario_source=sim.resolved.source,
+            scenario_hash=sim.resolved.hash(),
+            seed=sim.resolved.scenario.seed,
+        )
+
+
+def _true_tool_motion(
+    m: mujoco.MjModel, lay: ArmLayout, qpos: np.ndarray, qvel: np.ndarray
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """True tool-tip position (n, 3), velocity (n, 3) and tool-frame orientation (n, 3, 3)
+    of each recorded state, computed after the run, off the loop's hot path."""
+    d = mujoco.MjData(m)
+    n = len(qpos)
+    x = np.zeros((n, 3))
+    xd = np.zeros((n, 3))
+    R = np.zeros((n, 3, 3))
+    jac = np.zeros((3, m.nv))
+    site = lay.tool_site
+    for i in range(n):
+        d.qpos[:] = qpos[i]
+        mujoco.mj_kinematics(m, d)
+        mujoco.mj_comPos(m, d)
+        x[i] = d.site_xpos[site]
+        R[i] = d.xmat[lay.tool_body].reshape(3, 3)
+        mujoco.mj_jacSite(m, d, jac, None, site)
+        xd[i] = jac @ qvel[i]
+    return x, xd, R
+
+
+def dominant_frequency_rad_s(t: np.ndarray, y: np.ndarray) -> float | None:
+    """Frequency of the largest spectral peak of ``y`` (mean removed), by a zero-padded FFT
+    refined with parabolic interpolation; ``None`` when there are too few samples."""
+    if len(y) < 16:
+        return None
+    dt = float(t[1] - t[0])
+    y = (y - y.mean()) * np.hanning(len(y))
+    nfft = 8 * int(2 ** np.ceil(np.log2(len(y))))
+    spec = np.abs(np.fft.rfft(y, nfft))
+    spec[0] = 0.0
+    i = int(np.argmax(spec))
+    if 0 < i < len(spec) - 1:
+        a, b, c = spec[i - 1], spec[i], spec[i + 1]
+        denom = a - 2 * b + c
+        i_f = i + (0.5 * (a - c) / denom if denom != 0 else 0.0)
+    else:
+        i_f = float(i)
+    return float(2 * np.pi * i_f / (nfft * dt))
+
+
+def compute_metrics(a: dict[str, np.ndarray], disturbances: list[Any] = ()) -> dict[str, Any]:  # type: ignore[assignment]
+    """Peak and steady force, contact losses, and the oscillation after the last tap."""
+    t, f_meas, f_true = a["t_s"], a["force_meas_N"], a["force_true_N"]
+    if len(t) == 0:
+        return {"ticks": 0}
+    steady = t >= t[-1] - STEADY_WINDOW_S
+    contact = a["in_contact"]
+    first = int(np.argmax(contact)) if contact.any() else None
+    losses = 0
+    if first is not None:
+        c = contact[first:]
+        losses = int(np.count_nonzero(c[:-1] & ~c[1:]))
+    out: dict[str, Any] = {
+        "ticks": len(t),
+        "peak_force_meas_N": float(f_meas.max()),
+        "peak_force_true_N": float(f_true.max()),
+        "steady_force_meas_N": float(f_meas[steady].mean()),
+        "steady_force_true_N": float(f_true[steady].mean()),
+        "steady_force_ref_N": float(a["force_ref_N"][steady].mean()),
+        "first_contact_s": None if first is None else float(t[first]),
+        "contact_losses": losses,
+        "max_tracking_error_m": float(np.abs(a["x_ref_world_m"] - a["x_tool_world_m"]).max()),
+    }
+    if disturbances:
+        t_end = max(d.start_s + d.duration_s for d in disturbances)
+        t_start = min(d.start_s for d in disturbances)
+        after = t >= t_end
+        out["disturbance_peak_force_true_N"] = float(f_true[t >= t_start].max())
+        out["oscillation_freq_rad_s"] = dominant_frequency_rad_s(t[after], f_true[after])
+    return out
+
+
+def _git_commit() -> str | None:
+    try:
+        root = Path(__file__).resolve().parents[2]
+        r = subprocess.run(
+            ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5
+        )
+        return r.stdout.strip() or None if r.returncode == 0 else None
+    except (OSError, subprocess.SubprocessError):
+        return None
+
+
+def versions() -> dict[str, str]:
+    import pinocchio
+
+    import ddarm
+
+    return {
+        "ddarm": ddarm.__version__,
+        "mujoco": mujoco.__version__,
+        "pinocchio": pinocchio.__version__,
+        "numpy": np.__version__,
+        "python": platform.python_version(),
+    }
+
+
+@dataclass(frozen=True)
+class RunLog:
+    """A run's arrays (read-only), metrics and identity. ``error`` is set for a failed run."""
+
+    arrays: dict[str, np.ndarray]
+    metrics: dict[str, Any]
+    sim_time_s: float
+    wall_time_s: float
+    error: RunFailedError | None
+    scenario: dict[str, Any]
+    scenario_name: str
+    scenario_source: str
+    scenario_hash: str
+    seed: int
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def ok(self) -> bool:
+        return self.error is None
+
+    def summary(self) -> dict[str, Any]:
+        """The content of ``summary.json``."""
+        return {
+            "scenario": self.scenario_name,
+            "source": self.scenario_source,
+            "scenario_hash": self.scenario_hash,
+            "seed": self.seed,
+            "status": "ok" if self.ok else "failed",
+            "error": None if self.ok else str(self.error),
+            "duration_s": self.scenario["duration_s"],
+            "sim_time_s": self.sim_time_s,
+            "wall_time_s": self.wall_time_s,
+            "real_time_factor": self.sim_time_s / self.wall_time_s
+            if self.wall_time_s > 0
+            else None,
+            "loop_rate_hz": self.scenario["loop"]["rate_hz"],
+            "physics_timestep_s": self.scenario["plant"]["timestep_s"],
+            "metrics": self.metrics,
+            "versions": versions(),
+            "git_commit": _git_commit(),
+            "resolved_scenario": self.scenario,
+        }
+
+    def save(self, out_dir: Path) -> dict[str, Path]:
+        """Write ``run.npz`` and ``summary.json`` into ``out_dir``; return their paths."""
+        out_dir.mkdir(parents=True, exist_ok=True)
+        npz = out_dir / "run.npz"
+        np.savez_compressed(npz, **self.arrays)  # type: ignore[arg-type]
+        js = out_dir / "summary.json"
+        js.write_text(json.dumps(self.summary(), indent=2) + "\n")
+        return {"npz": npz, "summary": js}

@@ -1,0 +1,166 @@
+"""The scenario file's schema: every key, its type, its range and its default.
+
+A scenario is TOML; unknown keys, wrong types and out-of-range values are rejected with the
+file and key path (see :mod:`ddarm.scenario.load`).
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+
+from ddarm.plant.compose import ENVIRONMENTS
+from ddarm.reference import DIRECTIONS
+
+Vec3 = tuple[float, float, float]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class EnvironmentParams(_Strict):
+    """Overrides of the environment's mount; unset keeps the MJCF file's value."""
+
+    stiffness_N_per_m: float | None = Field(None, gt=0, le=1e8)
+    damping_Ns_per_m: float | None = Field(None, ge=0, le=1e5)
+    mass_kg: float | None = Field(None, gt=0, le=100)
+
+
+class Imperfections(_Strict):
+    """The real arm's open-loop force deficit (§2.7.4): 20 N commanded gave 18.6 N.
+
+    ``torque_scale``: fraction of the commanded torque the motors deliver;
+    ``model_tool_mass_error_kg``: mass the controller's model adds at the tool (its gravity
+    compensation lifts that much too much).
+    """
+
+    torque_scale: float = Field(0.97, ge=0.5, le=1.5)
+    model_tool_mass_error_kg: float = Field(0.125, ge=-0.09, le=2.0)
+
+
+class PlantConfig(_Strict):
+    model: str = "ddarm2"
+    environment: str = "soft"
+    environment_params: EnvironmentParams = EnvironmentParams()
+    ideal: bool = False
+    imperfections: Imperfections = Imperfections()
+    timestep_s: float = Field(1.0 / 3000.0, gt=0, le=0.002)
+    integrator: Literal["implicitfast", "implicit", "Euler", "RK4"] = "implicitfast"
+
+    @field_validator("environment")
+    @classmethod
+    def _known_environment(cls, v: str) -> str:
+        if v not in ENVIRONMENTS:
+            raise ValueError(f"expected one of {', '.join(ENVIRONMENTS)}, got {v!r}")
+        return v
+
+
+class SensorConfig(_Strict):
+    force_rate_hz: float = Field(400.0, gt=0, le=10000)
+    force_noise_N: float = Field(0.1, ge=0, le=100)
+    force_phase_s: float | None = Field(None, ge=0)
+    force_stiffness_N_per_m: float | None = Field(None, gt=0)
+    tool_mass_kg: float | None = Field(None, ge=0, le=10)
+    resolver_bits: int = Field(16, ge=4, le=32)
+    velocity_cycles: tuple[int, int, int, int, int, int] = (5, 5, 5, 3, 3, 3)
+
+    @field_validator("velocity_cycles")
+    @classmethod
+    def _cycles(cls, v: tuple[int, ...]) -> tuple[int, ...]:
+        if any(n < 1 or n > 100 for n in v):
+            raise ValueError(f"each cycle count must be in [1, 100], got {list(v)}")
+        return v
+
+    @model_validator(mode="after")
+    def _phase_in_period(self) -> SensorConfig:
+        if self.force_phase_s is not None and self.force_phase_s >= 1.0 / self.force_rate_hz:
+            raise ValueError(
+                f"force_phase_s must be below one sample period ({1.0 / self.force_rate_hz} s), "
+                f"got {self.force_phase_s}"
+            )
+        return self
+
+
+class LoopConfig(_Strict):
+    rate_hz: float = Field(300.0, gt=0, le=3000)
+
+
+class StartConfig(_Strict):
+    tool_world_m: Vec3 = (0.4, 0.35, 0.30)
+    wrist_rad: Vec3 = (0.0, 0.0, 0.0)
+
+
+class ForceSegment(_Strict):
+    start_s: float = Field(ge=0)
+    force_N: float = Field(ge=-500, le=500)
+    rate_N_per_s: float = Field(0.0, ge=-1000, le=1000)
+
+
+class ForceReference(_Strict):
+    direction: str = "-z"
+    segments: list[ForceSegment] = Field(min_length=1)
+
+    @field_validator("direction")
+    @classmethod
+    def _known_direction(cls, v: str) -> str:
+        if v not in DIRECTIONS:
+            raise ValueError(f"expected one of {', '.join(DIRECTIONS)}, got {v!r}")
+        return v
+
+    @field_validator("segments")
+    @classmethod
+    def _sorted(cls, v: list[ForceSegment]) -> list[ForceSegment]:
+        starts = [s.start_s for s in v]
+        if starts != sorted(starts):
+            raise ValueError(f"segments must be in increasing start_s, got {starts}")
+        return v
+
+
+class PathReference(_Strict):
+    waypoints_world_m: list[Vec3] = []
+    speed_m_per_s: float = Field(0.05, gt=0, le=5)
+
+
+class ReferenceConfig(_Strict):
+    force: ForceReference | None = None
+    path: PathReference = PathReference()
+
+
+class ControllerConfig(_Strict):
+    preset: str = "position"
+    gains: dict[str, Any] = {}
+
+
+class Disturbance(_Strict):
+    """A force applied to a body for a while: the tap of the tap test (§2.7.4)."""
+
+    body: Literal["surface", "tool"] = "surface"
+    start_s: float = Field(ge=0)
+    duration_s: float = Field(gt=0, le=10)
+    force_N: Vec3
+
+
+class Scenario(_Strict):
+    name: str
+    description: str = ""
+    duration_s: float = Field(gt=0, le=600)
+    seed: int = Field(0, ge=0)
+    plant: PlantConfig = PlantConfig()
+    sensors: SensorConfig = SensorConfig()
+    loop: LoopConfig = LoopConfig()
+    start: StartConfig = StartConfig()
+    controller: ControllerConfig = ControllerConfig()
+    reference: ReferenceConfig = ReferenceConfig()
+    disturbances: list[Disturbance] = []
+
+    @model_validator(mode="after")
+    def _substeps(self) -> Scenario:
+        ratio = 1.0 / (self.loop.rate_hz * self.plant.timestep_s)
+        if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
+            raise ValueError(
+                "loop.rate_hz must divide the physics rate 1/plant.timestep_s into a whole "
+                f"number of substeps; got {ratio:.4f} substeps"
+            )
+        return self

@@ -1,0 +1,73 @@
+"""The wrist force sensor (thesis §6.7.2): k_s times the spring deflection, sampled at 400 Hz
+asynchronously to the control loop with sample-and-hold, with Gaussian noise."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class ForceSensorParams:
+    """Parameters of the force sensor.
+
+    ``stiffness_N_per_m`` is the gain k_s from deflection to force (the stiffness of the
+    sensor slides of the model), ``rate_hz`` the sampling rate, ``phase_s`` the time of the
+    first sample in [0, 1/rate), ``noise_N`` the standard deviation of the noise on each axis
+    of each sample, ``tool_mass_kg`` the tool mass whose weight is compensated in software.
+    """
+
+    stiffness_N_per_m: float
+    rate_hz: float = 400.0
+    phase_s: float = 0.0
+    noise_N: float = 0.1
+    tool_mass_kg: float = 0.1
+
+    def __post_init__(self) -> None:
+        if self.stiffness_N_per_m <= 0:
+            raise ValueError(f"stiffness_N_per_m must be > 0, got {self.stiffness_N_per_m}")
+        if self.rate_hz <= 0:
+            raise ValueError(f"rate_hz must be > 0, got {self.rate_hz}")
+        if not 0 <= self.phase_s < 1.0 / self.rate_hz:
+            raise ValueError(f"phase_s must be in [0, {1.0 / self.rate_hz}), got {self.phase_s}")
+        if self.noise_N < 0:
+            raise ValueError(f"noise_N must be >= 0, got {self.noise_N}")
+
+
+class ForceSensor:
+    """Sample-and-hold force readings in the sensor (tool) frame.
+
+    The loop asks :meth:`last_sample_time` where the latest sample of a control period falls,
+    steps the physics to it, and calls :meth:`sample` with the deflection there. The reading
+    held between samples is ``-k_s * deflection + noise``: the force the sensor spring exerts
+    on the tool, in the tool frame (weight compensation happens in the world frame, in
+    :class:`~ddarm.sensing.observation.SensorSuite`).
+    """
+
+    def __init__(self, params: ForceSensorParams, noise: np.ndarray) -> None:
+        self.params = params
+        self.period_s = 1.0 / params.rate_hz
+        self._noise = noise  # (n_samples, 3) [N], drawn once from the run's generator
+        self._n = 0
+        self.held_N = np.zeros(3)  # (3,) tool frame
+        self.held_time_s = 0.0
+
+    def reset(self, deflection_m: np.ndarray, t_s: float = 0.0) -> None:
+        """Take the sample that is held at the start of the run."""
+        self._n = 0
+        self.sample(deflection_m, t_s)
+
+    def last_sample_time(self, t0_s: float, t1_s: float) -> float | None:
+        """Time of the last sample in (t0, t1], or ``None`` if none falls there."""
+        p, phase = self.period_s, self.params.phase_s
+        k = np.floor((t1_s - phase) / p + 1e-9)
+        ts = phase + k * p
+        return float(ts) if ts > t0_s + 1e-12 else None
+
+    def sample(self, deflection_m: np.ndarray, t_s: float) -> None:
+        """Record a sample from the deflection (3,) [m] of the sensor slides."""
+        i = min(self._n, len(self._noise) - 1)
+        self.held_N = -self.params.stiffness_N_per_m * deflection_m + self._noise[i]
+        self.held_time_s = t_s
+        self._n += 1

@@ -1,0 +1,85 @@
+"""The plant's reliability: torque clamps, non-finite torques, instability, determinism."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from ddarm import loop
+from ddarm.errors import NonFiniteTorqueError, SimulationUnstableError
+from ddarm.plant import EnvironmentSpec, Plant, compose_model
+from ddarm.scenario import load_scenario
+
+
+def test_non_finite_torque_never_reaches_ctrl():
+    """A NaN torque raises a typed error naming the joint, and data.ctrl keeps its values."""
+    plant = Plant(compose_model("ddarm2", EnvironmentSpec("none")))
+    plant.set_torque(np.ones(6))
+    bad = np.ones(6)
+    bad[4] = np.nan
+    with pytest.raises(NonFiniteTorqueError) as exc:
+        plant.set_torque(bad)
+    assert exc.value.joint == "m5"
+    np.testing.assert_array_equal(plant.data.ctrl, np.ones(6))
+
+
+def test_torques_are_clamped_and_counted():
+    """Torques beyond the motor limits are clamped to them, and each clamped tick counted."""
+    plant = Plant(compose_model("ddarm2", EnvironmentSpec("none")))
+    out = plant.set_torque(np.array([500.0, -500.0, 0.0, 0.0, 0.0, 0.0]))
+    np.testing.assert_array_equal(out[:2], [200.0, -100.0])
+    assert plant.clamp_count == 1
+
+
+def test_rk4_diverges_and_is_reported_with_partial_log():
+    """RK4 at 1/3000 s diverges on the sensor's damping; the run stops with a typed error
+    naming the time and a dof, and the log keeps every tick before it."""
+    rs = load_scenario("press_soft", ['plant.integrator="RK4"'])
+    log = loop.run(loop.build(rs))
+    assert isinstance(log.error, SimulationUnstableError)
+    assert log.error.dof in loop.build(rs).plant.layout.dof_names
+    n = len(log.arrays["t_s"])
+    assert 0 < n < 900
+    assert abs(log.error.sim_time_s - log.arrays["t_s"][-1]) < 1e-12
+    assert np.isfinite(log.arrays["qpos"]).all()
+
+
+def _digest(arrays: dict[str, np.ndarray]) -> str:
+    h = hashlib.sha256()
+    for k in sorted(arrays):
+        h.update(k.encode())
+        h.update(np.ascontiguousarray(arrays[k]).tobytes())
+    return h.hexdigest()
+
+
+_CHILD = """
+import hashlib, sys, numpy as np
+from ddarm import loop
+from ddarm.scenario import load_scenario
+log = loop.run(loop.build(load_scenario("ch2_tap_test", ["duration_s=1.2"])))
+h = hashlib.sha256()
+for k in sorted(log.arrays):
+    h.update(k.encode()); h.update(np.ascontiguousarray(log.arrays[k]).tobytes())
+print(h.hexdigest())
+"""
+
+
+def test_same_seed_is_bitwise_identical_in_and_across_processes():
+    """The same scenario and seed give bitwise-identical arrays, here and in a new process;
+    another seed gives different noise."""
+    rs = load_scenario("ch2_tap_test", ["duration_s=1.2"])
+    a = _digest(loop.run(loop.build(rs)).arrays)
+    b = _digest(loop.run(loop.build(rs)).arrays)
+    assert a == b
+    child = subprocess.run(
+        [sys.executable, "-c", _CHILD], capture_output=True, text=True, check=True
+    )
+    assert child.stdout.strip() == a
+    other = load_scenario("ch2_tap_test", ["duration_s=1.2", "seed=2"])
+    assert _digest(loop.run(loop.build(other)).arrays) != a
+    json.dumps(rs.as_dict())  # the resolved scenario is plain data

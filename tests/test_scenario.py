@@ -1,0 +1,133 @@
+"""Scenario validation: unknown keys, wrong types, out-of-range values, overrides, and the
+command line's exit codes and messages."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from ddarm.errors import ScenarioError, UnknownNameError
+from ddarm.scenario import available_scenarios, load_scenario
+
+
+@pytest.mark.parametrize("name", sorted(available_scenarios()))
+def test_every_shipped_scenario_validates(name):
+    """Each file in scenarios/ loads and resolves its controller."""
+    rs = load_scenario(name)
+    assert rs.scenario.name == name
+
+
+@pytest.mark.parametrize(
+    ("override", "key", "fragment"),
+    [
+        ('plant.enviroment="soft"', "plant.enviroment", "unknown key; expected one of"),
+        ('duration_s="long"', "duration_s", "valid number"),
+        ("duration_s=-1", "duration_s", "greater than 0"),
+        ("controller.gains.kv_Ns_per_m=-3", "controller.gains", "kv_Ns_per_m must be in [0, 1000]"),
+        ("controller.gains.kq=1", "controller.gains.kq", "expected one of: k_ff, kv_Ns_per_m"),
+        ('plant.environment="glass"', "plant.environment", "expected one of soft"),
+        ("sensors.velocity_cycles=[5,5,5,3,3,0]", "sensors.velocity_cycles", "[1, 100]"),
+        ("loop.rate_hz=700", "(top level)", "whole number of substeps"),
+    ],
+)
+def test_bad_values_name_the_key(override, key, fragment):
+    """A bad override is rejected with the key path and what was expected."""
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario("press_soft", [override])
+    keys = [k for k, _ in exc.value.problems]
+    assert any(k.startswith(key) for k in keys), keys
+    assert fragment in str(exc.value)
+    assert "press_soft.toml" in str(exc.value)
+
+
+def test_override_value_types():
+    """--set values are read as TOML (numbers, booleans, arrays) and otherwise as strings."""
+    rs = load_scenario(
+        "press_soft",
+        [
+            "duration_s=1.5",
+            "plant.ideal=true",
+            "plant.environment=steel_z",
+            "start.tool_world_m=[0.4,0.35,0.31]",
+        ],
+    )
+    assert rs.scenario.duration_s == 1.5 and rs.scenario.plant.ideal
+    assert rs.scenario.plant.environment == "steel_z"
+    assert rs.scenario.start.tool_world_m == (0.4, 0.35, 0.31)
+
+
+def test_unknown_scenario_lists_valid_names():
+    """An unknown scenario name lists the shipped ones."""
+    with pytest.raises(UnknownNameError) as exc:
+        load_scenario("no_such_scenario")
+    assert "press_soft" in str(exc.value)
+
+
+def test_unknown_key_in_file_names_file(tmp_path: Path):
+    """An unknown key in a scenario file is reported with that file's path."""
+    p = tmp_path / "bad.toml"
+    p.write_text('name = "bad"\nduration_s = 1.0\n[plant]\nstifness = 3\n')
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario(p)
+    assert str(p) in str(exc.value) and "plant.stifness" in str(exc.value)
+
+
+def _ddarm(*args: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [sys.executable, "-m", "ddarm", *args], capture_output=True, text=True, timeout=300
+    )
+
+
+def test_cli_bad_input_exits_2_without_traceback(tmp_path: Path):
+    """Bad input: exit code 2, a message on stderr naming the key, no traceback, no stdout."""
+    r = _ddarm("run", "press_soft", "--set", "loop.rate_hz=-5", "--out", str(tmp_path), "--json")
+    assert r.returncode == 2
+    assert "loop.rate_hz" in r.stderr and "Traceback" not in r.stderr
+    assert r.stdout == ""
+    r = _ddarm("run", str(tmp_path / "missing.toml"))
+    assert r.returncode == 2 and "missing.toml" in r.stderr and "Traceback" not in r.stderr
+
+
+def test_cli_run_json_writes_outputs(tmp_path: Path):
+    """`ddarm run --json` prints one JSON object and writes run.npz, summary.json and plots."""
+    r = _ddarm("run", "press_soft", "--set", "duration_s=0.5", "--out", str(tmp_path), "--json")
+    assert r.returncode == 0, r.stderr
+    summary = json.loads(r.stdout)
+    assert summary["status"] == "ok" and summary["scenario"] == "press_soft"
+    for key in ("scenario_hash", "seed", "versions", "real_time_factor", "metrics", "git_commit"):
+        assert key in summary
+    assert (tmp_path / "run.npz").is_file() and (tmp_path / "summary.json").is_file()
+    assert sorted(p.name for p in (tmp_path / "plots").iterdir()) == [
+        "force.png",
+        "position.png",
+        "velocity.png",
+    ]
+
+
+def test_cli_unstable_run_exits_1_and_keeps_partial_log(tmp_path: Path):
+    """An unstable run exits 1, says when and where it failed, and writes its partial log."""
+    r = _ddarm(
+        "run", "press_soft", "--set", 'plant.integrator="RK4"', "--out", str(tmp_path), "--json"
+    )
+    assert r.returncode == 1
+    assert "unstable" in r.stderr and "Traceback" not in r.stderr
+    summary = json.loads(r.stdout)
+    assert summary["status"] == "failed" and "unstable" in summary["error"]
+    import numpy as np
+
+    with np.load(tmp_path / "run.npz") as z:
+        assert 0 < len(z["t_s"]) < 900
+
+
+def test_cli_list_json():
+    """`ddarm list --json` names every scenario, controller, model and environment."""
+    r = _ddarm("list", "--json")
+    assert r.returncode == 0
+    items = json.loads(r.stdout)
+    assert set(items) == {"scenarios", "controllers", "models", "environments"}
+    assert "ch2_tap_test" in items["scenarios"] and "ddarm2" in items["models"]
+    assert set(items["environments"]) == {"soft", "steel_z", "steel_x", "none"}

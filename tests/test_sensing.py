@@ -1,0 +1,72 @@
+"""Resolvers, averaged velocity (eq. 6.11) and the force sensor's sampling, noise and
+weight compensation (§6.7)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ddarm import loop
+from ddarm.scenario import load_scenario
+from ddarm.sensing import AveragedVelocity, ForceSensor, ForceSensorParams, Resolvers
+
+
+def test_resolver_quantization_step_and_error(rng):
+    """16 bits over a turn is 2π/65536 rad; readings are multiples of it within half a step."""
+    res = Resolvers(np.array([2 * np.pi] * 5 + [0.4]), bits=16)
+    q = rng.uniform(-3, 3, (1000, 6))
+    r = np.array([res.read(x) for x in q])
+    step = res.resolution
+    assert abs(step[0] - 2 * np.pi / 65536) < 1e-15
+    assert np.all(np.abs(r - q) <= step / 2 + 1e-15)
+    np.testing.assert_allclose(np.round(r / step), r / step, atol=1e-6)
+
+
+def test_averaged_velocity_is_n_cycle_difference():
+    """v = (p(t) − p(t − nT)) / nT exactly (eq. 6.11), per joint n, after a ramp starts."""
+    T = 1 / 300
+    vel = AveragedVelocity((5, 5, 5, 3, 3, 3), T)
+    vel.reset(np.zeros(6))
+    rate = np.arange(1, 7, dtype=float)
+    history = [np.zeros(6)]
+    for k in range(1, 20):
+        p = rate * (k * T) ** 2  # accelerating: the n-cycle average lags the true velocity
+        history.append(p)
+        v = vel.update(p)
+    for j, n in enumerate((5, 5, 5, 3, 3, 3)):
+        expected = (history[-1][j] - history[-1 - n][j]) / (n * T)
+        assert abs(v[j] - expected) < 1e-12
+
+
+def test_force_sample_times_and_hold():
+    """Samples fall every 2.5 ms from the phase; the last in (t0, t1] is the one held."""
+    p = ForceSensorParams(stiffness_N_per_m=5e5, rate_hz=400.0, phase_s=0.001, noise_N=0.0)
+    fs = ForceSensor(p, np.zeros((10, 3)))
+    assert abs(fs.last_sample_time(0.0, 1 / 300) - 0.001) < 1e-15
+    assert abs(fs.last_sample_time(1 / 300, 2 / 300) - 0.006) < 1e-15  # 0.0035 superseded
+    assert fs.last_sample_time(0.0036, 0.0059) is None
+    fs.sample(np.array([0.0, 0.0, 4e-5]), 0.0035)
+    np.testing.assert_allclose(fs.held_N, [0, 0, -20.0])
+
+
+def _free_space_run(**over: str):
+    args = ['plant.environment="none"', "duration_s=1.0"] + [f"{k}={v}" for k, v in over.items()]
+    rs = load_scenario("position_path", [*args, "reference.path.waypoints_world_m=[]"])
+    return loop.run(loop.build(rs))
+
+
+def test_force_samples_are_at_most_one_period_old():
+    """The held sample the controller reads is never older than 1/400 s (2.5 ms)."""
+    log = _free_space_run()
+    age = log.arrays["force_age_s"]
+    assert age.max() < 1 / 400 + 1e-12
+    assert age.min() >= 0.0
+
+
+def test_noise_and_weight_compensation_in_free_space():
+    """At rest in free space the weight-compensated reading has zero mean and 0.1 N std."""
+    log = _free_space_run(**{"sensors.force_noise_N": "0.1"})
+    f = log.arrays["force_meas_world_N"][30:]
+    assert np.all(np.abs(f.mean(axis=0)) < 0.03)  # 270 samples: 3σ of the mean is 0.018 N
+    assert np.all(np.abs(f.std(axis=0) - 0.1) < 0.02)
+    true = log.arrays["force_true_world_N"][30:]
+    assert np.all(np.abs(true) < 0.02)  # the weight itself is compensated
