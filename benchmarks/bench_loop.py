@@ -2,7 +2,8 @@
 
 Bare physics: ``mj_step`` with the same model and the same substeps per tick, torques held.
 Full loop: sensors, Pinocchio, controller and recording (``ddarm.loop.run``). The target is
-full / bare <= 1.3. Each is timed as the best of ``REPEATS`` runs.
+full / bare <= 1.3. The two are timed alternately, and each reported as the best of
+``REPEATS`` runs, so that a busy machine slows both alike.
 """
 
 from __future__ import annotations
@@ -14,7 +15,7 @@ import mujoco
 from ddarm import loop
 from ddarm.scenario import load_scenario
 
-REPEATS = 3
+REPEATS = 5
 DURATION_S = 10.0
 
 
@@ -30,10 +31,11 @@ def bare_physics(sim: loop.Simulation) -> float:
 
 def main() -> None:
     over = [f"duration_s={DURATION_S}"]
-    bare = min(bare_physics(loop.build(load_scenario("press_soft", over))) for _ in range(REPEATS))
-    full = min(
-        loop.run(loop.build(load_scenario("press_soft", over))).wall_time_s for _ in range(REPEATS)
-    )
+    bare_times, full_times = [], []
+    for _ in range(REPEATS):
+        bare_times.append(bare_physics(loop.build(load_scenario("press_soft", over))))
+        full_times.append(loop.run(loop.build(load_scenario("press_soft", over))).wall_time_s)
+    bare, full = min(bare_times), min(full_times)
     ratio = full / bare
     print(f"press_soft, {DURATION_S:.0f} s simulated, best of {REPEATS}")
     print(f"  bare physics : {bare:.3f} s  (real-time factor {DURATION_S / bare:.1f})")

@@ -99,3 +99,15 @@ def test_inverse_kinematics_reaches_target(arm_model):
     target = np.array([0.5, 0.2, 0.33])
     q = arm_model.inverse_kinematics(target)
     np.testing.assert_allclose(arm_model.tool_position(q), target, atol=1e-9)
+
+
+def test_kinematics_results_are_not_overwritten_by_the_next_call(arm_model):
+    """A Kinematics result keeps its values after the model is evaluated elsewhere."""
+    q = np.array([0.0, 1.5, -0.1, 0.0, 0.0, 0.0])
+    k1 = arm_model.kinematics(q)
+    saved = [a.copy() for a in (k1.x_tool_world_m, k1.R_tool_world, k1.J_tool_world, k1.gravity_Nm)]
+    arm_model.kinematics(q + 0.3)
+    for a, b in zip(
+        saved, (k1.x_tool_world_m, k1.R_tool_world, k1.J_tool_world, k1.gravity_Nm), strict=True
+    ):
+        np.testing.assert_array_equal(a, b)

@@ -73,7 +73,8 @@ class ArmModel:
         J = pin.getFrameJacobian(m, d, self.tool_frame_id, _LWA)
         g = pin.computeGeneralizedGravity(m, d, q)
         oMf = d.oMf[self.tool_frame_id]
-        return Kinematics(oMf.translation.copy(), oMf.rotation.copy(), J.copy(), g.copy())
+        # J comes back as a new array; the placement and g are views into data
+        return Kinematics(oMf.translation.copy(), oMf.rotation.copy(), J, g.copy())
 
     # -- dynamics --------------------------------------------------------------------------
     def tool_position(self, q: np.ndarray) -> np.ndarray:
