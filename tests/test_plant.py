@@ -83,3 +83,19 @@ def test_same_seed_is_bitwise_identical_in_and_across_processes():
     other = load_scenario("ch2_tap_test", ["duration_s=1.2", "seed=2"])
     assert _digest(loop.run(loop.build(other)).arrays) != a
     json.dumps(rs.as_dict())  # the resolved scenario is plain data
+
+
+def test_position_control_follows_a_straight_line():
+    """Position control follows the 0.1 m/s line within 10 mm and settles on the last waypoint;
+    its only steady error is the Type-0 offset of the gravity-model error along z,
+    Δz = (η m_model − m) g / (η k_p), and it vanishes on the ideal plant."""
+    for ideal in (False, True):
+        rs = load_scenario("position_path", ["duration_s=6", f"plant.ideal={str(ideal).lower()}"])
+        log = loop.run(loop.build(rs))
+        assert log.ok and log.metrics["torque_clamp_ticks"] == 0
+        e = log.arrays["x_ref_world_m"] - log.arrays["x_tool_world_m"]
+        assert np.linalg.norm(e, axis=1).max() < 0.010
+        assert np.abs(e[-1, :2]).max() < 1e-4
+        eta, m_true, dm, kp = 0.97, 1.56, 0.125, 2000.0
+        dz = 0.0 if ideal else (eta * (m_true + dm) - m_true) * 9.81 / (eta * kp)
+        assert abs(-e[-1, 2] - dz) < 0.02 * 3.765e-4, (e[-1, 2], dz)
