@@ -142,53 +142,56 @@ def run(sim: Simulation, progress: Callable[[int, int], None] | None = None) -> 
     Returns the run's log; a failed run's log holds every tick up to the failure and carries
     the error in ``RunLog.error`` (the caller writes it, then reports the failure).
     """
-    plant, sensors, ctrl, refs = sim.plant, sim.sensors, sim.controller, sim.references
-    d = plant.data
+    plant, sensors, ctrl = sim.plant, sim.sensors, sim.controller
+    m, d = plant.model, plant.data
     lay = plant.layout
-    arm_q = lay.arm_qpos
-    sens_q = lay.sensor_qpos
+    # Views of MjData's memory, made once: they follow the state as it is stepped.
+    qpos, qvel, xfrc = d.qpos, d.qvel, d.xfrc_applied
+    q_arm, deflection = qpos[lay.arm_qpos], qpos[lay.sensor_qpos]
     fs = sensors.force
-    T, nsub, dt = sim.period_s, sim.substeps, plant.dt_s
-    rec = Recorder(sim.n_ticks, plant.model.nq, plant.model.nv)
+    n, nsub = sim.n_ticks, sim.substeps
+    refs = sim.references.schedule(n, sim.period_s)
+    sample_step, sample_time = fs.schedule(n, sim.period_s, plant.dt_s)
+    rec = Recorder(n, m.nq, m.nv)
     # tick -> [(body, force)]: the disturbances switched on or off at that tick
-    starts: dict[int, list[tuple[int, np.ndarray]]] = {}
+    switches: dict[int, list[tuple[int, np.ndarray]]] = {}
     for first, last, body, f in sim.disturbance_ticks:
-        starts.setdefault(first, []).append((body, f))
-        starts.setdefault(last, []).append((body, np.zeros(3)))
+        switches.setdefault(first, []).append((body, f))
+        switches.setdefault(last, []).append((body, np.zeros(3)))
     error: RunFailedError | None = None
+    every = max(1, n // 100)
+    step = mujoco.mj_step
     wall0 = time.perf_counter()
-    every = max(1, sim.n_ticks // 100)
-    k = 0
     try:
-        for k in range(sim.n_ticks):
-            t = k * T
-            obs = sensors.observe(t, d.qpos[arm_q])
-            ref = refs.at(t)
+        for k in range(n):
+            t = k * sim.period_s
+            obs = sensors.observe(t, q_arm)
+            ref = refs.sample(k)
             cmd = ctrl.compute(obs, ref)
             kin = obs.kin
             # The Cartesian force acts through joints 1-3; the wrist is held in joint space.
             tau = cmd.tau_joint_Nm + kin.gravity_Nm
-            tau[:3] += kin.J_tool_world[:3, :3].T @ cmd.force_world_N
+            tau[:3] += cmd.force_world_N.dot(kin.J_tool_world[:3, :3])
             applied = plant.set_torque(tau)
-            if k in starts:
-                for body, f in starts[k]:
-                    d.xfrc_applied[body, :3] = f
-            rec.add(k, t, d.qpos, d.qvel, obs, ref, cmd, applied, int(ctrl.mode), d.ncon > 0)
-            ts = fs.last_sample_time(t, t + T)
-            if ts is None:
-                plant.step(nsub)
-            else:
-                j = min(nsub, max(0, round((ts - t) / dt)))
-                plant.step(j)
-                fs.sample(d.qpos[sens_q], ts)
-                plant.step(nsub - j)
+            if k in switches:
+                for body, f in switches[k]:
+                    xfrc[body, :3] = f
+            rec.add(k, qpos, qvel, obs, cmd, applied, ctrl.mode, d.ncon > 0)
+            j = sample_step[k]
+            if j < 0:
+                step(m, d, nsub)
+            else:  # split the tick at the force sample
+                if j:
+                    step(m, d, j)
+                fs.sample(deflection, sample_time[k])
+                if j < nsub:
+                    step(m, d, nsub - j)
             plant.check_stable(t)
             if progress is not None and k % every == 0:
-                progress(k, sim.n_ticks)
-        k = sim.n_ticks
+                progress(k, n)
     except RunFailedError as exc:
         error = exc
     wall = time.perf_counter() - wall0
     if progress is not None:
-        progress(rec.filled, sim.n_ticks)
-    return rec.finish(sim, wall, error)
+        progress(rec.filled, n)
+    return rec.finish(sim, refs, wall, error)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import bisect
 from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -67,8 +68,7 @@ class PositionPath:
         return self.waypoints_world_m[i] + v * (t_s - times[i]), v
 
 
-@dataclass(frozen=True, slots=True)
-class ReferenceSample:
+class ReferenceSample(NamedTuple):
     """The references at one tick."""
 
     t_s: float
@@ -95,3 +95,41 @@ class References:
         x, xd = self.path.at(t_s)
         f = self.force.at(t_s) if self.force else 0.0
         return ReferenceSample(t_s, f, self._dir, x, xd, self.wrist_rad)
+
+    def schedule(self, n_ticks: int, period_s: float) -> ReferenceSchedule:
+        """The references at every tick k·T, computed once before the run."""
+        samples = [self.at(k * period_s) for k in range(n_ticks)]
+        return ReferenceSchedule(
+            force_N=np.array([r.force_N for r in samples]),
+            x_world_m=np.array([r.x_world_m for r in samples]).reshape(n_ticks, 3),
+            xd_world_m_s=np.array([r.xd_world_m_s for r in samples]).reshape(n_ticks, 3),
+            direction_world=self._dir,
+            wrist_rad=self.wrist_rad,
+            period_s=period_s,
+        )
+
+
+@dataclass(frozen=True)
+class ReferenceSchedule:
+    """References sampled at every tick; :meth:`sample` is the loop's O(1) read."""
+
+    force_N: np.ndarray  # (n,) [N]
+    x_world_m: np.ndarray  # (n, 3) [m]
+    xd_world_m_s: np.ndarray  # (n, 3) [m/s]
+    direction_world: np.ndarray  # (3,)
+    wrist_rad: np.ndarray  # (3,)
+    period_s: float
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_force_list", self.force_N.tolist())
+
+    def sample(self, k: int) -> ReferenceSample:
+        """The references at tick ``k``."""
+        return ReferenceSample(
+            k * self.period_s,
+            self._force_list[k],  # type: ignore[attr-defined]
+            self.direction_world,
+            self.x_world_m[k],
+            self.xd_world_m_s[k],
+            self.wrist_rad,
+        )

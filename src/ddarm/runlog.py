@@ -18,7 +18,7 @@ from ddarm.plant.compose import ArmLayout
 if TYPE_CHECKING:
     from ddarm.control import Command
     from ddarm.loop import Simulation
-    from ddarm.reference import ReferenceSample
+    from ddarm.reference import ReferenceSchedule
     from ddarm.sensing import Observation
 
 #: The steady-state window at the end of a run [s].
@@ -89,55 +89,47 @@ class Recorder:
         self.n = n
         self.filled = 0
         z = np.zeros
-        self.t_s = z(n)
         self.qpos = z((n, nq))
         self.qvel = z((n, nv))
         self.q_meas = z((n, 6))
         self.qd_meas = z((n, 6))
         self.force_meas_world_N = z((n, 3))
-        self.force_ref_N = z(n)
-        self.force_dir = z((n, 3))
         self.force_age_s = z(n)
         self.force_cmd_world_N = z((n, 3))
         self.tau_Nm = z((n, 6))
         self.x_tool_meas_world_m = z((n, 3))
         self.xd_tool_meas_world_m_s = z((n, 3))
-        self.x_ref_world_m = z((n, 3))
         self.mode = z(n, dtype=np.int8)
         self.in_contact = z(n, dtype=bool)
 
     def add(
         self,
         k: int,
-        t: float,
         qpos: np.ndarray,
         qvel: np.ndarray,
         obs: Observation,
-        ref: ReferenceSample,
         cmd: Command,
         tau: np.ndarray,
         mode: int,
         in_contact: bool,
     ) -> None:
-        self.t_s[k] = t
         self.qpos[k] = qpos
         self.qvel[k] = qvel
         self.q_meas[k] = obs.q
         self.qd_meas[k] = obs.qd
         self.force_meas_world_N[k] = obs.f_world_N
-        self.force_ref_N[k] = ref.force_N
-        self.force_dir[k] = ref.force_direction_world
         self.force_age_s[k] = obs.force_age_s
         self.force_cmd_world_N[k] = cmd.force_world_N
         self.tau_Nm[k] = tau
         self.x_tool_meas_world_m[k] = obs.x_tool_world_m
         self.xd_tool_meas_world_m_s[k] = obs.xd_tool_world_m_s
-        self.x_ref_world_m[k] = ref.x_world_m
         self.mode[k] = mode
         self.in_contact[k] = in_contact
         self.filled = k + 1
 
-    def finish(self, sim: Simulation, wall_s: float, error: RunFailedError | None) -> RunLog:
+    def finish(
+        self, sim: Simulation, refs: ReferenceSchedule, wall_s: float, error: RunFailedError | None
+    ) -> RunLog:
         n = self.filled
         lay = sim.plant.layout
         m = sim.plant.model
@@ -148,9 +140,9 @@ class Recorder:
         k_s = sim.sensors.force.params.stiffness_N_per_m
         f_true = np.einsum("nij,nj->ni", R_true, -k_s * qpos[:, lay.sensor_qpos])
         f_true += sim.sensors.weight_compensation_N
-        dirs = self.force_dir[:n]
+        dirs = refs.direction_world
         arrays = {
-            "t_s": self.t_s[:n].copy(),
+            "t_s": np.arange(n) * sim.period_s,
             "q": qpos[:, lay.arm_qpos],
             "qd": qvel[:, lay.arm_dof],
             "qpos": qpos,
@@ -160,9 +152,9 @@ class Recorder:
             "sensor_deflection_m": qpos[:, lay.sensor_qpos],
             "force_meas_world_N": self.force_meas_world_N[:n].copy(),
             "force_true_world_N": f_true,
-            "force_meas_N": np.einsum("ij,ij->i", self.force_meas_world_N[:n], dirs),
-            "force_true_N": np.einsum("ij,ij->i", f_true, dirs),
-            "force_ref_N": self.force_ref_N[:n].copy(),
+            "force_meas_N": self.force_meas_world_N[:n] @ dirs,
+            "force_true_N": f_true @ dirs,
+            "force_ref_N": refs.force_N[:n].copy(),
             "force_age_s": self.force_age_s[:n].copy(),
             "force_cmd_world_N": self.force_cmd_world_N[:n].copy(),
             "tau_Nm": self.tau_Nm[:n].copy(),
@@ -170,7 +162,7 @@ class Recorder:
             "xd_tool_world_m_s": xd_true,
             "x_tool_meas_world_m": self.x_tool_meas_world_m[:n].copy(),
             "xd_tool_meas_world_m_s": self.xd_tool_meas_world_m_s[:n].copy(),
-            "x_ref_world_m": self.x_ref_world_m[:n].copy(),
+            "x_ref_world_m": refs.x_world_m[:n].copy(),
             "mode": self.mode[:n].copy(),
             "in_contact": self.in_contact[:n].copy(),
         }

@@ -3,9 +3,8 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from dataclasses import dataclass
 from enum import IntEnum
-from typing import ClassVar
+from typing import ClassVar, NamedTuple
 
 import numpy as np
 
@@ -22,8 +21,7 @@ class Mode(IntEnum):
     FORCE = 3
 
 
-@dataclass(frozen=True, slots=True)
-class Command:
+class Command(NamedTuple):
     """A controller's output: a Cartesian force at the tool and extra joint torques.
 
     The loop applies τ = J_vᵀ ``force_world_N`` + ``tau_joint_Nm`` + g(q).

@@ -48,11 +48,21 @@ class OpenLoopForceController(Controller):
     def __init__(self, gains: OpenLoopForceGains | None = None) -> None:
         self.gains = gains or OpenLoopForceGains()
         self._position = PositionLaw(self.gains.position)
+        self._k_ff = float(self.gains.k_ff)
+        self._kv = float(self.gains.kv_Ns_per_m)
+        self._n: np.ndarray | None = None
+        self._free = np.eye(3)  # I − n nᵀ: the position-controlled subspace
+
+    def _direction(self, n: np.ndarray) -> None:
+        if n is not self._n:
+            self._n = n
+            self._free = np.eye(3) - np.outer(n, n)
 
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
-        g = self.gains
         n = ref.force_direction_world
+        self._direction(n)
         f_pos, tau = self._position(obs, ref)
-        along = g.k_ff * ref.force_N - g.kv_Ns_per_m * float(n @ obs.xd_tool_world_m_s)
-        f = f_pos + n * (along - float(n @ f_pos))
+        along = self._k_ff * ref.force_N - self._kv * float(n.dot(obs.xd_tool_world_m_s))
+        f = self._free.dot(f_pos)
+        f += along * n
         return Command(f, tau)

@@ -41,14 +41,17 @@ class PositionLaw:
         self.kd = np.array(g.kd_Ns_per_m)  # (3,) [N·s/m]
         self.kw = np.concatenate([np.zeros(3), g.wrist_kp_Nm_per_rad])  # (6,) [N·m/rad]
         self.dw = np.concatenate([np.zeros(3), g.wrist_kd_Nms_per_rad])  # (6,) [N·m·s/rad]
-        self._wrist_ref = np.zeros(6)
+        self._wrist_src: np.ndarray | None = None
+        self._kw_qw = np.zeros(6)  # K_w q_w,d, zero on joints 1-3
 
     def __call__(self, obs: Observation, ref: ReferenceSample) -> tuple[np.ndarray, np.ndarray]:
-        f = self.kp * (ref.x_world_m - obs.x_tool_world_m) + self.kd * (
-            ref.xd_world_m_s - obs.xd_tool_world_m_s
-        )
-        self._wrist_ref[3:] = ref.wrist_rad
-        tau = self.kw * (self._wrist_ref - obs.q) - self.dw * obs.qd
+        if ref.wrist_rad is not self._wrist_src:  # the wrist reference rarely changes
+            self._wrist_src = ref.wrist_rad
+            self._kw_qw[3:] = self.kw[3:] * ref.wrist_rad
+        f = self.kp * (ref.x_world_m - obs.x_tool_world_m)
+        f += self.kd * (ref.xd_world_m_s - obs.xd_tool_world_m_s)
+        tau = self._kw_qw - self.kw * obs.q
+        tau -= self.dw * obs.qd
         return f, tau
 
 

@@ -7,8 +7,8 @@ environment, a second body tree, is not read at all.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
+from typing import NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -19,9 +19,11 @@ from ddarm.paths import MODELS_DIR
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
-@dataclass(frozen=True, slots=True)
-class Kinematics:
-    """The arm's kinematics at one configuration, as the controller computes it."""
+class Kinematics(NamedTuple):
+    """The arm's kinematics at one configuration, as the controller computes it.
+
+    Immutable, and its arrays are its own: later evaluations of the model never change them.
+    """
 
     x_tool_world_m: np.ndarray  # (3,) tool-tip position [m]
     R_tool_world: np.ndarray  # (3, 3) tool frame orientation in world
@@ -68,13 +70,10 @@ class ArmModel:
     def kinematics(self, q: np.ndarray) -> Kinematics:
         """Tool pose, Jacobian and gravity torques at ``q`` (6,)."""
         m, d = self.model, self.data
-        pin.computeJointJacobians(m, d, q)
-        pin.updateFramePlacement(m, d, self.tool_frame_id)
-        J = pin.getFrameJacobian(m, d, self.tool_frame_id, _LWA)
+        J = pin.computeFrameJacobian(m, d, q, self.tool_frame_id, _LWA)  # also places the frame
         g = pin.computeGeneralizedGravity(m, d, q)
-        oMf = d.oMf[self.tool_frame_id]
-        # J comes back as a new array; the placement and g are views into data
-        return Kinematics(oMf.translation.copy(), oMf.rotation.copy(), J, g.copy())
+        H = d.oMf[self.tool_frame_id].homogeneous  # (4, 4), a new array; J is new too
+        return Kinematics(H[:3, 3], H[:3, :3], J, g.copy())  # g is a view into data
 
     # -- dynamics --------------------------------------------------------------------------
     def tool_position(self, q: np.ndarray) -> np.ndarray:

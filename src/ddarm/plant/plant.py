@@ -8,6 +8,10 @@ import numpy as np
 from ddarm.errors import NonFiniteTorqueError, SimulationUnstableError
 from ddarm.plant.compose import ArmLayout
 
+#: ``np.logical_and.reduce`` is the cheapest "all" on a tiny array (``.all()`` goes through
+#: Python-level wrappers); in the 300 Hz path, ``a.dot(b)`` likewise beats ``a @ b``.
+_all = np.logical_and.reduce
+
 _BAD_STATE_WARNINGS = (
     (int(mujoco.mjtWarning.mjWARN_BADQPOS), "bad qpos"),
     (int(mujoco.mjtWarning.mjWARN_BADQVEL), "bad qvel"),
@@ -30,6 +34,15 @@ class Plant:
         self.torque_limit_Nm = model.actuator_ctrlrange[:, 1].copy()  # (6,) [N·m or N]
         self.clamp_count = 0
         self._warn_counts = np.zeros(len(_BAD_STATE_WARNINGS), dtype=np.int64)
+        self._bind_warnings()
+        self._ctrl = self.data.ctrl  # a view of MjData's memory, made once
+
+    def _bind_warnings(self) -> None:
+        # The stat objects view MjData's memory: reading .number is the cheapest check.
+        w = self.data.warning
+        self._w_qpos, self._w_qvel, self._w_qacc, self._w_ctrl = (
+            w[code] for code, _ in _BAD_STATE_WARNINGS
+        )
 
     # -- state ------------------------------------------------------------------------------
     def set_arm(self, q_arm: np.ndarray) -> None:
@@ -67,15 +80,15 @@ class Plant:
         is NaN or infinite. Returns the clamped torque actually commanded.
         """
         lim = self.torque_limit_Nm
-        if (np.abs(tau_Nm) <= lim).all():  # the common case; False for NaN too
-            self.data.ctrl[:] = tau_Nm
+        if _all(np.abs(tau_Nm) <= lim):  # the common case; False for NaN too
+            self._ctrl[:] = tau_Nm
             return tau_Nm
         if not np.isfinite(tau_Nm).all():
             j = int(np.flatnonzero(~np.isfinite(tau_Nm))[0])
             raise NonFiniteTorqueError(self.time_s, self.model.actuator(j).name, float(tau_Nm[j]))
         clamped = np.clip(tau_Nm, -lim, lim)
         self.clamp_count += 1
-        self.data.ctrl[:] = clamped
+        self._ctrl[:] = clamped
         return clamped
 
     def step(self, n: int) -> None:
@@ -86,6 +99,10 @@ class Plant:
     def check_stable(self, last_good_time_s: float) -> None:
         """Raise :class:`SimulationUnstableError` if MuJoCo flagged a bad state (a non-finite or
         huge qpos, qvel, qacc or ctrl)."""
+        if not (
+            self._w_qpos.number or self._w_qvel.number or self._w_qacc.number or self._w_ctrl.number
+        ):
+            return
         w = self.data.warning
         for i, (code, label) in enumerate(_BAD_STATE_WARNINGS):
             n = w[code].number

@@ -49,6 +49,8 @@ class ForceSensor:
         self.params = params
         self.period_s = 1.0 / params.rate_hz
         self._noise = noise  # (n_samples, 3) [N], drawn once from the run's generator
+        self._last = len(noise) - 1
+        self._neg_k = -params.stiffness_N_per_m
         self._n = 0
         self.held_N = np.zeros(3)  # (3,) tool frame
         self.held_time_s = 0.0
@@ -65,9 +67,26 @@ class ForceSensor:
         ts = phase + k * p
         return float(ts) if ts > t0_s + 1e-12 else None
 
+    def schedule(self, n_ticks: int, period_s: float, dt_s: float) -> tuple[list[int], list[float]]:
+        """For each tick, the physics substep at which its last sample is taken (-1: none)
+        and that sample's time; the sample is taken at the substep nearest to it."""
+        nsub = round(period_s / dt_s)
+        steps, times = [], []
+        for k in range(n_ticks):
+            t = k * period_s
+            ts = self.last_sample_time(t, t + period_s)
+            if ts is None:
+                steps.append(-1)
+                times.append(0.0)
+            else:
+                steps.append(min(nsub, max(0, round((ts - t) / dt_s))))
+                times.append(ts)
+        return steps, times
+
     def sample(self, deflection_m: np.ndarray, t_s: float) -> None:
         """Record a sample from the deflection (3,) [m] of the sensor slides."""
-        i = min(self._n, len(self._noise) - 1)
-        self.held_N = -self.params.stiffness_N_per_m * deflection_m + self._noise[i]
+        held = self._neg_k * deflection_m
+        held += self._noise[self._n if self._n < self._last else self._last]
+        self.held_N = held
         self.held_time_s = t_s
         self._n += 1

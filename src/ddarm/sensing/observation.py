@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numpy as np
 
@@ -12,8 +12,7 @@ from ddarm.sensing.resolver import Resolvers
 from ddarm.sensing.velocity import AveragedVelocity
 
 
-@dataclass(frozen=True, slots=True)
-class Observation:
+class Observation(NamedTuple):
     """Everything the controller may know at one tick, all from sensors and its own model.
 
     ``f_world_N`` is the force the tool applies on the environment in the world frame, with the
@@ -58,13 +57,14 @@ class SensorSuite:
         q = self.resolvers.read(q_true)
         qd = self.velocity.update(q)
         kin = self.arm.kinematics(q)
-        f = kin.R_tool_world @ self.force.held_N + self.weight_compensation_N
+        f = kin.R_tool_world.dot(self.force.held_N)
+        f += self.weight_compensation_N
         return Observation(
             t_s=t_s,
             q=q,
             qd=qd,
             x_tool_world_m=kin.x_tool_world_m,
-            xd_tool_world_m_s=kin.J_tool_world[:3] @ qd,
+            xd_tool_world_m_s=kin.J_tool_world[:3].dot(qd),
             f_world_N=f,
             force_age_s=t_s - self.force.held_time_s,
             kin=kin,

@@ -19,4 +19,7 @@ class Resolvers:
 
     def read(self, q: np.ndarray) -> np.ndarray:
         """Quantized reading of the true joint positions ``q`` (6,)."""
-        return np.rint(q * self._inv) * self.resolution
+        r = q * self._inv
+        np.rint(r, out=r)
+        r *= self.resolution
+        return r

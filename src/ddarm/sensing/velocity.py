@@ -33,7 +33,8 @@ class AveragedVelocity:
 
     def update(self, q: np.ndarray) -> np.ndarray:
         """Push this cycle's position (6,) and return the averaged velocity (6,)."""
-        self._k = (self._k + 1) % self._depth
-        self._buf[self._k] = q
-        past = self._buf.take(self._past[self._k])
-        return (q - past) * self._scale
+        k = self._k = (self._k + 1) % self._depth
+        self._buf[k] = q
+        v = q - self._buf.take(self._past[k])
+        v *= self._scale
+        return v
