@@ -26,7 +26,7 @@ test: $(STAMP) lint
 	$(BIN)/pytest -q
 
 bench: $(STAMP)
-	$(BIN)/python benchmarks/bench_loop.py
+	cd benchmarks && ../$(BIN)/python bench_loop.py && ../$(BIN)/python bench_floor.py
 
 convergence: $(STAMP)
 	$(BIN)/python -m ddarm.plant.convergence

@@ -8,6 +8,7 @@ full / bare <= 1.3. The two are timed alternately, and each reported as the best
 
 from __future__ import annotations
 
+import statistics
 import time
 
 import mujoco
@@ -15,7 +16,7 @@ import mujoco
 from ddarm import loop
 from ddarm.scenario import load_scenario
 
-REPEATS = 5
+REPEATS = 7
 DURATION_S = 10.0
 
 
@@ -36,11 +37,14 @@ def main() -> None:
         bare_times.append(bare_physics(loop.build(load_scenario("press_soft", over))))
         full_times.append(loop.run(loop.build(load_scenario("press_soft", over))).wall_time_s)
     bare, full = min(bare_times), min(full_times)
-    ratio = full / bare
-    print(f"press_soft, {DURATION_S:.0f} s simulated, best of {REPEATS}")
-    print(f"  bare physics : {bare:.3f} s  (real-time factor {DURATION_S / bare:.1f})")
-    print(f"  full loop    : {full:.3f} s  (real-time factor {DURATION_S / full:.1f})")
-    print(f"  ratio full / bare = {ratio:.2f}  (target <= 1.3)")
+    ratios = [f / b for f, b in zip(full_times, bare_times, strict=True)]
+    print(f"press_soft, {DURATION_S:.0f} s simulated, {REPEATS} alternating runs")
+    print(f"  bare physics : best {bare:.3f} s  (real-time factor {DURATION_S / bare:.1f})")
+    print(f"  full loop    : best {full:.3f} s  (real-time factor {DURATION_S / full:.1f})")
+    print(
+        f"  ratio full / bare: of bests {full / bare:.2f}, median {statistics.median(ratios):.2f}"
+        "  (target <= 1.3)"
+    )
 
 
 if __name__ == "__main__":
