@@ -112,7 +112,9 @@ def build(resolved: ResolvedScenario) -> Simulation:
             DIRECTIONS[r.force.direction],
         )
     refs = References(
-        force, PositionPath(waypoints, r.path.speed_m_per_s), np.array(sc.start.wrist_rad)
+        force,
+        PositionPath(waypoints, r.path.speed_m_per_s, r.path.accel_m_per_s2),
+        np.array(sc.start.wrist_rad),
     )
 
     dist = []
@@ -129,7 +131,7 @@ def build(resolved: ResolvedScenario) -> Simulation:
         last = int(np.ceil((dd.start_s + dd.duration_s) / period - 1e-9))
         dist.append((first, max(last, first + 1), body, np.array(dd.force_N, dtype=float)))
 
-    controller = resolved.make_controller()
+    controller = resolved.make_controller(arm)
     controller.reset()
     return Simulation(
         resolved, plant, arm, sensors, controller, refs, n_ticks, substeps, period, dist

@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import platform
 import subprocess
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -169,8 +170,14 @@ class Recorder:
         for a in arrays.values():
             a.flags.writeable = False
         sim_time = n * sim.period_s
-        metrics = compute_metrics(arrays, sim.resolved.scenario.disturbances)
+        sc = sim.resolved.scenario
+        seg_starts = [x.start_s for x in sc.reference.force.segments] if sc.reference.force else []
+        metrics = compute_metrics(arrays, sc.disturbances, seg_starts, error is None)
         metrics["torque_clamp_ticks"] = sim.plant.clamp_count
+        switches = [
+            {"t_s": w.t_s, "from": w.from_mode, "to": w.to_mode, "force_N": w.force_N}
+            for w in getattr(sim.controller, "switches", [])
+        ]
         return RunLog(
             arrays=arrays,
             metrics=metrics,
@@ -182,6 +189,7 @@ class Recorder:
             scenario_source=sim.resolved.source,
             scenario_hash=sim.resolved.hash(),
             seed=sim.resolved.scenario.seed,
+            switches=switches,
         )
 
 
@@ -228,11 +236,82 @@ def dominant_frequency_rad_s(t: np.ndarray, y: np.ndarray) -> float | None:
     return float(2 * np.pi * i_f / (nfft * dt))
 
 
-def compute_metrics(a: dict[str, np.ndarray], disturbances: list[Any] = ()) -> dict[str, Any]:  # type: ignore[assignment]
-    """Peak and steady force, contact losses, and the oscillation after the last tap."""
+#: Settled: |f_meas − its final value| within max(SETTLE_ABS_N, SETTLE_REL × f_ref) for good.
+SETTLE_ABS_N = 1.0
+SETTLE_REL = 0.05
+#: A hold segment's oscillation "decays" when the true force error's peak-to-peak over its last
+#: DECAY_WINDOW_S is at most DECAY_RATIO times that over its first, or below SETTLE_ABS_N.
+DECAY_WINDOW_S = 0.3
+DECAY_RATIO = 0.5
+#: More contact losses than this after the first contact is "keeps losing contact".
+MAX_CONTACT_LOSSES = 2
+#: The impact peak is the largest true force within this time after first contact [s].
+IMPACT_WINDOW_S = 0.1
+
+
+def segment_metrics(
+    t: np.ndarray, f_meas: np.ndarray, f_true: np.ndarray, f_ref: np.ndarray, starts: list[float]
+) -> list[dict[str, Any]]:
+    """RMS and steady error, overshoot and settling time of the measured force for each
+    reference segment; whether the (noise-free) force oscillation decays in a hold."""
+    out: list[dict[str, Any]] = []
+    if not starts:
+        return out
+    ends = [*starts[1:], float(t[-1]) + (t[1] - t[0] if len(t) > 1 else 0.0)]
+    for a, b in zip(starts, ends, strict=True):
+        m = (t >= a) & (t < b)
+        if m.sum() < 2:
+            continue
+        e = f_ref[m] - f_meas[m]
+        ts = t[m]
+        hold = bool(np.ptp(f_ref[m]) < 1e-9)
+        steady = ts >= ts[-1] - STEADY_WINDOW_S
+        row: dict[str, Any] = {
+            "start_s": a,
+            "end_s": b,
+            "kind": "hold" if hold else "ramp",
+            "ref_N": float(f_ref[m][-1]),
+            "rms_error_N": float(np.sqrt(np.mean(e**2))),
+            "steady_error_N": float(e[steady].mean()),
+        }
+        if hold:
+            prev = float(f_ref[t < a][-1]) if (t < a).any() else 0.0
+            step = float(f_ref[m][0]) - prev
+            row["step_N"] = step
+            row["overshoot"] = (
+                float(max(0.0, (f_meas[m] - f_ref[m]).max() * np.sign(step)) / abs(step))
+                if abs(step) > 1e-9
+                else None
+            )
+            # settling to the segment's own final value (a Type-0 law never reaches f_ref)
+            tol = max(SETTLE_ABS_N, SETTLE_REL * abs(row["ref_N"]))
+            final = float(f_meas[m][steady].mean())
+            outside = np.flatnonzero(np.abs(f_meas[m] - final) > tol)
+            if len(outside) == 0:
+                row["settling_time_s"] = 0.0
+            elif outside[-1] < len(e) - 1:
+                row["settling_time_s"] = float(ts[outside[-1] + 1] - a)
+            else:
+                row["settling_time_s"] = None  # never settles within the segment
+            n_win = round(DECAY_WINDOW_S / (t[1] - t[0]))
+            if len(e) >= 3 * n_win:
+                e_true = f_ref[m] - f_true[m]
+                early, late = np.ptp(e_true[:n_win]), np.ptp(e_true[-n_win:])
+                row["decays"] = bool(late <= max(SETTLE_ABS_N, DECAY_RATIO * early))
+        out.append(row)
+    return out
+
+
+def compute_metrics(
+    a: dict[str, np.ndarray],
+    disturbances: Sequence[Any] = (),
+    segment_starts: Sequence[float] = (),
+    completed: bool = True,
+) -> dict[str, Any]:
+    """The metrics of ``summary.json`` (defined in the README's Outputs section)."""
     t, f_meas, f_true = a["t_s"], a["force_meas_N"], a["force_true_N"]
-    if len(t) == 0:
-        return {"ticks": 0}
+    if len(t) < 2:
+        return {"ticks": len(t), "stable": False}
     steady = t >= t[-1] - STEADY_WINDOW_S
     contact = a["in_contact"]
     first = int(np.argmax(contact)) if contact.any() else None
@@ -240,6 +319,9 @@ def compute_metrics(a: dict[str, np.ndarray], disturbances: list[Any] = ()) -> d
     if first is not None:
         c = contact[first:]
         losses = int(np.count_nonzero(c[:-1] & ~c[1:]))
+    segments = segment_metrics(t, f_meas, f_true, a["force_ref_N"], list(segment_starts))
+    after = t >= (t[first] if first is not None else t[0])
+    err = a["force_ref_N"] - f_true
     out: dict[str, Any] = {
         "ticks": len(t),
         "peak_force_meas_N": float(f_meas.max()),
@@ -248,15 +330,22 @@ def compute_metrics(a: dict[str, np.ndarray], disturbances: list[Any] = ()) -> d
         "steady_force_true_N": float(f_true[steady].mean()),
         "steady_force_ref_N": float(a["force_ref_N"][steady].mean()),
         "first_contact_s": None if first is None else float(t[first]),
+        "peak_impact_force_N": None
+        if first is None
+        else float(f_true[(t >= t[first]) & (t < t[first] + IMPACT_WINDOW_S)].max()),
         "contact_losses": losses,
+        "dominant_freq_rad_s": dominant_frequency_rad_s(t[after], err[after]),
         "max_tracking_error_m": float(np.abs(a["x_ref_world_m"] - a["x_tool_world_m"]).max()),
+        "segments": segments,
     }
+    decays = [s.get("decays", True) for s in segments]
+    out["stable"] = bool(completed and losses <= MAX_CONTACT_LOSSES and all(decays))
     if disturbances:
         t_end = max(d.start_s + d.duration_s for d in disturbances)
         t_start = min(d.start_s for d in disturbances)
-        after = t >= t_end
+        after_d = t >= t_end
         out["disturbance_peak_force_true_N"] = float(f_true[t >= t_start].max())
-        out["oscillation_freq_rad_s"] = dominant_frequency_rad_s(t[after], f_true[after])
+        out["oscillation_freq_rad_s"] = dominant_frequency_rad_s(t[after_d], f_true[after_d])
     return out
 
 
@@ -299,7 +388,7 @@ class RunLog:
     scenario_source: str
     scenario_hash: str
     seed: int
-    extra: dict[str, Any] = field(default_factory=dict)
+    switches: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:
@@ -323,6 +412,7 @@ class RunLog:
             "loop_rate_hz": self.scenario["loop"]["rate_hz"],
             "physics_timestep_s": self.scenario["plant"]["timestep_s"],
             "metrics": self.metrics,
+            "switches": self.switches,
             "versions": versions(),
             "git_commit": _git_commit(),
             "resolved_scenario": self.scenario,

@@ -90,6 +90,57 @@ def _print_summary(summary: dict, out_dir: Path) -> None:
     err.print(f"outputs in {out_dir}/ (run.npz, summary.json, plots/)")
 
 
+@app.command()
+def sweep(
+    scenario: Annotated[str, typer.Argument(help="scenario file or name")],
+    grid: Annotated[
+        list[str], typer.Option(help="KEY=START:STOP:COUNT or KEY=V1,V2,... (repeatable)")
+    ],
+    set_: Annotated[list[str] | None, typer.Option("--set", help="override KEY=VALUE")] = None,
+    workers: Annotated[
+        int | None, typer.Option(help="worker processes (default: all cores)")
+    ] = None,
+    json_: Annotated[bool, typer.Option("--json", help="print the rows as a JSON list")] = False,
+) -> None:
+    """Run a scenario over a grid of overrides in parallel; one row of metrics per point."""
+    from ddarm.sweep import parse_grid
+    from ddarm.sweep import sweep as run_sweep
+
+    try:
+        grids = [parse_grid(g) for g in grid]
+        with Progress(
+            TextColumn("[bold]sweep"),
+            BarColumn(),
+            TextColumn("{task.completed}/{task.total}"),
+            TimeRemainingColumn(),
+            console=err,
+            transient=True,
+            disable=not err.is_terminal,
+        ) as bar:
+            n = 1
+            for _, values in grids:
+                n *= len(values)
+            task = bar.add_task("sweep", total=n)
+            rows = run_sweep(
+                scenario, grids, set_ or [], workers, lambda k, _n: bar.update(task, completed=k)
+            )
+    except DdarmError as exc:
+        raise _fail(exc) from None
+    if json_:
+        sys.stdout.write(json.dumps(rows) + "\n")
+        return
+    keys = [k for k, _ in grids]
+    shown = [*keys, "stable", "contact_losses", "peak_force_meas_N", "dominant_freq_rad_s"]
+    table = Table(title=f"sweep of {scenario}")
+    for k in shown:
+        table.add_column(k)
+    for r in rows:
+        table.add_row(
+            *(f"{r[k]:.4g}" if isinstance(r.get(k), float) else str(r.get(k)) for k in shown)
+        )
+    err.print(table)
+
+
 @app.command("list")
 def list_(
     json_: Annotated[bool, typer.Option("--json", help="print as JSON on stdout")] = False,

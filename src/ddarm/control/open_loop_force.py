@@ -45,7 +45,7 @@ class OpenLoopForceController(Controller):
     mode = Mode.FORCE
     Gains = OpenLoopForceGains
 
-    def __init__(self, gains: OpenLoopForceGains | None = None) -> None:
+    def __init__(self, gains: OpenLoopForceGains | None = None, period_s: float = 1 / 300) -> None:
         self.gains = gains or OpenLoopForceGains()
         self._position = PositionLaw(self.gains.position)
         self._k_ff = float(self.gains.k_ff)

@@ -68,7 +68,7 @@ class PositionController(Controller):
     mode = Mode.POSITION
     Gains = PositionGains
 
-    def __init__(self, gains: PositionGains | None = None) -> None:
+    def __init__(self, gains: PositionGains | None = None, period_s: float = 1 / 300) -> None:
         self.gains = gains or PositionGains()
         self._law = PositionLaw(self.gains)
 

@@ -109,6 +109,17 @@ class ArmModel:
         M = self.mass_matrix(q)
         return np.linalg.inv(Jv @ np.linalg.solve(M, Jv.T))
 
+    def arm_inertia(self, q: np.ndarray) -> np.ndarray:
+        """Cartesian inertia of the tool tip driven by joints 1-3 with the wrist held rigid,
+        Λ₁₋₃ = (J₁₋₃ M₁₋₃⁻¹ J₁₋₃ᵀ)⁻¹ (3, 3) [kg]: the mass the loop's force mapping moves."""
+        J = self.jacobian(q)[:3, :3]
+        M = self.mass_matrix(q)[:3, :3]
+        return np.linalg.inv(J @ np.linalg.solve(M, J.T))
+
+    def coriolis(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """Coriolis and centrifugal torques C(q, q̇) q̇ (6,) (bias without gravity)."""
+        return self.bias(q, qd) - self.gravity(q)
+
     def inverse_kinematics(
         self,
         x_tool_world_m: np.ndarray,

@@ -160,7 +160,7 @@ def compose_model(
         if environment.damping_Ns_per_m is not None:
             joint.damping = [environment.damping_Ns_per_m] + [0.0] * (len(joint.damping) - 1)
         if environment.mass_kg is not None:
-            env_spec.geom("surface").mass = environment.mass_kg
+            env_spec.body("surface").mass = environment.mass_kg
         frame = spec.worldbody.add_frame()
         frame.attach_body(surface, ENV_PREFIX, "")
     integrators = {

@@ -12,7 +12,8 @@ from typing import Any
 
 from pydantic import BaseModel, TypeAdapter, ValidationError
 
-from ddarm.control import LAWS, Controller
+from ddarm.control import LAWS, Controller, make_controller
+from ddarm.dynamics import ArmModel
 from ddarm.errors import ScenarioError, UnknownNameError
 from ddarm.paths import CONTROLLERS_DIR, SCENARIOS_DIR
 from ddarm.scenario.schema import Scenario
@@ -38,8 +39,9 @@ class ResolvedScenario:
     law: str
     gains: Any  # the law's frozen gains dataclass
 
-    def make_controller(self) -> Controller:
-        return LAWS[self.law](self.gains)  # type: ignore[call-arg]
+    def make_controller(self, arm: ArmModel | None = None) -> Controller:
+        """The scenario's controller at its loop rate, using ``arm`` as its model."""
+        return make_controller(self.law, self.gains, 1.0 / self.scenario.loop.rate_hz, arm)
 
     def as_dict(self) -> dict[str, Any]:
         """The resolved scenario as plain data (JSON-serialisable)."""
@@ -186,19 +188,45 @@ def validate_scenario(raw: dict[str, Any], source: str) -> ResolvedScenario:
         preset = load_controller_preset(scenario.controller.preset)
     except UnknownNameError as exc:
         raise ScenarioError(source, [("controller.preset", str(exc))]) from None
-    gains_raw = _deep_merge(preset.gains, scenario.controller.gains)
-    law = LAWS[preset.law]
+    law, gains = _validated_gains(preset, scenario.controller.gains, source, "controller.gains.")
+    if law == "supervisor":  # check the presets it names, and their overrides, now
+        for phase in ("approach", "impact", "contact"):
+            name = getattr(gains, phase)
+            if not name:
+                continue
+            try:
+                sub = load_controller_preset(name)
+            except UnknownNameError as exc:
+                raise ScenarioError(source, [(f"controller.gains.{phase}", str(exc))]) from None
+            _validated_gains(
+                sub, getattr(gains, f"{phase}_gains"), source, f"controller.gains.{phase}_gains."
+            )
+    return ResolvedScenario(scenario, source, law, gains)
+
+
+def _validated_gains(
+    preset: ControllerPreset, overrides: dict[str, Any], source: str, prefix: str
+) -> tuple[str, Any]:
+    gains_raw = _deep_merge(preset.gains, overrides)
+    cls = LAWS[preset.law].Gains  # type: ignore[attr-defined]
     try:
-        gains = TypeAdapter(law.Gains).validate_python(gains_raw)  # type: ignore[attr-defined]
+        return preset.law, TypeAdapter(cls).validate_python(gains_raw)
     except ValidationError as exc:
-        raise ScenarioError(source, _gain_problems(exc, law.Gains)) from None  # type: ignore[attr-defined]
-    return ResolvedScenario(scenario, source, preset.law, gains)
+        raise ScenarioError(source, _gain_problems(exc, cls, prefix)) from None
 
 
-def _gain_problems(exc: ValidationError, gains_cls: type) -> list[tuple[str, str]]:
+def resolve_preset(name: str, overrides: dict[str, Any] | None = None) -> tuple[str, Any]:
+    """The law and validated gains of controller preset ``name`` with ``overrides``."""
+    preset = load_controller_preset(name)
+    return _validated_gains(preset, overrides or {}, str(preset.path), "gains.")
+
+
+def _gain_problems(
+    exc: ValidationError, gains_cls: type, prefix: str = "controller.gains."
+) -> list[tuple[str, str]]:
     fields = sorted(getattr(gains_cls, "__dataclass_fields__", {}))
     out = []
-    for key, msg in _problems(exc, None, "controller.gains."):
+    for key, msg in _problems(exc, None, prefix):
         if msg == "unknown key":
             msg += f"; expected one of: {', '.join(fields)}"
         out.append((key, msg))

@@ -100,7 +100,25 @@ class ForceSegment(_Strict):
 
 class ForceReference(_Strict):
     direction: str = "-z"
+    axes: str | None = None  # force-controlled world axes, e.g. "z" or "xz"; default: direction's
     segments: list[ForceSegment] = Field(min_length=1)
+
+    @model_validator(mode="after")
+    def _axes_hold_direction(self) -> ForceReference:
+        if self.axes is not None:
+            if (
+                not self.axes
+                or set(self.axes) - set("xyz")
+                or len(set(self.axes)) != len(self.axes)
+            ):
+                raise ValueError(
+                    f"axes must be a subset of 'xyz' such as 'z' or 'xz', got {self.axes!r}"
+                )
+            if self.direction[1] not in self.axes:
+                raise ValueError(
+                    f"axes {self.axes!r} must include the direction's axis {self.direction[1]!r}"
+                )
+        return self
 
     @field_validator("direction")
     @classmethod
@@ -121,6 +139,7 @@ class ForceReference(_Strict):
 class PathReference(_Strict):
     waypoints_world_m: list[Vec3] = []
     speed_m_per_s: float = Field(0.05, gt=0, le=5)
+    accel_m_per_s2: float | None = Field(None, gt=0, le=100)
 
 
 class ReferenceConfig(_Strict):

@@ -1,0 +1,65 @@
+"""Position control with dynamics compensation: resolved acceleration (thesis eq. 4.22)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from pydantic import ConfigDict
+
+from ddarm.control.controller import Command, Controller, Mode, vector3
+from ddarm.dynamics import ArmModel
+from ddarm.reference import ReferenceSample
+from ddarm.sensing import Observation
+
+
+@dataclass(frozen=True)
+class ResolvedAccelerationGains:
+    """K_p [1/s²] and K_v [1/s] per axis of u = ẍ_c + K_v (ẋ_c − ẋ) + K_p (x_c − x); wrist PD."""
+
+    __pydantic_config__ = ConfigDict(extra="forbid")
+
+    kp_per_s2: tuple[float, float, float] = (900.0, 900.0, 900.0)
+    kv_per_s: tuple[float, float, float] = (50.0, 50.0, 50.0)
+    wrist_kp_Nm_per_rad: tuple[float, float, float] = (5.0, 5.0, 5.0)
+    wrist_kd_Nms_per_rad: tuple[float, float, float] = (0.15, 0.15, 0.15)
+
+    def __post_init__(self) -> None:
+        vector3(self.kp_per_s2, "kp_per_s2")
+        vector3(self.kv_per_s, "kv_per_s")
+        vector3(self.wrist_kp_Nm_per_rad, "wrist_kp_Nm_per_rad")
+        vector3(self.wrist_kd_Nms_per_rad, "wrist_kd_Nms_per_rad")
+
+
+class ResolvedAccelerationController(Controller):
+    """u = ẍ_c + K_v (ẋ_c − ẋ) + K_p (x_c − x) [m/s²] (eq. 4.22), f = Λ₁₋₃(q) u [N],
+    τ += C(q, q̇) q̇: the arm's own inertia decouples the axes, so each follows
+    s² + K_v s + K_p. ẍ_c is zero on the straight-line paths; J̇ q̇ is neglected."""
+
+    law = "position_dynamics"
+    description = "resolved-acceleration position control with dynamics compensation (4.22)"
+    mode = Mode.POSITION
+    Gains = ResolvedAccelerationGains
+
+    def __init__(
+        self,
+        gains: ResolvedAccelerationGains | None = None,
+        period_s: float = 1 / 300,
+        arm: ArmModel | None = None,
+    ) -> None:
+        self.gains = gains or ResolvedAccelerationGains()
+        self.arm = arm or ArmModel()
+        g = self.gains
+        self._kp, self._kv = np.array(g.kp_per_s2), np.array(g.kv_per_s)
+        self._kw = np.concatenate([np.zeros(3), g.wrist_kp_Nm_per_rad])
+        self._dw = np.concatenate([np.zeros(3), g.wrist_kd_Nms_per_rad])
+
+    def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
+        u = self._kp * (ref.x_world_m - obs.x_tool_world_m) + self._kv * (
+            ref.xd_world_m_s - obs.xd_tool_world_m_s
+        )
+        f = self.arm.arm_inertia(obs.q).dot(u)
+        wrist_ref = np.concatenate([np.zeros(3), ref.wrist_rad])
+        tau = self._kw * (wrist_ref - obs.q) - self._dw * obs.qd
+        tau += self.arm.coriolis(obs.q, obs.qd)
+        return Command(f, tau)

@@ -1,0 +1,56 @@
+"""Proportional explicit force control with feedforward (thesis eqs. 3.1, 6.1); with a negative
+gain it is the impact controller of chapter 5."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from pydantic import ConfigDict
+
+from ddarm.control.gains import check_range
+from ddarm.control.hybrid import ExplicitForceLaw, HybridController
+from ddarm.control.position import PositionGains
+from ddarm.reference import ReferenceSample
+from ddarm.sensing import Observation
+
+
+@dataclass(frozen=True)
+class ProportionalGains:
+    """K_ff (feedforward), K_fp (proportional), K_v [N·s/m] (active damping)."""
+
+    __pydantic_config__ = ConfigDict(extra="forbid")
+
+    k_ff: float = 1.0
+    k_fp: float = 0.0
+    kv_Ns_per_m: float = 10.0
+    position: PositionGains = field(default_factory=PositionGains)
+
+    def __post_init__(self) -> None:
+        check_range("k_ff", self.k_ff, 0.0, 5.0)
+        check_range("k_fp", self.k_fp, -1.0, 20.0)
+        check_range("kv_Ns_per_m", self.kv_Ns_per_m, 0.0, 1000.0)
+
+
+class ProportionalForceController(HybridController):
+    """f = K_ff f_c + K_fp (f_c − f_m) − K_v ẋ [N] on the force axes (eqs. 3.1, 6.1).
+
+    Type 0: a finite steady error on a step, a growing error on a ramp. K_fp in (−1, 0)
+    trades response for stability; K_fp ≈ −0.75 is impact control (chapter 5).
+    """
+
+    law = "proportional"
+    description = "proportional explicit force control with feedforward (eq. 6.1)"
+    Gains = ProportionalGains
+
+    def __init__(self, gains: ProportionalGains | None = None, period_s: float = 1 / 300) -> None:
+        self.gains = gains or ProportionalGains()
+        super().__init__(self.gains.position, period_s)
+        g = self.gains
+        self.core = ExplicitForceLaw(g.k_ff, g.k_fp, 0.0, g.kv_Ns_per_m, period_s)
+
+    def reset(self) -> None:
+        self.core.reset()
+
+    def force_command(self, obs: Observation, ref: ReferenceSample, f_c: np.ndarray) -> np.ndarray:
+        return self.core(f_c, obs.f_world_N, obs.xd_tool_world_m_s)

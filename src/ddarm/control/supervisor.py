@@ -1,0 +1,182 @@
+"""The hybrid supervisor (thesis §6.7.3, Fig. 6.13): position control in free space, impact
+control at contact, a linear blend into integral force control, and back on contact loss."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, NamedTuple
+
+from pydantic import ConfigDict
+
+from ddarm.control.controller import Command, Controller, Mode
+from ddarm.control.gains import check_positive, check_range
+from ddarm.control.hybrid import ExplicitForceLaw
+from ddarm.dynamics import ArmModel
+from ddarm.reference import ReferenceSample
+from ddarm.sensing import Observation
+
+
+@dataclass(frozen=True)
+class SupervisorGains:
+    """Which controllers play each phase, and when to switch.
+
+    ``approach``, ``impact`` and ``contact`` name controller presets (``controllers/*.toml``);
+    ``*_gains`` override their gains. ``impact = ""`` goes straight to the contact law.
+    Thresholds on the measured force along the reference direction [N]; ``rate_hz`` is how
+    often the supervisor looks (150 Hz on the DD Arm II); the impact law is held
+    ``impact_hold_s`` after contact, then its gains are blended linearly into the contact
+    law's over ``blend_s`` (both must be explicit force laws for a blend).
+    """
+
+    __pydantic_config__ = ConfigDict(extra="forbid")
+
+    approach: str = "position"
+    impact: str = "impact"
+    contact: str = "integral"
+    approach_gains: dict[str, Any] = field(default_factory=dict)
+    impact_gains: dict[str, Any] = field(default_factory=dict)
+    contact_gains: dict[str, Any] = field(default_factory=dict)
+    up_threshold_N: float = 2.0
+    down_threshold_N: float = 1.0
+    bidirectional: bool = True
+    rate_hz: float = 150.0
+    impact_hold_s: float = 0.15
+    blend_s: float = 0.15
+
+    def __post_init__(self) -> None:
+        check_range("up_threshold_N", self.up_threshold_N, 0.0, 100.0)
+        check_range("down_threshold_N", self.down_threshold_N, 0.0, self.up_threshold_N)
+        check_positive("rate_hz", self.rate_hz, 3000.0)
+        check_range("impact_hold_s", self.impact_hold_s, 0.0, 10.0)
+        check_range("blend_s", self.blend_s, 0.0, 10.0)
+
+
+class Switch(NamedTuple):
+    """One mode switch, as logged in ``summary.json``."""
+
+    t_s: float
+    from_mode: str
+    to_mode: str
+    force_N: float | None  # measured force for threshold switches; None for timed ones
+
+
+class Supervisor(Controller):
+    """Modes position → impact → transition → force, on measured force (§6.7.3):
+
+    to force control (through impact control when configured) when f_m > 2 N, back to
+    position control when f_m < 1 N (bidirectional only); impact control for 0.15 s from
+    contact, then K_ff 1 → 0, K_fp −0.75 → 0, K_fi 0 → 15 linearly over 0.15 s (Fig. 6.13),
+    the integrator starting from zero at the blend; then integral control. Decisions are
+    taken at ``rate_hz``; between them the mode holds.
+    """
+
+    law = "supervisor"
+    description = "hybrid supervisor: position, impact, transition, force (§6.7.3, Fig. 6.13)"
+    Gains = SupervisorGains
+
+    def __init__(
+        self,
+        gains: SupervisorGains | None = None,
+        period_s: float = 1 / 300,
+        arm: ArmModel | None = None,
+    ) -> None:
+        from ddarm.control import make_controller
+        from ddarm.scenario.load import resolve_preset
+
+        self.gains = g = gains or SupervisorGains()
+        self.period_s = period_s
+
+        def build(name: str, over: dict[str, Any]) -> Controller:
+            law, gains_obj = resolve_preset(name, over)
+            if law == self.law:
+                raise ValueError(f"a supervisor cannot nest another supervisor ({name!r})")
+            return make_controller(law, gains_obj, period_s, arm)
+
+        self.approach = build(g.approach, g.approach_gains)
+        self.impact = build(g.impact, g.impact_gains) if g.impact else None
+        self.contact = build(g.contact, g.contact_gains)
+        self._impact_core = getattr(self.impact, "core", None)
+        self._contact_core: ExplicitForceLaw | None = getattr(self.contact, "core", None)
+        blendable = isinstance(self._impact_core, ExplicitForceLaw) and isinstance(
+            self._contact_core, ExplicitForceLaw
+        )
+        if g.blend_s > 0 and self.impact is not None and not blendable:
+            raise ValueError(
+                "blend_s > 0 needs explicit force laws (proportional, integral, "
+                "proportional_integral) for impact and contact; set blend_s = 0 otherwise"
+            )
+        self._contact_gains = (
+            (self._contact_core.k_ff, self._contact_core.k_fp, self._contact_core.k_fi)
+            if self._contact_core
+            else None
+        )
+        self._every = max(1, round(1.0 / (g.rate_hz * period_s)))
+        self.reset()
+
+    def reset(self) -> None:
+        for c in (self.approach, self.impact, self.contact):
+            if c is not None:
+                c.reset()
+        self.mode = Mode.POSITION
+        self.switches: list[Switch] = []
+        self._tick = 0
+        self._contact_t = 0.0
+
+    def _switch(self, t: float, to: Mode, force: float | None) -> None:
+        self.switches.append(Switch(t, self.mode.name.lower(), to.name.lower(), force))
+        self.mode = to
+
+    def _decide(self, t: float, force: float) -> None:
+        g = self.gains
+        if self.mode == Mode.POSITION:
+            if force > g.up_threshold_N:
+                self._contact_t = t
+                self._switch(t, Mode.IMPACT if self.impact is not None else Mode.FORCE, force)
+            return
+        if g.bidirectional and force < g.down_threshold_N:
+            self._restore_contact_gains()
+            self._switch(t, Mode.POSITION, force)
+
+    def _restore_contact_gains(self) -> None:
+        if self._contact_core is not None and self._contact_gains is not None:
+            c = self._contact_core
+            c.k_ff, c.k_fp, c.k_fi = self._contact_gains
+
+    def _timed(self, t: float) -> None:
+        """Impact hold and blend: transitions driven by time since contact."""
+        g = self.gains
+        since = t - self._contact_t
+        if self.mode == Mode.IMPACT and since >= g.impact_hold_s:
+            if g.blend_s > 0:
+                assert self._contact_core is not None
+                self._contact_core.reset()
+                self._switch(t, Mode.TRANSITION, None)
+            else:
+                self._switch(t, Mode.FORCE, None)
+        if self.mode == Mode.TRANSITION and since >= g.impact_hold_s + g.blend_s:
+            self._restore_contact_gains()
+            self._switch(t, Mode.FORCE, None)
+
+    def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
+        t = ref.t_s
+        if self._tick % self._every == 0:
+            self._decide(t, float(ref.force_direction_world.dot(obs.f_world_N)))
+        self._tick += 1
+        if self.mode in (Mode.IMPACT, Mode.TRANSITION):
+            self._timed(t)
+        if self.mode == Mode.POSITION:
+            return self.approach.compute(obs, ref)
+        if self.mode == Mode.IMPACT:
+            assert self.impact is not None
+            return self.impact.compute(obs, ref)
+        if self.mode == Mode.TRANSITION:
+            assert self._contact_core is not None and self._impact_core is not None
+            assert self._contact_gains is not None
+            a = (t - self._contact_t - self.gains.impact_hold_s) / self.gains.blend_s
+            a = min(max(a, 0.0), 1.0)
+            i, c = self._impact_core, self._contact_core
+            kff, kfp, kfi = self._contact_gains
+            c.k_ff = (1 - a) * i.k_ff + a * kff
+            c.k_fp = (1 - a) * i.k_fp + a * kfp
+            c.k_fi = a * kfi
+        return self.contact.compute(obs, ref)
