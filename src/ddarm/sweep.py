@@ -41,6 +41,8 @@ def parse_grid(text: str) -> tuple[str, list[Any]]:
 
 def _number(v: str) -> Any:
     v = v.strip()
+    if v in ("true", "false"):
+        return v == "true"
     try:
         return int(v)
     except ValueError:
@@ -59,6 +61,8 @@ def grid_points(grids: list[tuple[str, list[Any]]]) -> list[dict[str, Any]]:
 
 
 def _override(key: str, value: Any) -> str:
+    if isinstance(value, bool):
+        return f"{key}={str(value).lower()}"
     return f"{key}={value!r}" if isinstance(value, str) else f"{key}={value}"
 
 

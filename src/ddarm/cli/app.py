@@ -141,6 +141,42 @@ def sweep(
     err.print(table)
 
 
+@app.command()
+def reproduce(
+    target: Annotated[str, typer.Argument(help="all, ch6, or a figure such as fig6.13")] = "all",
+    out: Annotated[Path, typer.Option(help="folder for the figures")] = Path("out/reproduce"),
+    figures: Annotated[bool, typer.Option(help="write the thesis-style figures")] = True,
+    json_: Annotated[bool, typer.Option("--json", help="print the claims as a JSON list")] = False,
+) -> None:
+    """Reproduce the thesis' experiments: a table of claim, thesis, simulation, pass/fail.
+
+    Exit code 1 if any claim fails."""
+    from dataclasses import asdict
+
+    from ddarm.reproduce import run_claims
+    from ddarm.reproduce.figures import figure_scenarios, write_figure
+
+    with err.status(f"reproducing {target} …"):
+        claims = run_claims(target)
+        written = [write_figure(n, out) for n in figure_scenarios(target)] if figures else []
+    if not claims:
+        raise _fail(InputError(f"no claims for {target!r}; expected all, ch6 or e.g. fig6.13"))
+    if json_:
+        sys.stdout.write(json.dumps([asdict(c) for c in claims]) + "\n")
+    else:
+        table = Table(title=f"reproduce {target}")
+        for col in ("fig.", "claim", "thesis", "simulated", ""):
+            table.add_column(col)
+        for c in claims:
+            mark = "[green]pass" if c.passed else "[red]FAIL"
+            table.add_row(c.figure, c.claim, c.thesis, c.simulated, mark)
+        err.print(table)
+        if written:
+            err.print(f"figures in {out}/ ({len(written)} files)")
+    if not all(c.passed for c in claims):
+        raise typer.Exit(1)
+
+
 @app.command("list")
 def list_(
     json_: Annotated[bool, typer.Option("--json", help="print as JSON on stdout")] = False,

@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
+import numpy as np
 from pydantic import ConfigDict
 
 from ddarm.control.controller import Command, Controller, Mode
@@ -121,6 +122,7 @@ class Supervisor(Controller):
         self.switches: list[Switch] = []
         self._tick = 0
         self._contact_t = 0.0
+        self._x_contact: np.ndarray | None = None
 
     def _switch(self, t: float, to: Mode, force: float | None) -> None:
         self.switches.append(Switch(t, self.mode.name.lower(), to.name.lower(), force))
@@ -131,11 +133,21 @@ class Supervisor(Controller):
         if self.mode == Mode.POSITION:
             if force > g.up_threshold_N:
                 self._contact_t = t
+                self._x_contact = self._x_now
                 self._switch(t, Mode.IMPACT if self.impact is not None else Mode.FORCE, force)
             return
         if g.bidirectional and force < g.down_threshold_N:
             self._restore_contact_gains()
             self._switch(t, Mode.POSITION, force)
+
+    def _contact_reference(self, ref: ReferenceSample) -> ReferenceSample:
+        """In contact the position reference along the force axes holds the contact point
+        (so an impedance law's K Δx is the commanded force there, as in §6.5.3)."""
+        if self._x_contact is None:
+            return ref
+        a = ref.force_axes
+        x = a * self._x_contact + (1.0 - a) * ref.x_world_m
+        return ref._replace(x_world_m=x, xd_world_m_s=(1.0 - a) * ref.xd_world_m_s)
 
     def _restore_contact_gains(self) -> None:
         if self._contact_core is not None and self._contact_gains is not None:
@@ -159,6 +171,7 @@ class Supervisor(Controller):
 
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
         t = ref.t_s
+        self._x_now = obs.x_tool_world_m
         if self._tick % self._every == 0:
             self._decide(t, float(ref.force_direction_world.dot(obs.f_world_N)))
         self._tick += 1
@@ -166,6 +179,7 @@ class Supervisor(Controller):
             self._timed(t)
         if self.mode == Mode.POSITION:
             return self.approach.compute(obs, ref)
+        ref = self._contact_reference(ref)
         if self.mode == Mode.IMPACT:
             assert self.impact is not None
             return self.impact.compute(obs, ref)

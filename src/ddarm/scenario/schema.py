@@ -161,6 +161,16 @@ class Disturbance(_Strict):
     force_N: Vec3
 
 
+class FigureSpec(_Strict):
+    """The thesis figure a scenario reproduces, and the gain its panels vary."""
+
+    id: str  # the thesis' figure number, e.g. "6.1"
+    caption: str = ""
+    key: str | None = None  # dotted scenario key varied across panels
+    values: list[float | str] = []
+    labels: list[str] = []  # panel labels, e.g. "a" … "h"
+
+
 class Scenario(_Strict):
     name: str
     description: str = ""
@@ -173,6 +183,7 @@ class Scenario(_Strict):
     controller: ControllerConfig = ControllerConfig()
     reference: ReferenceConfig = ReferenceConfig()
     disturbances: list[Disturbance] = []
+    figure: FigureSpec | None = None
 
     @model_validator(mode="after")
     def _substeps(self) -> Scenario:

@@ -1,0 +1,70 @@
+"""The claim registry and the per-process run cache."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from functools import lru_cache
+
+from ddarm import loop
+from ddarm.runlog import RunLog
+from ddarm.scenario import load_scenario
+
+
+@dataclass(frozen=True)
+class Claim:
+    """One checked statement: what the thesis says, what the simulation gives, pass/fail."""
+
+    figure: str  # e.g. "6.1" or "§6.7.1"
+    claim: str
+    thesis: str
+    simulated: str
+    passed: bool
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "passed", bool(self.passed))  # numpy bools print as JSON too
+
+
+ClaimFn = Callable[[], Claim]
+#: Every claim by name, in chapter order; filled by the chapter modules' ``@claim``.
+CLAIMS: dict[str, tuple[str, ClaimFn]] = {}
+
+
+def claim(name: str, figure: str) -> Callable[[ClaimFn], ClaimFn]:
+    """Register a claim function under ``name`` for ``figure``."""
+
+    def register(fn: ClaimFn) -> ClaimFn:
+        CLAIMS[name] = (figure, fn)
+        return fn
+
+    return register
+
+
+@lru_cache(maxsize=512)
+def _run(scenario: str, overrides: tuple[str, ...]) -> RunLog:
+    return loop.run(loop.build(load_scenario(scenario, list(overrides))))
+
+
+def run_cached(scenario: str, *overrides: str) -> RunLog:
+    """Run ``scenario`` with ``overrides`` once per process."""
+    return _run(scenario, tuple(overrides))
+
+
+def run_claims(target: str = "all") -> list[Claim]:
+    """Evaluate the claims of ``target``: "all", a chapter ("ch6") or a figure ("fig6.13")."""
+    from ddarm.reproduce import ch6  # noqa: F401 - registers the chapter's claims
+
+    out = []
+    for name, (figure, fn) in CLAIMS.items():
+        if _selected(target, name, figure):
+            out.append(fn())
+    return out
+
+
+def _selected(target: str, name: str, figure: str) -> bool:
+    t = target.lower()
+    if t in ("all", "ch6") or t == name:
+        return True
+    if t.startswith("fig"):
+        return figure.split(" ")[0] == t[3:]
+    return False
