@@ -13,7 +13,7 @@
     <geom contype="0" conaffinity="0" rgba="0.6 0.6 0.65 1"/>
     <joint armature="0" damping="0"/>
     <default class="wrist">
-      <joint armature="0.002" damping="0.05"/>
+      <joint armature="0.02" damping="0.05"/>
     </default>
     <default class="sensor">
       <joint type="slide" stiffness="5e5" damping="3651" armature="0"/>

@@ -20,8 +20,8 @@ class PositionGains:
 
     kp_N_per_m: tuple[float, float, float] = (2000.0, 2000.0, 2000.0)
     kd_Ns_per_m: tuple[float, float, float] = (80.0, 80.0, 80.0)
-    wrist_kp_Nm_per_rad: tuple[float, float, float] = (5.0, 5.0, 5.0)
-    wrist_kd_Nms_per_rad: tuple[float, float, float] = (0.15, 0.15, 0.15)
+    wrist_kp_Nm_per_rad: tuple[float, float, float] = (50.0, 50.0, 50.0)
+    wrist_kd_Nms_per_rad: tuple[float, float, float] = (1.5, 1.5, 1.5)
 
     def __post_init__(self) -> None:
         vector3(self.kp_N_per_m, "kp_N_per_m")

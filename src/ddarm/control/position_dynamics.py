@@ -21,8 +21,8 @@ class ResolvedAccelerationGains:
 
     kp_per_s2: tuple[float, float, float] = (900.0, 900.0, 900.0)
     kv_per_s: tuple[float, float, float] = (50.0, 50.0, 50.0)
-    wrist_kp_Nm_per_rad: tuple[float, float, float] = (5.0, 5.0, 5.0)
-    wrist_kd_Nms_per_rad: tuple[float, float, float] = (0.15, 0.15, 0.15)
+    wrist_kp_Nm_per_rad: tuple[float, float, float] = (50.0, 50.0, 50.0)
+    wrist_kd_Nms_per_rad: tuple[float, float, float] = (1.5, 1.5, 1.5)
 
     def __post_init__(self) -> None:
         vector3(self.kp_per_s2, "kp_per_s2")

@@ -316,3 +316,82 @@ def transition() -> Claim:
         f"|f − 20| ≤ 1 N from 1 s after contact: {ok}; modes {' → '.join(modes)}",
         bool(ok and modes == ["impact", "transition", "force"]),
     )
+
+
+@claim("steel_proportional", "6.14")
+def steel_proportional() -> Claim:
+    """On the steel top, P control tolerates gains that are unstable on the soft surface.
+
+    The thesis' arm stayed stable up to K_fp = 2 on the pedestal top. The simulated arm is
+    stable at 1.0 and 1.5 and sits at its limit at 2: with this scenario's seed it settles,
+    with others (e.g. seed 61) it falls into a slow bouncing limit cycle, so only 1.0 and 1.5
+    are asserted and 2.0 is reported. On the soft surface P is unstable from 0.6 on."""
+    s = {
+        k: run_cached("ch6_fig6_14_steel_z_proportional", f"controller.gains.k_fp={k}")
+        for k in (1.0, 1.5, 2.0)
+    }
+    stable = {k: r.metrics["stable"] for k, r in s.items()}
+    soft_1 = _kfp(1.0).metrics["stable"]
+    ok = stable[1.0] and stable[1.5] and not soft_1
+    return Claim(
+        "6.14",
+        "P force control stays stable on steel at gains unstable on the soft surface",
+        "stable up to K_fp = 2 on the pedestal top",
+        f"steel z stable at K_fp 1.0/1.5/2.0: {stable[1.0]}/{stable[1.5]}/{stable[2.0]}; "
+        f"soft at 1.0: {soft_1}",
+        bool(ok),
+    )
+
+
+@claim("steel_integral", "6.16, 6.17")
+def steel_integral() -> Claim:
+    """Integral control is stable at K_fi = 50 on the pedestal top (z) and the angle iron (x)."""
+    z = run_cached("ch6_fig6_16_steel_z_integral", "controller.gains.k_fi=50.0")
+    x = run_cached("ch6_fig6_17_steel_x_integral", "controller.gains.k_fi=50.0")
+    return Claim(
+        "6.16, 6.17",
+        "integral control stable at K_fi = 50 on steel, z and x",
+        "stable at K_fi = 50 (z and x)",
+        f"stable z: {z.metrics['stable']}, x: {x.metrics['stable']}",
+        bool(z.metrics["stable"] and x.metrics["stable"]),
+    )
+
+
+@claim("steel_impact_z", "6.18")
+def steel_impact_z() -> Claim:
+    """Impact at 0.4 m/s on the pedestal top: K_fp = 0 bounces at least once; K_fp = −0.85
+    comes back within 1 s and stays in contact."""
+    key = "controller.gains.contact_gains.k_fp"
+    open_loop = _impact("ch6_fig6_18_steel_z_impact", key, 0.0)
+    neg = _impact("ch6_fig6_18_steel_z_impact", key, -0.85)
+    strikes = _contacts(neg)
+    back = len(strikes) >= 1 and (len(strikes) == 1 or strikes[-1][0] - strikes[0][0] < 1.0)
+    stays = bool(neg.arrays["in_contact"][neg.arrays["t_s"] > strikes[-1][0] + 0.1].all())
+    ok = open_loop.metrics["contact_losses"] >= 1 and back and stays
+    return Claim(
+        "6.18",
+        "steel impact: open loop bounces; K_fp = −0.85 returns softly and stays",
+        "impact at ≈ 40 cm/s always bounced once; K_fp = −0.85 re-contacts within 1 s",
+        f"losses K_fp 0: {open_loop.metrics['contact_losses']}, −0.85: "
+        f"{neg.metrics['contact_losses']}; last re-contact {strikes[-1][0] - strikes[0][0]:.3f} s "
+        f"after the first",
+        bool(ok),
+    )
+
+
+@claim("steel_impact_x", "6.19")
+def steel_impact_x() -> Claim:
+    """Impact on the angle iron (x): K_fp = −0.75 gives fewer and smaller peaks than +0.75."""
+    key = "controller.gains.contact_gains.k_fp"
+    pos = _contacts(_impact("ch6_fig6_19_steel_x_impact", key, 0.75))
+    neg = _contacts(_impact("ch6_fig6_19_steel_x_impact", key, -0.75))
+    later_pos = max(p for _, p in pos[1:]) if len(pos) > 1 else 0.0
+    later_neg = max(p for _, p in neg[1:]) if len(neg) > 1 else 0.0
+    ok = len(neg) < len(pos) and later_neg < later_pos
+    return Claim(
+        "6.19",
+        "angle iron: K_fp = −0.75 bounces less, and less hard, than +0.75",
+        "fewer, smaller peaks with −0.75 than with +0.75",
+        f"strikes {len(neg)} vs {len(pos)}; largest re-strike {later_neg:.0f} vs {later_pos:.0f} N",
+        bool(ok),
+    )
