@@ -97,3 +97,36 @@ def test_torque_is_continuous_at_switches():
             jumps = np.abs(np.diff(f_cmd[k - 10 : k + 10]))
             assert abs(f_cmd[k] - f_cmd[k - 1]) <= jumps.max() + 1e-9
     assert t[-1] > 2.9
+
+
+def test_force_axes_select_any_subset():
+    """With axes "xz" the force law acts along x and z and position control holds y."""
+    rs = load_scenario(
+        "press_soft",
+        ['reference.force.axes="xz"', 'controller.preset="integral"', "duration_s=1.0"],
+    )
+    sim = loop.build(rs)
+    ref = sim.references.at(0.5)
+    np.testing.assert_array_equal(ref.force_axes, [1.0, 0.0, 1.0])
+    log = loop.run(sim)
+    a = log.arrays
+    # z tracks 20 N; x has no commanded force and no surface: the integral law holds f_x ≈ 0
+    assert abs(a["force_meas_N"][-30:].mean() - 20.0) < 0.5
+    assert abs(a["force_meas_world_N"][-30:, 0].mean()) < 0.5
+    assert np.abs(a["x_tool_world_m"][:, 1] - a["x_ref_world_m"][:, 1]).max() < 1e-3
+
+
+def test_axes_must_include_the_direction():
+    """A selection that leaves out the force direction's axis is rejected."""
+    from ddarm.errors import ScenarioError
+
+    with pytest.raises(ScenarioError, match="must include"):
+        load_scenario("press_soft", ['reference.force.axes="xy"'])
+
+
+def test_resolved_acceleration_follows_the_line():
+    """Position control with dynamics compensation (eq. 4.22) tracks the path within 5 mm."""
+    rs = load_scenario("position_path", ['controller.preset="position_dynamics"', "duration_s=5"])
+    log = loop.run(loop.build(rs))
+    e = np.linalg.norm(log.arrays["x_ref_world_m"] - log.arrays["x_tool_world_m"], axis=1)
+    assert log.ok and e.max() < 0.005 and e[-30:].max() < 1e-3

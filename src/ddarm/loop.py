@@ -115,6 +115,7 @@ def build(resolved: ResolvedScenario) -> Simulation:
         force,
         PositionPath(waypoints, r.path.speed_m_per_s, r.path.accel_m_per_s2),
         np.array(sc.start.wrist_rad),
+        r.force.axes if r.force is not None else None,
     )
 
     dist = []

@@ -51,3 +51,16 @@ def test_time_step_convergence():
     step (1/3000 s) and at half of it."""
     for row in study(1.0 / 3000.0):
         assert row.relative_difference < 0.02, row
+
+
+def test_steel_time_step_convergence():
+    """The steel press converges at 1/12000 s: peak and steady force agree with 1/24000 s
+    within 2 %, and the stiff contact's chatter (seen at 1/3000 s) is gone."""
+    from ddarm.plant.convergence import steel_study
+
+    rows = {r.metric: r for r in steel_study(1.0 / 12000.0)}
+    assert rows["peak_force_true_N"].relative_difference < 0.02
+    assert rows["steady_force_true_N"].relative_difference < 0.02
+    assert rows["late_ptp_force_N"].at_dt < 0.1 and rows["late_ptp_force_N"].at_half_dt < 0.1
+    chatter = {r.metric: r for r in steel_study(1.0 / 3000.0)}["late_ptp_force_N"].at_dt
+    assert chatter > 0.5  # why the steel scenarios use the smaller step
