@@ -28,7 +28,7 @@ def write_figure(name: str, out_dir: Path) -> Path:
     assert fig is not None
     logs = []
     if fig.key is None:
-        logs.append((fig.caption, run_cached(name)))
+        logs.append(("", run_cached(name)))
     else:
         labels = fig.labels or [""] * len(fig.values)
         short = fig.key.rsplit(".", 1)[-1]

@@ -3,6 +3,7 @@ measured solid, impact and transition phases shaded."""
 
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import matplotlib
@@ -44,7 +45,8 @@ def panel_figure(logs: list[tuple[str, RunLog]], title: str, path: Path) -> Path
     n = len(logs)
     cols = 1 if n == 1 else 2
     rows = int(np.ceil(n / cols))
-    fig, axes = plt.subplots(rows, cols, figsize=(5.5 * cols, 2.4 * rows), squeeze=False)
+    size = (9.0, 3.4) if n == 1 else (5.5 * cols, 2.4 * rows + 0.4)
+    fig, axes = plt.subplots(rows, cols, figsize=size, squeeze=False)
     for ax, (label, log) in zip(axes.flat, logs, strict=False):
         _panel(ax, log, label)
     for ax in axes.flat[n:]:
@@ -53,7 +55,7 @@ def panel_figure(logs: list[tuple[str, RunLog]], title: str, path: Path) -> Path
         ax.set_xlabel("time [s]")
     for ax in axes[:, 0]:
         ax.set_ylabel("force [N]")
-    fig.suptitle(title, fontsize=10)
+    fig.suptitle(textwrap.fill(title, 110), fontsize=10)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=100)
