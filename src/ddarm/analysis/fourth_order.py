@@ -1,9 +1,11 @@
-"""The fourth-order arm / sensor / environment model of thesis eq. 2.32."""
+"""The thesis' plant models: the fourth-order arm / sensor / environment model (eq. 2.32),
+the arm / sensor / environment model (eq. 2.31) and the second-order model (eq. 2.18)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+import control as ct
 import numpy as np
 
 
@@ -29,6 +31,20 @@ class FourthOrderParams:
     def numerator(self) -> np.ndarray:
         """Numerator of eq. 2.32: k2 (m_B s² + c3 s + k3)."""
         return self.k2 * np.array([self.mB, self.c3, self.k3])
+
+    def tf_fourth_order(self) -> ct.TransferFunction:
+        """F_m / F of eq. 2.32 (measured force over actuator force)."""
+        return ct.tf(self.numerator(), self.denominator())
+
+    def tf_arm_sensor_environment(self) -> ct.TransferFunction:
+        """F_m / F of eq. 2.31, reading m_r = m_A, c_r = c1, k_s = k2, c_s = c2, m_e = m_B,
+        c_e = c3, k_e = k3 (the same characteristic equation; the sensor measures k_s Δx)."""
+        return self.tf_fourth_order()
+
+    def tf_second_order(self) -> ct.TransferFunction:
+        """F_m / F of eq. 2.18, the model without sensor dynamics:
+        (m_e s² + c_e s + k_e) / ((m_r + m_e) s² + (K_v + c_e) s + k_e)."""
+        return ct.tf([self.mB, self.c3, self.k3], [self.mA + self.mB, self.c1 + self.c3, self.k3])
 
     def poles(self) -> np.ndarray:
         """The four poles [1/s], sorted by magnitude."""

@@ -15,6 +15,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
 from ddarm.errors import DdarmError, InputError
+from ddarm.runlog import RunLog
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
 err = Console(stderr=True)
@@ -143,7 +144,9 @@ def sweep(
 
 @app.command()
 def reproduce(
-    target: Annotated[str, typer.Argument(help="all, ch6, or a figure such as fig6.13")] = "all",
+    target: Annotated[
+        str, typer.Argument(help="all, ch2, ch3, ch5, ch6, or a figure such as fig6.13")
+    ] = "all",
     out: Annotated[Path, typer.Option(help="folder for the figures")] = Path("out/reproduce"),
     figures: Annotated[bool, typer.Option(help="write the thesis-style figures")] = True,
     json_: Annotated[bool, typer.Option("--json", help="print the claims as a JSON list")] = False,
@@ -154,13 +157,19 @@ def reproduce(
     from dataclasses import asdict
 
     from ddarm.reproduce import run_claims
-    from ddarm.reproduce.figures import figure_scenarios, write_figure
+    from ddarm.reproduce.figures import analysis_figures, figure_scenarios, write_figure
 
     with err.status(f"reproducing {target} …"):
         claims = run_claims(target)
         written = [write_figure(n, out) for n in figure_scenarios(target)] if figures else []
+        if figures:
+            written += analysis_figures(target, out)
     if not claims:
-        raise _fail(InputError(f"no claims for {target!r}; expected all, ch6 or e.g. fig6.13"))
+        raise _fail(
+            InputError(
+                f"no claims for {target!r}; expected all, ch2, ch3, ch5, ch6 or e.g. fig6.13"
+            )
+        )
     if json_:
         sys.stdout.write(json.dumps([asdict(c) for c in claims]) + "\n")
     else:
@@ -175,6 +184,133 @@ def reproduce(
             err.print(f"figures in {out}/ ({len(written)} files)")
     if not all(c.passed for c in claims):
         raise typer.Exit(1)
+
+
+@app.command()
+def analyze(
+    law: Annotated[str, typer.Option(help="p, i, pi, pd, pd_filtered or low_pass")],
+    plant: Annotated[
+        str, typer.Option(help="thesis4, thesis4_first, thesis2 or a scenario")
+    ] = "thesis4",
+    gain: Annotated[float | None, typer.Option(help="the law's gain for the margins")] = None,
+    gains: Annotated[str | None, typer.Option(help="START:STOP:COUNT for the root locus")] = None,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set", help="plant (mA, k3, …), law (k_fi, k_fd, filter_a_rad_s) or scenario keys"
+        ),
+    ] = None,
+    linearize: Annotated[
+        bool, typer.Option(help="also linearize the MuJoCo plant (scenario)")
+    ] = False,
+    simulate: Annotated[bool, typer.Option(help="also sweep the scenario over --gains")] = False,
+    out: Annotated[Path | None, typer.Option(help="write root locus and Bode figures here")] = None,
+    json_: Annotated[bool, typer.Option("--json", help="print the result as JSON")] = False,
+) -> None:
+    """Margins, crossover frequencies, stability-limit gain and poles of a chapter-3 law."""
+    import numpy as np
+
+    from ddarm.analysis.analyze import analyze as run_analysis
+    from ddarm.sweep import parse_grid
+
+    try:
+        grid = np.array(parse_grid(f"gain={gains}")[1], dtype=float) if gains else None
+        result = run_analysis(plant, law, gain, grid, set_ or [], linearize, simulate, out)
+    except DdarmError as exc:
+        raise _fail(exc) from None
+    if json_:
+        sys.stdout.write(json.dumps(result) + "\n")
+        return
+    t = Table(title=f"{law} on {plant} ({result['model']}-order model)", show_header=False)
+    for k in (
+        "gain",
+        "gain_margin",
+        "gain_margin_freq_rad_s",
+        "phase_margin_deg",
+        "phase_margin_freq_rad_s",
+        "stability_limit_gain",
+    ):
+        v = result[k]
+        t.add_row(k, f"{v:.5g}" if isinstance(v, float) else str(v))
+    for row in result["poles"]:
+        poles = ", ".join(f"{re:.4g}{im:+.4g}j" for re, im in row["poles"])
+        t.add_row(f"poles at {row['gain']:g}", poles)
+    if "linearization" in result:
+        lin = result["linearization"]
+        t.add_row(
+            "MuJoCo force-axis poles",
+            ", ".join(f"{a:.4g}{b:+.4g}j" for a, b in lin["mujoco_axis_poles"]),
+        )
+        t.add_row("eq. 2.32 poles", ", ".join(f"{a:.4g}{b:+.4g}j" for a, b in lin["model_poles"]))
+    if "simulated" in result:
+        t.add_row("simulated first unstable gain", str(result["simulated"]["first_unstable_gain"]))
+    err.print(t)
+    if out is not None:
+        err.print(f"figures in {out}/")
+
+
+@app.command()
+def identify(
+    run: Annotated[
+        str, typer.Argument(help="a run folder or run.npz with its summary.json, or a scenario")
+    ],
+    out: Annotated[Path | None, typer.Option(help="write the hysteresis figures here")] = None,
+    json_: Annotated[bool, typer.Option("--json", help="print the result as JSON")] = False,
+) -> None:
+    """Identify a tap test (§2.7.4): ω, σ, K', C', m_A + m_B and c3 beside the thesis'."""
+    from ddarm.analysis.identify import THESIS_TAP, identify_tap
+    from ddarm.viz.analysis_plots import hysteresis_figures
+
+    try:
+        log = _load_run_or_scenario(run)
+        ident = identify_tap(log)
+    except DdarmError as exc:
+        raise _fail(exc) from None
+    except ValueError as exc:
+        raise _fail(InputError(f"{run}: {exc}")) from None
+    if out is not None:
+        dx, dxd, df = ident.window
+        hysteresis_figures(dx, dxd, df, ident.K_prime_N_per_m, ident.C_prime_Ns_per_m, out)
+    d = ident.as_dict()
+    if json_:
+        sys.stdout.write(json.dumps(d) + "\n")
+        return
+    t = Table(title=f"tap-test identification of {log.scenario_name}")
+    for col in ("quantity", "ddarm", "thesis"):
+        t.add_column(col)
+    for k, v in THESIS_TAP.items():
+        t.add_row(k, f"{d[k]:.4g}", f"{v:.4g}")
+    err.print(t)
+
+
+def _load_run_or_scenario(run: str) -> RunLog:
+    """A RunLog from a saved run (its folder, or run.npz beside summary.json), or by running
+    a scenario."""
+    import numpy as np
+
+    from ddarm import loop
+    from ddarm.scenario import load_scenario
+
+    p = Path(run)
+    folder = p if p.is_dir() else p.parent
+    if (folder / "run.npz").is_file() and (folder / "summary.json").is_file():
+        summary = json.loads((folder / "summary.json").read_text())
+        with np.load(folder / "run.npz") as z:
+            arrays = {k: z[k] for k in z.files}
+        return RunLog(
+            arrays,
+            summary["metrics"],
+            summary["sim_time_s"],
+            summary["wall_time_s"],
+            None,
+            summary["resolved_scenario"],
+            summary["scenario"],
+            summary["source"],
+            summary["scenario_hash"],
+            summary["seed"],
+            summary.get("switches", []),
+        )
+    return loop.run(loop.build(load_scenario(run)))
 
 
 @app.command("list")

@@ -52,7 +52,7 @@ def run_cached(scenario: str, *overrides: str) -> RunLog:
 
 def run_claims(target: str = "all") -> list[Claim]:
     """Evaluate the claims of ``target``: "all", a chapter ("ch6") or a figure ("fig6.13")."""
-    from ddarm.reproduce import ch6  # noqa: F401 - registers the chapter's claims
+    from ddarm.reproduce import ch2_3_5, ch6  # noqa: F401 - registers the chapters' claims
 
     out = []
     for name, (figure, fn) in CLAIMS.items():
@@ -63,8 +63,9 @@ def run_claims(target: str = "all") -> list[Claim]:
 
 def _selected(target: str, name: str, figure: str) -> bool:
     t = target.lower()
-    if t in ("all", "ch6") or t == name:
+    chapter = figure.lstrip("§").split(".")[0]
+    if t == "all" or t == name or t == f"ch{chapter}":
         return True
     if t.startswith("fig"):
-        return figure.split(" ")[0] == t[3:]
+        return t[3:] in [f.strip().split("-")[0] for f in figure.split(",")]
     return False

@@ -35,3 +35,44 @@ def write_figure(name: str, out_dir: Path) -> Path:
         for label, v in zip(labels, fig.values, strict=False):
             logs.append((f"({label}) {short} = {v}", run_cached(name, f"{fig.key}={v}")))
     return panel_figure(logs, f"Fig. {fig.id}: {fig.caption}", out_dir / f"{name}.png")
+
+
+def analysis_figures(target: str, out_dir: Path) -> list[Path]:
+    """The figures of chapters 2, 3 and 5 for ``target`` ("all", "ch2", "ch3", "ch5")."""
+    import numpy as np
+
+    from ddarm.analysis.analyze import analyze
+    from ddarm.analysis.identify import identify_tap
+    from ddarm.viz import write_run_plots
+    from ddarm.viz.analysis_plots import hysteresis_figures
+
+    t = target.lower()
+    paths: list[Path] = []
+    if t in ("all", "ch2"):
+        log = run_cached("ch2_tap_test")
+        paths += write_run_plots(log, out_dir / "fig2_22_tap_test")
+        r = identify_tap(log)
+        dx, dxd, df = r.window
+        paths += hysteresis_figures(
+            dx, dxd, df, r.K_prime_N_per_m, r.C_prime_Ns_per_m, out_dir / "fig2_24_25_hysteresis"
+        )
+    if t in ("all", "ch3"):
+        for law, folder, sets in (
+            ("p", "fig3_2_4_proportional", []),
+            ("i", "fig3_7_9_integral", []),
+            ("low_pass", "fig3_16_18_low_pass", ["filter_a_rad_s=20"]),
+        ):
+            res = analyze(
+                "thesis4", law, gains=np.linspace(0.0, 2.0, 3), sets=sets, out=out_dir / folder
+            )
+            paths += [Path(p) for p in res["figures"]]
+    if t in ("all", "ch5"):
+        for plant, folder in (
+            ("thesis2", "fig5_1_3_second_order"),
+            ("thesis4", "fig5_5_7_fourth_order"),
+        ):
+            res = analyze(
+                plant, "p", gain=-0.75, gains=np.linspace(-0.999, 0.0, 5), out=out_dir / folder
+            )
+            paths += [Path(p) for p in res["figures"]]
+    return paths

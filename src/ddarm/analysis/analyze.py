@@ -1,0 +1,203 @@
+"""What ``ddarm analyze`` computes: margins, stability limit, poles over a gain range, the
+MuJoCo linearization and the simulated stability limit, for a plant and a law."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ddarm.analysis.fourth_order import FourthOrderParams
+from ddarm.analysis.laws import (
+    LAW_GAINS,
+    LawParams,
+    closed_loop_poles,
+    loop,
+    margins,
+    stability_limit_gain,
+)
+from ddarm.analysis.laws import root_locus as locus
+from ddarm.analysis.presets import PRESETS, params_from_scenario, with_overrides
+from ddarm.errors import ScenarioError, UnknownNameError
+
+#: The scenario key of each law's gain, for ``--simulate``.
+SCENARIO_GAIN_KEYS = {
+    "p": "controller.gains.k_fp",
+    "i": "controller.gains.k_fi",
+    "low_pass": "controller.gains.k_fp",
+}
+_LAW_PARAM_KEYS = {"k_fi", "k_fd", "filter_a_rad_s"}
+
+
+def parse_sets(sets: list[str]) -> tuple[dict[str, float], dict[str, float], list[str]]:
+    """Split ``--set`` into plant parameters, law parameters and scenario overrides."""
+    plant: dict[str, float] = {}
+    law: dict[str, float] = {}
+    scen: list[str] = []
+    for s in sets:
+        key, _, value = s.partition("=")
+        if key in {"mA", "mB", "k2", "k3", "c1", "c2", "c3"} or key in _LAW_PARAM_KEYS:
+            try:
+                v = float(value)
+            except ValueError:
+                raise ScenarioError("--set", [(key, f"expected a number, got {value!r}")]) from None
+            (plant if key not in _LAW_PARAM_KEYS else law)[key] = v
+        else:
+            scen.append(s)
+    return plant, law, scen
+
+
+def resolve_plant(
+    plant: str, plant_sets: dict[str, float], scen_sets: list[str]
+) -> tuple[FourthOrderParams, str]:
+    if plant in PRESETS:
+        params, model = PRESETS[plant]
+        if scen_sets:
+            raise ScenarioError(
+                "--set", [(s, "scenario keys need --plant SCENARIO") for s in scen_sets]
+            )
+        return with_overrides(params, plant_sets), model
+    try:
+        return with_overrides(params_from_scenario(plant, scen_sets), plant_sets), "fourth"
+    except UnknownNameError as exc:
+        raise UnknownNameError(
+            "plant (preset or scenario)", plant, [*PRESETS, *exc.valid]
+        ) from None
+
+
+def analyze(
+    plant: str,
+    law: str,
+    gain: float | None = None,
+    gains: np.ndarray | None = None,
+    sets: list[str] | None = None,
+    linearize: bool = False,
+    simulate: bool = False,
+    out: Path | None = None,
+) -> dict[str, Any]:
+    """The analysis of ``law`` on ``plant`` as one JSON-ready dict (keys in the README)."""
+    if law not in LAW_GAINS:
+        raise UnknownNameError("law", law, LAW_GAINS)
+    plant_sets, law_sets, scen_sets = parse_sets(sets or [])
+    params, model = resolve_plant(plant, plant_sets, scen_sets)
+    G = params.tf_fourth_order() if model == "fourth" else params.tf_second_order()
+    lp = LawParams(
+        k_fi=law_sets.get("k_fi", 10.0),
+        k_fd=law_sets.get("k_fd", 0.01),
+        filter_a_rad_s=law_sets.get("filter_a_rad_s", 20.0),
+    )
+    k = 1.0 if gain is None else gain
+    m = margins(loop(law, k, G, lp))
+    limit = stability_limit_gain(law, G, lp)
+    grid = np.asarray(gains) if gains is not None else np.array([k])
+    loci = locus(law, G, grid, lp)
+    result: dict[str, Any] = {
+        "plant": plant,
+        "model": model,
+        "parameters": params.__dict__,
+        "law": law,
+        "gain_name": LAW_GAINS[law],
+        "gain": k,
+        "gain_margin": m.gain_margin,
+        "gain_margin_freq_rad_s": m.gain_margin_freq_rad_s,
+        "phase_margin_deg": m.phase_margin_deg,
+        "phase_margin_freq_rad_s": m.phase_margin_freq_rad_s,
+        "stability_limit_gain": limit,
+        "open_loop_poles": [[p.real, p.imag] for p in np.roots(G.den[0][0])],
+        "poles": [
+            {"gain": float(g), "poles": [[float(p.real), float(p.imag)] for p in row]}
+            for g, row in zip(grid, loci, strict=True)
+        ],
+    }
+    if linearize:
+        result["linearization"] = _linearize(plant, scen_sets, params)
+    if simulate:
+        result["simulated"] = _simulate(plant, law, grid, scen_sets)
+    if out is not None:
+        result["figures"] = [str(p) for p in _figures(result, law, G, lp, grid, out)]
+    return result
+
+
+def _linearize(plant: str, scen_sets: list[str], params: FourthOrderParams) -> dict[str, Any]:
+    from ddarm import loop as run_loop
+    from ddarm.analysis.linearize import linearize_in_contact
+    from ddarm.scenario import load_scenario
+
+    if plant in PRESETS:
+        raise ScenarioError("--linearize", [("--plant", "needs a scenario, e.g. ch2_tap_test")])
+    rs = load_scenario(plant, [*scen_sets, "plant.ideal=true", "sensors.force_noise_N=0.0"])
+    lin = linearize_in_contact(run_loop.build(rs))
+    axis = lin.axis_poles()
+    return {
+        "mujoco_axis_poles": [[float(p.real), float(p.imag)] for p in np.sort_complex(axis)],
+        "model_poles": [[float(p.real), float(p.imag)] for p in params.poles()],
+        "environment_pole": {
+            "mujoco": [lin.environment_pole().real, lin.environment_pole().imag],
+            "model": [params.environment_pole().real, params.environment_pole().imag],
+        },
+        "slow_sensor_pole": {"mujoco": lin.slow_sensor_pole(), "model": params.slow_sensor_pole()},
+    }
+
+
+def _simulate(plant: str, law: str, grid: np.ndarray, scen_sets: list[str]) -> dict[str, Any]:
+    from ddarm.sweep import sweep
+
+    if plant in PRESETS:
+        raise ScenarioError(
+            "--simulate", [("--plant", "needs a scenario, e.g. ch6_fig6_1_proportional")]
+        )
+    if law not in SCENARIO_GAIN_KEYS:
+        raise ScenarioError(
+            "--simulate", [("--law", f"expected one of {', '.join(SCENARIO_GAIN_KEYS)}")]
+        )
+    key = SCENARIO_GAIN_KEYS[law]
+    rows = sweep(plant, [(key, [float(g) for g in grid])], scen_sets)
+    stable = [bool(r["stable"]) for r in rows]
+    limit = next((float(g) for g, s in zip(grid, stable, strict=True) if not s), None)
+    return {
+        "key": key,
+        "gains": [float(g) for g in grid],
+        "stable": stable,
+        "first_unstable_gain": limit,
+    }
+
+
+def _figures(
+    result: dict[str, Any], law: str, G: Any, lp: LawParams, grid: np.ndarray, out: Path
+) -> list[Path]:
+    from ddarm.viz.analysis_plots import bode_figure, prediction_figure, root_locus_figures
+
+    title = f"{law} on {result['plant']}"
+    if len(grid) > 1:  # the requested range
+        dense = np.linspace(float(grid.min()), float(grid.max()), 400)
+    else:  # from zero to past the stability limit
+        top = max(result["stability_limit_gain"] or 1.0, float(grid.max()), 1.0) * 1.5
+        dense = np.linspace(0.0, top, 400)
+    dense[dense == 0.0] = 1e-9  # a zero gain leaves no closed loop to solve
+    loci = locus(law, G, dense, lp)
+    L1 = loop(law, 1.0, G, lp)
+    zeros = np.roots(L1.num[0][0])
+    open_poles = np.roots(L1.den[0][0])
+    paths = root_locus_figures(loci, dense, open_poles, zeros, title, out)
+    paths.append(
+        bode_figure(
+            loop(law, result["gain"], G, lp), f"{title}, gain {result['gain']:g}", out / "bode.png"
+        )
+    )
+    if "simulated" in result:
+        sim = result["simulated"]
+        max_real = np.array([np.max(closed_loop_poles(law, g, G, lp).real) for g in dense])
+        paths.append(
+            prediction_figure(
+                dense,
+                max_real,
+                result["stability_limit_gain"],
+                sim["gains"],
+                sim["stable"],
+                sim["first_unstable_gain"],
+                f"{title}: model against simulation",
+                out / "prediction.png",
+            )
+        )
+    return paths

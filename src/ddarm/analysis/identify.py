@@ -1,0 +1,113 @@
+"""Tap-test identification (thesis §2.7.4): frequency, decay, hysteresis skews K' and C',
+and from them m_A + m_B and c3."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+from scipy import signal, stats
+
+from ddarm.runlog import RunLog, dominant_frequency_rad_s
+
+#: The thesis' values read off its tap test (§2.7.4).
+THESIS_TAP = {
+    "omega_rad_s": 90.0,
+    "sigma_per_s": -11.3,
+    "K_prime_N_per_m": 1e4,
+    "C_prime_Ns_per_m": 66.0,
+    "k_quasi_static_N_per_m": 9340.0,
+    "mass_total_kg": 1.2,
+    "c3_Ns_per_m": 17.0,
+}
+
+
+@dataclass(frozen=True)
+class TapIdentification:
+    """What §2.7.4 reads off a tap test, with the thesis' values for comparison."""
+
+    omega_rad_s: float  # oscillation frequency
+    sigma_per_s: float  # slope of ln|peaks| (negative: decay), eq. 2.59
+    K_prime_N_per_m: float  # f_m = −K' x − C' ẋ (eq. 2.72), least squares
+    C_prime_Ns_per_m: float  # in this sign convention (README): negative, |C'| ≈ thesis' C'
+    k_quasi_static_N_per_m: float  # Δf/Δx of the 20 N push (Fig. 2.20's k_e)
+    mass_total_kg: float  # m_A + m_B = k_e / ω² (eq. 2.53)
+    c3_Ns_per_m: float  # c3 = −2 (m_A + m_B) σ − c1 (eqs. 2.59, 2.41)
+    peaks_t_s: np.ndarray
+    peaks_N: np.ndarray
+    window: tuple[np.ndarray, np.ndarray, np.ndarray]  # (Δx, ẋ, Δf) of the analysis window
+
+    def as_dict(self) -> dict[str, Any]:
+        d = {k: v for k, v in asdict(self).items() if k != "window"}
+        d["peaks_t_s"] = self.peaks_t_s.tolist()
+        d["peaks_N"] = self.peaks_N.tolist()
+        d["thesis"] = dict(THESIS_TAP)
+        return d
+
+
+def identify_tap(
+    log: RunLog, c1_Ns_per_m: float = 10.0, window_s: float = 0.8
+) -> TapIdentification:
+    """Identify the tap test in ``log`` from what the controller measured: the force along the
+    reference direction, and the arm's position x_A and velocity against it from the
+    resolvers through the rigid model (eq. 6.11 velocity), as the thesis' MezP.
+
+    Signs: Δf is the change of the force the tool applies, x points away from the surface.
+    Then Δf = −K' x − C' ẋ gives K' > 0 and C' < 0: at the oscillation the sensor spring
+    force leads x_A by more than 90°, f_m/x_A ≈ −m_A ω² + jω (c1 + m_A ω² c2/k2), so
+    C' ≈ −(c1 + m_A ω² c2/k2). The thesis reports C' ≈ +66 with a convention in which both skews
+    share a sign; its magnitude is what compares.
+
+    The analysis window starts 20 ms after the last disturbance ends and lasts ``window_s``.
+    """
+    a = log.arrays
+    dist = log.scenario.get("disturbances") or []
+    if not dist:
+        raise ValueError("the run has no disturbance (tap) to identify")
+    t_tap = max(d["start_s"] + d["duration_s"] for d in dist)
+    direction = _direction(log)
+    t = a["t_s"]
+    f = a["force_meas_N"]
+    x = a["x_tool_meas_world_m"] @ -direction  # displacement against the push [m]
+    xd = a["xd_tool_meas_world_m_s"] @ -direction
+    before = (t > t_tap - 0.3) & (t < t_tap - 0.02)
+    w = (t >= t_tap + 0.02) & (t < t_tap + 0.02 + window_s)
+    f_ss, x_ss = f[before].mean(), x[before].mean()
+    df, dx, dxd = f[w] - f_ss, x[w] - x_ss, xd[w]
+    tw = t[w]
+    # frequency: the largest spectral peak; decay: the slope of ln|peaks| (Fig. 2.23), the
+    # peaks of |Δf| taken at least 0.7 of a half period apart
+    omega = dominant_frequency_rad_s(tw, df)
+    if omega is None:
+        raise ValueError("the tap window is too short to identify")
+    dt = float(t[1] - t[0])
+    idx, _ = signal.find_peaks(np.abs(df), distance=max(1, int(0.7 * np.pi / omega / dt)))
+    idx = idx[np.abs(df[idx]) > 0.05 * np.abs(df).max()]
+    fit = stats.linregress(tw[idx], np.log(np.abs(df[idx])))
+    # hysteresis skews by least squares: Δf = −K' Δx − C' ẋ (eq. 2.72)
+    A = np.column_stack([-dx, -dxd])
+    (K_prime, C_prime), *_ = np.linalg.lstsq(A, df, rcond=None)
+    # quasi-static stiffness of the push: unloaded contact at t = 0 to the steady 20 N
+    k_e = float((f_ss - f[0]) / (x[0] - x_ss)) if x[0] != x_ss else float("nan")
+    m_total = k_e / omega**2
+    c3 = -2.0 * m_total * float(fit.slope) - c1_Ns_per_m
+    return TapIdentification(
+        omega_rad_s=omega,
+        sigma_per_s=float(fit.slope),
+        K_prime_N_per_m=float(K_prime),
+        C_prime_Ns_per_m=float(C_prime),
+        k_quasi_static_N_per_m=k_e,
+        mass_total_kg=float(m_total),
+        c3_Ns_per_m=float(c3),
+        peaks_t_s=tw[idx],
+        peaks_N=df[idx],
+        window=(dx, dxd, df),
+    )
+
+
+def _direction(log: RunLog) -> np.ndarray:
+    from ddarm.reference import DIRECTIONS
+
+    ref = log.scenario["reference"].get("force") or {"direction": "-z"}
+    return np.array(DIRECTIONS[ref["direction"]])

@@ -1,0 +1,65 @@
+"""Plant parameter sets by name: the thesis' presets and the ones a scenario implies."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import mujoco
+
+from ddarm.analysis.fourth_order import FIRST_ESTIMATE_2_7_4, MODIFIED_2_7_5, FourthOrderParams
+from ddarm.errors import ScenarioError
+
+#: Named plants: (parameters, which model) for ``ddarm analyze --plant``.
+PRESETS: dict[str, tuple[FourthOrderParams, str]] = {
+    "thesis4": (MODIFIED_2_7_5, "fourth"),
+    "thesis4_first": (FIRST_ESTIMATE_2_7_4, "fourth"),
+    "thesis2": (MODIFIED_2_7_5, "second"),
+}
+
+
+def params_from_scenario(name: str, overrides: list[str] | None = None) -> FourthOrderParams:
+    """The fourth-order parameters of a scenario's plant: m_A (everything moving with joint 3
+    up to the sensor spring), m_B (tool + surface), k2 and c2 (the sensor slides), k3 and c3
+    (the surface's mount) and c1 = the controller's K_v (10 if it has none)."""
+    from ddarm import loop
+    from ddarm.scenario import load_scenario
+
+    rs = load_scenario(name, overrides or [])
+    sim = loop.build(rs)
+    m = sim.plant.model
+    lay = sim.plant.layout
+    if lay.env_dof < 0:
+        raise ScenarioError(rs.source, [("plant.environment", "analysis needs an environment")])
+    quill = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "quill"))
+    m_tool = float(m.body_subtreemass[lay.tool_body])
+    mA = float(m.body_subtreemass[quill]) - m_tool
+    mB = m_tool + float(m.body_subtreemass[lay.env_body])
+    sensor_z = lay.sensor_dof.start + 2
+    env_j = int(m.dof_jntid[lay.env_dof])
+    gains = rs.gains
+    kv = getattr(gains, "kv_Ns_per_m", None)
+    if kv is None and hasattr(gains, "contact"):
+        kv = 10.0
+    return FourthOrderParams(
+        mA=mA,
+        mB=mB,
+        k2=float(m.jnt_stiffness[m.dof_jntid[sensor_z]]),
+        k3=float(m.jnt_stiffness[env_j]),
+        c1=float(kv if kv is not None else 10.0),
+        c2=float(m.dof_damping[sensor_z]),
+        c3=float(m.dof_damping[lay.env_dof]),
+    )
+
+
+def with_overrides(p: FourthOrderParams, values: dict[str, float]) -> FourthOrderParams:
+    """``p`` with some of mA, mB, k2, k3, c1, c2, c3 replaced."""
+    bad = set(values) - {"mA", "mB", "k2", "k3", "c1", "c2", "c3"}
+    if bad:
+        raise ScenarioError(
+            "--set",
+            [
+                (k, "unknown plant parameter; expected one of mA, mB, k2, k3, c1, c2, c3")
+                for k in sorted(bad)
+            ],
+        )
+    return replace(p, **values)

@@ -1,0 +1,112 @@
+"""Chapters 2, 3 and 5: the plant model's numbers, the margins of chapter 3's laws, and the
+impact analysis of chapter 5, each against the thesis' stated value."""
+
+from __future__ import annotations
+
+from ddarm.analysis import MODIFIED_2_7_5 as M
+from ddarm.analysis.identify import identify_tap
+from ddarm.analysis.impact import fourth_order_closest_approach, second_order_double_root
+from ddarm.analysis.laws import LawParams, loop, margins, stability_limit_gain
+from ddarm.reproduce.claims import Claim, claim, run_cached
+
+
+def _within(value: float, target: float, rel: float) -> bool:
+    return abs(value - target) <= rel * abs(target)
+
+
+@claim("tap_identification", "2.22-2.26")
+def tap_identification() -> Claim:
+    """The simulated tap test identified as in §2.7.4: ω within 10 % of 90 rad/s, σ within
+    25 % of −11.3 1/s, K' within 30 % of 1e4 N/m, |C'| within 30 % of 66 N·s/m (C' comes out
+    negative in ddarm's sign convention, see ``identify_tap``)."""
+    r = identify_tap(run_cached("ch2_tap_test"))
+    ok = (
+        _within(r.omega_rad_s, 90.0, 0.10)
+        and _within(r.sigma_per_s, -11.3, 0.25)
+        and _within(r.K_prime_N_per_m, 1e4, 0.30)
+        and _within(abs(r.C_prime_Ns_per_m), 66.0, 0.30)
+    )
+    return Claim(
+        "2.22-2.26",
+        "tap-test identification: ω, σ, K', C'",
+        "ω ≈ 90 rad/s, σ = −11.3 1/s, K' ≈ 1e4 N/m, C' ≈ 66 N·s/m (its simulation: 84, 64)",
+        f"ω = {r.omega_rad_s:.1f}, σ = {r.sigma_per_s:.2f}, K' = {r.K_prime_N_per_m:.0f}, "
+        f"C' = {r.C_prime_Ns_per_m:.1f}; m_A + m_B = {r.mass_total_kg:.2f} kg, "
+        f"c3 = {r.c3_Ns_per_m:.1f}",
+        ok,
+    )
+
+
+def _margin_claim(law: str, figure: str, gm: float, w: float, lp: LawParams, thesis: str) -> Claim:
+    m = margins(loop(law, 1.0, M.tf_fourth_order(), lp))
+    limit = stability_limit_gain(law, M.tf_fourth_order(), lp)
+    # the thesis gives 2-4 significant figures: 1.2 (±0.05), 28 (±0.5), 118 / 85 / 48 rad/s
+    ok = abs(m.gain_margin - gm) <= 0.05 * gm and abs(m.gain_margin_freq_rad_s - w) <= 0.05 * w
+    ok = ok and limit is not None and abs(limit - m.gain_margin) < 1e-6 * m.gain_margin
+    return Claim(
+        figure,
+        f"{law} on the fourth-order model: gain margin and its frequency",
+        thesis,
+        f"gain margin {m.gain_margin:.4g} at {m.gain_margin_freq_rad_s:.1f} rad/s; phase margin "
+        f"{m.phase_margin_deg:.1f}° at {m.phase_margin_freq_rad_s:.3g} rad/s; "
+        f"locus crosses at {limit:.4g}",
+        ok,
+    )
+
+
+@claim("p_margins", "3.4")
+def p_margins() -> Claim:
+    """Proportional control (eq. 3.6): gain margin 1.2 at 118 rad/s (Fig. 3.4), within 5 %."""
+    return _margin_claim("p", "3.4", 1.2, 118.0, LawParams(), "gain margin 1.2 at 118 rad/s")
+
+
+@claim("i_margins", "3.9")
+def i_margins() -> Claim:
+    """Integral control (eq. 3.11): gain margin 28 at 85 rad/s, phase margin near 90°."""
+    c = _margin_claim("i", "3.9", 28.0, 85.0, LawParams(), "gain margin 28 at 85 rad/s; PM ≈ 90°")
+    pm = margins(loop("i", 1.0, M.tf_fourth_order())).phase_margin_deg
+    return Claim(c.figure, c.claim, c.thesis, c.simulated, c.passed and 85.0 <= pm <= 90.0)
+
+
+@claim("low_pass_margins", "3.18")
+def low_pass_margins() -> Claim:
+    """Second-order low-pass, a = 20: gain margin about 1854 at about 48 rad/s (Fig. 3.18),
+    within 5 %."""
+    return _margin_claim(
+        "low_pass",
+        "3.18",
+        1854.0,
+        48.0,
+        LawParams(filter_a_rad_s=20.0),
+        "gain margin ≈ 1854 at ≈ 48 rad/s",
+    )
+
+
+@claim("impact_double_root", "5.3-5.4")
+def impact_double_root() -> Claim:
+    """Eq. 5.4 solved exactly on the second-order model (m_r = m_A, m_e = m_B, §2.7.5, K_v = 10):
+    K_fp = −0.99867 (K'_f = 1.33e-3). The thesis reads K_fp ≈ −0.9985 (K'_f ≈ 1.5e-3) off
+    Figs. 5.3-5.4 without stating their parameters; asserted is agreement to the thesis' last
+    digit, |K_fp + 0.9985| ≤ 5e-4."""
+    k_prime, k_fp = second_order_double_root(M)
+    return Claim(
+        "5.3-5.4",
+        "second-order model: gain of the critically damped double root",
+        "K_fp ≈ −0.9985 (K'_f ≈ 1.5e-3)",
+        f"K_fp = {k_fp:.5f} (K'_f = {k_prime:.3g})",
+        abs(k_fp + 0.9985) <= 5e-4,
+    )
+
+
+@claim("impact_closest_approach", "5.7")
+def impact_closest_approach() -> Claim:
+    """Fourth-order model: the environment poles come closest to the real axis at
+    K_fp ≈ −0.8 (Fig. 5.7), within 0.05."""
+    k, im = fourth_order_closest_approach(M)
+    return Claim(
+        "5.7",
+        "fourth-order model: gain where the environment poles are closest to the real axis",
+        "K_fp ≈ −0.8",
+        f"K_fp = {k:.3f} (|Im| = {im:.1f} rad/s there)",
+        abs(k + 0.8) <= 0.05,
+    )

@@ -1,0 +1,136 @@
+"""Figures of the LTI analysis: root loci (full and enlarged, as Figs. 3.2/3.3), Bode plots
+(as Fig. 3.4) and the model's stability limit beside the simulated one."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import control as ct
+import matplotlib.pyplot as plt
+import numpy as np
+
+
+def root_locus_figures(
+    loci: np.ndarray,
+    gains: np.ndarray,
+    open_poles: np.ndarray,
+    zeros: np.ndarray,
+    title: str,
+    out_dir: Path,
+    enlarge_rad_s: float = 300.0,
+) -> list[Path]:
+    """root_locus.png (all poles) and root_locus_enlarged.png (|s| < ``enlarge_rad_s``)."""
+    paths = []
+    for name, lim in (("root_locus.png", None), ("root_locus_enlarged.png", enlarge_rad_s)):
+        fig, ax = plt.subplots(figsize=(6.5, 5))
+        for j in range(loci.shape[1]):
+            ax.plot(loci[:, j].real, loci[:, j].imag, "b-", lw=1.0)
+        ax.plot(open_poles.real, open_poles.imag, "kx", ms=8, label="open-loop poles")
+        if len(zeros):
+            ax.plot(zeros.real, zeros.imag, "ko", mfc="none", ms=7, label="zeros")
+        ax.axvline(0, color="0.5", lw=0.8)
+        ax.axhline(0, color="0.5", lw=0.8)
+        if lim:
+            ax.set_xlim(-lim, 0.3 * lim)
+            ax.set_ylim(-lim, lim)
+        ax.set_xlabel("real [1/s]")
+        ax.set_ylabel("imaginary [rad/s]")
+        ax.set_title(
+            title + (" (enlarged)" if lim else "") + f", gain {gains[0]:g} … {gains[-1]:g}"
+        )
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        out_dir.mkdir(parents=True, exist_ok=True)
+        fig.savefig(out_dir / name, dpi=100)
+        plt.close(fig)
+        paths.append(out_dir / name)
+    return paths
+
+
+def bode_figure(L: ct.TransferFunction, title: str, path: Path) -> Path:
+    """Magnitude and phase of the loop L over 1-10⁴ rad/s."""
+    w = np.logspace(0, 4, 800)
+    resp = ct.frequency_response(L, w)
+    mag, phase = np.abs(resp.complex).ravel(), np.unwrap(np.angle(resp.complex).ravel())
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
+    a1.semilogx(w, 20 * np.log10(mag), "b-")
+    a1.axhline(0, color="0.5", lw=0.8)
+    a1.set_ylabel("magnitude [dB]")
+    a2.semilogx(w, np.degrees(phase), "b-")
+    a2.axhline(-180, color="0.5", lw=0.8)
+    a2.set_ylabel("phase [deg]")
+    a2.set_xlabel("frequency [rad/s]")
+    a1.set_title(title)
+    for a in (a1, a2):
+        a.grid(alpha=0.3, which="both")
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def prediction_figure(
+    gains: np.ndarray,
+    max_real: np.ndarray,
+    model_limit: float | None,
+    sim_gains: list[float],
+    sim_stable: list[bool],
+    sim_limit: float | None,
+    title: str,
+    path: Path,
+) -> Path:
+    """The model's largest closed-loop real part against gain, with its stability limit, and
+    the simulated runs' stable flags and limit, on one figure."""
+    fig, ax = plt.subplots(figsize=(7.5, 4.2))
+    ax.plot(gains, max_real, "b-", label="model: largest real part of the closed-loop poles")
+    ax.axhline(0, color="0.5", lw=0.8)
+    if model_limit is not None:
+        ax.axvline(model_limit, color="b", ls="--", label=f"model limit {model_limit:.3g}")
+    ys = np.interp(sim_gains, gains, max_real)
+    for g, y, ok in zip(sim_gains, ys, sim_stable, strict=True):
+        ax.plot(g, y, "o", color="g" if ok else "r", ms=7)
+    ax.plot([], [], "go", label="simulation: stable")
+    ax.plot([], [], "ro", label="simulation: unstable")
+    if sim_limit is not None:
+        ax.axvline(sim_limit, color="r", ls="--", label=f"simulated limit ≈ {sim_limit:.3g}")
+    ax.set_xlabel("gain")
+    ax.set_ylabel("max Re(pole) [1/s]")
+    ax.set_title(title)
+    ax.legend(fontsize=8)
+    ax.grid(alpha=0.3)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=100)
+    plt.close(fig)
+    return path
+
+
+def hysteresis_figures(
+    x_m: np.ndarray, xd_m_s: np.ndarray, f_N: np.ndarray, K: float, C: float, out_dir: Path
+) -> list[Path]:
+    """Force against position and against velocity after the tap (Figs. 2.24-2.25), with the
+    identified skew lines f = −K' x and f = −C' ẋ."""
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = []
+    for name, u, slope, xlabel, scale in (
+        ("hysteresis_position.png", x_m, K, "position change [mm]", 1e3),
+        ("hysteresis_velocity.png", xd_m_s, C, "velocity [mm/s]", 1e3),
+    ):
+        fig, ax = plt.subplots(figsize=(5.5, 4.5))
+        ax.plot(u * scale, f_N, "b-", lw=0.8)
+        line = np.linspace(u.min(), u.max(), 2)
+        ax.plot(line * scale, -slope * line, "k--", lw=1.0, label=f"slope {-slope:.4g}")
+        ax.set_xlabel(xlabel)
+        ax.set_ylabel("force change [N]")
+        ax.legend(fontsize=8)
+        ax.grid(alpha=0.3)
+        fig.tight_layout()
+        fig.savefig(out_dir / name, dpi=100)
+        plt.close(fig)
+        paths.append(out_dir / name)
+    return paths
