@@ -1,0 +1,25 @@
+"""Chapter 5: impact analysis of chapter 5 (eq. 5.4 exact, Fig. 5.7).
+
+Each claim's docstring states its tolerance.
+"""
+
+from __future__ import annotations
+
+import pytest
+
+from ddarm.reproduce import CLAIMS
+from ddarm.reproduce import ch2_3_5 as _chapters  # noqa: F401 - registers the claims
+
+NAMES = [n for n, (fig, _) in CLAIMS.items() if fig.startswith("5")]
+
+
+def test_chapter_claims_registered():
+    """The chapter's claims are all registered."""
+    assert set(NAMES) == set(["impact_double_root", "impact_closest_approach"])
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_claim(name):
+    """The thesis' number is reproduced within the stated tolerance."""
+    c = CLAIMS[name][1]()
+    assert c.passed, f"{c.figure} {c.claim}: thesis {c.thesis}; ddarm {c.simulated}"
