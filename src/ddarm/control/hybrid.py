@@ -89,3 +89,15 @@ class ExplicitForceLaw:
             f += self.k_fi * self.integral
         f -= self.kv * xd
         return f
+
+
+class ExplicitForceController(HybridController):
+    """A hybrid controller whose force law is an :class:`ExplicitForceLaw` (P, I, PI)."""
+
+    core: ExplicitForceLaw
+
+    def reset(self) -> None:
+        self.core.reset()
+
+    def force_command(self, obs: Observation, ref: ReferenceSample, f_c: np.ndarray) -> np.ndarray:
+        return self.core(f_c, obs.f_world_N, obs.xd_tool_world_m_s)

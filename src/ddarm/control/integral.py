@@ -4,14 +4,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
 from pydantic import ConfigDict
 
 from ddarm.control.gains import check_positive, check_range
-from ddarm.control.hybrid import ExplicitForceLaw, HybridController
+from ddarm.control.hybrid import ExplicitForceController, ExplicitForceLaw
 from ddarm.control.position import PositionGains
-from ddarm.reference import ReferenceSample
-from ddarm.sensing import Observation
 
 
 @dataclass(frozen=True)
@@ -32,7 +29,7 @@ class IntegralGains:
             check_positive("anti_windup_N", self.anti_windup_N)
 
 
-class IntegralForceController(HybridController):
+class IntegralForceController(ExplicitForceController):
     """f = K_fi ∫(f_c − f_m) dt − K_v ẋ [N] on the force axes (eqs. 3.2, 6.2).
 
     Type 1: no steady error on a step, a constant error on a ramp. The integral is the ZOH
@@ -48,9 +45,3 @@ class IntegralForceController(HybridController):
         super().__init__(self.gains.position, period_s)
         g = self.gains
         self.core = ExplicitForceLaw(0.0, 0.0, g.k_fi, g.kv_Ns_per_m, period_s, g.anti_windup_N)
-
-    def reset(self) -> None:
-        self.core.reset()
-
-    def force_command(self, obs: Observation, ref: ReferenceSample, f_c: np.ndarray) -> np.ndarray:
-        return self.core(f_c, obs.f_world_N, obs.xd_tool_world_m_s)

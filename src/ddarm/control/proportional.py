@@ -5,14 +5,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
 from pydantic import ConfigDict
 
 from ddarm.control.gains import check_range
-from ddarm.control.hybrid import ExplicitForceLaw, HybridController
+from ddarm.control.hybrid import ExplicitForceController, ExplicitForceLaw
 from ddarm.control.position import PositionGains
-from ddarm.reference import ReferenceSample
-from ddarm.sensing import Observation
 
 
 @dataclass(frozen=True)
@@ -32,7 +29,7 @@ class ProportionalGains:
         check_range("kv_Ns_per_m", self.kv_Ns_per_m, 0.0, 1000.0)
 
 
-class ProportionalForceController(HybridController):
+class ProportionalForceController(ExplicitForceController):
     """f = K_ff f_c + K_fp (f_c − f_m) − K_v ẋ [N] on the force axes (eqs. 3.1, 6.1).
 
     Type 0: a finite steady error on a step, a growing error on a ramp. K_fp in (−1, 0)
@@ -48,9 +45,3 @@ class ProportionalForceController(HybridController):
         super().__init__(self.gains.position, period_s)
         g = self.gains
         self.core = ExplicitForceLaw(g.k_ff, g.k_fp, 0.0, g.kv_Ns_per_m, period_s)
-
-    def reset(self) -> None:
-        self.core.reset()
-
-    def force_command(self, obs: Observation, ref: ReferenceSample, f_c: np.ndarray) -> np.ndarray:
-        return self.core(f_c, obs.f_world_N, obs.xd_tool_world_m_s)

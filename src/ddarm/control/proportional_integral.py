@@ -4,14 +4,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
 from pydantic import ConfigDict
 
 from ddarm.control.gains import check_positive, check_range
-from ddarm.control.hybrid import ExplicitForceLaw, HybridController
+from ddarm.control.hybrid import ExplicitForceController, ExplicitForceLaw
 from ddarm.control.position import PositionGains
-from ddarm.reference import ReferenceSample
-from ddarm.sensing import Observation
 
 
 @dataclass(frozen=True)
@@ -36,7 +33,7 @@ class ProportionalIntegralGains:
             check_positive("anti_windup_N", self.anti_windup_N)
 
 
-class ProportionalIntegralForceController(HybridController):
+class ProportionalIntegralForceController(ExplicitForceController):
     """f = K_ff f_c + K_fp (f_c − f_m) + K_fi ∫(f_c − f_m) dt − K_v ẋ [N] (eq. 3.3; the thesis'
     form has K_ff = 0)."""
 
@@ -53,9 +50,3 @@ class ProportionalIntegralForceController(HybridController):
         self.core = ExplicitForceLaw(
             g.k_ff, g.k_fp, g.k_fi, g.kv_Ns_per_m, period_s, g.anti_windup_N
         )
-
-    def reset(self) -> None:
-        self.core.reset()
-
-    def force_command(self, obs: Observation, ref: ReferenceSample, f_c: np.ndarray) -> np.ndarray:
-        return self.core(f_c, obs.f_world_N, obs.xd_tool_world_m_s)
