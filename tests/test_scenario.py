@@ -131,3 +131,18 @@ def test_cli_list_json():
     assert set(items) == {"scenarios", "controllers", "models", "environments"}
     assert "ch2_tap_test" in items["scenarios"] and "ddarm2" in items["models"]
     assert set(items["environments"]) == {"soft", "steel_z", "steel_x", "none"}
+
+
+def test_json_outputs_are_strict():
+    """NaN and ±inf become null and numpy types plain numbers, so every --json output and
+    summary.json parse as strict JSON."""
+    import math
+
+    import numpy as np
+
+    from ddarm.jsonsafe import dumps
+
+    text = dumps(
+        {"a": float("inf"), "b": np.float64("nan"), "c": np.arange(2), "d": (1.5, -math.inf)}
+    )
+    assert json.loads(text) == {"a": None, "b": None, "c": [0, 1], "d": [1.5, None]}

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import platform
 import subprocess
 from collections.abc import Sequence
@@ -14,6 +13,7 @@ import mujoco
 import numpy as np
 
 from ddarm.errors import RunFailedError
+from ddarm.jsonsafe import dumps
 from ddarm.plant.compose import ArmLayout
 
 if TYPE_CHECKING:
@@ -424,5 +424,5 @@ class RunLog:
         npz = out_dir / "run.npz"
         np.savez_compressed(npz, **self.arrays)  # type: ignore[arg-type]
         js = out_dir / "summary.json"
-        js.write_text(json.dumps(self.summary(), indent=2) + "\n")
+        js.write_text(dumps(self.summary(), indent=2) + "\n")
         return {"npz": npz, "summary": js}

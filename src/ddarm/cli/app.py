@@ -15,6 +15,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
 from ddarm.errors import DdarmError, InputError
+from ddarm.jsonsafe import dumps
 from ddarm.runlog import RunLog
 
 app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
@@ -72,7 +73,7 @@ def run(
         write_run_plots(log, out_dir / "plots")
     summary = log.summary()
     if json_:
-        sys.stdout.write(json.dumps(summary) + "\n")
+        sys.stdout.write(dumps(summary) + "\n")
     else:
         _print_summary(summary, paths["summary"].parent)
     if log.error is not None:
@@ -128,7 +129,7 @@ def sweep(
     except DdarmError as exc:
         raise _fail(exc) from None
     if json_:
-        sys.stdout.write(json.dumps(rows) + "\n")
+        sys.stdout.write(dumps(rows) + "\n")
         return
     keys = [k for k, _ in grids]
     shown = [*keys, "stable", "contact_losses", "peak_force_meas_N", "dominant_freq_rad_s"]
@@ -171,7 +172,7 @@ def reproduce(
             )
         )
     if json_:
-        sys.stdout.write(json.dumps([asdict(c) for c in claims]) + "\n")
+        sys.stdout.write(dumps([asdict(c) for c in claims]) + "\n")
     else:
         table = Table(title=f"reproduce {target}")
         for col in ("fig.", "claim", "thesis", "simulated", ""):
@@ -219,7 +220,7 @@ def analyze(
     except DdarmError as exc:
         raise _fail(exc) from None
     if json_:
-        sys.stdout.write(json.dumps(result) + "\n")
+        sys.stdout.write(dumps(result) + "\n")
         return
     t = Table(title=f"{law} on {plant} ({result['model']}-order model)", show_header=False)
     for k in (
@@ -273,7 +274,7 @@ def identify(
         hysteresis_figures(dx, dxd, df, ident.K_prime_N_per_m, ident.C_prime_Ns_per_m, out)
     d = ident.as_dict()
     if json_:
-        sys.stdout.write(json.dumps(d) + "\n")
+        sys.stdout.write(dumps(d) + "\n")
         return
     t = Table(title=f"tap-test identification of {log.scenario_name}")
     for col in ("quantity", "ddarm", "thesis"):
@@ -341,7 +342,7 @@ def list_(
         items["models"][name] = _model_description(name)
     items["environments"] = dict(ENVIRONMENTS)
     if json_:
-        sys.stdout.write(json.dumps(items) + "\n")
+        sys.stdout.write(dumps(items) + "\n")
         return
     for kind, entries in items.items():
         table = Table(title=kind, show_header=False, title_justify="left")

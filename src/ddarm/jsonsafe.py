@@ -1,0 +1,30 @@
+"""Strict JSON for every ``--json`` output and ``summary.json``: NaN and ±inf become null
+(JSON has no such numbers), numpy scalars and arrays become plain numbers and lists."""
+
+from __future__ import annotations
+
+import json
+import math
+from typing import Any
+
+import numpy as np
+
+
+def jsonable(value: Any) -> Any:
+    """``value`` with non-finite floats as None and numpy types as Python ones."""
+    if isinstance(value, dict):
+        return {str(k): jsonable(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [jsonable(v) for v in value]
+    if isinstance(value, np.ndarray):
+        return jsonable(value.tolist())
+    if isinstance(value, np.generic):
+        value = value.item()
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    return value
+
+
+def dumps(value: Any, **kwargs: Any) -> str:
+    """``json.dumps`` of :func:`jsonable` ``value``, refusing NaN."""
+    return json.dumps(jsonable(value), allow_nan=False, **kwargs)
