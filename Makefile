@@ -14,7 +14,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/ddarm run scenarios/press_soft.toml --out $(OUT)
+	$(BIN)/ddarm run scenarios/full_task.toml --out $(OUT)
 	@echo "Outputs: $(OUT)/run.npz, $(OUT)/summary.json, $(OUT)/plots/"
 
 lint: $(STAMP)

@@ -17,6 +17,7 @@ from ddarm.control.position_dynamics import (
     ResolvedAccelerationController,
     ResolvedAccelerationGains,
 )
+from ddarm.control.potential_field import PotentialFieldController, PotentialFieldGains
 from ddarm.control.proportional import ProportionalForceController, ProportionalGains
 from ddarm.control.proportional_integral import (
     ProportionalIntegralForceController,
@@ -31,6 +32,7 @@ LAWS: dict[str, type[Controller]] = {
     for c in (
         PositionController,
         ResolvedAccelerationController,
+        PotentialFieldController,
         OpenLoopForceController,
         ProportionalForceController,
         IntegralForceController,
@@ -77,6 +79,8 @@ __all__ = [
     "OpenLoopForceGains",
     "PositionController",
     "PositionGains",
+    "PotentialFieldController",
+    "PotentialFieldGains",
     "ProportionalForceController",
     "ProportionalGains",
     "ProportionalIntegralForceController",

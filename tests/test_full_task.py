@@ -1,0 +1,30 @@
+"""The flagship scenario: round an obstacle under potentials, descend, impact control, blend,
+integral force control (thesis ch. 8's three phases in one run)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from ddarm import loop
+from ddarm.potentials import Box
+from ddarm.scenario import load_scenario
+
+
+def test_full_task_goes_round_the_obstacle_and_presses():
+    """The tool never enters the obstacle (K > 0, 1 cm clearance), touches the surface
+    softly (< 45 N), switches position → impact → transition → force without losing contact,
+    and ends within 1 N of the 30 N reference."""
+    rs = load_scenario("full_task")
+    log = loop.run(loop.build(rs))
+    assert log.ok
+    a = log.arrays
+    spec = rs.gains.approach_gains["obstacles"][0]
+    box = Box(centre=tuple(spec["centre"]), **spec["dimensions"])
+    K = box.pseudo_distance(a["x_tool_world_m"], spec["alpha"])
+    assert K.min() > 0.0
+    gap = np.linalg.norm(a["x_tool_world_m"][:, :2] - np.array(spec["centre"][:2]), axis=1).min()
+    assert gap - spec["dimensions"]["width"] / 2 > 0.01
+    assert [s["to"] for s in log.switches] == ["impact", "transition", "force"]
+    m = log.metrics
+    assert m["contact_losses"] == 0 and m["peak_impact_force_N"] < 45.0
+    assert abs(m["steady_force_meas_N"] - 30.0) < 1.0
