@@ -22,9 +22,13 @@ class Obstacle:
     energy: Energy
     alpha: float = 7.0
     beta: float = 1.0
+    metric: str = "superquadric"  # or "euclidean": the flat-sided distance (FIRAS's own)
 
     def potential_gradient(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        K, dK = self.shape.pseudo_distance_gradient(points, self.alpha, self.beta)
+        if self.metric == "euclidean":
+            K, dK = self.shape.euclidean_distance_gradient(points)
+        else:
+            K, dK = self.shape.pseudo_distance_gradient(points, self.alpha, self.beta)
         U, dU = self.energy(K, self.alpha)
         return U, dU[:, None] * dK
 

@@ -180,6 +180,20 @@ class Shape:
         grad[out] = dphi_dp / (1.0 - dphi_dK)[:, None]
         return K, grad
 
+    def euclidean_distance_gradient(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """True distance r (N,) to a rectangle or box and ∇r (N, d): the flat-sided metric of
+        FIRAS (eq. 7.9). Only shapes with constant half-extents have it."""
+        profs = self.profiles()
+        if any(pr.slope for pr in profs) or self.fixed_exponent is not None:
+            raise NotImplementedError(f"{type(self).__name__} has no Euclidean distance here")
+        p = self.to_local(points)
+        h = np.array([pr.offset for pr in profs])
+        excess = np.maximum(np.abs(p) - h, 0.0)
+        r = np.linalg.norm(excess, axis=1)
+        safe = np.where(r > 0, r, 1.0)
+        g_local = np.sign(p) * excess / safe[:, None]
+        return r, g_local @ self._R.T
+
     def pseudo_distance(self, points: np.ndarray, alpha: float, beta: float = 1.0) -> np.ndarray:
         """K at (N, d) world points: 0 on and inside the shape, growing outward."""
         return self._solve(self.to_local(points), alpha, beta)[0]

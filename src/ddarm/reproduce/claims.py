@@ -52,7 +52,7 @@ def run_cached(scenario: str, *overrides: str) -> RunLog:
 
 def run_claims(target: str = "all") -> list[Claim]:
     """Evaluate the claims of ``target``: "all", a chapter ("ch6") or a figure ("fig6.13")."""
-    from ddarm.reproduce import ch2_3_5, ch6  # noqa: F401 - registers the chapters' claims
+    from ddarm.reproduce import ch2_3_5, ch6, ch7  # noqa: F401 - registers the claims
 
     out = []
     for name, (figure, fn) in CLAIMS.items():
