@@ -142,8 +142,9 @@ class Shape:
         return phi, phi * dlnphi_dK, phi[:, None] * dlnphi_dp
 
     def _inside(self, q: np.ndarray, h0: np.ndarray) -> np.ndarray:
-        """On or inside the shape: the n → ∞ contour, max_i |q_i| / h_i(K = 0) ≤ 1."""
-        return np.max(np.abs(q) / h0, axis=1) <= 1.0
+        """On or inside the shape: the n → ∞ contour, max_i |q_i| / h_i(K = 0) ≤ 1 (to
+        rounding: a point on a face is on the surface)."""
+        return np.max(np.abs(q) / h0, axis=1) <= 1.0 + 1e-9
 
     def _solve(self, p: np.ndarray, alpha: float, beta: float) -> tuple[np.ndarray, np.ndarray]:
         """K (N,) and dK/dp in the local frame (N, d)."""
@@ -152,6 +153,11 @@ class Shape:
             [np.maximum(pr.offset + pr.slope * q[:, pr.along], _MIN_H) for pr in self.profiles()]
         )
         inside = self._inside(q, h0)
+        # points on the surface to rounding (Φ(K → 0) − 1 ≤ 0) count as on it, K = 0
+        rest = np.flatnonzero(~inside)
+        if len(rest):
+            phi0 = self._phi(q[rest], dq[rest], np.full(len(rest), _EPS_K), alpha, beta)[0]
+            inside[rest[phi0 - 1.0 <= 1e-12]] = True
         K = np.zeros(len(p))
         grad = np.zeros_like(p)
         out = ~inside
@@ -323,7 +329,7 @@ class Ellipsoid(Shape):
         return [Profile(a) for a in self.semi_axes]
 
     def _inside(self, q: np.ndarray, h0: np.ndarray) -> np.ndarray:
-        return np.sum((q / h0) ** 2, axis=1) <= 1.0
+        return np.sum((q / h0) ** 2, axis=1) <= 1.0 + 1e-9
 
     def _phi(self, q, dq, K, alpha, beta):  # type: ignore[no-untyped-def]
         hmax = max(self.semi_axes)
