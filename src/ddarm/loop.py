@@ -11,7 +11,7 @@ import numpy as np
 
 from ddarm.control import Controller
 from ddarm.dynamics import ArmModel
-from ddarm.errors import RunFailedError
+from ddarm.errors import RunFailedError, ScenarioError
 from ddarm.plant import EnvironmentSpec, Plant, compose_model
 from ddarm.reference import DIRECTIONS, ForceProfile, PositionPath, References
 from ddarm.runlog import Recorder, RunLog
@@ -57,8 +57,6 @@ def build(resolved: ResolvedScenario) -> Simulation:
     try:
         q0 = arm.inverse_kinematics(np.array(sc.start.tool_world_m), np.array(sc.start.wrist_rad))
     except ValueError as exc:
-        from ddarm.errors import ScenarioError
-
         raise ScenarioError(resolved.source, [("start.tool_world_m", str(exc))]) from None
     plant.set_arm(q0)
 
@@ -122,8 +120,6 @@ def build(resolved: ResolvedScenario) -> Simulation:
     for dd in sc.disturbances:
         body = lay.env_body if dd.body == "surface" else lay.tool_body
         if body < 0:
-            from ddarm.errors import ScenarioError
-
             raise ScenarioError(
                 resolved.source,
                 [("disturbances.body", "'surface' needs an environment other than 'none'")],

@@ -8,6 +8,7 @@ from abc import abstractmethod
 import numpy as np
 
 from ddarm.control.controller import Command, Controller, Mode
+from ddarm.control.filters import DiscreteFilter
 from ddarm.control.position import PositionGains, PositionLaw
 from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
@@ -66,8 +67,6 @@ class ExplicitForceLaw:
         period_s: float,
         anti_windup_N: float | None = None,
     ) -> None:
-        from ddarm.control.filters import DiscreteFilter
-
         self.k_ff, self.k_fp, self.k_fi, self.kv = k_ff, k_fp, k_fi, kv_Ns_per_m
         self.anti_windup_N = anti_windup_N
         self._integrator = DiscreteFilter([1.0], [1.0, 0.0], period_s)

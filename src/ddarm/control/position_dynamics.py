@@ -8,6 +8,7 @@ import numpy as np
 from pydantic import ConfigDict
 
 from ddarm.control.controller import Command, Controller, Mode, vector3
+from ddarm.control.position import PositionGains, PositionLaw
 from ddarm.dynamics import ArmModel
 from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
@@ -51,15 +52,19 @@ class ResolvedAccelerationController(Controller):
         self.arm = arm or ArmModel()
         g = self.gains
         self._kp, self._kv = np.array(g.kp_per_s2), np.array(g.kv_per_s)
-        self._kw = np.concatenate([np.zeros(3), g.wrist_kp_Nm_per_rad])
-        self._dw = np.concatenate([np.zeros(3), g.wrist_kd_Nms_per_rad])
+        # the wrist's joint PD, shared with the other laws (its Cartesian part is unused)
+        self._wrist = PositionLaw(
+            PositionGains(
+                wrist_kp_Nm_per_rad=g.wrist_kp_Nm_per_rad,
+                wrist_kd_Nms_per_rad=g.wrist_kd_Nms_per_rad,
+            )
+        )
 
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
         u = self._kp * (ref.x_world_m - obs.x_tool_world_m) + self._kv * (
             ref.xd_world_m_s - obs.xd_tool_world_m_s
         )
         f = self.arm.arm_inertia(obs.q).dot(u)
-        wrist_ref = np.concatenate([np.zeros(3), ref.wrist_rad])
-        tau = self._kw * (wrist_ref - obs.q) - self._dw * obs.qd
+        _, tau = self._wrist(obs, ref)
         tau += self.arm.coriolis(obs.q, obs.qd)
         return Command(f, tau)

@@ -87,14 +87,21 @@ def p_stability() -> Claim:
     )
 
 
+def _stability_scan(run, grid: np.ndarray) -> tuple[float | None, float | None]:  # type: ignore[no-untyped-def]
+    """Walk ``grid`` upward: (last stable gain, first unstable gain), None where none."""
+    last = None
+    for k in grid:
+        if not run(float(k)).metrics["stable"]:
+            return last, float(k)
+        last = float(k)
+    return last, None
+
+
 def p_limit(n: int) -> float:
     """The largest stable K_fp on a 0.05 grid from 0.5 to 1.0 with an n-cycle velocity window."""
-    last = 0.0
-    for k in np.round(np.arange(0.5, 1.0001, 0.05), 2):
-        if not _kfp(float(k), f"sensors.velocity_cycles=[{n},{n},{n},3,3,3]").metrics["stable"]:
-            return last
-        last = float(k)
-    return last
+    window = f"sensors.velocity_cycles=[{n},{n},{n},3,3,3]"
+    last, _ = _stability_scan(lambda k: _kfp(k, window), np.round(np.arange(0.5, 1.0001, 0.05), 2))
+    return 0.0 if last is None else last
 
 
 @claim("velocity_window", "§6.7.1")
@@ -143,12 +150,7 @@ def i_type1() -> Claim:
 @claim("i_stability", "6.2")
 def i_stability() -> Claim:
     """The integral stability limit lies between K_fi = 25 and 40 (model ≈ 28, arm high 30s)."""
-    grid = np.arange(25.0, 40.01, 1.0)
-    limit = None
-    for k in grid:
-        if not _kfi(float(k)).metrics["stable"]:
-            limit = float(k)
-            break
+    _, limit = _stability_scan(_kfi, np.arange(25.0, 40.01, 1.0))
     ok = limit is not None and 25.0 < limit <= 40.0
     return Claim(
         "6.2",

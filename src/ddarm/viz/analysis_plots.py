@@ -12,6 +12,8 @@ import control as ct
 import matplotlib.pyplot as plt
 import numpy as np
 
+from ddarm.viz.plots import save_figure
+
 
 def root_locus_figures(
     loci: np.ndarray,
@@ -43,11 +45,7 @@ def root_locus_figures(
         )
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
-        fig.tight_layout()
-        out_dir.mkdir(parents=True, exist_ok=True)
-        fig.savefig(out_dir / name, dpi=100)
-        plt.close(fig)
-        paths.append(out_dir / name)
+        paths.append(save_figure(fig, out_dir / name, dpi=100))
     return paths
 
 
@@ -67,11 +65,7 @@ def bode_figure(L: ct.TransferFunction, title: str, path: Path) -> Path:
     a1.set_title(title)
     for a in (a1, a2):
         a.grid(alpha=0.3, which="both")
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=100)
 
 
 def prediction_figure(
@@ -103,11 +97,7 @@ def prediction_figure(
     ax.set_title(title)
     ax.legend(fontsize=8)
     ax.grid(alpha=0.3)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=100)
 
 
 def hysteresis_figures(
@@ -129,8 +119,5 @@ def hysteresis_figures(
         ax.set_ylabel("force change [N]")
         ax.legend(fontsize=8)
         ax.grid(alpha=0.3)
-        fig.tight_layout()
-        fig.savefig(out_dir / name, dpi=100)
-        plt.close(fig)
-        paths.append(out_dir / name)
+        paths.append(save_figure(fig, out_dir / name, dpi=100))
     return paths

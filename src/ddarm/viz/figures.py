@@ -14,6 +14,7 @@ import numpy as np
 
 from ddarm.control import Mode
 from ddarm.runlog import RunLog
+from ddarm.viz.plots import save_figure
 
 _SHADE = {Mode.IMPACT: ("tab:red", "impact"), Mode.TRANSITION: ("tab:orange", "transition")}
 
@@ -56,8 +57,4 @@ def panel_figure(logs: list[tuple[str, RunLog]], title: str, path: Path) -> Path
     for ax in axes[:, 0]:
         ax.set_ylabel("force [N]")
     fig.suptitle(textwrap.fill(title, 110), fontsize=10)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=100)
-    plt.close(fig)
-    return path
+    return save_figure(fig, path, dpi=100)

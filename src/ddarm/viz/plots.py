@@ -36,7 +36,7 @@ def write_run_plots(log: RunLog, out_dir: Path) -> list[Path]:
     ax.set_title(f"{log.scenario_name}: force")
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
-    paths.append(_save(fig, out_dir / "force.png"))
+    paths.append(save_figure(fig, out_dir / "force.png"))
 
     fig, axs = plt.subplots(3, 1, figsize=(8, 6), sharex=True)
     for i, axx in enumerate(axs):
@@ -47,7 +47,7 @@ def write_run_plots(log: RunLog, out_dir: Path) -> list[Path]:
     axs[0].legend(loc="best", fontsize=8)
     axs[0].set_title(f"{log.scenario_name}: tool-tip position (world)")
     axs[-1].set_xlabel("time [s]")
-    paths.append(_save(fig, out_dir / "position.png"))
+    paths.append(save_figure(fig, out_dir / "position.png"))
 
     fig, ax = plt.subplots(figsize=(8, 4))
     ax.plot(t, a["xd_tool_world_m_s"][:, ax_i] * 1e3, color="0.6", lw=0.8, label="true")
@@ -59,13 +59,15 @@ def write_run_plots(log: RunLog, out_dir: Path) -> list[Path]:
     ax.set_title(f"{log.scenario_name}: velocity")
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
-    paths.append(_save(fig, out_dir / "velocity.png"))
+    paths.append(save_figure(fig, out_dir / "velocity.png"))
     return paths
 
 
-def _save(fig: plt.Figure, path: Path) -> Path:
+def save_figure(fig: plt.Figure, path: Path, dpi: int = 110) -> Path:
+    """Lay out, write (creating the folder) and close ``fig``; return ``path``."""
     fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path
 
