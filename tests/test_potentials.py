@@ -151,3 +151,12 @@ def test_energies_match_the_thesis_forms():
     assert abs(Ua[0] - Ua[1]) < 1e-9 and abs(Ua[2] - 2.0) < 1e-6
     Uf, _ = Firas(1.0, 1.5)(K, 0.0)
     assert Uf[3] == 0.0
+
+
+def test_rectangle_surface_is_exact():
+    """A point 1e-4 outside a rectangle's face has K > 0 (the smooth floor that guards a
+    triangle's apex must not inflate constant half-extents), and K grows with the gap."""
+    r = Rectangle(centre=(0.0, 0.0), width=2.0, height=0.5)
+    K = r.pseudo_distance(np.array([[0.0, 0.2501], [0.0, 0.251], [0.0, 0.2499]]), 0.5)
+    assert 0 < K[0] < K[1]
+    assert K[2] == 0.0

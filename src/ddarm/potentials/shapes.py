@@ -104,13 +104,17 @@ class Shape:
                 dh_dK[:, i] = -pr.slope * t / K1**2
                 dh_dq[:, i, pr.along] = pr.slope / K1
         # a smooth positive floor for half-extents that a slope drives through zero (a
-        # triangle's apex): h ← (h + √(h² + ε²)) / 2, ε a few percent of the shape's size
-        eps = 0.05 * max(pr.offset for pr in profs)
-        root = np.sqrt(h**2 + eps**2)
-        factor = 0.5 * (1.0 + h / root)
-        h = 0.5 * (h + root)
-        dh_dK = dh_dK * factor
-        dh_dq = dh_dq * factor[:, :, None]
+        # triangle's apex): h ← (h + √(h² + ε²)) / 2, ε 5 % of the shape's size; it adds
+        # about ε²/4h where h ≫ ε. Constant half-extents (rectangles, boxes) are left exact
+        sloped = np.array([bool(pr.slope) for pr in profs])
+        if sloped.any():
+            eps = 0.05 * max(pr.offset for pr in profs)
+            hs = h[:, sloped]
+            root = np.sqrt(hs**2 + eps**2)
+            factor = 0.5 * (1.0 + hs / root)
+            h[:, sloped] = 0.5 * (hs + root)
+            dh_dK[:, sloped] *= factor
+            dh_dq[:, sloped] *= factor[:, :, None]
         n, dn_dK = self._exponent(K, alpha, beta)
         absq = np.abs(q)
         c = float(m) if self.corner_norm else 1.0
