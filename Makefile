@@ -26,7 +26,7 @@ test: $(STAMP) lint
 	$(BIN)/pytest -q
 
 bench: $(STAMP)
-	cd benchmarks && ../$(BIN)/python bench_loop.py && ../$(BIN)/python bench_floor.py
+	cd benchmarks && ../$(BIN)/python bench_loop.py && ../$(BIN)/python bench_floor.py && ../$(BIN)/python bench_potentials.py
 
 convergence: $(STAMP)
 	$(BIN)/python -m ddarm.plant.convergence

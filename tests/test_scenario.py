@@ -11,12 +11,21 @@ from pathlib import Path
 import pytest
 
 from ddarm.errors import ScenarioError, UnknownNameError
-from ddarm.scenario import available_scenarios, load_scenario
+from ddarm.scenario import (
+    available_scenarios,
+    load_planar_scenario,
+    load_scenario,
+    scenario_kind,
+)
 
 
 @pytest.mark.parametrize("name", sorted(available_scenarios()))
 def test_every_shipped_scenario_validates(name):
-    """Each file in scenarios/ loads and resolves its controller."""
+    """Each file in scenarios/ loads and resolves its controller (or, for the chapter-7
+    planar arms, validates as a planar scenario)."""
+    if scenario_kind(name) == "planar":
+        assert load_planar_scenario(name).name == name
+        return
     rs = load_scenario(name)
     assert rs.scenario.name == name
 

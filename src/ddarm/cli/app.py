@@ -45,10 +45,12 @@ def run(
 ) -> None:
     """Run a scenario; write run.npz, summary.json and plots/ into the output folder."""
     from ddarm import loop
-    from ddarm.scenario import load_scenario
+    from ddarm.scenario import load_scenario, scenario_kind
     from ddarm.viz import write_run_plots
 
     try:
+        if scenario_kind(scenario) == "planar":
+            return _run_planar(scenario, set_ or [], out, json_, plots)
         resolved = load_scenario(scenario, set_ or [])
         sim = loop.build(resolved)
     except DdarmError as exc:
@@ -78,6 +80,28 @@ def run(
         _print_summary(summary, paths["summary"].parent)
     if log.error is not None:
         raise _fail(log.error)
+
+
+def _run_planar(scenario: str, sets: list[str], out: Path | None, json_: bool, plots: bool) -> None:
+    """A chapter-7 planar-arm scenario: run.npz (t_s, q_rad, joints_xy), summary.json and
+    plots/path.png."""
+    from ddarm import planar
+    from ddarm.scenario import load_planar_scenario
+
+    sc = load_planar_scenario(scenario, sets)
+    with err.status(f"{sc.name} …"):
+        run = planar.run_scenario(sc)
+    out_dir = out or Path("out") / sc.name
+    planar.save(sc, run, out_dir, plots)
+    summary = planar.summary(sc, run)
+    if json_:
+        sys.stdout.write(dumps(summary) + "\n")
+        return
+    t = Table(title=f"{sc.name} (planar)", show_header=False)
+    for k, v in summary.items():
+        t.add_row(k, f"{v:.4g}" if isinstance(v, float) else str(v))
+    err.print(t)
+    err.print(f"outputs in {out_dir}/ (run.npz, summary.json, plots/)")
 
 
 def _print_summary(summary: dict, out_dir: Path) -> None:
@@ -146,7 +170,7 @@ def sweep(
 @app.command()
 def reproduce(
     target: Annotated[
-        str, typer.Argument(help="all, ch2, ch3, ch5, ch6, or a figure such as fig6.13")
+        str, typer.Argument(help="all, ch2, ch3, ch5, ch6, ch7, or a figure such as fig6.13")
     ] = "all",
     out: Annotated[Path, typer.Option(help="folder for the figures")] = Path("out/reproduce"),
     figures: Annotated[bool, typer.Option(help="write the thesis-style figures")] = True,
@@ -168,7 +192,7 @@ def reproduce(
     if not claims:
         raise _fail(
             InputError(
-                f"no claims for {target!r}; expected all, ch2, ch3, ch5, ch6 or e.g. fig6.13"
+                f"no claims for {target!r}; expected all, ch2, ch3, ch5, ch6, ch7 or e.g. fig6.13"
             )
         )
     if json_:

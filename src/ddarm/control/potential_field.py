@@ -19,13 +19,16 @@ from ddarm.sensing import Observation
 @dataclass(frozen=True)
 class ObstacleSpec:
     """One obstacle of the field: a 3D shape (``box``, ``wedge``, ``pyramid``, ``cone``,
-    ``ellipsoid``) with its dimensions [m], centre [m], orientation [rad], energy
-    (``avoidance``, ``approach`` or ``firas``), A [J] and α."""
+    ``ellipsoid``) or a 2D one acting in the horizontal plane (``rectangle``, ``trapezoid``,
+    ``triangle``: a prism along z, as in the DD Arm II experiments of §7.7), with its
+    dimensions [m], centre [m] (x, y for a 2D shape), orientation [rad] (x-y-z Euler angles;
+    a 2D shape uses the z angle), energy (``avoidance``, ``approach`` or ``firas``), A [J]
+    and α."""
 
     __pydantic_config__ = ConfigDict(extra="forbid")
 
     shape: str
-    centre: tuple[float, float, float]
+    centre: tuple[float, ...]
     dimensions: dict[str, Any]
     orientation: tuple[float, float, float] = (0.0, 0.0, 0.0)
     energy: str = "avoidance"
@@ -40,18 +43,32 @@ class ObstacleSpec:
             raise ValueError(f"energy must be avoidance, approach or firas, got {self.energy!r}")
         check_positive("alpha", self.alpha, 100.0)
         check_range("A", self.A, 0.0, 1e4)
+        dim = 2 if self.shape in _SHAPES_2D else 3
+        if len(self.centre) != dim:
+            raise ValueError(f"centre of a {self.shape} needs {dim} values, got {self.centre}")
+
+    @property
+    def planar(self) -> bool:
+        return self.shape in _SHAPES_2D
 
 
-_SHAPES = ("box", "wedge", "pyramid", "cone", "ellipsoid")
+_SHAPES_3D = ("box", "wedge", "pyramid", "cone", "ellipsoid")
+_SHAPES_2D = ("rectangle", "trapezoid", "triangle")
+_SHAPES = _SHAPES_3D + _SHAPES_2D
 
 
 @dataclass(frozen=True)
 class PotentialFieldGains:
-    """A conical (or quadratic) well at the reference position, obstacles, and damping."""
+    """A conical (or quadratic) well, obstacles, and damping. The well's centre is
+    ``goal_world_m`` where given, else the reference position; ``well = "none"`` is
+    teleoperation: the damping then tracks the reference velocity (the operator's command),
+    f = D (ẋ_ref − ẋ) − ∇U_obstacles in x and y, with z held at the reference by the
+    position gains."""
 
     __pydantic_config__ = ConfigDict(extra="forbid")
 
     well: str = "conical"
+    goal_world_m: tuple[float, float, float] | None = None
     well_k_N_per_m: float = 150.0
     well_s_m: float = 0.1
     damping_Ns_per_m: tuple[float, float, float] = (150.0, 150.0, 150.0)
@@ -60,8 +77,8 @@ class PotentialFieldGains:
     position: PositionGains = field(default_factory=PositionGains)
 
     def __post_init__(self) -> None:
-        if self.well not in ("conical", "quadratic"):
-            raise ValueError(f"well must be conical or quadratic, got {self.well!r}")
+        if self.well not in ("conical", "quadratic", "none"):
+            raise ValueError(f"well must be conical, quadratic or none, got {self.well!r}")
         check_positive("well_k_N_per_m", self.well_k_N_per_m, 1e5)
         check_positive("well_s_m", self.well_s_m, 10.0)
         vector3(self.damping_Ns_per_m, "damping_Ns_per_m")
@@ -87,8 +104,14 @@ class PotentialFieldController(Controller):
 
         self.gains = g = gains or PotentialFieldGains()
         self._wrist = PositionLaw(g.position)
-        self.field = Field(tuple(Obstacle(*_build(o), alpha=o.alpha) for o in g.obstacles))
+
+        def field(obs: list[ObstacleSpec]) -> Field:
+            return Field(tuple(Obstacle(*_build(o), alpha=o.alpha) for o in obs))
+
+        self.field = field([o for o in g.obstacles if not o.planar])
+        self.field_xy = field([o for o in g.obstacles if o.planar])
         self._damping = np.array(g.damping_Ns_per_m)
+        self._goal = None if g.goal_world_m is None else np.array(g.goal_world_m)
 
     def _well_force(self, dx: np.ndarray) -> np.ndarray:
         g = self.gains
@@ -100,9 +123,20 @@ class PotentialFieldController(Controller):
 
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
         x = obs.x_tool_world_m
-        f = self._well_force(x - ref.x_world_m) - self._damping * obs.xd_tool_world_m_s
+        if self.gains.well == "none":
+            f = self._damping * (ref.xd_world_m_s - obs.xd_tool_world_m_s)
+            # the horizontal plane is held: z follows the reference by the position gains
+            pg = self.gains.position
+            f[2] = pg.kp_N_per_m[2] * (ref.x_world_m[2] - x[2]) + pg.kd_Ns_per_m[2] * (
+                ref.xd_world_m_s[2] - obs.xd_tool_world_m_s[2]
+            )
+        else:
+            goal = ref.x_world_m if self._goal is None else self._goal
+            f = self._well_force(x - goal) - self._damping * obs.xd_tool_world_m_s
         if self.field.obstacles:
             f += self.field.force(x[None, :])[0]
+        if self.field_xy.obstacles:
+            f[:2] += self.field_xy.force(x[None, :2])[0]
         norm = float(np.sqrt(f.dot(f)))
         if norm > self.gains.max_force_N:
             f *= self.gains.max_force_N / norm
@@ -113,14 +147,18 @@ class PotentialFieldController(Controller):
 def _build(o: ObstacleSpec) -> tuple[Any, Any]:
     from ddarm import potentials as pot
 
-    kinds = {
+    kinds: dict[str, Any] = {
         "box": pot.Box,
         "wedge": pot.Wedge,
         "pyramid": pot.Pyramid,
         "cone": pot.Cone,
         "ellipsoid": pot.Ellipsoid,
+        "rectangle": pot.Rectangle,
+        "trapezoid": pot.Trapezoid,
+        "triangle": pot.Triangle,
     }
-    shape = kinds[o.shape](centre=o.centre, orientation=o.orientation, **o.dimensions)
+    orientation = o.orientation[2] if o.planar else o.orientation
+    shape = kinds[o.shape](centre=o.centre, orientation=orientation, **o.dimensions)
     energy = {
         "avoidance": pot.Avoidance(o.A),
         "approach": pot.Approach(o.A),

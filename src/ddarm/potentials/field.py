@@ -24,13 +24,18 @@ class Obstacle:
     beta: float = 1.0
     metric: str = "superquadric"  # or "euclidean": the flat-sided distance (FIRAS's own)
 
-    def potential_gradient(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    def evaluate(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The distance K (N,), the potential U (N,) and its gradient ∇U (N, d)."""
         if self.metric == "euclidean":
             K, dK = self.shape.euclidean_distance_gradient(points)
         else:
             K, dK = self.shape.pseudo_distance_gradient(points, self.alpha, self.beta)
         U, dU = self.energy(K, self.alpha)
-        return U, dU[:, None] * dK
+        return K, U, dU[:, None] * dK
+
+    def potential_gradient(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        _, U, G = self.evaluate(points)
+        return U, G
 
 
 @dataclass(frozen=True)

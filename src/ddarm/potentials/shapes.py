@@ -19,7 +19,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from scipy.optimize.elementwise import bracket_root, find_root
-from scipy.special import logsumexp, softmax
 
 _EPS_K = 1e-9  # below this K a point is on the surface
 _MIN_H = 1e-9  # half-extents are kept above this for the inside test
@@ -89,8 +88,9 @@ class Shape:
         dn = -alpha * beta * e / (1.0 - e) ** 2
         return n, dn
 
-    def _phi(self, q: np.ndarray, dq: np.ndarray, K: np.ndarray, alpha: float, beta: float):  # type: ignore[no-untyped-def]
-        """Φ, ∂Φ/∂K (N,) and ∂Φ/∂p (N, d) at given K."""
+    def _phi(self, q, dq, K, alpha, beta, value_only=False):  # type: ignore[no-untyped-def]
+        """Φ, ∂Φ/∂K (N,) and ∂Φ/∂p (N, d) at given K; with ``value_only`` (the root
+        finder's calls) the derivatives are skipped and returned as None."""
         profs = self.profiles()
         m = len(profs)
         K1 = K + 1.0
@@ -122,10 +122,17 @@ class Shape:
         with np.errstate(divide="ignore"):
             logr = np.log(absq) - np.log(h)  # −inf where q_i = 0
         logT = logw + 2.0 * n[:, None] * logr - np.log(c)
-        logS = logsumexp(logT, axis=1)
-        wts = softmax(logT, axis=1)  # T_i / S
+        # log-sum-exp by hand (scipy's costs more than the rest of Φ for a few terms);
+        # a term with q_i = 0 is −inf and weighs nothing
+        top = np.max(logT, axis=1, keepdims=True)
+        ex = np.exp(logT - top)
+        tot = np.sum(ex, axis=1)
+        logS = top[:, 0] + np.log(tot)
+        wts = ex / tot[:, None]  # T_i / S
         logphi = logS / (2.0 * n)
         phi = np.exp(logphi)
+        if value_only:
+            return phi, None, None
         # ∂ln T_i/∂n = 2 ln r_i; where q_i = 0 the weight is 0
         logr_f = np.where(np.isfinite(logr), logr, 0.0)
         dlnS_dn = np.sum(wts * 2.0 * logr_f, axis=1)
@@ -160,7 +167,7 @@ class Shape:
         # points on the surface to rounding (Φ(K → 0) − 1 ≤ 0) count as on it, K = 0
         rest = np.flatnonzero(~inside)
         if len(rest):
-            phi0 = self._phi(q[rest], dq[rest], np.full(len(rest), _EPS_K), alpha, beta)[0]
+            phi0 = self._phi(q[rest], dq[rest], np.full(len(rest), _EPS_K), alpha, beta, True)[0]
             inside[rest[phi0 - 1.0 <= 1e-12]] = True
         K = np.zeros(len(p))
         grad = np.zeros_like(p)
@@ -175,7 +182,7 @@ class Shape:
             qq = np.column_stack([np.broadcast_to(c, k.shape).ravel() for c in cols])
             dd = np.broadcast_to(eye, (len(qq), m, m))
             kk = np.maximum(k.ravel(), _EPS_K)
-            return (self._phi(qq, dd, kk, alpha, beta)[0] - 1.0 - k.ravel()).reshape(k.shape)
+            return (self._phi(qq, dd, kk, alpha, beta, True)[0] - 1.0 - k.ravel()).reshape(k.shape)
 
         # g(0) = Φ_∞ − 1 > 0 outside. With constant half-extents g falls (Φ is a power mean
         # of order 2n and n falls with K) and is negative by K = Φ_∞; scaled half-extents can
@@ -335,7 +342,7 @@ class Ellipsoid(Shape):
     def _inside(self, q: np.ndarray, h0: np.ndarray) -> np.ndarray:
         return np.sum((q / h0) ** 2, axis=1) <= 1.0 + 1e-9
 
-    def _phi(self, q, dq, K, alpha, beta):  # type: ignore[no-untyped-def]
+    def _phi(self, q, dq, K, alpha, beta, value_only=False):  # type: ignore[no-untyped-def]
         hmax = max(self.semi_axes)
         K1 = K + 1.0
         h = np.array(self.semi_axes)[None, :]

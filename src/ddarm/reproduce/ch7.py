@@ -9,11 +9,15 @@ potential needs α ≈ 10 (at α = 7 it still holds an uphill minimum), which is
 
 from __future__ import annotations
 
+from functools import lru_cache
+from typing import Any
+
 import numpy as np
+from scipy.optimize import bisect
 
 from ddarm.potentials import Avoidance, ConicalWell, Field, Firas, Obstacle, Rectangle
 from ddarm.potentials.minima import local_minima, simulate_point_mass
-from ddarm.reproduce.claims import Claim, claim
+from ddarm.reproduce.claims import Claim, claim, run_cached
 
 RECT = Rectangle(centre=(0.0, 0.0), width=0.5, height=2.0)
 GOAL = np.array([1.5, 0.0])
@@ -46,4 +50,232 @@ def firas_trap() -> Claim:
         f"{f_run.final_distance:.2f} from the goal; superquadric α = 10: reaches it "
         f"({s_run.final_distance:.3f})",
         ok,
+    )
+
+
+# -- the planar arms of §7.6 (Figs. 7.13-7.21) ----------------------------------------------
+# The thesis gives neither its arms' dimensions nor its obstacles': here two links of 5 units
+# (three of 3.5, 3.5, 3), a 1.5 × 1 rectangle 6 units out, the goal 2.5 units behind it in a
+# quadratic well k = 3, Cartesian damping 3 (scenarios/ch7_fig7_1[3-7]_*.toml).
+def _planar(name: str, *sets: str) -> tuple[Any, Any]:
+    return _planar_cached(name, sets)
+
+
+@lru_cache(maxsize=64)
+def _planar_cached(name: str, sets: tuple[str, ...]) -> tuple[Any, Any]:
+    from ddarm import planar
+    from ddarm.scenario import load_planar_scenario
+
+    sc = load_planar_scenario(name, list(sets))
+    return sc, planar.run_scenario(sc)
+
+
+def _shadow(sc: Any, tip: np.ndarray) -> bool:
+    """The tip is in front of the (first) obstacle, within its width: the uphill region."""
+    o = sc.obstacles[0]
+    return bool(abs(tip[0] - o.centre[0]) < o.width / 2 and tip[1] < o.centre[1])
+
+
+def escapes(name: str, alpha: float, t_end_s: float = 12.0) -> bool:
+    """Does the tip leave the uphill region (get beside or past the obstacle) by t_end?"""
+    sc, run = _planar(name, f"obstacles=[{_obstacle_toml(name, alpha)}]", f"duration_s={t_end_s}")
+    return not _shadow(sc, run.tip_xy[-1])
+
+
+def _obstacle_toml(name: str, alpha: float) -> str:
+    from ddarm.scenario import load_planar_scenario
+
+    o = load_planar_scenario(name).obstacles[0]
+    return (
+        f'{{shape = "{o.shape}", centre = [{o.centre[0]}, {o.centre[1]}], width = {o.width}, '
+        f'height = {o.height}, energy = "{o.energy}", A = {o.A}, alpha = {alpha}}}'
+    )
+
+
+def smallest_avoiding_alpha(name: str, bracket: tuple[float, float] = (0.5, 8.0)) -> float:
+    """The smallest α whose tip escapes the uphill region, by bisection (scipy) on the
+    escape predicate over ``bracket`` to 0.02."""
+    return float(
+        bisect(lambda a: 1.0 if escapes(name, a) else -1.0, *bracket, xtol=0.02, maxiter=20)
+    )
+
+
+@claim("firas_arm", "7.13-7.14")
+def firas_arm() -> Claim:
+    """FIRAS (r0 = 1.5) on the two-link arm: from the first start the links' repulsion helps
+    the tip round to the goal; approaching normal to the face it settles uphill."""
+    sc13, r13 = _planar("ch7_fig7_13_firas_success")
+    sc14, r14 = _planar("ch7_fig7_14_firas_trap")
+    ok = r13.reached(sc13.goal_tolerance) and _shadow(sc14, r14.tip_xy[-1])
+    return Claim(
+        "7.13-7.14",
+        "FIRAS succeeds from one start and is trapped uphill from the other",
+        "7.13: reaches the goal; 7.14: settles in the local minimum uphill",
+        f"7.13: {r13.final_distance:.2f} from the goal at the end; 7.14: stops at "
+        f"{np.round(r14.tip_xy[-1], 2).tolist()}, in front of the face",
+        ok,
+    )
+
+
+@claim("superquadric_arm", "7.15")
+def superquadric_arm() -> Claim:
+    """The superquadric avoidance potential (α = 7) from the start of Fig. 7.13."""
+    sc, r = _planar("ch7_fig7_15_superquadric")
+    return Claim(
+        "7.15",
+        "the superquadric potential (α = 7) takes the two-link arm to the goal",
+        "reaches the goal",
+        f"reaches it in {r.time_to_reach(sc.goal_tolerance):.1f} s; final distance "
+        f"{r.final_distance:.3f}, smallest K of any link {r.min_clearance:.2f}",
+        r.reached(sc.goal_tolerance),
+    )
+
+
+@claim("min_alpha_two_link", "7.16")
+def min_alpha_two_link() -> Claim:
+    """The smallest α that gets the two-link tip out of the uphill region from the start of
+    Fig. 7.14; with it the arm gets round the side and is stopped by its own geometry."""
+    name = "ch7_fig7_16_min_alpha_two_link"
+    a = smallest_avoiding_alpha(name)
+    sc, run = _planar(name, f"obstacles=[{_obstacle_toml(name, 1.05 * a)}]")
+    stopped = not _shadow(sc, run.tip_xy[-1]) and not run.reached(sc.goal_tolerance)
+    return Claim(
+        "7.16",
+        "minimum avoiding α, two links: round the obstacle, then stopped by the geometry",
+        "α = 4.4; the arm cannot reach the goal",
+        f"α = {a:.2f} (this geometry; the thesis' is not given); at 1.05 α the tip ends at "
+        f"{np.round(run.tip_xy[-1], 2).tolist()}, {run.final_distance:.2f} from the goal",
+        stopped and not escapes(name, 0.95 * a),
+    )
+
+
+@claim("min_alpha_three_link", "7.17")
+def min_alpha_three_link() -> Claim:
+    """The same for the redundant three-link arm, which then snakes round to the goal."""
+    name = "ch7_fig7_17_min_alpha_three_link"
+    a = smallest_avoiding_alpha(name)
+    sc, run = _planar(name, f"obstacles=[{_obstacle_toml(name, 1.1 * a)}]", "duration_s=40")
+    return Claim(
+        "7.17",
+        "minimum avoiding α, three links: the redundant arm snakes round to the goal",
+        "α = 3.76; the goal is reached",
+        f"α = {a:.2f}; at 1.1 α the goal is reached in "
+        f"{run.time_to_reach(sc.goal_tolerance):.1f} s ({run.final_distance:.2f} at the end)",
+        run.reached(sc.goal_tolerance) and not escapes(name, 0.95 * a),
+    )
+
+
+@claim("four_obstacles", "7.18-7.19")
+def four_obstacles() -> Claim:
+    """Four obstacles in a conical well, start and goal interchanged."""
+    sa, ra = _planar("ch7_fig7_18_four_obstacles")
+    sb, rb = _planar("ch7_fig7_19_four_obstacles_swapped")
+    ta, tb = ra.time_to_reach(sa.goal_tolerance), rb.time_to_reach(sb.goal_tolerance)
+    ok = np.isfinite(ta) and np.isfinite(tb) and abs(ta - tb) <= 0.2 * min(ta, tb)
+    return Claim(
+        "7.18-7.19",
+        "between four obstacles both ways, about the same time",
+        "both reach the goal; traversal times about the same",
+        f"both reach it: {ta:.2f} s and {tb:.2f} s",
+        bool(ok),
+    )
+
+
+@claim("approach", "7.20-7.21")
+def approach() -> Claim:
+    """The approach potential from 1 unit/s with the surface potential at a fraction f of
+    the energy. With the energy conserved the contact speed is √(1 − f) of the initial one
+    whatever the shape: 0.316 at the thesis' f = 0.9. The thesis' 0.06 and 0.05 unit/s
+    correspond to f ≈ 0.996 (its discrete-time integration lost energy); the claim checks
+    √(1 − f) at f = 0.9 and the ≤ 10 % contact at f = 0.996."""
+    out = []
+    for name in ("ch7_fig7_20_approach_rectangle", "ch7_fig7_21_approach_triangle"):
+        for f in (0.9, 0.996):
+            _, r = _planar(name, f"approach.energy_fraction={f}")
+            out.append(r.contact_speed / r.initial_speed)
+    rect90, rect996, tri90, tri996 = out
+    law = np.sqrt(0.1)
+    ok = all(abs(v - law) < 0.02 * law for v in (rect90, tri90)) and all(
+        0 < v <= 0.1 for v in (rect996, tri996)
+    )
+    return Claim(
+        "7.20-7.21",
+        "the approach potential reaches the surface gently",
+        "contact at 0.06 (rectangle) and 0.05 (triangle) of 1 unit/s, surface at 90 % of E",
+        f"f = 0.9: {rect90:.3f} and {tri90:.3f} (= √0.1, energy conservation); "
+        f"f = 0.996: {rect996:.3f} and {tri996:.3f}",
+        ok,
+    )
+
+
+# -- the DD Arm II in its horizontal plane (§7.7, Figs. 7.22-7.23) -----------------------------
+def _tool_xy(name: str) -> np.ndarray:
+    return run_cached(name).arrays["x_tool_world_m"][:, :2]
+
+
+def _fields(name: str) -> list[Any]:
+    from ddarm.scenario import load_scenario
+
+    gains = load_scenario(name).gains
+    from ddarm.control.potential_field import _build
+
+    return [(_build(o)[0], o.alpha) for o in gains.obstacles]
+
+
+@claim("ddarm_one_obstacle", "7.22")
+def ddarm_one_obstacle() -> Claim:
+    """Both starts reach the goal of the conical well round one obstacle."""
+    from ddarm.scenario import load_scenario
+
+    dists = []
+    for s in ("a", "b"):
+        name = f"ch7_fig7_22_one_obstacle_{s}"
+        goal = np.array(load_scenario(name).gains.goal_world_m[:2])
+        dists.append(float(np.linalg.norm(_tool_xy(name)[-1] - goal)))
+    return Claim(
+        "7.22",
+        "DD Arm II: from two starts round one obstacle to the goal",
+        "the goal is always reached, no local minimum",
+        f"final distances {dists[0] * 1e3:.1f} mm and {dists[1] * 1e3:.1f} mm",
+        all(d < 0.02 for d in dists),
+    )
+
+
+@claim("ddarm_two_obstacles", "7.23")
+def ddarm_two_obstacles() -> Claim:
+    """The path between a rectangle and a triangle: it crosses the segment joining their
+    centres between them, and reaches the goal."""
+    from ddarm.scenario import load_scenario
+
+    name = "ch7_fig7_23_two_obstacles"
+    g = load_scenario(name).gains
+    xy = _tool_xy(name)
+    a, b = (np.array(o.centre) for o in g.obstacles)
+    ab = b - a
+    side = np.sign(ab[0] * (xy[:, 1] - a[1]) - ab[1] * (xy[:, 0] - a[0]))
+    i = np.flatnonzero(np.diff(side) != 0)
+    t = float(np.dot(xy[i[0]] - a, ab) / ab.dot(ab)) if len(i) else float("nan")
+    dist = float(np.linalg.norm(xy[-1] - np.array(g.goal_world_m[:2])))
+    return Claim(
+        "7.23",
+        "DD Arm II: between two obstacles to the goal",
+        "the path passes between the rectangle and the triangle",
+        f"crosses their centre line at {t:.2f} of the way from the rectangle; "
+        f"final distance {dist * 1e3:.1f} mm",
+        0.0 < t < 1.0 and dist < 0.02,
+    )
+
+
+@claim("teleoperation", "7.7")
+def teleoperation() -> Claim:
+    """A scripted operator drives straight through an obstacle; the tool goes round."""
+    name = "ch7_teleoperation"
+    xy = _tool_xy(name)
+    k = min(float(s.pseudo_distance(xy[::3], a).min()) for s, a in _fields(name))
+    return Claim(
+        "§7.7",
+        "teleoperation with avoidance potentials: the tool never enters the obstacle",
+        "collisions prevented",
+        f"smallest pseudo-distance K along the path {k:.3f} (> 0: outside)",
+        k > 0.0,
     )

@@ -5,7 +5,7 @@ from __future__ import annotations
 from pathlib import Path
 
 from ddarm.reproduce.claims import run_cached
-from ddarm.scenario import available_scenarios, load_scenario
+from ddarm.scenario import available_scenarios, load_scenario, scenario_kind
 from ddarm.viz.figures import panel_figure
 
 
@@ -13,6 +13,8 @@ def figure_scenarios(target: str = "all") -> list[str]:
     """Scenario names whose figure belongs to ``target`` ("all", "ch6", "fig6.13")."""
     out = []
     for name in available_scenarios():
+        if scenario_kind(name) != "arm":
+            continue
         fig = load_scenario(name).scenario.figure
         if fig is None:
             continue
@@ -75,4 +77,94 @@ def analysis_figures(target: str, out_dir: Path) -> list[Path]:
                 plant, "p", gain=-0.75, gains=np.linspace(-0.999, 0.0, 5), out=out_dir / folder
             )
             paths += [Path(p) for p in res["figures"]]
+    if t in ("all", "ch7"):
+        paths += chapter7_figures(out_dir / "ch7")
+    return paths
+
+
+def chapter7_figures(out_dir: Path) -> list[Path]:
+    """Isopotential contours (Figs. 7.3, 7.5-7.7), potential surfaces (7.8-7.11), the planar
+    arms' paths with intermediate poses (7.13-7.21) and the DD Arm II's paths (7.22-7.23)."""
+    import numpy as np
+
+    from ddarm import planar
+    from ddarm import potentials as pot
+    from ddarm.control.potential_field import _build
+    from ddarm.reproduce.ch7 import _planar
+    from ddarm.scenario import load_scenario
+    from ddarm.viz.planar_plots import contour_figure, surface_figure, tool_path_figure
+
+    rect = pot.Rectangle(centre=(0.0, 0.0), width=2.0, height=1.0)
+    trap = pot.Trapezoid(centre=(0.0, 0.0), width=2.0, height_left=1.5, height_right=0.5)
+    tri = pot.Triangle(centre=(0.0, 0.0), width=2.0, height_left=1.5)
+    box = ((-4.0, -4.0), (4.0, 4.0))
+    paths = [
+        contour_figure(
+            pot.Field((pot.Obstacle(rect, pot.Firas(2.0, 6.0), metric="euclidean"),)),
+            *box,
+            "Fig. 7.3: FIRAS isopotentials (A = 2, r0 = 6): flat-sided",
+            out_dir / "fig7_3_firas_contours.png",
+        )
+    ]
+    for shape, fig_id, label in ((rect, "7_5", "rectangle"), (trap, "7_6", "trapezoid")):
+        paths.append(
+            contour_figure(
+                pot.Field((pot.Obstacle(shape, pot.Avoidance(1.0), alpha=1.5),)),
+                *box,
+                f"Fig. {fig_id.replace('_', '.')}: superquadric isopotentials, {label}",
+                out_dir / f"fig{fig_id}_{label}_contours.png",
+            )
+        )
+    paths.append(
+        contour_figure(
+            pot.Field((pot.Obstacle(tri, pot.Avoidance(1.0), alpha=1.5),)),
+            *box,
+            "Fig. 7.7: superquadric isopotentials, triangle (α = 1.5)",
+            out_dir / "fig7_7_triangle_contours.png",
+        )
+    )
+    for fig_id, shape, energy, label in (
+        ("7_8", rect, pot.Avoidance(1.0), "avoidance_rectangle"),
+        ("7_9", tri, pot.Avoidance(1.0), "avoidance_triangle"),
+        ("7_10", rect, pot.Approach(1.0), "approach_rectangle"),
+        ("7_11", tri, pot.Approach(1.0), "approach_triangle"),
+    ):
+        paths.append(
+            surface_figure(
+                pot.Field((pot.Obstacle(shape, energy, alpha=1.0),)),
+                (-3.0, -3.0),
+                (3.0, 3.0),
+                f"Fig. {fig_id.replace('_', '.')}: {label.replace('_', ' ')} potential (α = 1)",
+                out_dir / f"fig{fig_id}_{label}_surface.png",
+            )
+        )
+    for name in (
+        "ch7_fig7_13_firas_success",
+        "ch7_fig7_14_firas_trap",
+        "ch7_fig7_15_superquadric",
+        "ch7_fig7_16_min_alpha_two_link",
+        "ch7_fig7_17_min_alpha_three_link",
+        "ch7_fig7_18_four_obstacles",
+        "ch7_fig7_19_four_obstacles_swapped",
+        "ch7_fig7_20_approach_rectangle",
+        "ch7_fig7_21_approach_triangle",
+    ):
+        sc, run = _planar(name)
+        from ddarm.viz.planar_plots import plot_planar_run
+
+        paths.append(plot_planar_run(sc, planar.build_field(sc), run, out_dir / f"{name}.png"))
+    for name in (
+        "ch7_fig7_22_one_obstacle_a",
+        "ch7_fig7_22_one_obstacle_b",
+        "ch7_fig7_23_two_obstacles",
+        "ch7_teleoperation",
+    ):
+        rs = load_scenario(name)
+        g = rs.gains
+        field = pot.Field(tuple(pot.Obstacle(*_build(o), alpha=o.alpha) for o in g.obstacles))
+        xy = run_cached(name).arrays["x_tool_world_m"][:, :2]
+        goal = None if g.goal_world_m is None else np.array(g.goal_world_m[:2])
+        paths.append(
+            tool_path_figure(xy, field, goal, rs.scenario.description, out_dir / f"{name}.png")
+        )
     return paths

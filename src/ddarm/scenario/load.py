@@ -16,6 +16,7 @@ from ddarm.control import LAWS, Controller, make_controller
 from ddarm.dynamics import ArmModel
 from ddarm.errors import ScenarioError, UnknownNameError
 from ddarm.paths import CONTROLLERS_DIR, SCENARIOS_DIR
+from ddarm.scenario.planar import PlanarScenario, validate_planar
 from ddarm.scenario.schema import Scenario
 
 
@@ -244,8 +245,28 @@ def _deep_merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
 
 
 def load_scenario(name_or_path: str | Path, overrides: list[str] | None = None) -> ResolvedScenario:
-    """Read, override and validate a scenario file (or a shipped scenario by name)."""
+    """Read, override and validate a scenario file (or a shipped scenario by name) of the
+    DD Arm II; a planar-arm file (``kind = "planar"``) is refused here, see
+    :func:`load_planar_scenario`."""
     path = resolve_path(name_or_path, "scenario", available_scenarios())
     raw = apply_overrides(_read_toml(path), overrides or [])
     source = str(path) + (" (with --set overrides)" if overrides else "")
+    if raw.get("kind") == "planar":
+        raise ScenarioError(source, [("kind", "a planar-arm scenario; load_planar_scenario")])
     return validate_scenario(raw, source)
+
+
+def scenario_kind(name_or_path: str | Path) -> str:
+    """``arm`` (the DD Arm II) or ``planar`` (the chapter-7 planar arms)."""
+    path = resolve_path(name_or_path, "scenario", available_scenarios())
+    return str(_read_toml(path).get("kind", "arm"))
+
+
+def load_planar_scenario(
+    name_or_path: str | Path, overrides: list[str] | None = None
+) -> PlanarScenario:
+    """Read, override and validate a planar-arm scenario file (``kind = "planar"``)."""
+    path = resolve_path(name_or_path, "scenario", available_scenarios())
+    raw = apply_overrides(_read_toml(path), overrides or [])
+    source = str(path) + (" (with --set overrides)" if overrides else "")
+    return validate_planar(raw, source)

@@ -172,6 +172,7 @@ class FigureSpec(_Strict):
 
 
 class Scenario(_Strict):
+    kind: Literal["arm"] = "arm"  # "planar" files are read by ddarm.scenario.planar
     name: str
     description: str = ""
     duration_s: float = Field(gt=0, le=600)

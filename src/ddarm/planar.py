@@ -1,0 +1,379 @@
+"""Planar arms in artificial potentials (thesis §7.6): ``models/planar2.xml`` and
+``models/planar3.xml`` simulated in MuJoCo.
+
+Avoidance (§7.6.1's first method): the field's force on the end effector, less a Cartesian
+damping, goes to the joints through the tip Jacobian, τ = J_tipᵀ (−∇U − D ẋ); with link
+interaction on, every link also feels the obstacles' force at its point closest to each
+obstacle, through that point's Jacobian (§7.6.2, eqs. 7.54-7.56). The closest point is taken
+from a vectorized scan of samples along each link (one field evaluation a step for all links);
+``ddarm.potentials.links.closest_point_on_link`` is the refined single-link version.
+
+Approach (§7.6.1's second method): the end effector moves as a unit point mass would under
+the approach potential along x, position-controlled along y, by resolved acceleration,
+q̈ = J⁻¹ (ẍ − J̇ q̇), τ = M q̈ + c. The surface potential A is re-set every step to 90 % of
+the point mass's kinetic plus potential energy (§7.6.3).
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+from functools import cached_property
+from pathlib import Path
+
+import mujoco
+import numpy as np
+
+from ddarm.errors import ModelFileError
+from ddarm.paths import MODELS_DIR
+from ddarm.potentials import Approach, Field, Obstacle
+from ddarm.scenario.planar import PlanarScenario
+
+ARMS = ("planar2", "planar3")
+
+
+@dataclass(frozen=True)
+class PlanarArm:
+    """A planar arm model: its links (bodies ``link1``…) and the ``tip`` site."""
+
+    name: str
+    model: mujoco.MjModel
+
+    @classmethod
+    def load(cls, name: str) -> PlanarArm:
+        path = Path(name) if name.endswith(".xml") else MODELS_DIR / f"{name}.xml"
+        if not path.is_file():
+            raise ModelFileError(str(path), f"no such planar arm (known: {', '.join(ARMS)})")
+        return cls(path.stem, mujoco.MjModel.from_xml_path(str(path)))
+
+    @cached_property
+    def n_links(self) -> int:
+        return int(self.model.nu)
+
+    @cached_property
+    def link_bodies(self) -> list[int]:
+        return [self.model.body(f"link{i + 1}").id for i in range(self.n_links)]
+
+    @cached_property
+    def tip_site(self) -> int:
+        return int(self.model.site("tip").id)
+
+    def joints_xy(self, data: mujoco.MjData) -> np.ndarray:
+        """Base, every joint and the tip in the plane: (n_links + 1, 2)."""
+        pts = [data.xpos[b][:2] for b in self.link_bodies]
+        return np.array([*pts, data.site_xpos[self.tip_site][:2]])
+
+    def tip_jacobian(self, data: mujoco.MjData) -> np.ndarray:
+        jacp = np.zeros((3, self.model.nv))
+        mujoco.mj_jacSite(self.model, data, jacp, None, self.tip_site)
+        return jacp[:2]
+
+
+@dataclass(frozen=True)
+class PlanarRun:
+    """One simulated motion: time, joint angles, every joint's position, and its outcome."""
+
+    t_s: np.ndarray
+    q_rad: np.ndarray  # (n, n_links)
+    joints_xy: np.ndarray  # (n, n_links + 1, 2): base … tip
+    min_clearance: float  # smallest pseudo-distance K of any link sample to any obstacle
+    goal: np.ndarray | None = None
+
+    @property
+    def tip_xy(self) -> np.ndarray:
+        return self.joints_xy[:, -1]
+
+    @property
+    def final_distance(self) -> float:
+        if self.goal is None:
+            return float("nan")
+        return float(np.linalg.norm(self.tip_xy[-1] - self.goal))
+
+    def reached(self, tol: float = 0.05) -> bool:
+        return self.final_distance < tol
+
+    def time_to_reach(self, tol: float = 0.05) -> float:
+        """The first time the tip comes within ``tol`` of the goal (∞ when it never does)."""
+        if self.goal is None:
+            return float("inf")
+        d = np.linalg.norm(self.tip_xy - self.goal, axis=1)
+        hit = np.flatnonzero(d < tol)
+        return float(self.t_s[hit[0]]) if len(hit) else float("inf")
+
+
+def _link_samples(joints: np.ndarray, n: int) -> np.ndarray:
+    """(n_links · n, 2) points along every link, base end first."""
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    return np.concatenate([a + t * (b - a) for a, b in itertools.pairwise(joints)])
+
+
+def simulate_avoidance(
+    arm: PlanarArm,
+    field: Field,
+    q0_rad: np.ndarray,
+    goal: np.ndarray,
+    damping: float = 2.0,
+    t_end_s: float = 30.0,
+    link_interaction: bool = True,
+    link_samples: int = 17,
+    max_force: float = 50.0,
+) -> PlanarRun:
+    """Avoidance (τ = Jᵀ F at the tip plus each link's closest-point force) from rest at
+    ``q0_rad``; forces are limited to ``max_force`` so the explicit control step stays stable
+    near a surface, where −∇U grows without bound."""
+    m = arm.model
+    d = mujoco.MjData(m)
+    d.qpos[:] = q0_rad
+    mujoco.mj_forward(m, d)
+    steps = round(t_end_s / m.opt.timestep)
+    nl = arm.n_links
+    q_log = np.empty((steps + 1, nl))
+    j_log = np.empty((steps + 1, nl + 1, 2))
+    min_k = np.inf
+    jacp = np.zeros((3, m.nv))
+    reach = [(np.asarray(ob.shape.centre, float), influence_radius(ob)) for ob in field.obstacles]
+
+    def clip(f: np.ndarray) -> np.ndarray:
+        norm = np.linalg.norm(f, axis=-1, keepdims=True)
+        return f * np.minimum(1.0, max_force / np.maximum(norm, 1e-300))
+
+    for k in range(steps + 1):
+        joints = arm.joints_xy(d)
+        q_log[k], j_log[k] = d.qpos, joints
+        if k == steps:
+            break
+        J = arm.tip_jacobian(d)
+        f_tip = -damping * (J @ d.qvel)
+        for w in field.wells:
+            f_tip -= w.potential_gradient(joints[-1:])[1][0]
+        # one evaluation per obstacle for the tip and every link sample
+        pts = np.concatenate([joints[-1:], _link_samples(joints, link_samples)])
+        link_forces = []
+        for ob, (centre, radius) in zip(field.obstacles, reach, strict=True):
+            d2 = np.einsum("ij,ij->i", pts - centre, pts - centre)
+            if d2.min() > radius**2:
+                continue  # every point is where the obstacle's force is negligible
+            K, _, G = ob.evaluate(pts)
+            f_tip -= G[0]
+            per_link = K[1:].reshape(nl, link_samples)
+            min_k = min(min_k, float(per_link.min()))
+            for i in range(nl) if link_interaction else ():
+                j = 1 + i * link_samples + int(np.argmin(per_link[i]))
+                link_forces.append((i, pts[j], clip(-G[j])))
+        tau = J.T @ clip(f_tip)
+        for i, p, f in link_forces:
+            mujoco.mj_jac(m, d, jacp, None, np.array([p[0], p[1], 0.0]), arm.link_bodies[i])
+            tau += jacp[:2].T @ f
+        d.ctrl[:] = tau
+        mujoco.mj_step(m, d)
+    t = np.arange(steps + 1) * m.opt.timestep
+    return PlanarRun(t, q_log, j_log, min_k, np.asarray(goal, float))
+
+
+def influence_radius(ob: Obstacle, grad_tol: float = 1e-4) -> float:
+    """A radius about the obstacle's centre beyond which |∇U| < ``grad_tol`` · A: grown
+    until the energy's slope at the smallest K on that circle is below it (K grows outward,
+    its level sets nested, so the circle bounds everything outside it)."""
+    c = np.asarray(ob.shape.centre, float)
+    ang = np.linspace(0.0, 2 * np.pi, 96, endpoint=False)
+    ring = np.column_stack([np.cos(ang), np.sin(ang)])
+    r = 2.0 * max(pr.offset for pr in ob.shape.profiles())
+    for _ in range(60):
+        K = _pseudo_distance(ob, c + r * ring)
+        _, dU = ob.energy(np.array([K.min()]), ob.alpha)
+        if abs(float(dU[0])) < grad_tol * max(float(ob.energy.A), 1e-12):
+            return r
+        r *= 1.25
+    return float("inf")
+
+
+def _pseudo_distance(ob: Obstacle, pts: np.ndarray) -> np.ndarray:
+    if ob.metric == "euclidean":
+        return ob.shape.euclidean_distance_gradient(pts)[0]
+    return ob.shape.pseudo_distance(pts, ob.alpha, ob.beta)
+
+
+@dataclass(frozen=True)
+class ApproachRun(PlanarRun):
+    contact_speed: float = float("nan")  # tip speed when it first reaches K ≤ contact_k
+    initial_speed: float = float("nan")
+
+
+def simulate_approach(
+    arm: PlanarArm,
+    obstacle: Obstacle,
+    q0_rad: np.ndarray,
+    speed: float = 1.0,
+    t_end_s: float = 10.0,
+    energy_fraction: float = 0.9,
+    y_gain: tuple[float, float] = (100.0, 20.0),
+    contact_k: float = 1e-3,
+) -> ApproachRun:
+    """The tip starts at ``speed`` along +x towards ``obstacle`` (whose energy must be
+    ``Approach``); x moves as a unit point mass under the approach potential, y is held by a
+    PD law (``y_gain`` = (kp, kd)); joints follow by resolved acceleration. A is re-set each
+    step to ``energy_fraction`` of the mass's kinetic plus potential energy."""
+    if not isinstance(obstacle.energy, Approach):
+        raise ValueError("simulate_approach needs an obstacle with the Approach energy")
+    m = arm.model
+    d = mujoco.MjData(m)
+    d.qpos[:] = q0_rad
+    mujoco.mj_forward(m, d)
+    J = arm.tip_jacobian(d)
+    d.qvel[:] = np.linalg.pinv(J) @ np.array([speed, 0.0])
+    mujoco.mj_forward(m, d)
+    y0 = float(arm.joints_xy(d)[-1, 1])
+    dt = m.opt.timestep
+    steps = round(t_end_s / dt)
+    nl = arm.n_links
+    q_log = np.empty((steps + 1, nl))
+    j_log = np.empty((steps + 1, nl + 1, 2))
+    A = energy_fraction * 0.5 * speed**2
+    M = np.zeros((m.nv, m.nv))
+    contact_speed, n_done = float("nan"), steps
+    prev_J = J
+    for k in range(steps + 1):
+        joints = arm.joints_xy(d)
+        q_log[k], j_log[k] = d.qpos, joints
+        J = arm.tip_jacobian(d)
+        v = J @ d.qvel
+        K = float(obstacle.shape.pseudo_distance(joints[-1:], obstacle.alpha, obstacle.beta)[0])
+        if contact_k >= K:
+            contact_speed, n_done = float(np.linalg.norm(v)), k
+            break
+        if k == steps:
+            break
+        # the surface potential's height A is re-set to 90 % of the current kinetic plus
+        # potential energy, the potential energy A·u(K) taken in the re-set potential itself:
+        # A = f (E_k + A u)  ⇒  A = f E_k / (1 − f u)   (§7.6.3)
+        unit = Obstacle(obstacle.shape, Approach(1.0), obstacle.alpha, obstacle.beta)
+        u, G1 = unit.potential_gradient(joints[-1:])
+        f = energy_fraction
+        A = f * 0.5 * float(v[0] ** 2) / (1.0 - f * float(u[0]))
+        ax = -A * float(G1[0, 0])
+        ay = y_gain[0] * (y0 - joints[-1, 1]) - y_gain[1] * v[1]
+        Jdot_qd = (J - prev_J) / dt @ d.qvel
+        prev_J = J
+        qdd = np.linalg.pinv(J) @ (np.array([ax, ay]) - Jdot_qd)
+        mujoco.mj_fullM(m, d, M)
+        d.ctrl[:] = M @ qdd + d.qfrc_bias - d.qfrc_passive
+        mujoco.mj_step(m, d)
+    t = np.arange(n_done + 1) * dt
+    return ApproachRun(
+        t,
+        q_log[: n_done + 1],
+        j_log[: n_done + 1],
+        float("nan"),
+        None,
+        contact_speed=contact_speed,
+        initial_speed=speed,
+    )
+
+
+# -- scenarios ------------------------------------------------------------------------------
+def build_field(sc: PlanarScenario) -> Field:
+    """The scenario's obstacles and well as a ``Field``."""
+    from ddarm import potentials as pot
+
+    obstacles = []
+    for o in sc.obstacles:
+        shape: pot.Shape
+        if o.shape == "rectangle":
+            assert o.height is not None
+            shape = pot.Rectangle(
+                centre=o.centre, orientation=o.orientation_rad, width=o.width, height=o.height
+            )
+        else:
+            assert o.height_left is not None
+            right = 0.0 if o.shape == "triangle" else float(o.height_right or 0.0)
+            shape = pot.Trapezoid(
+                centre=o.centre,
+                orientation=o.orientation_rad,
+                width=o.width,
+                height_left=o.height_left,
+                height_right=right,
+            )
+        energy: pot.Avoidance | pot.Approach | pot.Firas
+        if o.energy == "avoidance":
+            energy = pot.Avoidance(o.A)
+        elif o.energy == "approach":
+            energy = pot.Approach(o.A)
+        else:
+            energy = pot.Firas(o.A, o.r0)
+        metric = o.metric or ("euclidean" if o.energy == "firas" else "superquadric")
+        obstacles.append(Obstacle(shape, energy, alpha=o.alpha, metric=metric))
+    w = sc.well
+    wells: tuple[pot.QuadraticWell | pot.ConicalWell, ...] = ()
+    if w.kind == "quadratic":
+        wells = (pot.QuadraticWell(w.goal, k=w.k),)
+    elif w.kind == "conical":
+        wells = (pot.ConicalWell(w.goal, k=w.k, s=w.s),)
+    return Field(tuple(obstacles), wells)
+
+
+def run_scenario(sc: PlanarScenario) -> PlanarRun:
+    arm = PlanarArm.load(sc.arm)
+    field = build_field(sc)
+    q0 = np.array(sc.start_joints_rad)
+    if sc.mode == "approach":
+        ob = next(o for o in field.obstacles if isinstance(o.energy, Approach))
+        return simulate_approach(
+            arm,
+            ob,
+            q0,
+            speed=sc.approach.speed,
+            t_end_s=sc.duration_s,
+            energy_fraction=sc.approach.energy_fraction,
+        )
+    return simulate_avoidance(
+        arm,
+        field,
+        q0,
+        np.array(sc.well.goal),
+        damping=sc.damping,
+        t_end_s=sc.duration_s,
+        link_interaction=sc.link_interaction,
+    )
+
+
+def summary(sc: PlanarScenario, run: PlanarRun) -> dict[str, object]:
+    """The outcome of a planar run, as ``summary.json`` holds it."""
+    tol = sc.goal_tolerance
+    out: dict[str, object] = {
+        "scenario": sc.name,
+        "kind": "planar",
+        "arm": sc.arm,
+        "mode": sc.mode,
+        "sim_time_s": float(run.t_s[-1]),
+        "tip_final": run.tip_xy[-1].tolist(),
+    }
+    if sc.mode == "avoidance":
+        out |= {
+            "reached": run.reached(tol),
+            "final_distance": run.final_distance,
+            "time_to_reach_s": run.time_to_reach(tol),
+            "min_clearance_K": run.min_clearance,
+        }
+    else:
+        assert isinstance(run, ApproachRun)
+        out |= {
+            "contact_speed": run.contact_speed,
+            "initial_speed": run.initial_speed,
+            "contact_speed_ratio": run.contact_speed / run.initial_speed,
+        }
+    return out
+
+
+def save(sc: PlanarScenario, run: PlanarRun, out_dir: Path, plots: bool = True) -> dict[str, Path]:
+    """run.npz (t_s, q_rad, joints_xy), summary.json and plots/path.png."""
+    from ddarm.jsonsafe import dumps
+
+    out_dir.mkdir(parents=True, exist_ok=True)
+    paths = {"npz": out_dir / "run.npz", "summary": out_dir / "summary.json"}
+    np.savez_compressed(paths["npz"], t_s=run.t_s, q_rad=run.q_rad, joints_xy=run.joints_xy)
+    paths["summary"].write_text(dumps(summary(sc, run), indent=2) + "\n")
+    if plots:
+        from ddarm.viz.planar_plots import plot_planar_run
+
+        paths["plot"] = plot_planar_run(sc, build_field(sc), run, out_dir / "plots" / "path.png")
+    return paths
