@@ -14,8 +14,12 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(BIN)/ddarm run scenarios/full_task.toml --out $(OUT)
-	@echo "Outputs: $(OUT)/run.npz, $(OUT)/summary.json, $(OUT)/plots/"
+	$(BIN)/ddarm run scenarios/full_task.toml --out $(OUT) --rrd $(OUT)/recording.rrd
+	@echo ""
+	@echo "Recording: $(OUT)/recording.rrd"
+	@echo "Figures:   $(OUT)/plots/ (force.png, position.png, velocity.png)"
+	@echo "Summary:   $(OUT)/summary.json (arrays in $(OUT)/run.npz)"
+	@echo "Open the recording with:  $(BIN)/ddarm view $(OUT)/recording.rrd"
 
 lint: $(STAMP)
 	$(BIN)/ruff check src tests benchmarks
@@ -26,7 +30,7 @@ test: $(STAMP) lint
 	$(BIN)/pytest -q
 
 bench: $(STAMP)
-	cd benchmarks && ../$(BIN)/python bench_loop.py && ../$(BIN)/python bench_floor.py && ../$(BIN)/python bench_potentials.py
+	cd benchmarks && ../$(BIN)/python bench_loop.py && ../$(BIN)/python bench_floor.py && ../$(BIN)/python bench_potentials.py && ../$(BIN)/python bench_recording.py
 
 convergence: $(STAMP)
 	$(BIN)/python -m ddarm.plant.convergence

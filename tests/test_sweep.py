@@ -37,8 +37,9 @@ def test_grid_points_are_the_product():
     assert len(pts) == 6 and pts[0] == {"a": 1, "b": 3} and pts[-1] == {"a": 2, "b": 5}
 
 
-def test_cli_sweep_json_runs_in_parallel():
-    """`ddarm sweep --json` prints one row per point with the point's values and metrics."""
+def test_cli_sweep_json_runs_in_parallel(tmp_path):
+    """`ddarm sweep --json` prints one row per point with the point's values and metrics, and
+    writes the figure with one panel per point."""
     r = subprocess.run(
         [
             sys.executable,
@@ -53,6 +54,8 @@ def test_cli_sweep_json_runs_in_parallel():
             "--workers",
             "2",
             "--json",
+            "--figure",
+            str(tmp_path / "sweep.png"),
         ],
         capture_output=True,
         text=True,
@@ -64,6 +67,8 @@ def test_cli_sweep_json_runs_in_parallel():
     # the ideal plant has no open-loop deficit: 20 N against 18.6 N
     assert rows[0]["steady_force_true_N"] > rows[1]["steady_force_true_N"] + 1.0
     assert all("stable" in row and "contact_losses" in row for row in rows)
+    assert all("_trace" not in row for row in rows)
+    assert (tmp_path / "sweep.png").stat().st_size > 10_000
 
 
 def test_cli_sweep_bad_value_exits_2():

@@ -6,6 +6,7 @@ import platform
 import subprocess
 from collections.abc import Sequence
 from dataclasses import dataclass, field
+from functools import lru_cache
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -349,6 +350,7 @@ def compute_metrics(
     return out
 
 
+@lru_cache(maxsize=1)
 def _git_commit() -> str | None:
     try:
         root = Path(__file__).resolve().parents[2]

@@ -77,14 +77,24 @@ def _row(point: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
     return row
 
 
-def run_point(scenario: str, overrides: list[str], point: dict[str, Any]) -> dict[str, Any]:
-    """Run one grid point (in a worker process) and return its row."""
+#: The arrays a sweep row carries under "_trace" for its figure panel.
+TRACE_KEYS = ("t_s", "force_ref_N", "force_meas_N", "mode")
+
+
+def run_point(
+    scenario: str, overrides: list[str], point: dict[str, Any], traces: bool = False
+) -> dict[str, Any]:
+    """Run one grid point (in a worker process) and return its row; with ``traces`` the row
+    also holds the force traces under ``"_trace"`` (for the sweep's panel figure)."""
     from ddarm import loop
     from ddarm.scenario import load_scenario
 
     rs = load_scenario(scenario, [*overrides, *(_override(k, v) for k, v in point.items())])
     log = loop.run(loop.build(rs))
-    return _row(point, log.summary())
+    row = _row(point, log.summary())
+    if traces:
+        row["_trace"] = {k: log.arrays[k] for k in TRACE_KEYS}
+    return row
 
 
 def sweep(
@@ -93,6 +103,7 @@ def sweep(
     overrides: list[str] | None = None,
     workers: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    traces: bool = False,
 ) -> list[dict[str, Any]]:
     """Run every grid point of ``scenario``; rows come back in grid order.
 
@@ -108,13 +119,14 @@ def sweep(
     rows: list[dict[str, Any] | None] = [None] * len(points)
     if workers == 1 or len(points) == 1:
         for i, p in enumerate(points):
-            rows[i] = run_point(scenario, overrides, p)
+            rows[i] = run_point(scenario, overrides, p, traces)
             if progress:
                 progress(i + 1, len(points))
     else:
         with ProcessPoolExecutor(max_workers=min(workers, len(points))) as pool:
             futures = {
-                pool.submit(run_point, scenario, overrides, p): i for i, p in enumerate(points)
+                pool.submit(run_point, scenario, overrides, p, traces): i
+                for i, p in enumerate(points)
             }
             for done, fut in enumerate(as_completed(futures), 1):
                 rows[futures[fut]] = fut.result()

@@ -42,8 +42,18 @@ def run(
         bool, typer.Option("--json", help="print the summary as JSON on stdout")
     ] = False,
     plots: Annotated[bool, typer.Option(help="write PNG plots")] = True,
+    rrd: Annotated[
+        Path | None, typer.Option(help="also write a rerun recording to this .rrd file")
+    ] = None,
+    view: Annotated[
+        bool,
+        typer.Option(
+            help="open the recording (native viewer, or the web viewer without a display)"
+        ),
+    ] = False,
 ) -> None:
-    """Run a scenario; write run.npz, summary.json and plots/ into the output folder."""
+    """Run a scenario; write run.npz, summary.json and plots/ into the output folder (and a
+    rerun recording with --rrd or --view)."""
     from ddarm import loop
     from ddarm.scenario import load_scenario, scenario_kind
     from ddarm.viz import write_run_plots
@@ -73,13 +83,67 @@ def run(
     paths = log.save(out_dir)
     if plots and log.arrays["t_s"].size > 1:
         write_run_plots(log, out_dir / "plots")
+    if rrd is not None or view:
+        from ddarm.viz.recording import write_recording
+
+        rrd = rrd or out_dir / "recording.rrd"
+        with err.status("writing the rerun recording …"):
+            write_recording(log, sim, rrd)
+        err.print(f"recording: {rrd}  (open it with: ddarm view {rrd})")
     summary = log.summary()
     if json_:
         sys.stdout.write(dumps(summary) + "\n")
     else:
         _print_summary(summary, paths["summary"].parent)
+    if view and rrd is not None:
+        _open_viewer(rrd, web=not _has_display(), port=9090)
     if log.error is not None:
         raise _fail(log.error)
+
+
+def _has_display() -> bool:
+    import os
+
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def _open_viewer(path: Path, web: bool, port: int) -> None:
+    """The bundled rerun viewer on ``path``: native, or a web viewer served on localhost
+    (its address printed) until interrupted."""
+    import shutil
+    import subprocess
+
+    exe = shutil.which("rerun") or str(Path(sys.executable).parent / "rerun")
+    if not web:
+        subprocess.run([exe, str(path)], check=False)
+        return
+    grpc = port + 1
+    url = f"http://localhost:{port}/?url=rerun%2Bhttp://localhost:{grpc}/proxy"
+    cmd = [exe, str(path), "--serve-web", "--web-viewer-port", str(port), "--port", str(grpc)]
+    proc = subprocess.Popen(cmd)
+    err.print(f"web viewer: {url}  (Ctrl-C to stop)")
+    sys.stderr.flush()
+    try:
+        proc.wait()
+    except KeyboardInterrupt:
+        proc.terminate()
+
+
+@app.command()
+def view(
+    recording: Annotated[Path, typer.Argument(help="a .rrd recording (ddarm run --rrd)")],
+    web: Annotated[
+        bool, typer.Option(help="serve the web viewer on localhost instead of a native window")
+    ] = False,
+    port: Annotated[
+        int, typer.Option(help="web viewer port (the data port is the next one)")
+    ] = 9090,
+) -> None:
+    """Open a recording in the rerun viewer; without a display, or with --web, serve the web
+    viewer on localhost and print its address."""
+    if not recording.is_file():
+        raise _fail(InputError(f"{recording}: no such recording"))
+    _open_viewer(recording, web=web or not _has_display(), port=port)
 
 
 def _run_planar(scenario: str, sets: list[str], out: Path | None, json_: bool, plots: bool) -> None:
@@ -127,8 +191,14 @@ def sweep(
         int | None, typer.Option(help="worker processes (default: all cores)")
     ] = None,
     json_: Annotated[bool, typer.Option("--json", help="print the rows as a JSON list")] = False,
+    figure: Annotated[
+        Path | None,
+        typer.Option(help="panel figure, one panel per grid point (default out/sweep_<name>.png)"),
+    ] = None,
+    figures: Annotated[bool, typer.Option(help="write the panel figure")] = True,
 ) -> None:
-    """Run a scenario over a grid of overrides in parallel; one row of metrics per point."""
+    """Run a scenario over a grid of overrides in parallel; one row of metrics per point, and
+    a figure with one panel per point (measured against reference force, as Fig. 6.1)."""
     from ddarm.sweep import parse_grid
     from ddarm.sweep import sweep as run_sweep
 
@@ -148,10 +218,33 @@ def sweep(
                 n *= len(values)
             task = bar.add_task("sweep", total=n)
             rows = run_sweep(
-                scenario, grids, set_ or [], workers, lambda k, _n: bar.update(task, completed=k)
+                scenario,
+                grids,
+                set_ or [],
+                workers,
+                lambda k, _n: bar.update(task, completed=k),
+                traces=figures,
             )
     except DdarmError as exc:
         raise _fail(exc) from None
+    traces = [r.pop("_trace", None) for r in rows]
+    if figures:
+        from types import SimpleNamespace
+
+        from ddarm.viz.figures import panel_figure
+
+        name = Path(scenario).stem
+        path = figure or Path("out") / f"sweep_{name}.png"
+        keys = [k for k, _ in grids]
+        panels = [
+            (
+                ", ".join(f"{k.rsplit('.', 1)[-1]} = {r[k]}" for k in keys),
+                SimpleNamespace(arrays=tr),
+            )
+            for r, tr in zip(rows, traces, strict=True)
+        ]
+        panel_figure(panels, f"sweep of {name}", path)
+        err.print(f"figure: {path}")
     if json_:
         sys.stdout.write(dumps(rows) + "\n")
         return
@@ -207,6 +300,11 @@ def reproduce(
         err.print(table)
         if written:
             err.print(f"figures in {out}/ ({len(written)} files)")
+    if figures:
+        from ddarm.reproduce.gallery import write_gallery
+
+        md, page = write_gallery(claims, written, out)
+        err.print(f"gallery: {page} (and {md.name})")
     if not all(c.passed for c in claims):
         raise typer.Exit(1)
 

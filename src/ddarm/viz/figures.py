@@ -4,7 +4,9 @@ measured solid, impact and transition phases shaded."""
 from __future__ import annotations
 
 import textwrap
+from collections.abc import Sequence
 from pathlib import Path
+from typing import Protocol
 
 import matplotlib
 
@@ -13,13 +15,20 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ddarm.control import Mode
-from ddarm.runlog import RunLog
 from ddarm.viz.plots import save_figure
 
 _SHADE = {Mode.IMPACT: ("tab:red", "impact"), Mode.TRANSITION: ("tab:orange", "transition")}
 
 
-def _panel(ax: plt.Axes, log: RunLog, title: str) -> None:
+class HasArrays(Protocol):
+    """A run's log, or a sweep point's traces: ``arrays`` with t_s, force_ref_N,
+    force_meas_N and mode."""
+
+    @property
+    def arrays(self) -> dict[str, np.ndarray]: ...
+
+
+def _panel(ax: plt.Axes, log: HasArrays, title: str) -> None:
     a = log.arrays
     t = a["t_s"]
     for mode, (color, label) in _SHADE.items():
@@ -41,7 +50,7 @@ def _panel(ax: plt.Axes, log: RunLog, title: str) -> None:
     ax.grid(alpha=0.3)
 
 
-def panel_figure(logs: list[tuple[str, RunLog]], title: str, path: Path) -> Path:
+def panel_figure(logs: Sequence[tuple[str, HasArrays]], title: str, path: Path) -> Path:
     """Panels of measured (solid) against reference (dashed) force, as in the thesis."""
     n = len(logs)
     cols = 1 if n == 1 else 2

@@ -1,0 +1,373 @@
+"""A rerun recording of a run: the timeline ``sim_time`` with forces, tool motion, torques,
+mode and events; the arm's geometry moving in 3D, the environment, the obstacles and their
+isopotential surfaces; a blueprint that lays them out (``ddarm run … --rrd FILE``).
+
+Everything is sent columnar (``rr.send_columns``), in chunks of ``CHUNK_TICKS`` rows, from the
+run's arrays once the run has ended or failed: a failed run's log holds every tick up to the
+failure, so its recording does too. Geometry transforms are sent at ``POSE_RATE_HZ``.
+"""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import mujoco
+import numpy as np
+import rerun as rr
+import rerun.blueprint as rrb
+
+from ddarm.runlog import RunLog
+
+if TYPE_CHECKING:
+    from ddarm.loop import Simulation
+
+CHUNK_TICKS = 3000
+POSE_RATE_HZ = 60.0
+APP_ID = "ddarm"
+MODES = ("position", "impact", "transition", "force")
+
+_RED, _BLUE, _GREY = (214, 39, 40), (31, 119, 180), (127, 127, 127)
+_AXIS_COLOURS = ((214, 39, 40), (44, 160, 44), (31, 119, 180))
+
+
+def blueprint() -> rrb.Blueprint:
+    """3D view on the left; force, position/velocity, torques and a mode strip on the right;
+    the event log under them. Side panels collapsed."""
+    return rrb.Blueprint(
+        rrb.Horizontal(
+            rrb.Spatial3DView(
+                origin="/world",
+                name="arm",
+                # from the front right, above the working area of the experiments
+                eye_controls=rrb.EyeControls3D(
+                    position=(1.5, -1.2, 1.2), look_target=(0.45, 0.15, 0.35), eye_up=(0, 0, 1)
+                ),
+            ),
+            rrb.Vertical(
+                rrb.TimeSeriesView(origin="/force", name="force [N]"),
+                rrb.TimeSeriesView(origin="/tool/position", name="tool position [m]"),
+                rrb.TimeSeriesView(origin="/tool/velocity", name="tool velocity [m/s]"),
+                rrb.TimeSeriesView(origin="/torque", name="joint torques [N·m, N]"),
+                rrb.TimeSeriesView(origin="/mode", name="mode (0 pos, 1 impact, 2 blend, 3 force)"),
+                rrb.TextLogView(origin="/events", name="events"),
+                row_shares=[3, 2, 2, 2, 1, 2],
+            ),
+            column_shares=[1, 1],
+        ),
+        collapse_panels=True,
+    )
+
+
+def write_recording(log: RunLog, sim: Simulation, path: Path) -> Path:
+    """Write ``log`` (complete or up to a failure) as a rerun recording at ``path``."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    rec = rr.RecordingStream(APP_ID, recording_id=f"{log.scenario_name}-{log.scenario_hash[:12]}")
+    rec.save(path, default_blueprint=blueprint())
+    try:
+        _properties(rec, log)
+        _gains_document(rec, log)
+        _series(rec, log)
+        _events(rec, log, sim)
+        _geometry(rec, log, sim)
+        _obstacles(rec, log, sim)
+    finally:
+        rec.flush()
+        rec.disconnect()
+    return path
+
+
+# -- pieces -----------------------------------------------------------------------------------
+def _properties(rec: rr.RecordingStream, log: RunLog) -> None:
+    s = log.summary()
+    rec.send_recording_name(log.scenario_name)
+    rec.send_property(
+        "summary",
+        rr.AnyValues(
+            scenario=log.scenario_name,
+            source=log.scenario_source,
+            seed=log.seed,
+            scenario_hash=log.scenario_hash,
+            status=s["status"],
+            versions=json.dumps(s["versions"]),
+            git_commit=str(s["git_commit"]),
+        ),
+    )
+
+
+def _gains_document(rec: rr.RecordingStream, log: RunLog) -> None:
+    """The controller and the gains in effect (for a supervisor: each phase's law and
+    gains), as a document beside the timeline; switches name the phase they go to."""
+    ctrl = log.scenario["controller"]
+    text = "# controller\n\n```json\n" + json.dumps(ctrl, indent=2, default=str) + "\n```\n"
+    rec.log("/controller", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
+
+
+def _send(
+    rec: rr.RecordingStream, entity: str, t: np.ndarray, columns: Any, n: int | None = None
+) -> None:
+    """``columns(i0, i1)`` gives the component columns of rows i0:i1; sent in chunks."""
+    n = len(t) if n is None else n
+    for i0 in range(0, n, CHUNK_TICKS):
+        i1 = min(n, i0 + CHUNK_TICKS)
+        rec.send_columns(
+            entity, indexes=[rr.TimeColumn("sim_time", duration=t[i0:i1])], columns=columns(i0, i1)
+        )
+
+
+def _scalar(rec: rr.RecordingStream, entity: str, t: np.ndarray, y: np.ndarray) -> None:
+    y = np.asarray(y, dtype=float)
+    _send(rec, entity, t, lambda a, b: rr.Scalars.columns(scalars=y[a:b]))
+
+
+def _style(rec: rr.RecordingStream, entity: str, name: str, colour: tuple[int, int, int]) -> None:
+    rec.log(entity, rr.SeriesLines(colors=[colour], names=[name]), static=True)
+
+
+def _series(rec: rr.RecordingStream, log: RunLog) -> None:
+    a = log.arrays
+    t = a["t_s"]
+    for key, name, colour in (
+        ("force_ref_N", "commanded", _GREY),
+        ("force_meas_N", "measured", _BLUE),
+        ("force_true_N", "true (inside the sensor)", _RED),
+    ):
+        entity = f"/force/{key.removeprefix('force_').removesuffix('_N')}"
+        _style(rec, entity, name, colour)
+        _scalar(rec, entity, t, a[key])
+    for key, group in (("x_tool_world_m", "position"), ("xd_tool_world_m_s", "velocity")):
+        for i, ax in enumerate("xyz"):
+            entity = f"/tool/{group}/{ax}"
+            _style(rec, entity, ax, _AXIS_COLOURS[i])
+            _scalar(rec, entity, t, a[key][:, i])
+    for j in range(a["tau_Nm"].shape[1]):
+        _scalar(rec, f"/torque/j{j + 1}", t, a["tau_Nm"][:, j])
+    _style(rec, "/mode", "mode", (148, 103, 189))
+    _scalar(rec, "/mode", t, a["mode"].astype(float))
+
+
+def _events(rec: rr.RecordingStream, log: RunLog, sim: Simulation) -> None:
+    a = log.arrays
+    t = a["t_s"]
+    events: list[tuple[float, str, str]] = []
+    mode = a["mode"]
+    for i in np.flatnonzero(np.diff(mode) != 0) + 1:
+        events.append((t[i], "INFO", f"mode {MODES[mode[i - 1]]} → {MODES[mode[i]]}"))
+    for sw in log.switches:
+        events.append((float(sw.get("t_s", 0.0)), "INFO", f"switch: {json.dumps(sw)}"))
+    contact = a["in_contact"].astype(np.int8)
+    for i in np.flatnonzero(np.diff(contact) != 0) + 1:
+        events.append((t[i], "INFO", "contact made" if contact[i] else "contact lost"))
+    peak = log.metrics.get("peak_impact_force_N")
+    if peak is not None and contact.any():
+        i0 = int(np.argmax(contact))
+        w = slice(i0, min(len(t), i0 + int(0.2 * len(t) / max(t[-1], 1e-9)) + 1))
+        k = i0 + int(np.argmax(a["force_true_N"][w]))
+        events.append((t[k], "WARN", f"impact peak {a['force_true_N'][k]:.1f} N"))
+    limit = np.abs(sim.plant.model.actuator_ctrlrange[:, 1])
+    clamped = np.any(np.abs(a["tau_Nm"]) >= limit[None, : a["tau_Nm"].shape[1]] * (1 - 1e-9), 1)
+    starts = np.flatnonzero(np.diff(clamped.astype(np.int8)) == 1) + 1
+    if clamped[:1].any():
+        starts = np.r_[0, starts]
+    for i in starts[:50]:
+        events.append((t[i], "WARN", "torque clamped at a motor's limit"))
+    if log.error is not None and len(t):
+        events.append((t[-1], "ERROR", f"run failed: {log.error}"))
+    if not events:
+        return
+    events.sort(key=lambda e: e[0])
+    et = np.array([e[0] for e in events])
+    texts = [e[2] for e in events]
+    levels = [e[1] for e in events]
+    _send(
+        rec,
+        "/events",
+        et,
+        lambda i0, i1: rr.TextLog.columns(text=texts[i0:i1], level=levels[i0:i1]),
+    )
+
+
+def _pose_ticks(log: RunLog) -> np.ndarray:
+    t = log.arrays["t_s"]
+    if len(t) < 2:
+        return np.arange(len(t))
+    step = max(1, round(1.0 / (POSE_RATE_HZ * (t[1] - t[0]))))
+    ticks = np.arange(0, len(t), step)
+    return ticks if ticks[-1] == len(t) - 1 else np.r_[ticks, len(t) - 1]
+
+
+def _geometry(rec: rr.RecordingStream, log: RunLog, sim: Simulation) -> None:
+    """Every body with geoms: its geoms once (static, in the body's frame), its pose over
+    time; and the commanded force as an arrow at the tool."""
+    m = sim.plant.model
+    d = mujoco.MjData(m)
+    qpos = log.arrays["qpos"]
+    ticks = _pose_ticks(log)
+    t = log.arrays["t_s"][ticks]
+    bodies = sorted({int(b) for b in m.geom_bodyid})
+    pos = np.zeros((len(ticks), m.nbody, 3))
+    quat = np.zeros((len(ticks), m.nbody, 4))
+    for k, i in enumerate(ticks):
+        d.qpos[:] = qpos[i]
+        mujoco.mj_kinematics(m, d)
+        pos[k], quat[k] = d.xpos, d.xquat
+    for b in bodies:
+        name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_BODY, b) or f"body{b}"
+        entity = f"/world/bodies/{name}"
+        for g in np.flatnonzero(m.geom_bodyid == b):
+            _static_geom(rec, m, int(g), entity)
+        if b == 0:
+            continue
+        xyzw = quat[:, b][:, [1, 2, 3, 0]]
+        _send(
+            rec,
+            entity,
+            t,
+            lambda i0, i1, b=b, xyzw=xyzw: rr.Transform3D.columns(
+                translation=pos[i0:i1, b], quaternion=xyzw[i0:i1]
+            ),
+        )
+    tool = log.arrays["x_tool_world_m"][ticks]
+    f = log.arrays["force_cmd_world_N"][ticks] * 0.005  # 200 N per metre of arrow
+    rec.log("/world/force_cmd", rr.Arrows3D(vectors=[[0, 0, 0]], colors=[_RED]), static=True)
+    _send(
+        rec,
+        "/world/force_cmd",
+        t,
+        lambda i0, i1: rr.Arrows3D.columns(vectors=f[i0:i1], origins=tool[i0:i1]).partition(
+            [1] * (i1 - i0)
+        ),
+    )
+
+
+def _static_geom(rec: rr.RecordingStream, m: mujoco.MjModel, g: int, parent: str) -> None:
+    name = mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom{g}"
+    entity = f"{parent}/{name}"
+    q = m.geom_quat[g]
+    rec.log(
+        entity,
+        rr.Transform3D(
+            translation=m.geom_pos[g], quaternion=rr.Quaternion(xyzw=[q[1], q[2], q[3], q[0]])
+        ),
+        static=True,
+    )
+    size = m.geom_size[g]
+    colour = (np.clip(m.geom_rgba[g], 0, 1) * 255).astype(np.uint8)
+    kind = m.geom_type[g]
+    if kind == mujoco.mjtGeom.mjGEOM_CAPSULE:
+        # MuJoCo's capsule is centred on its frame along z; rerun's starts at the origin
+        rec.log(
+            entity + "/shape",
+            rr.Capsules3D(
+                lengths=[2 * size[1]],
+                radii=[size[0]],
+                translations=[[0, 0, -size[1]]],
+                colors=[colour],
+            ),
+            static=True,
+        )
+    elif kind == mujoco.mjtGeom.mjGEOM_CYLINDER:
+        rec.log(
+            entity + "/shape",
+            rr.Cylinders3D(lengths=[2 * size[1]], radii=[size[0]], colors=[colour]),
+            static=True,
+        )
+    elif kind == mujoco.mjtGeom.mjGEOM_BOX:
+        rec.log(
+            entity + "/shape",
+            rr.Boxes3D(half_sizes=[size], colors=[colour], fill_mode="solid"),
+            static=True,
+        )
+    elif kind in (mujoco.mjtGeom.mjGEOM_SPHERE, mujoco.mjtGeom.mjGEOM_ELLIPSOID):
+        half = [size[0]] * 3 if kind == mujoco.mjtGeom.mjGEOM_SPHERE else size
+        rec.log(
+            entity + "/shape",
+            rr.Ellipsoids3D(half_sizes=[half], colors=[colour], fill_mode="solid"),
+            static=True,
+        )
+
+
+# -- obstacles and their isopotentials --------------------------------------------------------
+def _obstacle_specs(log: RunLog) -> list[Any]:
+    """The potential-field obstacles of the run's controller (or its supervisor's approach)."""
+    from ddarm.control.potential_field import ObstacleSpec
+
+    ctrl = log.scenario["controller"]
+    gains = ctrl.get("gains", {}) or {}
+    raw = gains.get("obstacles") or (gains.get("approach_gains") or {}).get("obstacles") or []
+    return [ObstacleSpec(**o) for o in raw]
+
+
+def _obstacles(rec: rr.RecordingStream, log: RunLog, sim: Simulation) -> None:
+    from ddarm.control.potential_field import _build
+    from ddarm.potentials import Obstacle
+
+    z0 = float(log.arrays["x_tool_world_m"][0, 2]) if len(log.arrays["t_s"]) else 0.0
+    for i, spec in enumerate(_obstacle_specs(log)):
+        shape, energy = _build(spec)
+        ob = Obstacle(shape, energy, alpha=spec.alpha)
+        entity = f"/world/obstacles/{i}_{spec.shape}"
+        levels = (0.0, 0.25, 0.6)
+        colours = [(200, 120, 40, 255 if level == 0 else 60) for level in levels]
+        if spec.planar:
+            for j, (level, colour) in enumerate(zip(levels, colours, strict=True)):
+                strips = _contour_strips(ob, level, z0)
+                rec.log(
+                    f"{entity}/K{j}",
+                    rr.LineStrips3D(strips, colors=[colour], radii=[0.002]),
+                    static=True,
+                )
+            continue
+        for j, ((v, tri), colour) in enumerate(
+            zip(isosurface_meshes(ob, levels), colours, strict=True)
+        ):
+            rec.log(
+                f"{entity}/K{j}",
+                rr.Mesh3D(vertex_positions=v, triangle_indices=tri, albedo_factor=colour),
+                static=True,
+            )
+
+
+def isosurface_meshes(
+    ob: Any, levels: tuple[float, ...], n_lat: int = 16, n_lon: int = 32, n_r: int = 48
+) -> list[tuple[np.ndarray, np.ndarray]]:
+    """The K = level surfaces of a 3D obstacle as triangle meshes: along each direction of a
+    latitude-longitude grid from the centre, the radius where K crosses the level, found by
+    linear interpolation between samples of K along the ray (K grows outward along every ray
+    from the centre: one crossing per ray). One vectorized K evaluation serves all levels."""
+    c = np.asarray(ob.shape.centre, float)
+    th = np.linspace(0.0, np.pi, n_lat)
+    ph = np.linspace(0.0, 2 * np.pi, n_lon, endpoint=False)
+    T, P = np.meshgrid(th, ph, indexing="ij")
+    u = np.stack([np.sin(T) * np.cos(P), np.sin(T) * np.sin(P), np.cos(T)], -1).reshape(-1, 3)
+    r_max = 2.5 * (1.0 + max(levels)) * max(pr.offset for pr in ob.shape.profiles())
+    r = np.linspace(0.0, r_max, n_r)
+    pts = c + (u[:, None, :] * r[None, :, None]).reshape(-1, 3)
+    K = ob.shape.pseudo_distance(pts, ob.alpha, ob.beta).reshape(len(u), n_r)
+    K = np.maximum.accumulate(K, axis=1)  # monotone along each ray (guards rounding)
+    tri = []
+    for i in range(n_lat - 1):
+        for j in range(n_lon):
+            a, b = i * n_lon + j, i * n_lon + (j + 1) % n_lon
+            tri += [(a, a + n_lon, b), (b, a + n_lon, b + n_lon)]
+    tris = np.array(tri, dtype=np.uint32)
+    out = []
+    for level in levels:
+        radius = np.array([np.interp(level + 1e-9, k, r) for k in K])
+        out.append((c + radius[:, None] * u, tris))
+    return out
+
+
+def _contour_strips(ob: Any, level: float, z: float) -> list[np.ndarray]:
+    """The K = ``level`` contour of a 2D obstacle as 3D line strips at height ``z``."""
+    import contourpy
+
+    c = np.asarray(ob.shape.centre, float)
+    span = 3.0 * (1.0 + level) * max(pr.offset for pr in ob.shape.profiles())
+    xs = np.linspace(c[0] - span, c[0] + span, 121)
+    ys = np.linspace(c[1] - span, c[1] + span, 121)
+    X, Y = np.meshgrid(xs, ys)
+    K = ob.shape.pseudo_distance(np.column_stack([X.ravel(), Y.ravel()]), ob.alpha, ob.beta)
+    lines: Any = contourpy.contour_generator(X, Y, K.reshape(X.shape)).lines(level + 1e-6)
+    return [np.column_stack([ln, np.full(len(ln), z)]) for ln in lines if len(ln) > 1]

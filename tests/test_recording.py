@@ -1,0 +1,114 @@
+"""The rerun recording of a run: what it holds, that it reads back, and that a failed run's
+recording holds every tick up to the failure."""
+
+from __future__ import annotations
+
+import json
+import re
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ddarm import loop
+from ddarm.control.potential_field import ObstacleSpec, _build
+from ddarm.potentials import Obstacle
+from ddarm.scenario import load_scenario
+from ddarm.viz.recording import isosurface_meshes, write_recording
+
+RERUN = shutil.which("rerun") or str(Path(sys.executable).parent / "rerun")
+
+
+def _rows(rrd: Path) -> dict[str, int]:
+    """Rows per entity of a recording (its static series styles left out), read back by the
+    rerun CLI (`rerun rrd print`)."""
+    out = subprocess.run(
+        [RERUN, "rrd", "print", str(rrd)], capture_output=True, text=True, check=True
+    ).stdout
+    rows: dict[str, int] = {}
+    pattern = r"^Chunk\(\S+\) with (\d+) rows \([^)]*\) - (\S+) - data columns: \[(.*)\]"
+    for n, entity, columns in re.findall(pattern, out, re.M):
+        if not columns.startswith("SeriesLines"):
+            rows[entity] = rows.get(entity, 0) + int(n)
+    return rows
+
+
+def _verify(rrd: Path) -> None:
+    subprocess.run([RERUN, "rrd", "verify", str(rrd)], capture_output=True, check=True)
+
+
+def test_recording_holds_the_timeline_the_arm_and_the_obstacles(tmp_path: Path):
+    """Forces, tool motion, torques and mode on sim_time, one row per tick; body poses; the
+    commanded-force arrow; the obstacle's isopotential surfaces; events."""
+    sim = loop.build(load_scenario("full_task", ["duration_s=6.0"]))
+    log = loop.run(sim)
+    rrd = write_recording(log, sim, tmp_path / "run.rrd")
+    _verify(rrd)
+    rows = _rows(rrd)
+    n = len(log.arrays["t_s"])
+    for entity in ("/force/meas", "/force/ref", "/force/true", "/tool/position/z", "/mode"):
+        assert rows[entity] == n, entity
+    assert rows["/torque/j3"] == n and rows["/tool/velocity/x"] == n
+    assert rows["/world/bodies/link1"] >= 6.0 * 60 and "/world/force_cmd" in rows
+    assert any(e.startswith("/world/obstacles/0_box/K0") for e in rows)
+    assert rows["/events"] >= 3  # contact made, the impact peak, the mode switches
+
+
+def test_isosurface_of_level_zero_is_the_box():
+    """The K = 0 mesh of a box lies on the box: max |p_i| / h_i = 1 to the ray sampling."""
+    spec = ObstacleSpec(
+        shape="box", centre=(0.5, 0.1, 0.3), dimensions={"width": 0.1, "height": 0.06, "depth": 0.2}
+    )
+    shape, energy = _build(spec)
+    ob = Obstacle(shape, energy, alpha=spec.alpha)
+    (v, tri), (v1, _) = isosurface_meshes(ob, (0.0, 0.5))
+    ratio = np.max(np.abs(v - np.array(spec.centre)) / np.array([0.05, 0.03, 0.1]), axis=1)
+    step = 2.5 * 1.5 * 0.1 / 47  # the ray's sample spacing
+    assert np.all(np.abs(ratio - 1.0) < step / 0.03)
+    assert tri.max() < len(v)
+    # the K = 0.5 surface encloses the box
+    assert np.all(
+        np.linalg.norm(v1 - spec.centre, axis=1) > np.linalg.norm(v - spec.centre, axis=1)
+    )
+
+
+def test_unstable_run_leaves_a_readable_recording_up_to_the_failure(tmp_path: Path):
+    """RK4 at this step diverges: exit 1, the partial log, and a recording that reads back
+    with every logged tick and the failure as an ERROR event."""
+    rrd = tmp_path / "failed.rrd"
+    r = subprocess.run(
+        [
+            *(sys.executable, "-m", "ddarm", "run", "press_soft"),
+            *("--set", 'plant.integrator="RK4"', "--out", str(tmp_path)),
+            *("--rrd", str(rrd), "--json"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert r.returncode == 1, r.stderr
+    assert json.loads(r.stdout)["status"] == "failed"
+    _verify(rrd)
+    with np.load(tmp_path / "run.npz") as z:
+        n = len(z["t_s"])
+    assert 0 < n < 900 and _rows(rrd)["/force/meas"] == n
+    out = subprocess.run(
+        [RERUN, "rrd", "print", "-vvv", str(rrd)], capture_output=True, text=True, check=True
+    ).stdout
+    assert "run failed" in out and "ERROR" in out
+
+
+@pytest.mark.parametrize("missing", ["nothing.rrd"])
+def test_view_of_a_missing_file_exits_2(tmp_path: Path, missing: str):
+    r = subprocess.run(
+        [sys.executable, "-m", "ddarm", "view", str(tmp_path / missing), "--web"],
+        capture_output=True,
+        text=True,
+        timeout=60,
+        check=False,
+    )
+    assert r.returncode == 2 and "no such recording" in r.stderr
