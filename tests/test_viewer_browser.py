@@ -5,8 +5,11 @@ as a test artifact in out/test-artifacts/viewer.png."""
 
 from __future__ import annotations
 
+import contextlib
 import io
+import os
 import shutil
+import signal
 import socket
 import subprocess
 import sys
@@ -60,6 +63,14 @@ def _wait_for(port: int, timeout_s: float) -> None:
     raise TimeoutError(f"the web viewer did not listen on {port} within {timeout_s} s")
 
 
+def _group_alive(pgid: int) -> bool:
+    try:
+        os.killpg(pgid, 0)
+    except ProcessLookupError:
+        return False
+    return True
+
+
 def force_panel_pixels(png: bytes) -> int:
     """Pixels of the force panel (right column, top quarter, below the viewer's top bar)
     within 60 of a force series' colour."""
@@ -84,6 +95,7 @@ def test_web_viewer_draws_the_force_panel(tmp_path: Path):
         [sys.executable, "-m", "ddarm", "view", str(rrd), "--web", "--port", str(port)],
         stdout=subprocess.DEVNULL,
         stderr=subprocess.DEVNULL,
+        start_new_session=True,  # its own process group: the viewer it starts goes with it
     )
     try:
         _wait_for(port, 60.0)
@@ -104,8 +116,13 @@ def test_web_viewer_draws_the_force_panel(tmp_path: Path):
                     break
             browser.close()
     finally:
-        server.terminate()
-        server.wait(timeout=10)
+        server.terminate()  # ddarm view stops its rerun viewer on SIGTERM
+        server.wait(timeout=20)
+        time.sleep(1.0)
+        orphans = _group_alive(server.pid)
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(server.pid, signal.SIGKILL)  # nothing of the group outlives the test
+    assert not orphans, "the rerun viewer outlived `ddarm view`"
     ARTIFACT.parent.mkdir(parents=True, exist_ok=True)
     ARTIFACT.write_bytes(shot)
     assert drawn > 300, f"force panel not drawn ({drawn} plot pixels); see {ARTIFACT}"

@@ -107,13 +107,25 @@ def _has_display() -> bool:
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 
+def _rerun_binary() -> str | None:
+    """rerun-sdk's viewer binary itself: its ``rerun`` script is a Python wrapper that
+    starts it as a child and does not pass SIGTERM on."""
+    try:
+        import rerun_cli
+    except ImportError:
+        return None
+    exe = Path(rerun_cli.__file__).parent / "rerun"
+    return str(exe) if exe.is_file() else None
+
+
 def _open_viewer(path: Path, web: bool, port: int) -> None:
     """The bundled rerun viewer on ``path``: native, or a web viewer served on localhost
     (its address printed) until interrupted."""
     import shutil
+    import signal
     import subprocess
 
-    exe = shutil.which("rerun") or str(Path(sys.executable).parent / "rerun")
+    exe = _rerun_binary() or shutil.which("rerun") or str(Path(sys.executable).parent / "rerun")
     if not web:
         subprocess.run([exe, str(path)], check=False)
         return
@@ -121,12 +133,23 @@ def _open_viewer(path: Path, web: bool, port: int) -> None:
     url = f"http://localhost:{port}/?url=rerun%2Bhttp://localhost:{grpc}/proxy"
     cmd = [exe, str(path), "--serve-web", "--web-viewer-port", str(port), "--port", str(grpc)]
     proc = subprocess.Popen(cmd)
+
+    def stop(signum: int, _frame: object) -> None:  # the viewer goes when ddarm is stopped
+        proc.terminate()
+        raise SystemExit(128 + signum)
+
+    for sig in (signal.SIGTERM, signal.SIGHUP):
+        signal.signal(sig, stop)
     err.print(f"web viewer: {url}  (Ctrl-C to stop)")
     sys.stderr.flush()
     try:
         proc.wait()
     except KeyboardInterrupt:
-        proc.terminate()
+        pass
+    finally:
+        if proc.poll() is None:
+            proc.terminate()
+            proc.wait(timeout=10)
 
 
 @app.command()
