@@ -14,8 +14,7 @@ import numpy as np
 import pytest
 
 from ddarm import loop
-from ddarm.control.potential_field import ObstacleSpec, _build
-from ddarm.potentials import Obstacle
+from ddarm.control.potential_field import ObstacleSpec, build_obstacle
 from ddarm.scenario import load_scenario
 from ddarm.viz.recording import isosurface_meshes, write_recording
 
@@ -55,6 +54,9 @@ def test_recording_holds_the_timeline_the_arm_and_the_obstacles(tmp_path: Path):
     assert rows["/world/bodies/link1"] >= 6.0 * 60 and "/world/force_cmd" in rows
     assert any(e.startswith("/world/obstacles/0_box/K0") for e in rows)
     assert rows["/events"] >= 3  # contact made, the impact peak, the mode switches
+    assert "/controller" in rows  # the law and gains in effect
+    assert "/world/bodies/env_surface" in rows  # the environment surface moves too
+    assert "/__properties/summary" in rows  # scenario, seed, versions, hash
 
 
 def test_isosurface_of_level_zero_is_the_box():
@@ -62,8 +64,7 @@ def test_isosurface_of_level_zero_is_the_box():
     spec = ObstacleSpec(
         shape="box", centre=(0.5, 0.1, 0.3), dimensions={"width": 0.1, "height": 0.06, "depth": 0.2}
     )
-    shape, energy = _build(spec)
-    ob = Obstacle(shape, energy, alpha=spec.alpha)
+    ob = build_obstacle(spec)
     (v, tri), (v1, _) = isosurface_meshes(ob, (0.0, 0.5))
     ratio = np.max(np.abs(v - np.array(spec.centre)) / np.array([0.05, 0.03, 0.1]), axis=1)
     step = 2.5 * 1.5 * 0.1 / 47  # the ray's sample spacing
@@ -112,3 +113,43 @@ def test_view_of_a_missing_file_exits_2(tmp_path: Path, missing: str):
         check=False,
     )
     assert r.returncode == 2 and "no such recording" in r.stderr
+
+
+def test_run_view_without_display_serves_the_web_viewer(tmp_path: Path):
+    """`ddarm run --view` with no display writes the recording, serves the web viewer and
+    prints its address; stopping ddarm stops the viewer."""
+    import contextlib
+    import os
+    import signal
+    import time
+
+    env = {k: v for k, v in os.environ.items() if k not in ("DISPLAY", "WAYLAND_DISPLAY")}
+    proc = subprocess.Popen(
+        [
+            *(sys.executable, "-m", "ddarm", "run", "press_soft", "--set", "duration_s=0.3"),
+            *("--out", str(tmp_path), "--view", "--no-plots"),
+        ],
+        stderr=subprocess.PIPE,
+        stdout=subprocess.DEVNULL,
+        text=True,
+        env=env,
+        start_new_session=True,
+    )
+    seen = ""
+    try:
+        t0 = time.monotonic()
+        assert proc.stderr is not None
+        while time.monotonic() - t0 < 120 and "web viewer: http://localhost:" not in seen:
+            line = proc.stderr.readline()
+            if not line:
+                break
+            seen += line
+    finally:
+        proc.terminate()
+        proc.wait(timeout=20)
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGKILL)
+        if proc.stderr is not None:
+            proc.stderr.close()
+    assert "web viewer: http://localhost:9090/?url=" in seen, seen
+    assert (tmp_path / "recording.rrd").is_file()

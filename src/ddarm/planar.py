@@ -27,6 +27,7 @@ import numpy as np
 from ddarm.errors import ModelFileError
 from ddarm.paths import MODELS_DIR
 from ddarm.potentials import Approach, Field, Obstacle
+from ddarm.potentials.energies import make_energy
 from ddarm.scenario.planar import PlanarScenario
 
 ARMS = ("planar2", "planar3")
@@ -179,18 +180,12 @@ def influence_radius(ob: Obstacle, grad_tol: float = 1e-4) -> float:
     ring = np.column_stack([np.cos(ang), np.sin(ang)])
     r = 2.0 * max(pr.offset for pr in ob.shape.profiles())
     for _ in range(60):
-        K = _pseudo_distance(ob, c + r * ring)
+        K = ob.evaluate(c + r * ring)[0]
         _, dU = ob.energy(np.array([K.min()]), ob.alpha)
         if abs(float(dU[0])) < grad_tol * max(float(ob.energy.A), 1e-12):
             return r
         r *= 1.25
     return float("inf")
-
-
-def _pseudo_distance(ob: Obstacle, pts: np.ndarray) -> np.ndarray:
-    if ob.metric == "euclidean":
-        return ob.shape.euclidean_distance_gradient(pts)[0]
-    return ob.shape.pseudo_distance(pts, ob.alpha, ob.beta)
 
 
 @dataclass(frozen=True)
@@ -228,8 +223,9 @@ def simulate_approach(
     nl = arm.n_links
     q_log = np.empty((steps + 1, nl))
     j_log = np.empty((steps + 1, nl + 1, 2))
-    A = energy_fraction * 0.5 * speed**2
     M = np.zeros((m.nv, m.nv))
+    # the approach potential's shape u(K); its height A is set each step
+    unit = Obstacle(obstacle.shape, Approach(1.0), obstacle.alpha, obstacle.beta)
     contact_speed, n_done = float("nan"), steps
     prev_J = J
     for k in range(steps + 1):
@@ -237,8 +233,8 @@ def simulate_approach(
         q_log[k], j_log[k] = d.qpos, joints
         J = arm.tip_jacobian(d)
         v = J @ d.qvel
-        K = float(obstacle.shape.pseudo_distance(joints[-1:], obstacle.alpha, obstacle.beta)[0])
-        if contact_k >= K:
+        K, u, G1 = unit.evaluate(joints[-1:])
+        if contact_k >= K[0]:
             contact_speed, n_done = float(np.linalg.norm(v)), k
             break
         if k == steps:
@@ -246,8 +242,6 @@ def simulate_approach(
         # the surface potential's height A is re-set to 90 % of the current kinetic plus
         # potential energy, the potential energy A·u(K) taken in the re-set potential itself:
         # A = f (E_k + A u)  ⇒  A = f E_k / (1 − f u)   (§7.6.3)
-        unit = Obstacle(obstacle.shape, Approach(1.0), obstacle.alpha, obstacle.beta)
-        u, G1 = unit.potential_gradient(joints[-1:])
         f = energy_fraction
         A = f * 0.5 * float(v[0] ** 2) / (1.0 - f * float(u[0]))
         ax = -A * float(G1[0, 0])
@@ -293,13 +287,7 @@ def build_field(sc: PlanarScenario) -> Field:
                 height_left=o.height_left,
                 height_right=right,
             )
-        energy: pot.Avoidance | pot.Approach | pot.Firas
-        if o.energy == "avoidance":
-            energy = pot.Avoidance(o.A)
-        elif o.energy == "approach":
-            energy = pot.Approach(o.A)
-        else:
-            energy = pot.Firas(o.A, o.r0)
+        energy = make_energy(o.energy, o.A, o.r0)
         metric = o.metric or ("euclidean" if o.energy == "firas" else "superquadric")
         obstacles.append(Obstacle(shape, energy, alpha=o.alpha, metric=metric))
     w = sc.well

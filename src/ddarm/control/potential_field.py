@@ -3,8 +3,9 @@ pushed by f = −∇U(x) − D ẋ of a field of superquadric obstacles and a we
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from pydantic import ConfigDict
@@ -14,6 +15,9 @@ from ddarm.control.gains import check_positive, check_range
 from ddarm.control.position import PositionGains, PositionLaw
 from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
+
+if TYPE_CHECKING:
+    from ddarm.potentials import Field, Obstacle
 
 
 @dataclass(frozen=True)
@@ -39,7 +43,9 @@ class ObstacleSpec:
     def __post_init__(self) -> None:
         if self.shape not in _SHAPES:
             raise ValueError(f"shape must be one of {', '.join(_SHAPES)}, got {self.shape!r}")
-        if self.energy not in ("avoidance", "approach", "firas"):
+        from ddarm.potentials.energies import ENERGIES
+
+        if self.energy not in ENERGIES:
             raise ValueError(f"energy must be avoidance, approach or firas, got {self.energy!r}")
         check_positive("alpha", self.alpha, 100.0)
         check_range("A", self.A, 0.0, 1e4)
@@ -100,18 +106,14 @@ class PotentialFieldController(Controller):
     Gains = PotentialFieldGains
 
     def __init__(self, gains: PotentialFieldGains | None = None, period_s: float = 1 / 300) -> None:
-        from ddarm.potentials import Field, Obstacle
-
         self.gains = g = gains or PotentialFieldGains()
         self._wrist = PositionLaw(g.position)
 
-        def field(obs: list[ObstacleSpec]) -> Field:
-            return Field(tuple(Obstacle(*_build(o), alpha=o.alpha) for o in obs))
-
-        self.field = field([o for o in g.obstacles if not o.planar])
-        self.field_xy = field([o for o in g.obstacles if o.planar])
+        self.field = obstacle_field([o for o in g.obstacles if not o.planar])
+        self.field_xy = obstacle_field([o for o in g.obstacles if o.planar])
         self._damping = np.array(g.damping_Ns_per_m)
         self._goal = None if g.goal_world_m is None else np.array(g.goal_world_m)
+        self._teleoperated = g.well == "none"
 
     def _well_force(self, dx: np.ndarray) -> np.ndarray:
         g = self.gains
@@ -123,7 +125,7 @@ class PotentialFieldController(Controller):
 
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
         x = obs.x_tool_world_m
-        if self.gains.well == "none":
+        if self._teleoperated:
             f = self._damping * (ref.xd_world_m_s - obs.xd_tool_world_m_s)
             # the horizontal plane is held: z follows the reference by the position gains
             pg = self.gains.position
@@ -144,8 +146,10 @@ class PotentialFieldController(Controller):
         return Command(f, tau)
 
 
-def _build(o: ObstacleSpec) -> tuple[Any, Any]:
+def build_obstacle(o: ObstacleSpec) -> Obstacle:
+    """The potentials library's obstacle for one spec (a 2D shape in the horizontal plane)."""
     from ddarm import potentials as pot
+    from ddarm.potentials.energies import make_energy
 
     kinds: dict[str, Any] = {
         "box": pot.Box,
@@ -159,9 +163,11 @@ def _build(o: ObstacleSpec) -> tuple[Any, Any]:
     }
     orientation = o.orientation[2] if o.planar else o.orientation
     shape = kinds[o.shape](centre=o.centre, orientation=orientation, **o.dimensions)
-    energy = {
-        "avoidance": pot.Avoidance(o.A),
-        "approach": pot.Approach(o.A),
-        "firas": pot.Firas(o.A, o.r0),
-    }[o.energy]
-    return shape, energy
+    return pot.Obstacle(shape, make_energy(o.energy, o.A, o.r0), alpha=o.alpha)
+
+
+def obstacle_field(specs: Sequence[ObstacleSpec]) -> Field:
+    """A field of the specs' obstacles, no well."""
+    from ddarm.potentials import Field
+
+    return Field(tuple(build_obstacle(o) for o in specs))

@@ -91,3 +91,17 @@ class ConicalWell:
         safe = np.where(r > 0, r, 1.0)
         g = np.where(inner[:, None], 2 * self.k * dx, 2 * self.k * self.s * dx / safe[:, None])
         return U, g
+
+
+ENERGIES = ("avoidance", "approach", "firas")
+
+
+def make_energy(kind: str, A: float, r0: float = 1.5) -> Avoidance | Approach | Firas:
+    """The obstacle energy named ``kind`` (``avoidance``, ``approach`` or ``firas``)."""
+    if kind == "avoidance":
+        return Avoidance(A)
+    if kind == "approach":
+        return Approach(A)
+    if kind == "firas":
+        return Firas(A, r0)
+    raise ValueError(f"energy must be one of {', '.join(ENERGIES)}, got {kind!r}")

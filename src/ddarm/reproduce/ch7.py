@@ -57,16 +57,21 @@ def firas_trap() -> Claim:
 # The thesis gives neither its arms' dimensions nor its obstacles': here two links of 5 units
 # (three of 3.5, 3.5, 3), a 1.5 × 1 rectangle 6 units out, the goal 2.5 units behind it in a
 # quadratic well k = 3, Cartesian damping 3 (scenarios/ch7_fig7_1[3-7]_*.toml).
-def _planar(name: str, *sets: str) -> tuple[Any, Any]:
-    return _planar_cached(name, sets)
+def _planar(name: str, *sets: str, alpha: float | None = None) -> tuple[Any, Any]:
+    """Scenario ``name`` with overrides ``sets`` (and, given ``alpha``, its first obstacle's
+    α replaced), run once per process."""
+    return _planar_cached(name, sets, alpha)
 
 
 @lru_cache(maxsize=64)
-def _planar_cached(name: str, sets: tuple[str, ...]) -> tuple[Any, Any]:
+def _planar_cached(name: str, sets: tuple[str, ...], alpha: float | None) -> tuple[Any, Any]:
     from ddarm import planar
     from ddarm.scenario import load_planar_scenario
 
     sc = load_planar_scenario(name, list(sets))
+    if alpha is not None:
+        first = sc.obstacles[0].model_copy(update={"alpha": alpha})
+        sc = sc.model_copy(update={"obstacles": (first, *sc.obstacles[1:])})
     return sc, planar.run_scenario(sc)
 
 
@@ -78,18 +83,8 @@ def _shadow(sc: Any, tip: np.ndarray) -> bool:
 
 def escapes(name: str, alpha: float, t_end_s: float = 12.0) -> bool:
     """Does the tip leave the uphill region (get beside or past the obstacle) by t_end?"""
-    sc, run = _planar(name, f"obstacles=[{_obstacle_toml(name, alpha)}]", f"duration_s={t_end_s}")
+    sc, run = _planar(name, f"duration_s={t_end_s}", alpha=alpha)
     return not _shadow(sc, run.tip_xy[-1])
-
-
-def _obstacle_toml(name: str, alpha: float) -> str:
-    from ddarm.scenario import load_planar_scenario
-
-    o = load_planar_scenario(name).obstacles[0]
-    return (
-        f'{{shape = "{o.shape}", centre = [{o.centre[0]}, {o.centre[1]}], width = {o.width}, '
-        f'height = {o.height}, energy = "{o.energy}", A = {o.A}, alpha = {alpha}}}'
-    )
 
 
 def smallest_avoiding_alpha(name: str, bracket: tuple[float, float] = (0.5, 8.0)) -> float:
@@ -137,7 +132,7 @@ def min_alpha_two_link() -> Claim:
     Fig. 7.14; with it the arm gets round the side and is stopped by its own geometry."""
     name = "ch7_fig7_16_min_alpha_two_link"
     a = smallest_avoiding_alpha(name)
-    sc, run = _planar(name, f"obstacles=[{_obstacle_toml(name, 1.05 * a)}]")
+    sc, run = _planar(name, alpha=1.05 * a)
     stopped = not _shadow(sc, run.tip_xy[-1]) and not run.reached(sc.goal_tolerance)
     return Claim(
         "7.16",
@@ -154,7 +149,7 @@ def min_alpha_three_link() -> Claim:
     """The same for the redundant three-link arm, which then snakes round to the goal."""
     name = "ch7_fig7_17_min_alpha_three_link"
     a = smallest_avoiding_alpha(name)
-    sc, run = _planar(name, f"obstacles=[{_obstacle_toml(name, 1.1 * a)}]", "duration_s=40")
+    sc, run = _planar(name, "duration_s=40", alpha=1.1 * a)
     return Claim(
         "7.17",
         "minimum avoiding α, three links: the redundant arm snakes round to the goal",
@@ -213,13 +208,11 @@ def _tool_xy(name: str) -> np.ndarray:
     return run_cached(name).arrays["x_tool_world_m"][:, :2]
 
 
-def _fields(name: str) -> list[Any]:
+def _obstacles(name: str) -> list[Any]:
+    from ddarm.control.potential_field import build_obstacle
     from ddarm.scenario import load_scenario
 
-    gains = load_scenario(name).gains
-    from ddarm.control.potential_field import _build
-
-    return [(_build(o)[0], o.alpha) for o in gains.obstacles]
+    return [build_obstacle(o) for o in load_scenario(name).gains.obstacles]
 
 
 @claim("ddarm_one_obstacle", "7.22")
@@ -271,7 +264,7 @@ def teleoperation() -> Claim:
     """A scripted operator drives straight through an obstacle; the tool goes round."""
     name = "ch7_teleoperation"
     xy = _tool_xy(name)
-    k = min(float(s.pseudo_distance(xy[::3], a).min()) for s, a in _fields(name))
+    k = min(float(ob.shape.pseudo_distance(xy[::3], ob.alpha).min()) for ob in _obstacles(name))
     return Claim(
         "§7.7",
         "teleoperation with avoidance potentials: the tool never enters the obstacle",

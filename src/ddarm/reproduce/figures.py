@@ -89,7 +89,7 @@ def chapter7_figures(out_dir: Path) -> list[Path]:
 
     from ddarm import planar
     from ddarm import potentials as pot
-    from ddarm.control.potential_field import _build
+    from ddarm.control.potential_field import obstacle_field
     from ddarm.reproduce.ch7 import _planar
     from ddarm.scenario import load_scenario
     from ddarm.viz.planar_plots import contour_figure, surface_figure, tool_path_figure
@@ -161,7 +161,7 @@ def chapter7_figures(out_dir: Path) -> list[Path]:
     ):
         rs = load_scenario(name)
         g = rs.gains
-        field = pot.Field(tuple(pot.Obstacle(*_build(o), alpha=o.alpha) for o in g.obstacles))
+        field = obstacle_field(g.obstacles)
         xy = run_cached(name).arrays["x_tool_world_m"][:, :2]
         goal = None if g.goal_world_m is None else np.array(g.goal_world_m[:2])
         paths.append(

@@ -118,7 +118,7 @@ def tool_path_figure(
 ) -> Path:
     """The DD Arm II tool's path in its horizontal plane with time marks (Figs. 7.22-7.23);
     ``xy`` is (n, 2) at 300 Hz."""
-    lo = np.minimum(xy.min(axis=0), xy.min(axis=0)) - 0.08
+    lo = xy.min(axis=0) - 0.08
     hi = xy.max(axis=0) + 0.08
     fig, ax = plt.subplots(figsize=(5.5, 5.5))
     contour_axes(ax, field, (lo[0], lo[1]), (hi[0], hi[1]))

@@ -18,7 +18,7 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
-from ddarm.runlog import RunLog
+from ddarm.runlog import IMPACT_WINDOW_S, RunLog
 
 if TYPE_CHECKING:
     from ddarm.loop import Simulation
@@ -104,11 +104,9 @@ def _gains_document(rec: rr.RecordingStream, log: RunLog) -> None:
     rec.log("/controller", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
 
 
-def _send(
-    rec: rr.RecordingStream, entity: str, t: np.ndarray, columns: Any, n: int | None = None
-) -> None:
+def _send(rec: rr.RecordingStream, entity: str, t: np.ndarray, columns: Any) -> None:
     """``columns(i0, i1)`` gives the component columns of rows i0:i1; sent in chunks."""
-    n = len(t) if n is None else n
+    n = len(t)
     for i0 in range(0, n, CHUNK_TICKS):
         i1 = min(n, i0 + CHUNK_TICKS)
         rec.send_columns(
@@ -162,7 +160,7 @@ def _events(rec: rr.RecordingStream, log: RunLog, sim: Simulation) -> None:
     peak = log.metrics.get("peak_impact_force_N")
     if peak is not None and contact.any():
         i0 = int(np.argmax(contact))
-        w = slice(i0, min(len(t), i0 + int(0.2 * len(t) / max(t[-1], 1e-9)) + 1))
+        w = slice(i0, int(np.searchsorted(t, t[i0] + IMPACT_WINDOW_S, side="left")))
         k = i0 + int(np.argmax(a["force_true_N"][w]))
         events.append((t[k], "WARN", f"impact peak {a['force_true_N'][k]:.1f} N"))
     limit = np.abs(sim.plant.model.actuator_ctrlrange[:, 1])
@@ -300,13 +298,11 @@ def _obstacle_specs(log: RunLog) -> list[Any]:
 
 
 def _obstacles(rec: rr.RecordingStream, log: RunLog, sim: Simulation) -> None:
-    from ddarm.control.potential_field import _build
-    from ddarm.potentials import Obstacle
+    from ddarm.control.potential_field import build_obstacle
 
     z0 = float(log.arrays["x_tool_world_m"][0, 2]) if len(log.arrays["t_s"]) else 0.0
     for i, spec in enumerate(_obstacle_specs(log)):
-        shape, energy = _build(spec)
-        ob = Obstacle(shape, energy, alpha=spec.alpha)
+        ob = build_obstacle(spec)
         entity = f"/world/obstacles/{i}_{spec.shape}"
         levels = (0.0, 0.25, 0.6)
         colours = [(200, 120, 40, 255 if level == 0 else 60) for level in levels]
