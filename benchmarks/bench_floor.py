@@ -1,11 +1,12 @@
-"""The cheapest 300 Hz tick Python can run on this plant, against bare physics.
+"""The cheapest 300 Hz tick plain numpy can run on this plant, against bare physics.
 
 Not ddarm's loop: the same work (resolvers, n-cycle velocity, Pinocchio Jacobian and gravity,
 force rotation, the open-loop force law with PD on the other axes, torque mapping, one
-recorded row, the split at the force sample, the warning check) written inline with no
-objects, no checks and no generality. Its ratio to bare physics is the floor that any Python
-loop over this model can reach; ``bench_loop.py`` measures ddarm's own loop against the same
-baseline. Run by ``make bench``.
+recorded row, the split at the force sample, the warning check) written inline in numpy with
+no objects, no checks and no generality. Its ratio to bare physics is the floor of any loop
+whose per-tick arithmetic is numpy calls (about 0.5 µs each); it is why ddarm's loop compiles
+that arithmetic with numba instead. ``bench_loop.py`` measures ddarm's own loop against the
+same baseline. Run by ``make bench``.
 """
 
 from __future__ import annotations
@@ -33,7 +34,8 @@ def inline_tick_run(sim: loop.Simulation) -> float:
     q_arm, deflection = qpos[0:6], qpos[6:9]
     res = sim.sensors.resolvers
     vel = sim.sensors.velocity
-    inv, step_q, past, scale = res._inv, res.resolution, vel._past, vel._scale
+    inv, step_q, scale = res.inv_resolution, res.resolution, vel.inv_span_s
+    past = vel.past_slot * 6 + np.arange(6)  # flat indices into the ring
     depth = len(past)
     ring = np.tile(res.read(q_arm), (depth, 1))
     comp = sim.sensors.weight_compensation_N

@@ -13,6 +13,7 @@ from ddarm.control import Controller
 from ddarm.dynamics import ArmModel
 from ddarm.errors import RunFailedError, ScenarioError
 from ddarm.plant import EnvironmentSpec, Plant, compose_model
+from ddarm.plant.actuation import command_torque, joint_torque
 from ddarm.reference import DIRECTIONS, ForceProfile, PositionPath, References
 from ddarm.runlog import Recorder, RunLog
 from ddarm.scenario import ResolvedScenario
@@ -140,18 +141,26 @@ def run(sim: Simulation, progress: Callable[[int, int], None] | None = None) -> 
 
     Returns the run's log; a failed run's log holds every tick up to the failure and carries
     the error in ``RunLog.error`` (the caller writes it, then reports the failure).
+
+    One tick: the sensors write their readings to row k of their columns and hand the
+    controller an :class:`~ddarm.sensing.Observation` of views of that row; the controller's
+    command is mapped to torques, clamped and written to the motors by one compiled call,
+    which also records it; the physics then steps the tick's substeps, split at the force
+    sample when one falls inside the tick.
     """
     plant, sensors, ctrl = sim.plant, sim.sensors, sim.controller
     m, d = plant.model, plant.data
     lay = plant.layout
     # Views of MjData's memory, made once: they follow the state as it is stepped.
-    qpos, qvel, xfrc = d.qpos, d.qvel, d.xfrc_applied
-    q_arm, deflection = qpos[lay.arm_qpos], qpos[lay.sensor_qpos]
-    fs = sensors.force
-    n, nsub = sim.n_ticks, sim.substeps
-    refs = sim.references.schedule(n, sim.period_s)
-    sample_step, sample_time = fs.schedule(n, sim.period_s, plant.dt_s)
-    rec = Recorder(n, m.nq, m.nv)
+    qpos, qvel, xfrc, motors = d.qpos, d.qvel, d.xfrc_applied, d.ctrl
+    n, nsub, period = sim.n_ticks, sim.substeps, sim.period_s
+    refs = sim.references.schedule(n, period)
+    sample_step, sample_time = sensors.force.schedule(n, period, plant.dt_s)
+    readings = sensors.start(qpos[lay.arm_qpos], qpos[lay.sensor_qpos], n)
+    rec = Recorder(n, m.nq, m.nv, readings)
+    rec_qpos, rec_qvel, rec_tau, rec_f = rec.qpos, rec.qvel, rec.tau_Nm, rec.force_cmd_world_N
+    rec_mode, rec_contact = rec.mode, rec.in_contact
+    limit = plant.torque_limit_Nm
     # tick -> [(body, force)]: the disturbances switched on or off at that tick
     switches: dict[int, list[tuple[int, np.ndarray]]] = {}
     for first, last, body, f in sim.disturbance_ticks:
@@ -159,33 +168,42 @@ def run(sim: Simulation, progress: Callable[[int, int], None] | None = None) -> 
         switches.setdefault(last, []).append((body, np.zeros(3)))
     error: RunFailedError | None = None
     every = max(1, n // 100)
-    step = mujoco.mj_step
+    observe, sample, compute = sensors.observe, sensors.sample_force, ctrl.compute
+    step, check = mujoco.mj_step, plant.check_stable
     wall0 = time.perf_counter()
     try:
         for k in range(n):
-            t = k * sim.period_s
-            obs = sensors.observe(t, q_arm)
-            ref = refs.sample(k)
-            cmd = ctrl.compute(obs, ref)
+            t = k * period
+            obs = observe(k, t)
+            cmd = compute(obs, refs.sample(k))
             kin = obs.kin
-            # The Cartesian force acts through joints 1-3; the wrist is held in joint space.
-            tau = cmd.tau_joint_Nm + kin.gravity_Nm
-            tau[:3] += cmd.force_world_N.dot(kin.J_tool_world[:3, :3])
-            applied = plant.set_torque(tau)
+            status = command_torque(
+                cmd.tau_joint_Nm, kin.gravity_Nm, cmd.force_world_N, kin.J_tool_world, limit,
+                motors, k, rec_tau, rec_f,
+            )  # fmt: skip
+            if status:  # a clamp, or a non-finite torque (then nothing reached the motors)
+                tau = joint_torque(
+                    cmd.tau_joint_Nm, kin.gravity_Nm, cmd.force_world_N, kin.J_tool_world
+                )
+                plant.account(status, tau)
             if k in switches:
                 for body, f in switches[k]:
                     xfrc[body, :3] = f
-            rec.add(k, qpos, qvel, obs, cmd, applied, ctrl.mode, d.ncon > 0)
+            rec_qpos[k] = qpos
+            rec_qvel[k] = qvel
+            rec_mode[k] = ctrl.mode
+            rec_contact[k] = d.ncon > 0
+            rec.filled = k + 1
             j = sample_step[k]
             if j < 0:
                 step(m, d, nsub)
             else:  # split the tick at the force sample
                 if j:
                     step(m, d, j)
-                fs.sample(deflection, sample_time[k])
+                sample(sample_time[k])
                 if j < nsub:
                     step(m, d, nsub - j)
-            plant.check_stable(t)
+            check(t)
             if progress is not None and k % every == 0:
                 progress(k, n)
     except RunFailedError as exc:

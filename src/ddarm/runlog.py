@@ -18,10 +18,9 @@ from ddarm.jsonsafe import dumps
 from ddarm.plant.compose import ArmLayout
 
 if TYPE_CHECKING:
-    from ddarm.control import Command
     from ddarm.loop import Simulation
     from ddarm.reference import ReferenceSchedule
-    from ddarm.sensing import Observation
+    from ddarm.sensing import SensorColumns
 
 #: The steady-state window at the end of a run [s].
 STEADY_WINDOW_S = 0.5
@@ -85,54 +84,27 @@ ARRAYS: dict[str, tuple[str, str, str, str]] = {
 
 
 class Recorder:
-    """Preallocated columns, one row per tick, filled by the loop."""
+    """Preallocated columns, one row per tick, filled by the loop: the plant's state, the
+    torques and commanded force (written by the compiled actuation call), the mode and
+    contact; the sensors' readings are the :class:`~ddarm.sensing.SensorColumns` the sensors
+    wrote during the run."""
 
-    def __init__(self, n: int, nq: int, nv: int) -> None:
+    def __init__(self, n: int, nq: int, nv: int, readings: SensorColumns) -> None:
         self.n = n
         self.filled = 0
         z = np.zeros
         self.qpos = z((n, nq))
         self.qvel = z((n, nv))
-        self.q_meas = z((n, 6))
-        self.qd_meas = z((n, 6))
-        self.force_meas_world_N = z((n, 3))
-        self.force_age_s = z(n)
+        self.readings = readings
         self.force_cmd_world_N = z((n, 3))
         self.tau_Nm = z((n, 6))
-        self.x_tool_meas_world_m = z((n, 3))
-        self.xd_tool_meas_world_m_s = z((n, 3))
         self.mode = z(n, dtype=np.int8)
         self.in_contact = z(n, dtype=bool)
-
-    def add(
-        self,
-        k: int,
-        qpos: np.ndarray,
-        qvel: np.ndarray,
-        obs: Observation,
-        cmd: Command,
-        tau: np.ndarray,
-        mode: int,
-        in_contact: bool,
-    ) -> None:
-        self.qpos[k] = qpos
-        self.qvel[k] = qvel
-        self.q_meas[k] = obs.q
-        self.qd_meas[k] = obs.qd
-        self.force_meas_world_N[k] = obs.f_world_N
-        self.force_age_s[k] = obs.force_age_s
-        self.force_cmd_world_N[k] = cmd.force_world_N
-        self.tau_Nm[k] = tau
-        self.x_tool_meas_world_m[k] = obs.x_tool_world_m
-        self.xd_tool_meas_world_m_s[k] = obs.xd_tool_world_m_s
-        self.mode[k] = mode
-        self.in_contact[k] = in_contact
-        self.filled = k + 1
 
     def finish(
         self, sim: Simulation, refs: ReferenceSchedule, wall_s: float, error: RunFailedError | None
     ) -> RunLog:
-        n = self.filled
+        n, r = self.filled, self.readings
         lay = sim.plant.layout
         m = sim.plant.model
         qpos = self.qpos[:n].copy()
@@ -149,21 +121,21 @@ class Recorder:
             "qd": qvel[:, lay.arm_dof],
             "qpos": qpos,
             "qvel": qvel,
-            "q_meas": self.q_meas[:n].copy(),
-            "qd_meas": self.qd_meas[:n].copy(),
+            "q_meas": r.q[:n].copy(),
+            "qd_meas": r.qd[:n].copy(),
             "sensor_deflection_m": qpos[:, lay.sensor_qpos],
-            "force_meas_world_N": self.force_meas_world_N[:n].copy(),
+            "force_meas_world_N": r.f_world_N[:n].copy(),
             "force_true_world_N": f_true,
-            "force_meas_N": self.force_meas_world_N[:n] @ dirs,
+            "force_meas_N": r.f_world_N[:n] @ dirs,
             "force_true_N": f_true @ dirs,
             "force_ref_N": refs.force_N[:n].copy(),
-            "force_age_s": self.force_age_s[:n].copy(),
+            "force_age_s": r.force_age_s[:n].copy(),
             "force_cmd_world_N": self.force_cmd_world_N[:n].copy(),
             "tau_Nm": self.tau_Nm[:n].copy(),
             "x_tool_world_m": x_true,
             "xd_tool_world_m_s": xd_true,
-            "x_tool_meas_world_m": self.x_tool_meas_world_m[:n].copy(),
-            "xd_tool_meas_world_m_s": self.xd_tool_meas_world_m_s[:n].copy(),
+            "x_tool_meas_world_m": r.x_tool_world_m[:n].copy(),
+            "xd_tool_meas_world_m_s": r.xd_tool_world_m_s[:n].copy(),
             "x_ref_world_m": refs.x_world_m[:n].copy(),
             "mode": self.mode[:n].copy(),
             "in_contact": self.in_contact[:n].copy(),

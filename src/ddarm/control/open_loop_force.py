@@ -4,11 +4,12 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numba
 import numpy as np
 from pydantic import ConfigDict
 
 from ddarm.control.controller import Command, Controller, Mode
-from ddarm.control.position import PositionGains, PositionLaw
+from ddarm.control.position import PositionGains, PositionLaw, pd_law
 from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
 
@@ -28,6 +29,34 @@ class OpenLoopForceGains:
             raise ValueError(f"k_ff must be in [0, 5], got {self.k_ff}")
         if not np.isfinite(self.kv_Ns_per_m) or not 0.0 <= self.kv_Ns_per_m <= 1000.0:
             raise ValueError(f"kv_Ns_per_m must be in [0, 1000], got {self.kv_Ns_per_m}")
+
+
+@numba.njit(cache=True)
+def open_loop_law(
+    gains: np.ndarray,
+    kw_qw_ref: np.ndarray,
+    x_ref: np.ndarray,
+    x: np.ndarray,
+    xd_ref: np.ndarray,
+    xd: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    free: np.ndarray,
+    n: np.ndarray,
+    f_ff_N: float,
+    kv_Ns_per_m: float,
+    f_out: np.ndarray,
+    tau_out: np.ndarray,
+) -> None:
+    """f = (I − n nᵀ) f_pos + (f_ff − K_v n·ẋ) n (3,) with f_pos the PD force, and the wrist
+    torques τ (6,), compiled: :func:`~ddarm.control.position.pd_law` then the projection
+    (``free`` is I − n nᵀ)."""
+    f_pos = np.empty(3)
+    pd_law(gains, kw_qw_ref, x_ref, x, xd_ref, xd, q, qd, f_pos, tau_out)
+    along = f_ff_N - kv_Ns_per_m * (n[0] * xd[0] + n[1] * xd[1] + n[2] * xd[2])
+    for i in range(3):
+        f = free[i, 0] * f_pos[0] + free[i, 1] * f_pos[1] + free[i, 2] * f_pos[2]
+        f_out[i] = f + along * n[i]
 
 
 class OpenLoopForceController(Controller):
@@ -61,8 +90,11 @@ class OpenLoopForceController(Controller):
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
         n = ref.force_direction_world
         self._direction(n)
-        f_pos, tau = self._position(obs, ref)
-        along = self._k_ff * ref.force_N - self._kv * float(n.dot(obs.xd_tool_world_m_s))
-        f = self._free.dot(f_pos)
-        f += along * n
+        f, tau = np.empty(3), np.empty(6)
+        gains, kw_qw = self._position.operands(ref)
+        open_loop_law(
+            gains, kw_qw, ref.x_world_m, obs.x_tool_world_m, ref.xd_world_m_s,
+            obs.xd_tool_world_m_s, obs.q, obs.qd, self._free, n, self._k_ff * ref.force_N,
+            self._kv, f, tau,
+        )  # fmt: skip
         return Command(f, tau)

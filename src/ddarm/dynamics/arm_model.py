@@ -65,15 +65,24 @@ class ArmModel:
             self.model.inertias[tool.parentJoint] += tool.placement.act(extra)
         self.data = self.model.createData()
         self.joint_names = tuple(self.model.names[1:])
+        # A reference into data.oMf (Boost.Python keeps data alive): it follows every update
+        # of the frame, and reading it is cheaper than indexing oMf each tick.
+        self._tool_placement = self.data.oMf[self.tool_frame_id]
 
     # -- per-tick quantities ---------------------------------------------------------------------
     def kinematics(self, q: np.ndarray) -> Kinematics:
         """Tool pose, Jacobian and gravity torques at ``q`` (6,)."""
+        J, g, H = self.evaluate(q)
+        return Kinematics(H[:3, 3], H[:3, :3], J, g.copy())
+
+    def evaluate(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The loop's three Pinocchio calls at ``q`` (6,): the tool Jacobian J (6, 6), the
+        gravity torques g (6,) and the tool pose H (4, 4) in world. J and H are new arrays;
+        g is a view into the model's data, overwritten by the next evaluation."""
         m, d = self.model, self.data
         J = pin.computeFrameJacobian(m, d, q, self.tool_frame_id, _LWA)  # also places the frame
         g = pin.computeGeneralizedGravity(m, d, q)
-        H = d.oMf[self.tool_frame_id].homogeneous  # (4, 4), a new array; J is new too
-        return Kinematics(H[:3, 3], H[:3, :3], J, g.copy())  # g is a view into data
+        return J, g, self._tool_placement.homogeneous
 
     # -- dynamics --------------------------------------------------------------------------
     def tool_position(self, q: np.ndarray) -> np.ndarray:

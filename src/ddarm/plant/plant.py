@@ -6,11 +6,11 @@ import mujoco
 import numpy as np
 
 from ddarm.errors import NonFiniteTorqueError, SimulationUnstableError
+from ddarm.plant.actuation import CLAMPED, command_torque
 from ddarm.plant.compose import ArmLayout
 
-#: ``np.logical_and.reduce`` is the cheapest "all" on a tiny array (``.all()`` goes through
-#: Python-level wrappers); in the 300 Hz path, ``a.dot(b)`` likewise beats ``a @ b``.
-_all = np.logical_and.reduce
+_ZERO3, _ZERO6, _ZERO66 = np.zeros(3), np.zeros(6), np.zeros((6, 6))
+_count_nonzero = np.count_nonzero
 
 _BAD_STATE_WARNINGS = (
     (int(mujoco.mjtWarning.mjWARN_BADQPOS), "bad qpos"),
@@ -38,11 +38,11 @@ class Plant:
         self._ctrl = self.data.ctrl  # a view of MjData's memory, made once
 
     def _bind_warnings(self) -> None:
-        # The stat objects view MjData's memory: reading .number is the cheapest check.
-        w = self.data.warning
-        self._w_qpos, self._w_qvel, self._w_qacc, self._w_ctrl = (
-            w[code] for code, _ in _BAD_STATE_WARNINGS
-        )
+        # A view of MjData's warning counters from the first bad-state code to the last (they
+        # are contiguous in mjtWarning): checking it after each tick is one numpy call, and
+        # check_stable's slow path looks at each code itself.
+        codes = [code for code, _ in _BAD_STATE_WARNINGS]
+        self._bad_state_counts = self.data.warning.number[min(codes) : max(codes) + 1]
 
     # -- state ------------------------------------------------------------------------------
     def set_arm(self, q_arm: np.ndarray) -> None:
@@ -79,17 +79,23 @@ class Plant:
         Raises :class:`NonFiniteTorqueError` before anything reaches ``data.ctrl`` if a torque
         is NaN or infinite. Returns the clamped torque actually commanded.
         """
-        lim = self.torque_limit_Nm
-        if _all(np.abs(tau_Nm) <= lim):  # the common case; False for NaN too
-            self._ctrl[:] = tau_Nm
-            return tau_Nm
-        if not np.isfinite(tau_Nm).all():
-            j = int(np.flatnonzero(~np.isfinite(tau_Nm))[0])
+        out = np.zeros((1, len(self._ctrl)))
+        status = command_torque(
+            np.asarray(tau_Nm, dtype=float), _ZERO6, _ZERO3, _ZERO66, self.torque_limit_Nm,
+            self._ctrl, 0, out, np.zeros((1, 3)),
+        )  # fmt: skip
+        self.account(status, tau_Nm)
+        return out[0]
+
+    def account(self, status: int, tau_Nm: np.ndarray) -> None:
+        """Act on :func:`~ddarm.plant.actuation.command_torque`'s status for the torques
+        ``tau_Nm`` (6,) before clamping: count a clamp, or raise
+        :class:`NonFiniteTorqueError` naming the motor and its torque."""
+        if status == CLAMPED:
+            self.clamp_count += 1
+        elif status < 0:
+            j = -1 - status
             raise NonFiniteTorqueError(self.time_s, self.model.actuator(j).name, float(tau_Nm[j]))
-        clamped = np.clip(tau_Nm, -lim, lim)
-        self.clamp_count += 1
-        self._ctrl[:] = clamped
-        return clamped
 
     def step(self, n: int) -> None:
         """Advance ``n`` physics substeps under the held torques."""
@@ -99,9 +105,7 @@ class Plant:
     def check_stable(self, last_good_time_s: float) -> None:
         """Raise :class:`SimulationUnstableError` if MuJoCo flagged a bad state (a non-finite or
         huge qpos, qvel, qacc or ctrl)."""
-        if not (
-            self._w_qpos.number or self._w_qvel.number or self._w_qacc.number or self._w_ctrl.number
-        ):
+        if not _count_nonzero(self._bad_state_counts):
             return
         w = self.data.warning
         for i, (code, label) in enumerate(_BAD_STATE_WARNINGS):

@@ -1,7 +1,7 @@
 """What the controller can know: force sensor, resolvers, averaged velocity (thesis §6.7)."""
 
 from ddarm.sensing.force_sensor import ForceSensor, ForceSensorParams
-from ddarm.sensing.observation import Observation, SensorSuite
+from ddarm.sensing.observation import Observation, SensorColumns, SensorSuite
 from ddarm.sensing.resolver import Resolvers
 from ddarm.sensing.velocity import AveragedVelocity
 
@@ -11,5 +11,6 @@ __all__ = [
     "ForceSensorParams",
     "Observation",
     "Resolvers",
+    "SensorColumns",
     "SensorSuite",
 ]

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ddarm.sensing.tick import hold_sample
+
 
 @dataclass(frozen=True)
 class ForceSensorParams:
@@ -52,7 +54,7 @@ class ForceSensor:
         self._last = len(noise) - 1
         self._neg_k = -params.stiffness_N_per_m
         self._n = 0
-        self.held_N = np.zeros(3)  # (3,) tool frame
+        self.held_N = np.zeros(3)  # (3,) [N] tool frame, the held sample (updated in place)
         self.held_time_s = 0.0
 
     def reset(self, deflection_m: np.ndarray, t_s: float = 0.0) -> None:
@@ -84,9 +86,11 @@ class ForceSensor:
         return steps, times
 
     def sample(self, deflection_m: np.ndarray, t_s: float) -> None:
-        """Record a sample from the deflection (3,) [m] of the sensor slides."""
-        held = self._neg_k * deflection_m
-        held += self._noise[self._n if self._n < self._last else self._last]
-        self.held_N = held
+        """Take a sample from the deflection (3,) [m] of the sensor slides: ``held_N`` is
+        overwritten in place (the loop's compiled tick reads it from there)."""
+        n = self._n
+        hold_sample(
+            deflection_m, self._neg_k, self._noise[n if n < self._last else self._last], self.held_N
+        )
         self.held_time_s = t_s
-        self._n += 1
+        self._n = n + 1

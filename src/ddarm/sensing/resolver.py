@@ -15,11 +15,11 @@ class Resolvers:
     def __init__(self, spans: np.ndarray, bits: int = 16) -> None:
         self.bits = bits
         self.resolution = np.asarray(spans, dtype=float) / float(2**bits)  # (6,) [rad or m]
-        self._inv = 1.0 / self.resolution
+        self.inv_resolution = 1.0 / self.resolution  # (6,) [1/rad or 1/m]
 
     def read(self, q: np.ndarray) -> np.ndarray:
         """Quantized reading of the true joint positions ``q`` (6,)."""
-        r = q * self._inv
+        r = q * self.inv_resolution
         np.rint(r, out=r)
         r *= self.resolution
         return r

@@ -1,0 +1,72 @@
+"""The motors' side of a control tick, compiled with numba: the controller's command mapped
+to joint torques, checked, clamped to the motor limits and written to ``MjData.ctrl``.
+
+One call does what a dozen small numpy operations did (each about 0.5 µs from Python). No
+``fastmath``: the arithmetic rounds as numpy's does.
+"""
+
+from __future__ import annotations
+
+import numba
+import numpy as np
+
+
+def joint_torque(
+    tau_joint_Nm: np.ndarray,
+    gravity_Nm: np.ndarray,
+    force_world_N: np.ndarray,
+    J_tool_world: np.ndarray,
+) -> np.ndarray:
+    """The plain numpy definition of :func:`command_torque`'s torque, before clamping (6,):
+    τ = τ_joint + g, plus J_vᵀ f on joints 1-3. Used for error messages and as a test oracle."""
+    tau = tau_joint_Nm + gravity_Nm
+    tau[:3] += force_world_N.dot(J_tool_world[:3, :3])
+    return tau
+
+
+#: :func:`command_torque`'s status: every torque within its limit, written as computed.
+WITHIN_LIMITS = 0
+#: :func:`command_torque`'s status: at least one torque was clamped to its limit.
+CLAMPED = 1
+
+
+@numba.njit(cache=True)
+def command_torque(
+    tau_joint_Nm: np.ndarray,
+    gravity_Nm: np.ndarray,
+    force_world_N: np.ndarray,
+    J_tool_world: np.ndarray,
+    limit_Nm: np.ndarray,
+    ctrl: np.ndarray,
+    k: int,
+    tau_out: np.ndarray,
+    force_out: np.ndarray,
+) -> int:
+    """τ = τ_joint + g + J_vᵀ f, with the Cartesian force acting through joints 1-3 only (the
+    wrist is held in joint space), clamped to ±``limit_Nm`` and written to ``ctrl`` and to
+    row ``k`` of ``tau_out`` (n, 6); the force is recorded in row ``k`` of ``force_out``.
+
+    Returns :data:`WITHIN_LIMITS` or :data:`CLAMPED`; or −1 − j when τ_j is NaN or infinite,
+    in which case nothing is written: a non-finite torque never reaches the motors.
+    """
+    n = tau_joint_Nm.shape[0]
+    status = WITHIN_LIMITS
+    for j in range(n):
+        t = tau_joint_Nm[j] + gravity_Nm[j]
+        if j < 3:
+            s = force_world_N[0] * J_tool_world[0, j] + force_world_N[1] * J_tool_world[1, j]
+            t += s + force_world_N[2] * J_tool_world[2, j]
+        if not np.isfinite(t):
+            return -1 - j
+        if t > limit_Nm[j]:
+            t = limit_Nm[j]
+            status = CLAMPED
+        elif t < -limit_Nm[j]:
+            t = -limit_Nm[j]
+            status = CLAMPED
+        tau_out[k, j] = t
+    for j in range(n):
+        ctrl[j] = tau_out[k, j]
+    for i in range(3):
+        force_out[k, i] = force_world_N[i]
+    return status
