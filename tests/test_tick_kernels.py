@@ -10,6 +10,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from ddarm.control.filters import DiscreteFilter
+from ddarm.control.hybrid import explicit_force, select_axes
 from ddarm.control.open_loop_force import open_loop_law
 from ddarm.control.position import PositionGains, PositionLaw, pd_law
 from ddarm.plant.actuation import CLAMPED, WITHIN_LIMITS, command_torque, joint_torque
@@ -143,3 +145,37 @@ def test_open_loop_law_equals_its_formula(rng):
         expected = free @ f_pos + (20.0 - 10.0 * n.dot(xd)) * n
         np.testing.assert_allclose(f, expected, rtol=0, atol=1e-12 * np.abs(f_pos).max())
         assert abs(f.dot(n) - (20.0 - 10.0 * n.dot(xd))) < 1e-9  # the force axis is open loop
+
+
+def test_select_axes_is_the_selection_matrix(rng):
+    """f = (I − S) f_pos + S f_force with S = diag(mask), for every mask of the three axes."""
+    for bits in range(8):
+        mask = np.array([(bits >> i) & 1 for i in range(3)], dtype=float)
+        S = np.diag(mask)
+        f_pos, f_force, f = rng.normal(0, 10, 3), rng.normal(0, 10, 3), np.empty(3)
+        select_axes(mask, f_pos, f_force, f)
+        np.testing.assert_allclose(f, (np.eye(3) - S) @ f_pos + S @ f_force, rtol=0, atol=1e-12)
+
+
+def test_explicit_force_equals_eqs_3_1_to_3_3(rng):
+    """K_ff f_c + K_fp e + K_fi ∫e − K_v ẋ (eqs. 3.1-3.3) against a numpy integration of e with
+    the same ZOH integrator (one sample late), with and without anti-windup."""
+    T = 1 / 300
+    for limit in (np.inf, 0.05):
+        filt = DiscreteFilter([1.0], [1.0, 0.0], T)
+        integral = np.zeros(3)
+        z_ref, y_ref = np.zeros(3), np.zeros(3)
+        for _ in range(200):
+            f_c, f_m, xd = rng.normal(20, 5, 3), rng.normal(18, 5, 3), rng.normal(0, 0.1, 3)
+            f = np.empty(3)
+            explicit_force(
+                1.0, 0.5, 15.0, 10.0, f_c, f_m, xd, filt.b, filt.a, filt.state, integral, limit, f
+            )
+            e = f_c - f_m
+            y_ref = np.clip(z_ref, -limit, limit)  # y[k] = z[k-1]: ZOH of 1/s
+            z_ref = np.clip(z_ref + T * e, -limit, limit)
+            np.testing.assert_allclose(integral, y_ref, rtol=0, atol=1e-12)
+            expected = 1.0 * f_c + 0.5 * e + 15.0 * y_ref - 10.0 * xd
+            np.testing.assert_allclose(f, expected, rtol=0, atol=1e-10)
+        if limit < np.inf:
+            assert np.abs(integral).max() == pytest.approx(limit)  # the bound was reached

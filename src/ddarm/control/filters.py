@@ -3,8 +3,24 @@ then stepped per tick as a difference equation, three channels (x, y, z) at a ti
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from scipy import signal
+
+
+@numba.njit(cache=True)
+def filter_step(b: np.ndarray, a: np.ndarray, z: np.ndarray, u: np.ndarray, y: np.ndarray) -> None:
+    """One sample of a transposed direct form II filter on each channel, compiled: y = b₀u + z₀,
+    then z_{i−1} = b_i u − a_i y + z_i and z_{n−1} = b_n u − a_n y, with ``z`` (max(n, 1), 3)
+    updated in place and the output written to ``y`` (3,)."""
+    order = a.shape[0] - 1
+    for c in range(u.shape[0]):
+        out = b[0] * u[c] + z[0, c]
+        for i in range(1, order):
+            z[i - 1, c] = b[i] * u[c] - a[i] * out + z[i, c]
+        if order:
+            z[order - 1, c] = b[order] * u[c] - a[order] * out
+        y[c] = out
 
 
 class DiscreteFilter:
@@ -37,11 +53,7 @@ class DiscreteFilter:
         return self._z
 
     def step(self, u: np.ndarray) -> np.ndarray:
-        """Filter one sample u (3,) and return the output (3,)."""
-        b, a, z = self.b, self.a, self._z
-        y = b[0] * u + z[0]
-        for i in range(1, self.order):
-            z[i - 1] = b[i] * u - a[i] * y + z[i]
-        if self.order:
-            z[self.order - 1] = b[self.order] * u - a[self.order] * y
+        """Filter one sample u (3,) and return the output (3,), a new array."""
+        y = np.empty(3)
+        filter_step(self.b, self.a, self._z, u, y)
         return y

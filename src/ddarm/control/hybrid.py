@@ -5,13 +5,62 @@ from __future__ import annotations
 
 from abc import abstractmethod
 
+import numba
 import numpy as np
 
 from ddarm.control.controller import Command, Controller, Mode
-from ddarm.control.filters import DiscreteFilter
+from ddarm.control.filters import DiscreteFilter, filter_step
 from ddarm.control.position import PositionGains, PositionLaw
 from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
+
+
+@numba.njit(cache=True)
+def select_axes(
+    mask: np.ndarray, f_pos: np.ndarray, f_force: np.ndarray, f_out: np.ndarray
+) -> None:
+    """f = (I − S) f_pos + S f_force with S = diag(mask) (3,), compiled."""
+    for i in range(3):
+        f_out[i] = (1.0 - mask[i]) * f_pos[i] + mask[i] * f_force[i]
+
+
+@numba.njit(cache=True)
+def explicit_force(
+    k_ff: float,
+    k_fp: float,
+    k_fi: float,
+    kv_Ns_per_m: float,
+    f_c: np.ndarray,
+    f_m: np.ndarray,
+    xd: np.ndarray,
+    b: np.ndarray,
+    a: np.ndarray,
+    z: np.ndarray,
+    integral: np.ndarray,
+    integral_limit: float,
+    f_out: np.ndarray,
+) -> None:
+    """f = K_ff f_c + K_fp e + K_fi ∫e − K_v ẋ with e = f_c − f_m (3,), compiled.
+
+    The integral steps only while K_fi ≠ 0, through the filter (b, a) with state ``z``
+    (see :func:`~ddarm.control.filters.filter_step`), into ``integral`` (3,) in place; it and
+    the filter's state are then held within ±``integral_limit`` (inf: no anti-windup).
+    """
+    e = np.empty(3)
+    for i in range(3):
+        e[i] = f_c[i] - f_m[i]
+    if k_fi != 0.0:
+        filter_step(b, a, z, e, integral)
+        if integral_limit < np.inf:
+            for i in range(3):
+                integral[i] = min(max(integral[i], -integral_limit), integral_limit)
+                for r in range(z.shape[0]):
+                    z[r, i] = min(max(z[r, i], -integral_limit), integral_limit)
+    for i in range(3):
+        f = k_ff * f_c[i] + k_fp * e[i]
+        if k_fi != 0.0:
+            f += k_fi * integral[i]
+        f_out[i] = f - kv_Ns_per_m * xd[i]
 
 
 class HybridController(Controller):
@@ -26,22 +75,12 @@ class HybridController(Controller):
     def __init__(self, position: PositionGains, period_s: float) -> None:
         self.period_s = period_s
         self._position = PositionLaw(position)
-        self._sel_src: np.ndarray | None = None
-        self._S = np.zeros((3, 3))
-        self._free = np.eye(3)
-
-    def _selection(self, mask: np.ndarray) -> None:
-        if mask is not self._sel_src:
-            self._sel_src = mask
-            self._S = np.diag(mask)
-            self._free = np.eye(3) - self._S
 
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
-        self._selection(ref.force_axes)
         f_pos, tau = self._position(obs, ref)
         f_c = ref.force_N * ref.force_direction_world
-        f = self._free.dot(f_pos)
-        f += self._S.dot(self.force_command(obs, ref, f_c))
+        f = np.empty(3)
+        select_axes(ref.force_axes, f_pos, self.force_command(obs, ref, f_c), f)
         return Command(f, tau)
 
     @abstractmethod
@@ -70,23 +109,22 @@ class ExplicitForceLaw:
         self.k_ff, self.k_fp, self.k_fi, self.kv = k_ff, k_fp, k_fi, kv_Ns_per_m
         self.anti_windup_N = anti_windup_N
         self._integrator = DiscreteFilter([1.0], [1.0, 0.0], period_s)
-        self.integral = np.zeros(3)  # ∫(f_c − f_m) dt [N·s]
+        self.integral = np.zeros(3)  # ∫(f_c − f_m) dt [N·s], updated in place
 
     def reset(self) -> None:
         self._integrator.reset()
-        self.integral = np.zeros(3)
+        self.integral[:] = 0.0
 
     def __call__(self, f_c: np.ndarray, f_m: np.ndarray, xd: np.ndarray) -> np.ndarray:
-        e = f_c - f_m
-        f = self.k_ff * f_c + self.k_fp * e
-        if self.k_fi != 0.0:
-            self.integral = self._integrator.step(e)
-            if self.anti_windup_N is not None:  # clamp the integral and the integrator's state
-                lim = self.anti_windup_N / abs(self.k_fi)
-                np.clip(self.integral, -lim, lim, out=self.integral)
-                np.clip(self._integrator.state, -lim, lim, out=self._integrator.state)
-            f += self.k_fi * self.integral
-        f -= self.kv * xd
+        k_fi = self.k_fi
+        lim = np.inf
+        if self.anti_windup_N is not None and k_fi != 0.0:
+            lim = self.anti_windup_N / abs(k_fi)
+        f, integ = np.empty(3), self._integrator
+        explicit_force(
+            self.k_ff, self.k_fp, k_fi, self.kv, f_c, f_m, xd, integ.b, integ.a, integ.state,
+            self.integral, lim, f,
+        )  # fmt: skip
         return f
 
 

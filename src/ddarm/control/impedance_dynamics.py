@@ -67,5 +67,5 @@ class ImpedanceDynamicsController(HybridController):
     def force_command(self, obs: Observation, ref: ReferenceSample, f_c: np.ndarray) -> np.ndarray:
         g = self.gains
         e = impedance_error(g.stiffness_N_per_m, g.damping_Ns_per_m, obs, ref, f_c)
-        xdd = self._S.dot(e) / g.target_mass_kg
+        xdd = ref.force_axes * e / g.target_mass_kg  # S e, S = diag(force axes)
         return self.arm.arm_inertia(obs.q).dot(xdd) + obs.f_world_N
