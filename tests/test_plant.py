@@ -28,12 +28,58 @@ def test_non_finite_torque_never_reaches_ctrl():
     np.testing.assert_array_equal(plant.data.ctrl, np.ones(6))
 
 
+def test_a_controller_nan_stops_the_loop_before_the_motors():
+    """A NaN in the commanded force at tick 100 stops the run with a typed error naming a
+    motor of joints 1-3 (the force acts through J_vᵀ) and the time; data.ctrl keeps the last
+    finite torques, and the log holds exactly the 100 ticks before."""
+    sim = loop.build(load_scenario("press_soft", ["duration_s=1"]))
+    law = sim.controller.compute
+    calls = 0
+
+    def poisoned(obs, ref):
+        nonlocal calls
+        cmd = law(obs, ref)
+        calls += 1
+        if calls > 100:
+            f = cmd.force_world_N.copy()
+            f[2] = np.nan
+            return type(cmd)(f, cmd.tau_joint_Nm)
+        return cmd
+
+    sim.controller.compute = poisoned  # type: ignore[method-assign]
+    log = loop.run(sim)
+    assert isinstance(log.error, NonFiniteTorqueError)
+    assert log.error.joint in ("m1", "m2", "m3")
+    assert log.error.sim_time_s == pytest.approx(100 / 300)
+    assert len(log.arrays["t_s"]) == 100
+    assert np.isfinite(sim.plant.data.ctrl).all()
+    np.testing.assert_array_equal(sim.plant.data.ctrl, log.arrays["tau_Nm"][-1])
+
+
 def test_torques_are_clamped_and_counted():
     """Torques beyond the motor limits are clamped to them, and each clamped tick counted."""
     plant = Plant(compose_model("ddarm2", EnvironmentSpec("none")))
     out = plant.set_torque(np.array([500.0, -500.0, 0.0, 0.0, 0.0, 0.0]))
     np.testing.assert_array_equal(out[:2], [200.0, -100.0])
     assert plant.clamp_count == 1
+
+
+def test_the_loop_clamps_a_saturating_press_and_counts_its_ticks():
+    """A 400 N press asks joint 3 for about 385 N against its 150 N limit: every tick is
+    clamped to exactly −150 N, the summary counts them, and the run is not a failure."""
+    sim = loop.build(
+        load_scenario(
+            "press_soft",
+            ["duration_s=0.3", "reference.force.segments=[{start_s=0.0, force_N=400.0}]"],
+        )
+    )
+    log = loop.run(sim)
+    tau = log.arrays["tau_Nm"]
+    limit = sim.plant.torque_limit_Nm
+    assert log.ok
+    assert np.all(np.abs(tau) <= limit)
+    np.testing.assert_array_equal(tau[:, 2], -limit[2])
+    assert log.metrics["torque_clamp_ticks"] == len(tau) == 90
 
 
 def test_rk4_diverges_and_is_reported_with_partial_log():
