@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import mujoco
 import numpy as np
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from ddarm.potentials import Avoidance, Box, Obstacle, Rectangle
@@ -16,6 +16,7 @@ coord = st.floats(-2.0, 2.0)
 
 @settings(max_examples=15, deadline=None)
 @given(ax=coord, ay=coord, bx=coord, by=coord, angle=st.floats(-3.0, 3.0))
+@example(ax=0.0, ay=0.0, bx=1.0, by=1.0, angle=2.2250738585e-313)  # a subnormal coordinate
 def test_closest_point_matches_brute_force(ax, ay, bx, by, angle):
     """The closest link point's K is the smallest K over 501 points along the link (to 1e-6)."""
     rect = Rectangle(centre=(0.2, -0.1), orientation=angle, width=0.6, height=0.3)

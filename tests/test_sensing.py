@@ -70,3 +70,22 @@ def test_noise_and_weight_compensation_in_free_space():
     assert np.all(np.abs(f.std(axis=0) - 0.1) < 0.02)
     true = log.arrays["force_true_world_N"][30:]
     assert np.all(np.abs(true) < 0.02)  # the weight itself is compensated
+
+
+def test_force_schedule_is_last_sample_time_at_every_tick(rng):
+    """The run's vectorized sample schedule equals last_sample_time tick by tick, at random
+    rates and phases: the substep nearest the last sample of each tick, or -1 for none."""
+    T, dt, n = 1 / 300, 1 / 3000, 900
+    for _ in range(20):
+        rate = float(rng.uniform(100.0, 1000.0))
+        p = ForceSensorParams(5e5, rate, float(rng.uniform(0, 1 / rate)), 0.0)
+        fs = ForceSensor(p, np.zeros((2, 3)))
+        steps, times = fs.schedule(n, T, dt)
+        for k in range(n):
+            ts = fs.last_sample_time(k * T, k * T + T)
+            if ts is None:
+                assert steps[k] == -1
+            else:
+                assert steps[k] == min(10, max(0, round((ts - k * T) / dt)))
+                assert times[k] == ts
+        assert -1 in steps if rate < 300 else -1 not in steps

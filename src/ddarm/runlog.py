@@ -178,14 +178,17 @@ def _true_tool_motion(
     R = np.zeros((n, 3, 3))
     jac = np.zeros((3, m.nv))
     site = lay.tool_site
+    # Views of MjData's memory, made once; the loop below only copies through them.
+    q, site_x, tool_R = d.qpos, d.site_xpos[site], d.xmat[lay.tool_body].reshape(3, 3)
+    kinematics, com, jac_site = mujoco.mj_kinematics, mujoco.mj_comPos, mujoco.mj_jacSite
     for i in range(n):
-        d.qpos[:] = qpos[i]
-        mujoco.mj_kinematics(m, d)
-        mujoco.mj_comPos(m, d)
-        x[i] = d.site_xpos[site]
-        R[i] = d.xmat[lay.tool_body].reshape(3, 3)
-        mujoco.mj_jacSite(m, d, jac, None, site)
-        xd[i] = jac @ qvel[i]
+        q[:] = qpos[i]
+        kinematics(m, d)
+        com(m, d)
+        x[i] = site_x
+        R[i] = tool_R
+        jac_site(m, d, jac, None, site)
+        np.dot(jac, qvel[i], out=xd[i])
     return x, xd, R
 
 

@@ -142,9 +142,11 @@ class Shape:
         dlnT_dh[:, idx, idx] = (2.0 - 2.0 * n[:, None]) / h
         dlnT_dh[:, :, 0] -= 2.0 / h[:, :1]
         dlnS_dh = np.einsum("ni,nij->nj", wts, dlnT_dh)  # (N, m)
-        # ∂ln T_i/∂q_i = 2n / q_i (0 when the weight is 0)
-        with np.errstate(divide="ignore", invalid="ignore"):
-            dlnT_dq_diag = np.where(absq > 0, 2.0 * n[:, None] / np.where(absq > 0, q, 1.0), 0.0)
+        # ∂ln T_i/∂q_i = 2n / q_i, taken as 0 where the weight is 0: that covers q_i = 0 and a
+        # subnormal q_i, whose 2n / q_i overflows while its weight r_i^2n underflows to 0
+        live = (absq > 0) & (wts > 0)
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            dlnT_dq_diag = np.where(live, 2.0 * n[:, None] / np.where(live, q, 1.0), 0.0)
         dlnS_dq_direct = wts * dlnT_dq_diag
         dlnS_dq = dlnS_dq_direct + np.einsum("nj,njk->nk", dlnS_dh, dh_dq)
         dlnphi_dn = -logS / (2.0 * n**2) + dlnS_dn / (2.0 * n)

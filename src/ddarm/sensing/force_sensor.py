@@ -71,19 +71,16 @@ class ForceSensor:
 
     def schedule(self, n_ticks: int, period_s: float, dt_s: float) -> tuple[list[int], list[float]]:
         """For each tick, the physics substep at which its last sample is taken (-1: none)
-        and that sample's time; the sample is taken at the substep nearest to it."""
+        and that sample's time; the sample is taken at the substep nearest to it.
+
+        The same rule as :meth:`last_sample_time`, for all ticks at once."""
         nsub = round(period_s / dt_s)
-        steps, times = [], []
-        for k in range(n_ticks):
-            t = k * period_s
-            ts = self.last_sample_time(t, t + period_s)
-            if ts is None:
-                steps.append(-1)
-                times.append(0.0)
-            else:
-                steps.append(min(nsub, max(0, round((ts - t) / dt_s))))
-                times.append(ts)
-        return steps, times
+        p, phase = self.period_s, self.params.phase_s
+        t0 = np.arange(n_ticks) * period_s
+        ts = phase + np.floor((t0 + period_s - phase) / p + 1e-9) * p
+        has = ts > t0 + 1e-12
+        steps = np.where(has, np.clip(np.round((ts - t0) / dt_s), 0, nsub), -1).astype(int)
+        return steps.tolist(), np.where(has, ts, 0.0).tolist()
 
     def sample(self, deflection_m: np.ndarray, t_s: float) -> None:
         """Take a sample from the deflection (3,) [m] of the sensor slides: ``held_N`` is
