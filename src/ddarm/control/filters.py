@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import numba
 import numpy as np
-from scipy import signal
 
 
 @numba.njit(cache=True)
@@ -34,6 +33,10 @@ class DiscreteFilter:
     def __init__(
         self, num: list[float], den: list[float], period_s: float, method: str = "zoh"
     ) -> None:
+        # imported here: scipy.signal takes about a second to import, and a run whose laws
+        # need no filter (position, open-loop force) should not pay for it
+        from scipy import signal
+
         b, a, _ = signal.cont2discrete((num, den), period_s, method=method)
         b = np.atleast_1d(np.squeeze(b)).astype(float)
         a = np.atleast_1d(np.squeeze(a)).astype(float)
