@@ -89,3 +89,32 @@ def test_force_schedule_is_last_sample_time_at_every_tick(rng):
                 assert steps[k] == min(10, max(0, round((ts - k * T) / dt)))
                 assert times[k] == ts
         assert -1 in steps if rate < 300 else -1 not in steps
+
+
+def test_unchanged_readings_reuse_the_model_bit_for_bit():
+    """On a steady press most ticks read the same quantized joints as the tick before; they
+    reuse Pinocchio's J, g and pose instead of calling it, and the run is bitwise the run that
+    calls Pinocchio every tick."""
+
+    def run(reuse: bool):
+        sim = loop.build(load_scenario("press_soft", ["duration_s=2"]))
+        sim.sensors.reuse_unchanged = reuse
+        calls = 0
+        evaluate = sim.arm.evaluate
+
+        def counted(q):
+            nonlocal calls
+            calls += 1
+            return evaluate(q)
+
+        sim.arm.evaluate = counted  # type: ignore[method-assign]
+        return loop.run(sim).arrays, calls
+
+    memo, memo_calls = run(True)
+    every, every_calls = run(False)
+    n = len(memo["t_s"])
+    assert every_calls == n
+    unchanged = np.all(memo["q_meas"][1:] == memo["q_meas"][:-1], axis=1).sum()
+    assert memo_calls == n - unchanged and unchanged > n / 2
+    for key in memo:
+        np.testing.assert_array_equal(memo[key], every[key], err_msg=key)

@@ -159,7 +159,7 @@ def run(sim: Simulation, progress: Callable[[int, int], None] | None = None) -> 
     readings = sensors.start(qpos[lay.arm_qpos], qpos[lay.sensor_qpos], n)
     rec = Recorder(n, m.nq, m.nv, readings)
     rec_qpos, rec_qvel, rec_tau, rec_f = rec.qpos, rec.qvel, rec.tau_Nm, rec.force_cmd_world_N
-    rec_mode, rec_contact = rec.mode, rec.in_contact
+    rec_mode, rec_contacts = rec.mode.append, rec.contacts.append
     limit = plant.torque_limit_Nm
     # tick -> [(body, force)]: the disturbances switched on or off at that tick
     switches: dict[int, list[tuple[int, np.ndarray]]] = {}
@@ -191,8 +191,8 @@ def run(sim: Simulation, progress: Callable[[int, int], None] | None = None) -> 
                     xfrc[body, :3] = f
             rec_qpos[k] = qpos
             rec_qvel[k] = qvel
-            rec_mode[k] = ctrl.mode
-            rec_contact[k] = d.ncon > 0
+            rec_mode(ctrl.mode)
+            rec_contacts(d.ncon)
             rec.filled = k + 1
             j = sample_step[k]
             if j < 0:

@@ -98,8 +98,8 @@ class Recorder:
         self.readings = readings
         self.force_cmd_world_N = z((n, 3))
         self.tau_Nm = z((n, 6))
-        self.mode = z(n, dtype=np.int8)
-        self.in_contact = z(n, dtype=bool)
+        self.mode: list[int] = []  # per tick; lists are the cheapest columns for scalars
+        self.contacts: list[int] = []  # MuJoCo's contact count (ncon) per tick
 
     def finish(
         self, sim: Simulation, refs: ReferenceSchedule, wall_s: float, error: RunFailedError | None
@@ -137,8 +137,8 @@ class Recorder:
             "x_tool_meas_world_m": r.x_tool_world_m[:n].copy(),
             "xd_tool_meas_world_m_s": r.xd_tool_world_m_s[:n].copy(),
             "x_ref_world_m": refs.x_world_m[:n].copy(),
-            "mode": self.mode[:n].copy(),
-            "in_contact": self.in_contact[:n].copy(),
+            "mode": np.array(self.mode[:n], dtype=np.int8),
+            "in_contact": np.array(self.contacts[:n]) > 0,
         }
         for a in arrays.values():
             a.flags.writeable = False

@@ -56,7 +56,9 @@ class SensorSuite:
     A run calls :meth:`start` with views of the plant's joint positions and sensor deflection,
     then :meth:`observe` once per tick and :meth:`sample_force` at each force sample. The
     per-tick arithmetic is compiled (:mod:`ddarm.sensing.tick`); Pinocchio supplies the pose,
-    Jacobian and gravity torques at the readings.
+    Jacobian and gravity torques at the readings. They are a function of the readings alone,
+    so a tick whose readings equal the last tick's (quantized resolvers on a still arm) reuses
+    them: the same values, bit for bit, without calling Pinocchio.
     """
 
     def __init__(
@@ -76,6 +78,14 @@ class SensorSuite:
         self.columns = SensorColumns.zeros(0)
         self._deflection = np.zeros(3)
         self._bound: tuple[Any, ...] = ()
+        #: Reuse Pinocchio's values on a tick whose readings equal the last tick's (the same
+        #: bits either way; False calls Pinocchio every tick, for benchmarks and tests).
+        self.reuse_unchanged = True
+        # Pinocchio's J, g, H at the last readings: a tick whose resolver readings equal the
+        # previous tick's (most ticks of a steady press, by quantization) reuses them
+        self._model_at_reading: tuple[np.ndarray, np.ndarray, np.ndarray] = (
+            np.zeros((6, 6)), np.zeros(6), np.eye(4),
+        )  # fmt: skip
 
     def reset(self, q_true: np.ndarray, deflection_m: np.ndarray) -> None:
         """Start of run: the arm at rest at ``q_true``, a first force sample taken at t = 0."""
@@ -112,9 +122,13 @@ class SensorSuite:
             (x_all, xd_all, f_all, g_all),
             age_all,
         ) = self._bound
-        read_joints(q_true, inv_res, res, ring, past, inv_span, k, q_all, qd_all)
+        changed = read_joints(q_true, inv_res, res, ring, past, inv_span, k, q_all, qd_all)
         q, qd = q_all[k], qd_all[k]
-        J, g, H = evaluate(q)
+        if changed or not k or not self.reuse_unchanged:
+            J, g, H = self._model_at_reading = evaluate(q)
+        else:  # the same readings as last tick: the model's values are those of last tick
+            J, _, H = self._model_at_reading
+            g = g_all[k - 1]
         read_tool(H, J, qd, force.held_N, weight, g, k, x_all, xd_all, f_all, g_all)
         x = x_all[k]
         age = age_all[k] = t_s - force.held_time_s

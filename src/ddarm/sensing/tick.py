@@ -27,20 +27,27 @@ def read_joints(
     k: int,
     q_out: np.ndarray,
     qd_out: np.ndarray,
-) -> None:
+) -> bool:
     """Resolver readings and n-cycle velocity (eq. 6.11) at tick ``k``.
 
     q = rint(q_true / resolution) · resolution; it is pushed into slot k mod depth of the
     ``ring`` (depth, 6) of past readings, and qd = (q − ring[past[slot]]) / (n T), with
     ``past[slot, j]`` the slot of joint j's reading n_j ticks ago and ``inv_span_s`` = 1/(n T).
-    Writes ``q_out[k]`` and ``qd_out[k]``.
+    Writes ``q_out[k]`` and ``qd_out[k]``. Returns whether any reading differs from the
+    previous tick's (at k = 0: from the reading the ring was reset with).
     """
-    slot = k % ring.shape[0]
+    depth = ring.shape[0]
+    slot = k % depth
+    prev = slot - 1 if slot > 0 else depth - 1
+    changed = False
     for j in range(q_true.shape[0]):
         q = np.rint(q_true[j] * inv_resolution[j]) * resolution[j]
+        if q != ring[prev, j]:
+            changed = True
         ring[slot, j] = q
         q_out[k, j] = q
         qd_out[k, j] = (q - ring[past[slot, j], j]) * inv_span_s[j]
+    return changed
 
 
 @numba.njit(cache=True)
