@@ -26,7 +26,7 @@ import numpy as np
 from ddarm import loop
 from ddarm.scenario import load_scenario
 
-REPEATS = 15
+REPEATS = 25
 CASES = (("press_soft", True), ("press_soft", False))
 
 
