@@ -145,3 +145,12 @@ def test_position_control_follows_a_straight_line():
         eta, m_true, dm, kp = 0.97, 1.56, 0.125, 2000.0
         dz = 0.0 if ideal else (eta * (m_true + dm) - m_true) * 9.81 / (eta * kp)
         assert abs(-e[-1, 2] - dz) < 0.02 * 3.765e-4, (e[-1, 2], dz)
+
+
+def test_a_run_that_ends_before_its_disturbance_keeps_its_metrics():
+    """The tap test stopped at 0.5 s, before its 1 s strike: the metrics are written, with no
+    disturbance peak or oscillation frequency."""
+    log = loop.run(loop.build(load_scenario("ch2_tap_test", ["duration_s=0.5"])))
+    assert log.ok and len(log.arrays["t_s"]) == 150
+    assert log.metrics["disturbance_peak_force_true_N"] is None
+    assert log.metrics["oscillation_freq_rad_s"] is None

@@ -4,6 +4,7 @@ command line's exit codes and messages."""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -155,3 +156,18 @@ def test_json_outputs_are_strict():
         {"a": float("inf"), "b": np.float64("nan"), "c": np.arange(2), "d": (1.5, -math.inf)}
     )
     assert json.loads(text) == {"a": None, "b": None, "c": [0, 1], "d": [1.5, None]}
+
+
+def test_cli_progress_bar_only_on_long_runs(tmp_path: Path):
+    """A run longer than 5 s shows a progress bar on a terminal's stderr; a short one does
+    not; stdout stays the JSON summary alone either way (FORCE_COLOR makes rich treat the
+    pipe as a terminal)."""
+    env = {**os.environ, "FORCE_COLOR": "1"}
+    for duration, shown in ((6, True), (2, False)):
+        r = subprocess.run(
+            [sys.executable, "-m", "ddarm", "run", "press_soft", "--set", f"duration_s={duration}",
+             "--out", str(tmp_path / str(duration)), "--no-plots", "--json"],
+            capture_output=True, text=True, env=env, check=True,
+        )  # fmt: skip
+        assert json.loads(r.stdout)["sim_time_s"] == pytest.approx(duration)
+        assert ("press_soft" in r.stderr and "%" in r.stderr) == shown, r.stderr[:200]

@@ -118,3 +118,39 @@ def test_unchanged_readings_reuse_the_model_bit_for_bit():
     assert memo_calls == n - unchanged and unchanged > n / 2
     for key in memo:
         np.testing.assert_array_equal(memo[key], every[key], err_msg=key)
+
+
+def test_every_sensor_parameter_is_settable_and_takes_effect():
+    """sensors.* from the scenario reach the sensors: resolver bits set the quantum, cycle
+    counts the differencing span, rate and phase the sample times, stiffness the gain from
+    deflection to force, the tool mass the weight compensation, noise its spread."""
+    T = 1 / 300
+    a = _free_space_run(
+        **{"sensors.resolver_bits": "10", "sensors.velocity_cycles": "[2,2,2,4,4,4]"}
+    ).arrays
+    q, qd = a["q_meas"], a["qd_meas"]
+    quantum = np.array([2 * np.pi, 2 * np.pi, 0.4, 2 * np.pi, 2 * np.pi, 2 * np.pi]) / 1024
+    np.testing.assert_allclose(np.round(q / quantum) * quantum, q, atol=1e-12)
+    n = np.array([2, 2, 2, 4, 4, 4])
+    k = np.arange(10, len(q))
+    for j in range(6):
+        expected = (q[k, j] - q[k - n[j], j]) / (n[j] * T)
+        np.testing.assert_allclose(qd[k, j], expected, atol=1e-9)
+    force = {
+        "sensors.force_rate_hz": "200.0",
+        "sensors.force_phase_s": "0.001",
+        "sensors.force_noise_N": "0.0",
+        "sensors.tool_mass_kg": "0.0",
+    }
+    a = _free_space_run(**force, **{"sensors.force_stiffness_N_per_m": "2.5e5"}).arrays
+    k = np.arange(1, len(a["t_s"]))  # tick 0 holds the sample taken at the start
+    held_at = (k * T - a["force_age_s"][1:] - 0.001) * 200.0
+    np.testing.assert_allclose(held_at, np.round(held_at), atol=1e-6)  # at 1 ms + j / 200 s
+    assert 1 / 400 < a["force_age_s"].max() < 1 / 200 + 1e-12
+    # no noise, no weight compensation: the spring holding the tool up, read at the gain
+    # k_s; position control does not feed back force, so halving k_s halves every reading
+    lay = loop.build(load_scenario("press_soft", [])).plant.layout
+    full = _free_space_run(**force).arrays["force_meas_world_N"]  # k_s = k_2 = 5e5 N/m
+    np.testing.assert_array_equal(a["force_meas_world_N"], full * (2.5e5 / 5e5))
+    weight = lay.tool_mass_kg * 9.81 * 2.5e5 / lay.sensor_stiffness_N_per_m
+    assert abs(a["force_meas_world_N"][30:, 2].mean() - weight) < 1e-3 * weight

@@ -319,8 +319,9 @@ def compute_metrics(
     if disturbances:
         t_end = max(d.start_s + d.duration_s for d in disturbances)
         t_start = min(d.start_s for d in disturbances)
-        after_d = t >= t_end
-        out["disturbance_peak_force_true_N"] = float(f_true[t >= t_start].max())
+        after_d, during = t >= t_end, t >= t_start
+        # None when the run ended (or failed) before the first disturbance
+        out["disturbance_peak_force_true_N"] = float(f_true[during].max()) if during.any() else None
         out["oscillation_freq_rad_s"] = dominant_frequency_rad_s(t[after_d], f_true[after_d])
     return out
 
