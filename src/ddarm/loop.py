@@ -13,7 +13,7 @@ from ddarm.control import Controller
 from ddarm.dynamics import ArmModel
 from ddarm.errors import RunFailedError, ScenarioError
 from ddarm.plant import EnvironmentSpec, Plant, compose_model
-from ddarm.plant.actuation import command_torque, joint_torque
+from ddarm.plant.actuation import command_torque
 from ddarm.reference import DIRECTIONS, ForceProfile, PositionPath, References
 from ddarm.runlog import Recorder, RunLog
 from ddarm.scenario import ResolvedScenario
@@ -182,18 +182,16 @@ def run(sim: Simulation, progress: Callable[[int, int], None] | None = None) -> 
                 motors, k, rec_tau, rec_f,
             )  # fmt: skip
             if status:  # a clamp, or a non-finite torque (then nothing reached the motors)
-                tau = joint_torque(
-                    cmd.tau_joint_Nm, kin.gravity_Nm, cmd.force_world_N, kin.J_tool_world
+                plant.account(
+                    status, cmd.tau_joint_Nm, kin.gravity_Nm, cmd.force_world_N, kin.J_tool_world
                 )
-                plant.account(status, tau)
             if k in switches:
                 for body, f in switches[k]:
                     xfrc[body, :3] = f
             rec_qpos[k] = qpos
             rec_qvel[k] = qvel
-            rec_mode(ctrl.mode)
             rec_contacts(d.ncon)
-            rec.filled = k + 1
+            rec_mode(ctrl.mode)  # last: the tick is recorded (Recorder.filled)
             j = sample_step[k]
             if j < 0:
                 step(m, d, nsub)

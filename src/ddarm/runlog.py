@@ -91,7 +91,6 @@ class Recorder:
 
     def __init__(self, n: int, nq: int, nv: int, readings: SensorColumns) -> None:
         self.n = n
-        self.filled = 0
         z = np.zeros
         self.qpos = z((n, nq))
         self.qvel = z((n, nv))
@@ -100,6 +99,11 @@ class Recorder:
         self.tau_Nm = z((n, 6))
         self.mode: list[int] = []  # per tick; lists are the cheapest columns for scalars
         self.contacts: list[int] = []  # MuJoCo's contact count (ncon) per tick
+
+    @property
+    def filled(self) -> int:
+        """Ticks recorded so far: the mode is appended last in a tick's record."""
+        return len(self.mode)
 
     def finish(
         self, sim: Simulation, refs: ReferenceSchedule, wall_s: float, error: RunFailedError | None

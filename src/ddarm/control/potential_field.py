@@ -107,7 +107,7 @@ class PotentialFieldController(Controller):
 
     def __init__(self, gains: PotentialFieldGains | None = None, period_s: float = 1 / 300) -> None:
         self.gains = g = gains or PotentialFieldGains()
-        self._wrist = PositionLaw(g.position)
+        self._position = PositionLaw(g.position)
 
         self.field = obstacle_field([o for o in g.obstacles if not o.planar])
         self.field_xy = obstacle_field([o for o in g.obstacles if o.planar])
@@ -125,13 +125,10 @@ class PotentialFieldController(Controller):
 
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
         x = obs.x_tool_world_m
+        f_pos, tau = self._position(obs, ref)  # the PD force, and the wrist's torques
         if self._teleoperated:
             f = self._damping * (ref.xd_world_m_s - obs.xd_tool_world_m_s)
-            # the horizontal plane is held: z follows the reference by the position gains
-            pg = self.gains.position
-            f[2] = pg.kp_N_per_m[2] * (ref.x_world_m[2] - x[2]) + pg.kd_Ns_per_m[2] * (
-                ref.xd_world_m_s[2] - obs.xd_tool_world_m_s[2]
-            )
+            f[2] = f_pos[2]  # the horizontal plane is held: z follows the reference by PD
         else:
             goal = ref.x_world_m if self._goal is None else self._goal
             f = self._well_force(x - goal) - self._damping * obs.xd_tool_world_m_s
@@ -142,7 +139,6 @@ class PotentialFieldController(Controller):
         norm = float(np.sqrt(f.dot(f)))
         if norm > self.gains.max_force_N:
             f *= self.gains.max_force_N / norm
-        _, tau = self._wrist(obs, ref)
         return Command(f, tau)
 
 

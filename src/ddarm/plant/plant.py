@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 
 from ddarm.errors import NonFiniteTorqueError, SimulationUnstableError
-from ddarm.plant.actuation import CLAMPED, command_torque
+from ddarm.plant.actuation import CLAMPED, command_torque, joint_torque
 from ddarm.plant.compose import ArmLayout
 
 _ZERO3, _ZERO6, _ZERO66 = np.zeros(3), np.zeros(6), np.zeros((6, 6))
@@ -84,18 +84,26 @@ class Plant:
             np.asarray(tau_Nm, dtype=float), _ZERO6, _ZERO3, _ZERO66, self.torque_limit_Nm,
             self._ctrl, 0, out, np.zeros((1, 3)),
         )  # fmt: skip
-        self.account(status, tau_Nm)
+        self.account(status, tau_Nm, _ZERO6, _ZERO3, _ZERO66)
         return out[0]
 
-    def account(self, status: int, tau_Nm: np.ndarray) -> None:
-        """Act on :func:`~ddarm.plant.actuation.command_torque`'s status for the torques
-        ``tau_Nm`` (6,) before clamping: count a clamp, or raise
-        :class:`NonFiniteTorqueError` naming the motor and its torque."""
+    def account(
+        self,
+        status: int,
+        tau_joint_Nm: np.ndarray,
+        gravity_Nm: np.ndarray,
+        force_world_N: np.ndarray,
+        J_tool_world: np.ndarray,
+    ) -> None:
+        """Act on the status :func:`~ddarm.plant.actuation.command_torque` returned for these
+        inputs: count a clamp, or raise :class:`NonFiniteTorqueError` naming the motor and
+        its torque (computed only then)."""
         if status == CLAMPED:
             self.clamp_count += 1
         elif status < 0:
             j = -1 - status
-            raise NonFiniteTorqueError(self.time_s, self.model.actuator(j).name, float(tau_Nm[j]))
+            tau = joint_torque(tau_joint_Nm, gravity_Nm, force_world_N, J_tool_world)
+            raise NonFiniteTorqueError(self.time_s, self.model.actuator(j).name, float(tau[j]))
 
     def step(self, n: int) -> None:
         """Advance ``n`` physics substeps under the held torques."""

@@ -40,7 +40,7 @@ class ForceSensorParams:
 class ForceSensor:
     """Sample-and-hold force readings in the sensor (tool) frame.
 
-    The loop asks :meth:`last_sample_time` where the latest sample of a control period falls,
+    The loop asks :meth:`schedule` where the latest sample of each control period falls,
     steps the physics to it, and calls :meth:`sample` with the deflection there. The reading
     held between samples is ``-k_s * deflection + noise``: the force the sensor spring exerts
     on the tool, in the tool frame (weight compensation happens in the world frame, in
@@ -62,23 +62,24 @@ class ForceSensor:
         self._n = 0
         self.sample(deflection_m, t_s)
 
+    def last_sample_times(self, t0_s: np.ndarray, t1_s: np.ndarray) -> np.ndarray:
+        """Times of the last sample in each interval (t0, t1], NaN where none falls."""
+        p, phase = self.period_s, self.params.phase_s
+        ts = phase + np.floor((t1_s - phase) / p + 1e-9) * p
+        return np.where(ts > t0_s + 1e-12, ts, np.nan)
+
     def last_sample_time(self, t0_s: float, t1_s: float) -> float | None:
         """Time of the last sample in (t0, t1], or ``None`` if none falls there."""
-        p, phase = self.period_s, self.params.phase_s
-        k = np.floor((t1_s - phase) / p + 1e-9)
-        ts = phase + k * p
-        return float(ts) if ts > t0_s + 1e-12 else None
+        ts = float(self.last_sample_times(np.array([t0_s]), np.array([t1_s]))[0])
+        return None if np.isnan(ts) else ts
 
     def schedule(self, n_ticks: int, period_s: float, dt_s: float) -> tuple[list[int], list[float]]:
         """For each tick, the physics substep at which its last sample is taken (-1: none)
-        and that sample's time; the sample is taken at the substep nearest to it.
-
-        The same rule as :meth:`last_sample_time`, for all ticks at once."""
+        and that sample's time; the sample is taken at the substep nearest to it."""
         nsub = round(period_s / dt_s)
-        p, phase = self.period_s, self.params.phase_s
         t0 = np.arange(n_ticks) * period_s
-        ts = phase + np.floor((t0 + period_s - phase) / p + 1e-9) * p
-        has = ts > t0 + 1e-12
+        ts = self.last_sample_times(t0, t0 + period_s)
+        has = ~np.isnan(ts)
         steps = np.where(has, np.clip(np.round((ts - t0) / dt_s), 0, nsub), -1).astype(int)
         return steps.tolist(), np.where(has, ts, 0.0).tolist()
 

@@ -75,17 +75,14 @@ class SensorSuite:
         self.force = force
         # (3,) [N] added to the rotated reading: the tool weight, as the force it applies
         self.weight_compensation_N = force.params.tool_mass_kg * np.asarray(gravity_world_m_s2)
-        self.columns = SensorColumns.zeros(0)
         self._deflection = np.zeros(3)
         self._bound: tuple[Any, ...] = ()
         #: Reuse Pinocchio's values on a tick whose readings equal the last tick's (the same
         #: bits either way; False calls Pinocchio every tick, for benchmarks and tests).
         self.reuse_unchanged = True
-        # Pinocchio's J, g, H at the last readings: a tick whose resolver readings equal the
-        # previous tick's (most ticks of a steady press, by quantization) reuses them
-        self._model_at_reading: tuple[np.ndarray, np.ndarray, np.ndarray] = (
-            np.zeros((6, 6)), np.zeros(6), np.eye(4),
-        )  # fmt: skip
+        # Pinocchio's J and H at the last readings, for a tick that reads the same (its g is
+        # the last row of the gravity column)
+        self._model_at_reading = (np.zeros((6, 6)), np.eye(4))
 
     def reset(self, q_true: np.ndarray, deflection_m: np.ndarray) -> None:
         """Start of run: the arm at rest at ``q_true``, a first force sample taken at t = 0."""
@@ -94,9 +91,9 @@ class SensorSuite:
 
     def start(self, q_true: np.ndarray, deflection_m: np.ndarray, n_ticks: int) -> SensorColumns:
         """Read from now on the views ``q_true`` (6,) and ``deflection_m`` (3,) of the plant's
-        state, into fresh columns of ``n_ticks`` rows (returned, and kept in ``columns``)."""
+        state, into fresh columns of ``n_ticks`` rows, which are returned."""
         self._deflection = deflection_m
-        c = self.columns = SensorColumns.zeros(n_ticks)
+        c = SensorColumns.zeros(n_ticks)
         res, vel = self.resolvers, self.velocity
         # Everything observe() reads, looked up once: the 300 Hz path unpacks one tuple.
         self._bound = (
@@ -111,8 +108,8 @@ class SensorSuite:
         return c
 
     def observe(self, k: int, t_s: float) -> Observation:
-        """Read all sensors at tick ``k``, time ``t_s``; the readings go to row k of
-        ``columns`` and the observation holds views of that row. Call :meth:`start` first."""
+        """Read all sensors at tick ``k``, time ``t_s``; the readings go to row k of the
+        columns :meth:`start` returned, and the observation holds views of that row."""
         (
             (q_true, inv_res, res, ring, past, inv_span),
             (q_all, qd_all),
@@ -125,9 +122,10 @@ class SensorSuite:
         changed = read_joints(q_true, inv_res, res, ring, past, inv_span, k, q_all, qd_all)
         q, qd = q_all[k], qd_all[k]
         if changed or not k or not self.reuse_unchanged:
-            J, g, H = self._model_at_reading = evaluate(q)
+            J, g, H = evaluate(q)
+            self._model_at_reading = J, H
         else:  # the same readings as last tick: the model's values are those of last tick
-            J, _, H = self._model_at_reading
+            J, H = self._model_at_reading
             g = g_all[k - 1]
         read_tool(H, J, qd, force.held_N, weight, g, k, x_all, xd_all, f_all, g_all)
         x = x_all[k]
