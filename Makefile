@@ -5,7 +5,7 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= out/demo
 
-.PHONY: demo test lint bench convergence clean
+.PHONY: demo test test-prerequisites lint bench convergence clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -26,14 +26,18 @@ lint: $(STAMP)
 	$(BIN)/ruff format --check src tests benchmarks
 	$(BIN)/mypy
 
-test: $(STAMP) lint
+test: test-prerequisites $(STAMP) lint
 	$(BIN)/pytest -q
+
+# What the tests need beyond the virtualenv (Chromium for the viewer's browser test).
+test-prerequisites:
+	@.ci/test-prerequisites
 
 bench: $(STAMP)
 	cd benchmarks && ../$(BIN)/python bench_loop.py && ../$(BIN)/python bench_floor.py && ../$(BIN)/python bench_potentials.py && ../$(BIN)/python bench_recording.py
 
 convergence: $(STAMP)
-	$(BIN)/python -m ddarm.plant.convergence
+	$(BIN)/python -m ddarm.analysis.convergence
 
 clean:
 	rm -rf $(VENV) out .pytest_cache .mypy_cache .ruff_cache

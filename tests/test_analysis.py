@@ -29,10 +29,10 @@ def _same_tf(a: ct.TransferFunction, b: ct.TransferFunction) -> bool:
         ((3.0, 0, 0, 2.0, 0), "integral", {"k_fi": 1.5}),
         ((0, 3.0, 2.0, 0, 0), "integral", {"k_fi": 1.5}),
         ((0, 3.0, 0, 0, 2.0), "derivative", {"k_fd": 1.5}),
-        ((4.0, 3.0, 0, 2.0, 0), "pi", {"k_fp": 1.5, "k_fi": 2.0}),
+        ((4.0, 3.0, 0, 2.0, 0), "proportional_integral", {"k_fp": 1.5, "k_fi": 2.0}),
         ((4.0, 3.0, 0, 0, 2.0), "pd", {"k_fp": 2.0, "k_fd": 1.5}),
-        ((4.0, 0, 0, 2.0, 6.0), "filtered_p", {"k_fp": 2.0, "a": 3.0}),
-        ((4.0, 3.0, 0, 2.0, 6.0), "filtered_pd", {"k_fp": 2.0, "k_fd": 1.5, "a": 3.0}),
+        ((4.0, 0, 0, 2.0, 6.0), "p_filtered", {"k_fp": 2.0, "a": 3.0}),
+        ((4.0, 3.0, 0, 2.0, 6.0), "pd_filtered", {"k_fp": 2.0, "k_fd": 1.5, "a": 3.0}),
         ((4.0, 0, 2.0, 6.0, 0), "low_pass", {"k_fp": 2.0, "a": 3.0}),
     ],
 )
@@ -63,15 +63,15 @@ def test_closed_loop_p_is_eq_3_6():
     """P with feedforward: F_m/F_c = (1 + K_fp) G / (1 + K_fp G) (eq. 3.6)."""
     G = M.tf_fourth_order()
     k = 0.4
-    assert _same_tf(closed_loop("p", k, G), (1 + k) * G / (1 + k * G))
+    assert _same_tf(closed_loop("proportional", k, G), (1 + k) * G / (1 + k * G))
 
 
 def test_stability_limit_is_where_poles_cross():
     """Just below the limit every pole is in the left half plane, just above one is not."""
     G = M.tf_fourth_order()
-    k = stability_limit_gain("i", G)
-    assert np.max(closed_loop_poles("i", 0.999 * k, G).real) < 0
-    assert np.max(closed_loop_poles("i", 1.001 * k, G).real) > 0
+    k = stability_limit_gain("integral", G)
+    assert np.max(closed_loop_poles("integral", 0.999 * k, G).real) < 0
+    assert np.max(closed_loop_poles("integral", 1.001 * k, G).real) > 0
 
 
 def _ddarm(*args: str) -> subprocess.CompletedProcess[str]:
@@ -82,7 +82,9 @@ def _ddarm(*args: str) -> subprocess.CompletedProcess[str]:
 
 def test_cli_analyze_json_and_figures(tmp_path):
     """`ddarm analyze --json` has the documented keys; --out writes the three figures."""
-    r = _ddarm("analyze", "--law", "p", "--gains", "0:1.5:4", "--out", str(tmp_path), "--json")
+    r = _ddarm(
+        "analyze", "--law", "proportional", "--gains", "0:1.5:4", "--out", str(tmp_path), "--json"
+    )
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     for key in (
@@ -110,7 +112,7 @@ def test_cli_analyze_linearize_and_simulate(tmp_path):
         "--plant",
         "ch6_fig6_1_proportional",
         "--law",
-        "p",
+        "proportional",
         "--gains",
         "0.25:1.25:5",
         "--linearize",

@@ -55,11 +55,11 @@ def test_impedance_without_dynamics_is_proportional_control():
 
 
 def test_supervisor_switches_and_logs(tmp_path):
-    """Position → impact at > 2 N, transition after 0.15 s, force after 0.3 s; every switch
+    """Position → impact at > 2 N, blend after 0.15 s, force after 0.3 s; every switch
     has its time and force in the summary, and the mode array follows them."""
     log = loop.run(loop.build(load_scenario("ch6_fig6_13_impact_transition")))
     sw = log.switches
-    assert [s["to"] for s in sw] == ["impact", "transition", "force"]
+    assert [s["to"] for s in sw] == ["impact", "blend", "force"]
     assert sw[0]["force_N"] > 2.0
     assert sw[1]["t_s"] - sw[0]["t_s"] == pytest.approx(0.15, abs=1 / 300 + 1e-9)
     assert sw[2]["t_s"] - sw[0]["t_s"] == pytest.approx(0.30, abs=1 / 300 + 1e-9)
@@ -93,7 +93,7 @@ def test_torque_is_continuous_at_switches():
         around = np.r_[dtau[k - 10 : k - 1], dtau[k + 1 : k + 10]]
         untouched = [0, 1, 3, 4, 5]
         assert np.all(dtau[k - 1, untouched] <= around[:, untouched].max(axis=0) + 1e-6)
-        if s["to"] in ("transition", "force"):  # blend ends: the law is continuous
+        if s["to"] in ("blend", "force"):  # blend ends: the law is continuous
             jumps = np.abs(np.diff(f_cmd[k - 10 : k + 10]))
             assert abs(f_cmd[k] - f_cmd[k - 1]) <= jumps.max() + 1e-9
     assert t[-1] > 2.9

@@ -12,7 +12,7 @@ from ddarm.scenario import load_scenario
 
 def test_full_task_goes_round_the_obstacle_and_presses():
     """The tool never enters the obstacle (K > 0, 1 cm clearance), touches the surface
-    softly (< 45 N), switches position → impact → transition → force without losing contact,
+    softly (< 45 N), switches position → impact → blend → force without losing contact,
     and ends within 1 N of the 30 N reference."""
     rs = load_scenario("full_task")
     log = loop.run(loop.build(rs))
@@ -24,7 +24,7 @@ def test_full_task_goes_round_the_obstacle_and_presses():
     assert K.min() > 0.0
     gap = np.linalg.norm(a["x_tool_world_m"][:, :2] - np.array(spec["centre"][:2]), axis=1).min()
     assert gap - spec["dimensions"]["width"] / 2 > 0.01
-    assert [s["to"] for s in log.switches] == ["impact", "transition", "force"]
+    assert [s["to"] for s in log.switches] == ["impact", "blend", "force"]
     m = log.metrics
     assert m["contact_losses"] == 0 and m["peak_impact_force_N"] < 45.0
     assert abs(m["steady_force_meas_N"] - 30.0) < 1.0

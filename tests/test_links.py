@@ -9,7 +9,12 @@ from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 from ddarm.potentials import Avoidance, Box, Obstacle, Rectangle
-from ddarm.potentials.links import closest_point_on_link, link_torques
+from ddarm.potentials.links import (
+    closest_point_on_link,
+    closest_samples,
+    link_samples,
+    link_torques,
+)
 
 coord = st.floats(-2.0, 2.0)
 
@@ -34,6 +39,23 @@ def test_closest_point_3d_box():
     obs = Obstacle(box, Avoidance(0.1), alpha=5.0)
     p, k, t = closest_point_on_link(obs, np.array([-1.0, 0.0, 0.5]), np.array([1.0, 0.0, 0.5]))
     assert abs(t - 0.5) < 1e-4 and abs(p[0]) < 1e-4 and k > 0
+
+
+def test_unrefined_closest_point_is_the_chain_scans_best_sample():
+    """Unrefined, a link's closest point is its minimum-K sample in the scan of the whole
+    chain (``link_samples``, ``closest_samples``: the point the planar arms' link force acts
+    at); the refinement never finds a larger K."""
+    rect = Rectangle(centre=(1.2, 1.0), orientation=0.4, width=0.6, height=0.3)
+    obs = Obstacle(rect, Avoidance(0.1), alpha=5.0)
+    joints = np.array([[0.0, 0.0], [0.4, 1.6], [2.3, 1.9]])
+    pts = link_samples(joints, 17)
+    K = obs.distance(pts)
+    best = closest_samples(K, 2)
+    for i in range(2):
+        p, k, _ = closest_point_on_link(obs, joints[i], joints[i + 1], n=17, refine=False)
+        np.testing.assert_array_equal(p, pts[best[i]])
+        np.testing.assert_allclose(k, K[best[i]], rtol=1e-12)
+        assert closest_point_on_link(obs, joints[i], joints[i + 1], n=17)[1] <= k
 
 
 _PLANAR2 = """<mujoco><compiler angle="radian"/><worldbody>

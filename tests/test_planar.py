@@ -45,16 +45,18 @@ def test_influence_radius_bounds_the_force():
 
 
 def test_planar_scenario_errors_name_the_key(tmp_path: Path):
+    """A wrong joint count and an obstacle's missing dimension are reported together, each
+    under its key."""
     f = tmp_path / "bad.toml"
     f.write_text(
         'kind = "planar"\nname = "bad"\narm = "planar3"\nstart_joints_rad = [0.0, 1.0]\n'
-        '[[obstacles]]\nshape = "rectangle"\ncentre = [0.0, 5.0]\nwidth = 1.0\n'
+        '[[obstacles]]\nshape = "rectangle"\ncentre = [0.0, 5.0]\ndimensions = { width = 1.0 }\n'
     )
     with pytest.raises(ScenarioError) as exc:
         load_planar_scenario(f)
     msg = str(exc.value)
     assert "start_joints_rad" in msg and "expected 3 angles" in msg
-    assert "obstacles.0.height" in msg
+    assert "obstacles.0" in msg and "missing height" in msg
 
 
 def test_cli_runs_a_planar_scenario(tmp_path: Path):

@@ -43,3 +43,36 @@ def test_every_summary_and_metrics_key_is_named():
     assert "disturbance_peak_force_true_N" in metrics
     missing = sorted(keys - named)
     assert not missing, f"keys of summary.json not in the README: {missing}"
+
+
+def _example(tag: str) -> str:
+    """The ```python block that follows the README's ``<!-- example: TAG ...-->`` marker."""
+    text = README.read_text(encoding="utf-8")
+    start = text.index(f"<!-- example: {tag}")
+    block = text[start:].split("```python\n", 1)[1]
+    return block.split("```", 1)[0]
+
+
+def test_the_api_example_runs(tmp_path, monkeypatch, capsys):
+    """The README's API example: load, run two laws, compare, plot."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    monkeypatch.chdir(tmp_path)
+    exec(compile(_example("api"), "README.md (api example)", "exec"), {})
+    out = capsys.readouterr().out
+    assert "integral" in out and "proportional" in out and "RMS force error" in out
+    assert (tmp_path / "two_laws.png").stat().st_size > 10_000
+
+
+def test_every_python_block_of_the_readme_runs(tmp_path, monkeypatch):
+    """Every other ```python block of the README runs as written."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    monkeypatch.chdir(tmp_path)
+    text = README.read_text(encoding="utf-8")
+    blocks = [b.split("```", 1)[0] for b in text.split("```python\n")[1:]]
+    assert len(blocks) >= 2
+    for i, block in enumerate(blocks):
+        exec(compile(block, f"README.md (python block {i})", "exec"), {})

@@ -14,7 +14,7 @@ import numpy as np
 import pytest
 
 from ddarm import loop
-from ddarm.control.potential_field import ObstacleSpec, build_obstacle
+from ddarm.potentials.spec import ObstacleSpec, build_obstacle
 from ddarm.scenario import load_scenario
 from ddarm.viz.recording import isosurface_meshes, write_recording
 

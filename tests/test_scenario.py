@@ -39,7 +39,7 @@ def test_every_shipped_scenario_validates(name):
         ("duration_s=-1", "duration_s", "greater than 0"),
         ("controller.gains.kv_Ns_per_m=-3", "controller.gains", "kv_Ns_per_m must be in [0, 1000]"),
         ("controller.gains.kq=1", "controller.gains.kq", "expected one of: k_ff, kv_Ns_per_m"),
-        ('plant.environment="glass"', "plant.environment", "expected one of soft"),
+        ('plant.environment="glass"', "plant.environment", "expected one of none, soft"),
         ("sensors.velocity_cycles=[5,5,5,3,3,0]", "sensors.velocity_cycles", "[1, 100]"),
         ("loop.rate_hz=700", "(top level)", "whole number of substeps"),
     ],
@@ -138,9 +138,14 @@ def test_cli_list_json():
     r = _ddarm("list", "--json")
     assert r.returncode == 0
     items = json.loads(r.stdout)
-    assert set(items) == {"scenarios", "controllers", "models", "environments"}
+    assert set(items) == {"scenarios", "controllers", "laws", "models", "environments"}
     assert "ch2_tap_test" in items["scenarios"] and "ddarm2" in items["models"]
     assert set(items["environments"]) == {"soft", "steel_z", "steel_x", "none"}
+    assert items["scenarios"]["ch2_tap_test"]["origin"] == "packaged"
+    assert items["laws"]["integral"]["origin"] == "shipped"
+    # fig6_2 before fig6_10: numbers in names sort by value
+    names = list(items["scenarios"])
+    assert names.index("ch6_fig6_2_integral") < names.index("ch6_fig6_10_integral_impact")
 
 
 def test_json_outputs_are_strict():

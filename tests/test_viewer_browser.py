@@ -87,7 +87,7 @@ def test_web_viewer_draws_the_force_panel(tmp_path: Path):
     from playwright.sync_api import sync_playwright
 
     chromium = shutil.which("chromium") or shutil.which("chromium-browser")
-    assert chromium, "Debian's chromium is needed (.ci/run installs it: apt-get install chromium)"
+    assert chromium, "Debian's chromium is needed (make test installs it: .ci/test-prerequisites)"
     sim = loop.build(load_scenario("press_soft", ["duration_s=2.0"]))
     rrd = write_recording(loop.run(sim), sim, tmp_path / "press.rrd")
     port = _free_port_pair()

@@ -3,6 +3,12 @@
      c = 200 N·s/m. The face is at x = 0.42 m, facing -x, centred on the tool at y = 0.35 m. -->
 <mujoco model="steel_x">
   <compiler inertiafromgeom="false"/>
+  <!-- what ddarm reads of an environment (README, "Your own environment") -->
+  <custom>
+    <text name="ddarm_description" data="angle-iron face, pressed along +x: 1 kg on 4e5 N/m, 200 N·s/m"/>
+    <text name="ddarm_pressing_direction" data="+x"/>
+    <numeric name="ddarm_timestep_s" data="8.333333333333333e-05"/>
+  </custom>
   <worldbody>
     <body name="surface" pos="0.42 0.35 0.35">
       <inertial pos="0 0 0" mass="1.0" diaginertia="1e-4 1e-4 1e-4"/>

@@ -2,6 +2,12 @@
      a 1 kg top plate on k = 2e6 N/m, c = 400 N·s/m, pressed along world -z, top at z = 0.30 m. -->
 <mujoco model="steel_z">
   <compiler inertiafromgeom="false"/>
+  <!-- what ddarm reads of an environment (README, "Your own environment") -->
+  <custom>
+    <text name="ddarm_description" data="steel pedestal top, the stiffest point: 1 kg on 2e6 N/m, 400 N·s/m, along -z"/>
+    <text name="ddarm_pressing_direction" data="-z"/>
+    <numeric name="ddarm_timestep_s" data="8.333333333333333e-05"/>
+  </custom>
   <worldbody>
     <body name="surface" pos="0.4 0.35 0.30">
       <inertial pos="0 0 0" mass="1.0" diaginertia="1e-4 1e-4 1e-4"/>

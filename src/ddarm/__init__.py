@@ -1,5 +1,139 @@
-"""ddarm: a MuJoCo laboratory for the force control of the CMU DD Arm II (Volpe, 1990)."""
+"""ddarm: a MuJoCo laboratory for the force control of the CMU DD Arm II (Volpe, 1990).
+
+The public API (everything in ``__all__``)::
+
+    import ddarm
+
+    sc = ddarm.load_scenario("press_soft", {"duration_s": 2.0})
+    log = ddarm.simulate(sc)                          # the scenario's own law
+    log = ddarm.simulate(sc, controller="integral")   # another law, by spec or instance
+    sim = ddarm.Simulation(sc)                        # steppable: reset(seed), step(), log()
+
+Names are imported when first used, so ``import ddarm`` stays cheap.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+from typing import TYPE_CHECKING, Any
 
 __version__ = "0.1.0"
 
-__all__ = ["__version__"]
+#: public name -> the module that defines it
+_EXPORTS: dict[str, str] = {
+    "load_scenario": "ddarm.scenario.load",
+    "ResolvedScenario": "ddarm.scenario.load",
+    "Scenario": "ddarm.scenario.schema",
+    "Simulation": "ddarm.loop",
+    "RunLog": "ddarm.runlog",
+    "Controller": "ddarm.control.controller",
+    "Command": "ddarm.control.controller",
+    "Mode": "ddarm.control.controller",
+    "HybridController": "ddarm.control.hybrid",
+    "PositionGains": "ddarm.control.position",
+    "resolve_law": "ddarm.control.registry",
+    "Observation": "ddarm.sensing.observation",
+    "Kinematics": "ddarm.dynamics.arm_model",
+    "ArmModel": "ddarm.dynamics.arm_model",
+    "ReferenceSample": "ddarm.reference",
+    "ForceProfile": "ddarm.reference",
+    "PositionPath": "ddarm.reference",
+    "References": "ddarm.reference",
+    "DdarmError": "ddarm.errors",
+    "InputError": "ddarm.errors",
+    "RunFailedError": "ddarm.errors",
+}
+
+__all__ = [
+    "ArmModel",
+    "Command",
+    "Controller",
+    "DdarmError",
+    "ForceProfile",
+    "HybridController",
+    "InputError",
+    "Kinematics",
+    "Mode",
+    "Observation",
+    "PositionGains",
+    "PositionPath",
+    "ReferenceSample",
+    "References",
+    "ResolvedScenario",
+    "RunFailedError",
+    "RunLog",
+    "Scenario",
+    "Simulation",
+    "__version__",
+    "load_scenario",
+    "resolve_law",
+    "simulate",
+]
+
+if TYPE_CHECKING:
+    from ddarm.control.controller import Command, Controller, Mode
+    from ddarm.control.hybrid import HybridController
+    from ddarm.control.position import PositionGains
+    from ddarm.control.registry import resolve_law
+    from ddarm.dynamics.arm_model import ArmModel, Kinematics
+    from ddarm.errors import DdarmError, InputError, RunFailedError
+    from ddarm.loop import Simulation
+    from ddarm.reference import ForceProfile, PositionPath, References, ReferenceSample
+    from ddarm.runlog import RunLog
+    from ddarm.scenario.load import ResolvedScenario, load_scenario
+    from ddarm.scenario.schema import Scenario
+
+
+def __getattr__(name: str) -> Any:
+    module = _EXPORTS.get(name)
+    if module is None:
+        raise AttributeError(f"module 'ddarm' has no attribute {name!r}")
+    value = getattr(importlib.import_module(module), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(__all__)
+
+
+def simulate(
+    scenario: ResolvedScenario | str | os.PathLike[str],
+    *,
+    controller: Controller | type[Controller] | str | None = None,
+    out: str | os.PathLike[str] | None = None,
+) -> RunLog:
+    """Run ``scenario`` to the end and return its log.
+
+    ``scenario`` is a loaded scenario (:func:`load_scenario`) or a scenario name or file.
+    ``controller`` replaces the scenario's law: an instance, a law class (built with its
+    default gains), or one string as ``ddarm run --controller`` takes it: a controller preset
+    (``"integral"``: the thesis' gains) or a law spec (``"package.module:Class"``,
+    ``"path/to/file.py:Class"``, relative to the current folder). The log's provenance names
+    the law that ran. With ``out``, ``run.npz`` and ``summary.json`` are written there (a
+    failed run's partial log too); a failed run's log carries the error in ``RunLog.error``
+    (it is not raised).
+    """
+    from pathlib import Path
+
+    from ddarm.control.controller import Controller as _Controller
+    from ddarm.control.registry import ref_of
+    from ddarm.loop import Simulation as _Simulation
+    from ddarm.scenario.load import ResolvedScenario as _Resolved
+    from ddarm.scenario.load import load_scenario as _load
+    from ddarm.scenario.load import resolve_controller
+
+    resolved = scenario if isinstance(scenario, _Resolved) else _load(scenario)
+    instance = None
+    if isinstance(controller, _Controller):
+        instance = controller
+    elif isinstance(controller, str):
+        resolved = resolved.with_controller(*resolve_controller(controller, Path.cwd()))
+    elif controller is not None:
+        ref = ref_of(controller)
+        resolved = resolved.with_controller(ref, ref.cls.Gains())
+    log = _Simulation(resolved, instance).run()
+    if out is not None:
+        log.save(out)
+    return log

@@ -1,188 +1,274 @@
-"""The fixed-rate control loop: sensors → controller → torques → physics, one row per tick."""
+"""The fixed-rate control loop, steppable: sensors → controller → torques → physics, one row
+per tick.
+
+:class:`Simulation` is a run: build it from a resolved scenario, :meth:`~Simulation.reset` it
+(optionally with another seed), then either :meth:`~Simulation.step` it one 300 Hz tick at a
+time (with its own controller, or with a command from an outside agent) or
+:meth:`~Simulation.run` it to the end; :meth:`~Simulation.log` is the run so far. Both paths
+go through the same tick function, so a stepped run and a run to the end give the same bits.
+"""
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import replace
 
 import mujoco
 import numpy as np
 
-from ddarm.control import Controller
+from ddarm.control import Command, Controller, Mode
 from ddarm.dynamics import ArmModel
 from ddarm.errors import RunFailedError, ScenarioError
 from ddarm.plant import EnvironmentSpec, Plant, compose_model
 from ddarm.plant.actuation import command_torque
-from ddarm.reference import DIRECTIONS, ForceProfile, PositionPath, References
-from ddarm.runlog import Recorder, RunLog
+from ddarm.reference import DIRECTIONS, ForceProfile, PositionPath, References, ReferenceSchedule
+from ddarm.runlog import Recorder, RunContext, RunLog
 from ddarm.scenario import ResolvedScenario
-from ddarm.sensing import AveragedVelocity, ForceSensor, ForceSensorParams, Resolvers, SensorSuite
+from ddarm.sensing import (
+    AveragedVelocity,
+    ForceSensor,
+    ForceSensorParams,
+    Observation,
+    Resolvers,
+    SensorSuite,
+)
+
+#: One tick: (k, the observation of tick k, an outside command or None) -> the observation
+#: of tick k + 1 (None after the last tick).
+Tick = Callable[[int, Observation, Command | None], Observation | None]
 
 
-@dataclass
 class Simulation:
-    """Everything one run needs, built from a resolved scenario by :func:`build`."""
+    """One run of a resolved scenario, steppable.
 
-    resolved: ResolvedScenario
-    plant: Plant
-    arm: ArmModel
-    sensors: SensorSuite
-    controller: Controller
-    references: References
-    n_ticks: int
-    substeps: int
-    period_s: float
-    disturbance_ticks: list[tuple[int, int, int, np.ndarray]]  # (first, last+1, body, force)
-
-
-def build(resolved: ResolvedScenario) -> Simulation:
-    """Compose the plant, the controller's model, the sensors and the references."""
-    sc = resolved.scenario
-    ideal = sc.plant.ideal
-    imp = sc.plant.imperfections
-    ep = sc.plant.environment_params
-    model = compose_model(
-        sc.plant.model,
-        EnvironmentSpec(
-            sc.plant.environment, ep.stiffness_N_per_m, ep.damping_Ns_per_m, ep.mass_kg
-        ),
-        timestep_s=sc.plant.timestep_s,
-        integrator=sc.plant.integrator,
-        torque_scale=1.0 if ideal else imp.torque_scale,
-    )
-    plant = Plant(model)
-    arm = ArmModel(
-        sc.plant.model, tool_mass_error_kg=0.0 if ideal else imp.model_tool_mass_error_kg
-    )
-    try:
-        q0 = arm.inverse_kinematics(np.array(sc.start.tool_world_m), np.array(sc.start.wrist_rad))
-    except ValueError as exc:
-        raise ScenarioError(resolved.source, [("start.tool_world_m", str(exc))]) from None
-    plant.set_arm(q0)
-
-    period = 1.0 / sc.loop.rate_hz
-    substeps = round(period / sc.plant.timestep_s)
-    n_ticks = round(sc.duration_s / period)
-    rng = np.random.default_rng(np.random.SeedSequence(sc.seed))
-    s = sc.sensors
-    phase = (
-        s.force_phase_s
-        if s.force_phase_s is not None
-        else float(rng.uniform(0, 1 / s.force_rate_hz))
-    )
-    n_samples = int(np.ceil(sc.duration_s * s.force_rate_hz)) + 2
-    noise = rng.normal(0.0, s.force_noise_N, size=(n_samples, 3))
-    lay = plant.layout
-    fparams = ForceSensorParams(
-        stiffness_N_per_m=s.force_stiffness_N_per_m or lay.sensor_stiffness_N_per_m,
-        rate_hz=s.force_rate_hz,
-        phase_s=phase,
-        noise_N=s.force_noise_N,
-        tool_mass_kg=lay.tool_mass_kg if s.tool_mass_kg is None else s.tool_mass_kg,
-    )
-    spans = np.array(
-        [
-            (model.jnt_range[j, 1] - model.jnt_range[j, 0])
-            if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE
-            else 2 * np.pi
-            for j in model.dof_jntid[lay.arm_dof]
-        ]
-    )
-    sensors = SensorSuite(
-        arm,
-        Resolvers(spans, s.resolver_bits),
-        AveragedVelocity(s.velocity_cycles, period),
-        ForceSensor(fparams, noise),
-        model.opt.gravity.copy(),
-    )
-    sensors.reset(plant.data.qpos[lay.arm_qpos], plant.sensor_deflection_m())
-
-    x0 = arm.tool_position(q0)
-    r = sc.reference
-    waypoints = np.array([x0, *r.path.waypoints_world_m], dtype=float)
-    force = None
-    if r.force is not None:
-        seg = r.force.segments
-        force = ForceProfile(
-            tuple(x.start_s for x in seg),
-            tuple(x.force_N for x in seg),
-            tuple(x.rate_N_per_s for x in seg),
-            DIRECTIONS[r.force.direction],
-        )
-    refs = References(
-        force,
-        PositionPath(waypoints, r.path.speed_m_per_s, r.path.accel_m_per_s2),
-        np.array(sc.start.wrist_rad),
-        r.force.axes if r.force is not None else None,
-    )
-
-    dist = []
-    for dd in sc.disturbances:
-        body = lay.env_body if dd.body == "surface" else lay.tool_body
-        if body < 0:
-            raise ScenarioError(
-                resolved.source,
-                [("disturbances.body", "'surface' needs an environment other than 'none'")],
-            )
-        first = int(np.ceil(dd.start_s / period - 1e-9))
-        last = int(np.ceil((dd.start_s + dd.duration_s) / period - 1e-9))
-        dist.append((first, max(last, first + 1), body, np.array(dd.force_N, dtype=float)))
-
-    controller = resolved.make_controller(arm)
-    controller.reset()
-    return Simulation(
-        resolved, plant, arm, sensors, controller, refs, n_ticks, substeps, period, dist
-    )
-
-
-def run(sim: Simulation, progress: Callable[[int, int], None] | None = None) -> RunLog:
-    """Run ``sim`` to the end, or to the tick where it fails.
-
-    Returns the run's log; a failed run's log holds every tick up to the failure and carries
-    the error in ``RunLog.error`` (the caller writes it, then reports the failure).
-
-    One tick: the sensors write their readings to row k of their columns and hand the
-    controller an :class:`~ddarm.sensing.Observation` of views of that row; the controller's
-    command is mapped to torques, clamped and written to the motors by one compiled call,
-    which also records it; the physics then steps the tick's substeps, split at the force
-    sample when one falls inside the tick.
+    ``controller`` replaces the scenario's law (its provenance then names the law that runs).
+    The constructor composes the plant, the controller's model, the references and the
+    controller; :meth:`reset` (called by the first :meth:`step` or :meth:`run` if not before)
+    puts the arm at its start and the sensors and controller at their initial state.
     """
-    plant, sensors, ctrl = sim.plant, sim.sensors, sim.controller
-    m, d = plant.model, plant.data
-    lay = plant.layout
-    # Views of MjData's memory, made once: they follow the state as it is stepped.
-    qpos, qvel, xfrc, motors = d.qpos, d.qvel, d.xfrc_applied, d.ctrl
-    n, nsub, period = sim.n_ticks, sim.substeps, sim.period_s
-    refs = sim.references.schedule(n, period)
-    sample_step, sample_time = sensors.force.schedule(n, period, plant.dt_s)
-    readings = sensors.start(qpos[lay.arm_qpos], qpos[lay.sensor_qpos], n)
-    rec = Recorder(n, m.nq, m.nv, readings)
-    rec_qpos, rec_qvel, rec_tau, rec_f = rec.qpos, rec.qvel, rec.tau_Nm, rec.force_cmd_world_N
-    rec_mode, rec_contacts = rec.mode.append, rec.contacts.append
-    limit = plant.torque_limit_Nm
-    # tick -> [(body, force)]: the disturbances switched on or off at that tick
-    switches: dict[int, list[tuple[int, np.ndarray]]] = {}
-    for first, last, body, f in sim.disturbance_ticks:
-        switches.setdefault(first, []).append((body, f))
-        switches.setdefault(last, []).append((body, np.zeros(3)))
-    error: RunFailedError | None = None
-    every = max(1, n // 100)
-    observe, sample, compute = sensors.observe, sensors.sample_force, ctrl.compute
-    step, check = mujoco.mj_step, plant.check_stable
-    wall0 = time.perf_counter()
-    try:
-        for k in range(n):
+
+    def __init__(self, resolved: ResolvedScenario, controller: Controller | None = None) -> None:
+        if controller is not None:
+            from ddarm.control import ref_of
+
+            resolved = resolved.with_controller(ref_of(type(controller)), controller.gains)
+        self.resolved = resolved
+        sc = resolved.scenario
+        ideal = sc.plant.ideal
+        imp = sc.plant.imperfections
+        ep = sc.plant.environment_params
+        model = compose_model(
+            sc.plant.model,
+            EnvironmentSpec(
+                sc.plant.environment, ep.stiffness_N_per_m, ep.damping_Ns_per_m, ep.mass_kg
+            ),
+            timestep_s=resolved.timestep_s,
+            integrator=sc.plant.integrator,
+            torque_scale=1.0 if ideal else imp.torque_scale,
+        )
+        self.plant = Plant(model)
+        self.arm = ArmModel(
+            sc.plant.model, tool_mass_error_kg=0.0 if ideal else imp.model_tool_mass_error_kg
+        )
+        try:
+            self.q0 = self.arm.inverse_kinematics(
+                np.array(sc.start.tool_world_m), np.array(sc.start.wrist_rad)
+            )
+        except ValueError as exc:
+            raise ScenarioError(resolved.source, [("start.tool_world_m", str(exc))]) from None
+        self.period_s = 1.0 / sc.loop.rate_hz
+        self.substeps = round(self.period_s / resolved.timestep_s)
+        self.n_ticks = round(sc.duration_s / self.period_s)
+        self.references = self._references()
+        self.disturbance_ticks = self._disturbances()
+        self.sensors = self._sensors()
+        self.controller = (
+            controller if controller is not None else resolved.make_controller(self.arm)
+        )
+        #: the mode recorded for ticks an outside agent commands (:meth:`step` with a command)
+        self.external_mode = Mode.FORCE
+        # reset() runs at the first step() or run() unless called before: until then the parts
+        # above may still be changed (a test's patched controller, a benchmark's switches)
+        self._started = False
+        self.error: RunFailedError | None = None
+
+    # -- construction -------------------------------------------------------------------------
+    def _references(self) -> References:
+        sc = self.resolved.scenario
+        x0 = self.arm.tool_position(self.q0)
+        r = sc.reference
+        waypoints = np.array([x0, *r.path.waypoints_world_m], dtype=float)
+        force = None
+        if r.force is not None:
+            seg = r.force.segments
+            force = ForceProfile(
+                tuple(x.start_s for x in seg),
+                tuple(x.force_N for x in seg),
+                tuple(x.rate_N_per_s for x in seg),
+                DIRECTIONS[r.force.direction],
+            )
+        return References(
+            force,
+            PositionPath(waypoints, r.path.speed_m_per_s, r.path.accel_m_per_s2),
+            np.array(sc.start.wrist_rad),
+            r.force.axes if r.force is not None else None,
+        )
+
+    def _disturbances(self) -> list[tuple[int, int, int, np.ndarray]]:
+        """(first tick, last tick + 1, body, force) of each disturbance."""
+        lay, period = self.plant.layout, self.period_s
+        out = []
+        for dd in self.resolved.scenario.disturbances:
+            body = lay.env_body if dd.body == "surface" else lay.tool_body
+            if body < 0:
+                raise ScenarioError(
+                    self.resolved.source,
+                    [("disturbances.body", "'surface' needs an environment other than 'none'")],
+                )
+            first = int(np.ceil(dd.start_s / period - 1e-9))
+            last = int(np.ceil((dd.start_s + dd.duration_s) / period - 1e-9))
+            out.append((first, max(last, first + 1), body, np.array(dd.force_N, dtype=float)))
+        return out
+
+    def _force_sensor(self) -> ForceSensor:
+        """The force sensor of a run with the scenario's seed: the sample's phase (when the
+        scenario leaves it unset) and its noise are drawn from it."""
+        sc = self.resolved.scenario
+        lay = self.plant.layout
+        rng = np.random.default_rng(np.random.SeedSequence(sc.seed))
+        s = sc.sensors
+        phase = (
+            s.force_phase_s
+            if s.force_phase_s is not None
+            else float(rng.uniform(0, 1 / s.force_rate_hz))
+        )
+        n_samples = int(np.ceil(sc.duration_s * s.force_rate_hz)) + 2
+        noise = rng.normal(0.0, s.force_noise_N, size=(n_samples, 3))
+        fparams = ForceSensorParams(
+            stiffness_N_per_m=s.force_stiffness_N_per_m or lay.sensor_stiffness_N_per_m,
+            rate_hz=s.force_rate_hz,
+            phase_s=phase,
+            noise_N=s.force_noise_N,
+            tool_mass_kg=lay.tool_mass_kg if s.tool_mass_kg is None else s.tool_mass_kg,
+        )
+        return ForceSensor(fparams, noise)
+
+    def _sensors(self) -> SensorSuite:
+        """The resolvers, the averaged velocity and the force sensor, read through the
+        controller's model of the arm."""
+        s = self.resolved.scenario.sensors
+        model, lay = self.plant.model, self.plant.layout
+        spans = np.array(
+            [
+                (model.jnt_range[j, 1] - model.jnt_range[j, 0])
+                if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE
+                else 2 * np.pi
+                for j in model.dof_jntid[lay.arm_dof]
+            ]
+        )
+        return SensorSuite(
+            self.arm,
+            Resolvers(spans, s.resolver_bits),
+            AveragedVelocity(s.velocity_cycles, self.period_s),
+            self._force_sensor(),
+            model.opt.gravity.copy(),
+        )
+
+    # -- the run ------------------------------------------------------------------------------
+    def reset(self, seed: int | None = None) -> Observation:
+        """Start the run again from the scenario's start, at rest; ``seed`` replaces the
+        scenario's (the force sensor's noise and phase). Returns tick 0's observation."""
+        reseed = self._started
+        if seed is not None and seed != self.resolved.scenario.seed:
+            sc = self.resolved.scenario.model_copy(update={"seed": int(seed)})
+            self.resolved = replace(self.resolved, scenario=sc)
+            reseed = True
+        if reseed:  # a new draw of the force sensor's noise (and phase) from the seed
+            self.sensors.force = self._force_sensor()
+        plant = self.plant
+        plant.set_arm(self.q0)
+        plant.clamp_count = 0
+        lay = plant.layout
+        self.sensors.reset(plant.data.qpos[lay.arm_qpos], plant.sensor_deflection_m())
+        self.controller.reset()
+        n = self.n_ticks
+        self._refs = self.references.schedule(n, self.period_s)
+        qpos = plant.data.qpos
+        readings = self.sensors.start(qpos[lay.arm_qpos], qpos[lay.sensor_qpos], n)
+        self._recorder = Recorder(n, plant.model.nq, plant.model.nv, readings)
+        self._tick = self._make_tick()
+        self._k = 0
+        self.error = None
+        self.wall_time_s = 0.0
+        self._obs = self.sensors.observe(0, 0.0) if n > 0 else None
+        self._started = True
+        return self._obs  # type: ignore[return-value]
+
+    def _ensure_started(self) -> None:
+        if not self._started:
+            self.reset()
+
+    @property
+    def tick(self) -> int:
+        """The number of ticks done so far."""
+        return self._k if self._started else 0
+
+    @property
+    def done(self) -> bool:
+        """The run has reached its duration, or failed."""
+        return self._started and (self._k >= self.n_ticks or self.error is not None)
+
+    @property
+    def observation(self) -> Observation | None:
+        """What the controller sees at the coming tick (None once the run is done)."""
+        self._ensure_started()
+        return None if self.done else self._obs
+
+    def _make_tick(self) -> Tick:
+        """The tick function, over locals bound once (the 300 Hz path looks nothing up).
+
+        One tick: the controller's command (or the outside agent's) is mapped to torques,
+        clamped and written to the motors by one compiled call, which also records it; the
+        physics then steps the tick's substeps, split at the force sample when one falls
+        inside the tick; the sensors then write the next tick's readings to their columns and
+        hand back an :class:`~ddarm.sensing.Observation` of views of that row.
+        """
+        plant, sensors, ctrl = self.plant, self.sensors, self.controller
+        m, d = plant.model, plant.data
+        # Views of MjData's memory, made once: they follow the state as it is stepped.
+        qpos, qvel, xfrc, motors = d.qpos, d.qvel, d.xfrc_applied, d.ctrl
+        n, nsub, period = self.n_ticks, self.substeps, self.period_s
+        refs = self._refs
+        sample_step, sample_time = sensors.force.schedule(n, period, plant.dt_s)
+        rec = self._recorder
+        rec_qpos, rec_qvel, rec_tau, rec_f = rec.qpos, rec.qvel, rec.tau_Nm, rec.force_cmd_world_N
+        rec_mode, rec_contacts = rec.mode.append, rec.contacts.append
+        limit = plant.torque_limit_Nm
+        # tick -> [(body, force)]: the disturbances switched on or off at that tick
+        switches: dict[int, list[tuple[int, np.ndarray]]] = {}
+        for first, last, body, f in self.disturbance_ticks:
+            switches.setdefault(first, []).append((body, f))
+            switches.setdefault(last, []).append((body, np.zeros(3)))
+        observe, sample, compute, ref_at = (
+            sensors.observe,
+            sensors.sample_force,
+            ctrl.compute,
+            refs.sample,
+        )
+        step, check, account = mujoco.mj_step, plant.check_stable, plant.account
+        external = self
+
+        def tick(k: int, obs: Observation, command: Command | None) -> Observation | None:
             t = k * period
-            obs = observe(k, t)
-            cmd = compute(obs, refs.sample(k))
+            cmd = compute(obs, ref_at(k)) if command is None else command
             kin = obs.kin
             status = command_torque(
                 cmd.tau_joint_Nm, kin.gravity_Nm, cmd.force_world_N, kin.J_tool_world, limit,
                 motors, k, rec_tau, rec_f,
             )  # fmt: skip
             if status:  # a clamp, or a non-finite torque (then nothing reached the motors)
-                plant.account(
+                account(
                     status, cmd.tau_joint_Nm, kin.gravity_Nm, cmd.force_world_N, kin.J_tool_world
                 )
             if k in switches:
@@ -191,7 +277,7 @@ def run(sim: Simulation, progress: Callable[[int, int], None] | None = None) -> 
             rec_qpos[k] = qpos
             rec_qvel[k] = qvel
             rec_contacts(d.ncon)
-            rec_mode(ctrl.mode)  # last: the tick is recorded (Recorder.filled)
+            rec_mode(ctrl.mode if command is None else external.external_mode)  # last: recorded
             j = sample_step[k]
             if j < 0:
                 step(m, d, nsub)
@@ -202,11 +288,90 @@ def run(sim: Simulation, progress: Callable[[int, int], None] | None = None) -> 
                 if j < nsub:
                     step(m, d, nsub - j)
             check(t)
-            if progress is not None and k % every == 0:
-                progress(k, n)
-    except RunFailedError as exc:
-        error = exc
-    wall = time.perf_counter() - wall0
-    if progress is not None:
-        progress(rec.filled, n)
-    return rec.finish(sim, refs, wall, error)
+            return observe(k + 1, (k + 1) * period) if k + 1 < n else None
+
+        return tick
+
+    def step(self, command: Command | None = None) -> Observation | None:
+        """Run one tick: with the simulation's controller, or with ``command`` (an outside
+        agent's :class:`~ddarm.control.Command`: the Cartesian force at the tool and the joint
+        torques added to it, gravity compensation added by the loop). Returns the next tick's
+        observation, None after the last tick.
+
+        A failure (:class:`~ddarm.errors.RunFailedError`: instability, a non-finite torque)
+        is raised after it is kept in :attr:`error`; :meth:`log` then holds every tick up to it.
+        """
+        self._ensure_started()
+        if self.done:
+            raise RunFailedError(
+                "the run is done" + (f" ({self.error})" if self.error else "") + "; reset() it"
+            )
+        wall0 = time.perf_counter()
+        obs = self._obs
+        assert obs is not None
+        try:
+            self._obs = self._tick(self._k, obs, command)
+        except RunFailedError as exc:
+            self.error = exc
+            raise
+        finally:
+            self.wall_time_s += time.perf_counter() - wall0
+        self._k += 1
+        return self._obs
+
+    def run(self, progress: Callable[[int, int], None] | None = None) -> RunLog:
+        """Run to the end, or to the tick where it fails, and return the log (a failed run's
+        log holds every tick up to the failure and carries the error in ``RunLog.error``)."""
+        self._ensure_started()
+        n = self.n_ticks
+        every = max(1, n // 100)
+        tick, obs = self._tick, self._obs
+        wall0 = time.perf_counter()
+        try:
+            for k in range(self._k if self.error is None else n, n):
+                obs = tick(k, obs, None)  # type: ignore[arg-type]  # None only after the last
+                self._k = k + 1
+                if progress is not None and k % every == 0:
+                    progress(k, n)
+        except RunFailedError as exc:
+            self.error = exc
+        self._obs = obs
+        self.wall_time_s += time.perf_counter() - wall0
+        if progress is not None:
+            progress(self._recorder.filled, n)
+        return self.log()
+
+    def log(self) -> RunLog:
+        """The run so far as a :class:`~ddarm.runlog.RunLog`."""
+        self._ensure_started()
+        return self._recorder.finish(self.context(), self._refs, self.wall_time_s, self.error)
+
+    def context(self) -> RunContext:
+        """What the log needs of the run beyond its columns."""
+        lay = self.plant.layout
+        return RunContext(
+            resolved=self.resolved,
+            model=self.plant.model,
+            layout=lay,
+            period_s=self.period_s,
+            force_stiffness_N_per_m=self.sensors.force.params.stiffness_N_per_m,
+            weight_compensation_N=self.sensors.weight_compensation_N,
+            torque_clamp_ticks=self.plant.clamp_count,
+            switches=list(getattr(self.controller, "switches", [])),
+        )
+
+    @property
+    def reference_schedule(self) -> ReferenceSchedule:
+        """The references at every tick of the run."""
+        self._ensure_started()
+        return self._refs
+
+
+def build(resolved: ResolvedScenario, controller: Controller | None = None) -> Simulation:
+    """A :class:`Simulation` of ``resolved``, reset and ready to step or run."""
+    return Simulation(resolved, controller)
+
+
+def run(sim: Simulation, progress: Callable[[int, int], None] | None = None) -> RunLog:
+    """Run ``sim`` to the end (:meth:`Simulation.run`)."""
+    return sim.run(progress)

@@ -4,9 +4,10 @@
 Avoidance (§7.6.1's first method): the field's force on the end effector, less a Cartesian
 damping, goes to the joints through the tip Jacobian, τ = J_tipᵀ (−∇U − D ẋ); with link
 interaction on, every link also feels the obstacles' force at its point closest to each
-obstacle, through that point's Jacobian (§7.6.2, eqs. 7.54-7.56). The closest point is taken
-from a vectorized scan of samples along each link (one field evaluation a step for all links);
-``ddarm.potentials.links.closest_point_on_link`` is the refined single-link version.
+obstacle, through that point's Jacobian (§7.6.2, eqs. 7.54-7.56). The closest point is the
+scan of :mod:`ddarm.potentials.links` (``link_samples``, ``closest_samples``) without its
+refinement, the tip and every link's samples taken in one field evaluation a step;
+``closest_point_on_link`` adds the refinement for a single link.
 
 Approach (§7.6.1's second method): the end effector moves as a unit point mass would under
 the approach potential along x, position-controlled along y, by resolved acceleration,
@@ -16,7 +17,6 @@ the point mass's kinetic plus potential energy (§7.6.3).
 
 from __future__ import annotations
 
-import itertools
 from dataclasses import dataclass
 from functools import cached_property
 from pathlib import Path
@@ -24,10 +24,11 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+from ddarm import paths as search
 from ddarm.errors import ModelFileError
-from ddarm.paths import MODELS_DIR
-from ddarm.potentials import Approach, Field, Obstacle
-from ddarm.potentials.energies import make_energy
+from ddarm.potentials import Approach, Field, Obstacle, links
+from ddarm.potentials.energies import make_well
+from ddarm.potentials.spec import build_field
 from ddarm.scenario.planar import PlanarScenario
 
 ARMS = ("planar2", "planar3")
@@ -42,9 +43,9 @@ class PlanarArm:
 
     @classmethod
     def load(cls, name: str) -> PlanarArm:
-        path = Path(name) if name.endswith(".xml") else MODELS_DIR / f"{name}.xml"
-        if not path.is_file():
-            raise ModelFileError(str(path), f"no such planar arm (known: {', '.join(ARMS)})")
+        path = search.locate("model", name)
+        if path is None:
+            raise ModelFileError(name, f"no such planar arm (known: {', '.join(ARMS)})")
         return cls(path.stem, mujoco.MjModel.from_xml_path(str(path)))
 
     @cached_property
@@ -102,12 +103,6 @@ class PlanarRun:
         return float(self.t_s[hit[0]]) if len(hit) else float("inf")
 
 
-def _link_samples(joints: np.ndarray, n: int) -> np.ndarray:
-    """(n_links · n, 2) points along every link, base end first."""
-    t = np.linspace(0.0, 1.0, n)[:, None]
-    return np.concatenate([a + t * (b - a) for a, b in itertools.pairwise(joints)])
-
-
 def simulate_avoidance(
     arm: PlanarArm,
     field: Field,
@@ -119,9 +114,10 @@ def simulate_avoidance(
     link_samples: int = 17,
     max_force: float = 50.0,
 ) -> PlanarRun:
-    """Avoidance (τ = Jᵀ F at the tip plus each link's closest-point force) from rest at
-    ``q0_rad``; forces are limited to ``max_force`` so the explicit control step stays stable
-    near a surface, where −∇U grows without bound."""
+    """Avoidance (τ = Jᵀ F at the tip plus each link's closest-point force, eqs. 7.54-7.56)
+    from rest at ``q0_rad``, the closest point the best of ``link_samples`` along each link;
+    forces are limited to ``max_force`` so the explicit control step stays stable near a
+    surface, where −∇U grows without bound."""
     m = arm.model
     d = mujoco.MjData(m)
     d.qpos[:] = q0_rad
@@ -148,7 +144,7 @@ def simulate_avoidance(
         for w in field.wells:
             f_tip -= w.potential_gradient(joints[-1:])[1][0]
         # one evaluation per obstacle for the tip and every link sample
-        pts = np.concatenate([joints[-1:], _link_samples(joints, link_samples)])
+        pts = np.concatenate([joints[-1:], links.link_samples(joints, link_samples)])
         link_forces = []
         for ob, (centre, radius) in zip(field.obstacles, reach, strict=True):
             d2 = np.einsum("ij,ij->i", pts - centre, pts - centre)
@@ -156,11 +152,10 @@ def simulate_avoidance(
                 continue  # every point is where the obstacle's force is negligible
             K, _, G = ob.evaluate(pts)
             f_tip -= G[0]
-            per_link = K[1:].reshape(nl, link_samples)
-            min_k = min(min_k, float(per_link.min()))
-            for i in range(nl) if link_interaction else ():
-                j = 1 + i * link_samples + int(np.argmin(per_link[i]))
-                link_forces.append((i, pts[j], clip(-G[j])))
+            min_k = min(min_k, float(K[1:].min()))
+            if link_interaction:
+                for i, j in enumerate(1 + links.closest_samples(K[1:], nl)):
+                    link_forces.append((i, pts[j], clip(-G[j])))
         tau = J.T @ clip(f_tip)
         for i, p, f in link_forces:
             mujoco.mj_jac(m, d, jacp, None, np.array([p[0], p[1], 0.0]), arm.link_bodies[i])
@@ -265,43 +260,18 @@ def simulate_approach(
 
 
 # -- scenarios ------------------------------------------------------------------------------
-def build_field(sc: PlanarScenario) -> Field:
-    """The scenario's obstacles and well as a ``Field``."""
-    from ddarm import potentials as pot
-
-    obstacles = []
-    for o in sc.obstacles:
-        shape: pot.Shape
-        if o.shape == "rectangle":
-            assert o.height is not None
-            shape = pot.Rectangle(
-                centre=o.centre, orientation=o.orientation_rad, width=o.width, height=o.height
-            )
-        else:
-            assert o.height_left is not None
-            right = 0.0 if o.shape == "triangle" else float(o.height_right or 0.0)
-            shape = pot.Trapezoid(
-                centre=o.centre,
-                orientation=o.orientation_rad,
-                width=o.width,
-                height_left=o.height_left,
-                height_right=right,
-            )
-        energy = make_energy(o.energy, o.A, o.r0)
-        metric = o.metric or ("euclidean" if o.energy == "firas" else "superquadric")
-        obstacles.append(Obstacle(shape, energy, alpha=o.alpha, metric=metric))
+def scenario_field(sc: PlanarScenario) -> Field:
+    """The scenario's obstacles and well as a ``Field``, by the potentials' one builder
+    (:func:`ddarm.potentials.spec.build_field`)."""
     w = sc.well
-    wells: tuple[pot.QuadraticWell | pot.ConicalWell, ...] = ()
-    if w.kind == "quadratic":
-        wells = (pot.QuadraticWell(w.goal, k=w.k),)
-    elif w.kind == "conical":
-        wells = (pot.ConicalWell(w.goal, k=w.k, s=w.s),)
-    return Field(tuple(obstacles), wells)
+    well = make_well(w.kind, w.goal, w.k, w.s)
+    return build_field(sc.obstacles, () if well is None else (well,))
 
 
 def run_scenario(sc: PlanarScenario) -> PlanarRun:
+    """The scenario's motion: approach or avoidance, from rest at its start joints."""
     arm = PlanarArm.load(sc.arm)
-    field = build_field(sc)
+    field = scenario_field(sc)
     q0 = np.array(sc.start_joints_rad)
     if sc.mode == "approach":
         ob = next(o for o in field.obstacles if isinstance(o.energy, Approach))
@@ -352,16 +322,13 @@ def summary(sc: PlanarScenario, run: PlanarRun) -> dict[str, object]:
     return out
 
 
-def save(sc: PlanarScenario, run: PlanarRun, out_dir: Path, plots: bool = True) -> dict[str, Path]:
-    """run.npz (t_s, q_rad, joints_xy), summary.json and plots/path.png."""
+def save(sc: PlanarScenario, run: PlanarRun, out_dir: Path) -> dict[str, Path]:
+    """run.npz (t_s, q_rad, joints_xy) and summary.json; the plot is the viz layer's
+    (:func:`ddarm.viz.planar_plots.write_planar_plots`)."""
     from ddarm.jsonsafe import dumps
 
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = {"npz": out_dir / "run.npz", "summary": out_dir / "summary.json"}
     np.savez_compressed(paths["npz"], t_s=run.t_s, q_rad=run.q_rad, joints_xy=run.joints_xy)
     paths["summary"].write_text(dumps(summary(sc, run), indent=2) + "\n")
-    if plots:
-        from ddarm.viz.planar_plots import plot_planar_run
-
-        paths["plot"] = plot_planar_run(sc, build_field(sc), run, out_dir / "plots" / "path.png")
     return paths

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import platform
 import subprocess
 from collections.abc import Sequence
@@ -13,13 +14,13 @@ from typing import TYPE_CHECKING, Any
 import mujoco
 import numpy as np
 
-from ddarm.errors import RunFailedError
+from ddarm.errors import InputError, RunFailedError
 from ddarm.jsonsafe import dumps
 from ddarm.plant.compose import ArmLayout
 
 if TYPE_CHECKING:
-    from ddarm.loop import Simulation
     from ddarm.reference import ReferenceSchedule
+    from ddarm.scenario import ResolvedScenario
     from ddarm.sensing import SensorColumns
 
 #: The steady-state window at the end of a run [s].
@@ -78,9 +79,26 @@ ARRAYS: dict[str, tuple[str, str, str, str]] = {
         "tool-tip velocity the controller computed",
     ),
     "x_ref_world_m": ("(n, 3)", "m", "world", "reference tool position"),
-    "mode": ("(n,)", "-", "-", "controller mode: 0 position, 1 impact, 2 transition, 3 force"),
+    "mode": ("(n,)", "-", "-", "controller mode: 0 position, 1 impact, 2 blend, 3 force"),
     "in_contact": ("(n,)", "bool", "-", "the tool tip touches the environment (MuJoCo contact)"),
 }
+
+
+@dataclass(frozen=True)
+class RunContext:
+    """What a run's log needs beyond its columns: the scenario that ran (with the law's
+    provenance), the compiled model and its layout (for the true tool motion), the loop
+    period, the force sensor's stiffness and weight compensation (for the true force), and
+    the counts and switches of the run."""
+
+    resolved: ResolvedScenario
+    model: mujoco.MjModel
+    layout: ArmLayout
+    period_s: float
+    force_stiffness_N_per_m: float
+    weight_compensation_N: np.ndarray  # (3,) [N]
+    torque_clamp_ticks: int
+    switches: list[Any]  # the supervisor's Switch records
 
 
 class Recorder:
@@ -106,21 +124,22 @@ class Recorder:
         return len(self.mode)
 
     def finish(
-        self, sim: Simulation, refs: ReferenceSchedule, wall_s: float, error: RunFailedError | None
+        self, ctx: RunContext, refs: ReferenceSchedule, wall_s: float, error: RunFailedError | None
     ) -> RunLog:
+        """The log of the ticks recorded so far."""
         n, r = self.filled, self.readings
-        lay = sim.plant.layout
-        m = sim.plant.model
+        lay = ctx.layout
+        m = ctx.model
         qpos = self.qpos[:n].copy()
         qvel = self.qvel[:n].copy()
         x_true, xd_true, R_true = _true_tool_motion(m, lay, qpos, qvel)
         # What a perfect sensor reads: k_s × deflection in the true tool frame, weight-compensated
-        k_s = sim.sensors.force.params.stiffness_N_per_m
+        k_s = ctx.force_stiffness_N_per_m
         f_true = np.einsum("nij,nj->ni", R_true, -k_s * qpos[:, lay.sensor_qpos])
-        f_true += sim.sensors.weight_compensation_N
+        f_true += ctx.weight_compensation_N
         dirs = refs.direction_world
         arrays = {
-            "t_s": np.arange(n) * sim.period_s,
+            "t_s": np.arange(n) * ctx.period_s,
             "q": qpos[:, lay.arm_qpos],
             "qd": qvel[:, lay.arm_dof],
             "qpos": qpos,
@@ -146,14 +165,15 @@ class Recorder:
         }
         for a in arrays.values():
             a.flags.writeable = False
-        sim_time = n * sim.period_s
-        sc = sim.resolved.scenario
+        sim_time = n * ctx.period_s
+        resolved = ctx.resolved
+        sc = resolved.scenario
         seg_starts = [x.start_s for x in sc.reference.force.segments] if sc.reference.force else []
         metrics = compute_metrics(arrays, sc.disturbances, seg_starts, error is None)
-        metrics["torque_clamp_ticks"] = sim.plant.clamp_count
+        metrics["torque_clamp_ticks"] = ctx.torque_clamp_ticks
         switches = [
             {"t_s": w.t_s, "from": w.from_mode, "to": w.to_mode, "force_N": w.force_N}
-            for w in getattr(sim.controller, "switches", [])
+            for w in ctx.switches
         ]
         return RunLog(
             arrays=arrays,
@@ -161,11 +181,11 @@ class Recorder:
             sim_time_s=sim_time,
             wall_time_s=wall_s,
             error=error,
-            scenario=sim.resolved.as_dict(),
-            scenario_name=sim.resolved.scenario.name,
-            scenario_source=sim.resolved.source,
-            scenario_hash=sim.resolved.hash(),
-            seed=sim.resolved.scenario.seed,
+            scenario=resolved.as_dict(),
+            scenario_name=sc.name,
+            scenario_source=resolved.source,
+            scenario_hash=resolved.hash(),
+            seed=sc.seed,
             switches=switches,
         )
 
@@ -383,6 +403,11 @@ class RunLog:
             "source": self.scenario_source,
             "scenario_hash": self.scenario_hash,
             "seed": self.seed,
+            "law": {
+                k: v
+                for k, v in self.scenario.get("controller", {}).items()
+                if k in ("preset", "law", "spec", "class", "source_sha256")
+            },
             "status": "ok" if self.ok else "failed",
             "error": None if self.ok else str(self.error),
             "duration_s": self.scenario["duration_s"],
@@ -400,11 +425,48 @@ class RunLog:
             "resolved_scenario": self.scenario,
         }
 
-    def save(self, out_dir: Path) -> dict[str, Path]:
+    def save(self, out_dir: str | os.PathLike[str]) -> dict[str, Path]:
         """Write ``run.npz`` and ``summary.json`` into ``out_dir``; return their paths."""
-        out_dir.mkdir(parents=True, exist_ok=True)
-        npz = out_dir / "run.npz"
+        out = Path(out_dir)
+        out.mkdir(parents=True, exist_ok=True)
+        npz = out / "run.npz"
         np.savez_compressed(npz, **self.arrays)  # type: ignore[arg-type]
-        js = out_dir / "summary.json"
+        js = out / "summary.json"
         js.write_text(dumps(self.summary(), indent=2) + "\n")
         return {"npz": npz, "summary": js}
+
+    @classmethod
+    def load(cls, folder: str | os.PathLike[str]) -> RunLog:
+        """Read a run saved by :meth:`save`: a folder holding ``run.npz`` and
+        ``summary.json`` (or the path of its ``run.npz``). A failed run's error comes back
+        as a :class:`~ddarm.errors.RunFailedError` with its message."""
+        import json
+
+        p = Path(folder)
+        d = p.parent if p.is_file() else p
+        npz, js = d / "run.npz", d / "summary.json"
+        missing = [x.name for x in (npz, js) if not x.is_file()]
+        if missing:
+            raise InputError(f"{d}: not a saved run (no {' or '.join(missing)})")
+        try:
+            summary = json.loads(js.read_text())
+            with np.load(npz) as z:
+                arrays = {k: z[k] for k in z.files}
+        except (OSError, ValueError) as exc:
+            raise InputError(f"{d}: cannot read the saved run: {exc}") from None
+        for a in arrays.values():
+            a.flags.writeable = False
+        error = RunFailedError(summary["error"]) if summary.get("status") == "failed" else None
+        return cls(
+            arrays=arrays,
+            metrics=summary["metrics"],
+            sim_time_s=summary["sim_time_s"],
+            wall_time_s=summary["wall_time_s"],
+            error=error,
+            scenario=summary["resolved_scenario"],
+            scenario_name=summary["scenario"],
+            scenario_source=summary["source"],
+            scenario_hash=summary["scenario_hash"],
+            seed=summary["seed"],
+            switches=summary.get("switches", []),
+        )

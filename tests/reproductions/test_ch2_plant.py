@@ -3,10 +3,11 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 from ddarm import loop
 from ddarm.analysis import MODIFIED_2_7_5, linearize_in_contact
-from ddarm.plant.convergence import study
+from ddarm.analysis.convergence import study
 from ddarm.scenario import load_scenario
 
 
@@ -56,11 +57,14 @@ def test_time_step_convergence():
 def test_steel_time_step_convergence():
     """The steel press converges at 1/12000 s: peak and steady force agree with 1/24000 s
     within 2 %, and the stiff contact's chatter (seen at 1/3000 s) is gone."""
-    from ddarm.plant.convergence import steel_study
+    from ddarm.analysis.convergence import steel_study
 
     rows = {r.metric: r for r in steel_study(1.0 / 12000.0)}
     assert rows["peak_force_true_N"].relative_difference < 0.02
     assert rows["steady_force_true_N"].relative_difference < 0.02
     assert rows["late_ptp_force_N"].at_dt < 0.1 and rows["late_ptp_force_N"].at_half_dt < 0.1
-    chatter = {r.metric: r for r in steel_study(1.0 / 3000.0)}["late_ptp_force_N"].at_dt
-    assert chatter > 0.5  # why the steel scenarios use the smaller step
+    from ddarm.plant import CoarseTimestepWarning
+
+    with pytest.warns(CoarseTimestepWarning, match="steel_z"):  # what the warning is about
+        chatter = {r.metric: r for r in steel_study(1.0 / 3000.0)}["late_ptp_force_N"].at_dt
+    assert chatter > 0.5  # why the steel environments recommend the smaller step

@@ -7,10 +7,9 @@ from __future__ import annotations
 
 import pytest
 
-from ddarm.reproduce import CLAIMS
-from ddarm.reproduce import ch2_3_5 as _chapters  # noqa: F401 - registers the claims
+from ddarm.reproduce import ch2_3_5
 
-NAMES = [n for n, (fig, _) in CLAIMS.items() if fig.startswith("5")]
+NAMES = [n for n, (fig, _) in ch2_3_5.CLAIMS.items() if fig.startswith("5")]
 
 
 def test_chapter_claims_registered():
@@ -21,5 +20,5 @@ def test_chapter_claims_registered():
 @pytest.mark.parametrize("name", NAMES)
 def test_claim(name):
     """The thesis' number is reproduced within the stated tolerance."""
-    c = CLAIMS[name][1]()
+    c = ch2_3_5.CLAIMS[name][1]()
     assert c.passed, f"{c.figure} {c.claim}: thesis {c.thesis}; ddarm {c.simulated}"

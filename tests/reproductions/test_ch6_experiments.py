@@ -8,17 +8,16 @@ from __future__ import annotations
 
 import pytest
 
-from ddarm.reproduce import CLAIMS, run_claims
-from ddarm.reproduce import ch6 as _ch6  # noqa: F401 - registers the claims
+from ddarm.reproduce import ch6, run_claims
 
-NAMES = [n for n, (fig, _) in CLAIMS.items()]
+NAMES = [n for n, (fig, _) in ch6.CLAIMS.items()]
 
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", NAMES)
 def test_chapter6_claim(name):
     """The simulated arm shows the behaviour chapter 6 reports (see the claim's docstring)."""
-    _, fn = CLAIMS[name]
+    _, fn = ch6.CLAIMS[name]
     c = fn()
     assert c.passed, f"{c.figure} {c.claim}: thesis {c.thesis}; simulated {c.simulated}"
 
@@ -26,3 +25,13 @@ def test_chapter6_claim(name):
 def test_claims_select_by_figure():
     """`reproduce fig6.13` selects only that figure's claims."""
     assert [c.figure for c in run_claims("fig6.13")] == ["6.13"]
+
+
+def test_the_claim_registry_lists_every_chapter_once():
+    """ddarm.reproduce.CLAIMS is the chapter modules' claims, listed explicitly: none lost,
+    none twice, whatever was imported before."""
+    from ddarm.reproduce import CLAIMS, ch2_3_5, ch6, ch7
+
+    chapters = [ch2_3_5.CLAIMS, ch6.CLAIMS, ch7.CLAIMS]
+    assert len(CLAIMS) == sum(len(c) for c in chapters)
+    assert list(CLAIMS) == [n for c in chapters for n in c]

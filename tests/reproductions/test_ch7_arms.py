@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ddarm.reproduce import CLAIMS, ch7
+from ddarm.reproduce import ch7
 
 
 @pytest.mark.parametrize(
@@ -22,7 +22,7 @@ from ddarm.reproduce import CLAIMS, ch7
     ],
 )
 def test_chapter7_claim(name):
-    c = CLAIMS[name][1]()
+    c = ch7.CLAIMS[name][1]()
     assert c.passed, c.simulated
 
 
@@ -34,7 +34,7 @@ def test_smallest_avoiding_alpha_two_link():
     geometric stop just above it (the claim)."""
     a = ch7.smallest_avoiding_alpha("ch7_fig7_16_min_alpha_two_link")
     assert a == pytest.approx(1.51, abs=0.06)
-    assert CLAIMS["min_alpha_two_link"][1]().passed
+    assert ch7.CLAIMS["min_alpha_two_link"][1]().passed
 
 
 def test_smallest_avoiding_alpha_three_link():
@@ -42,7 +42,7 @@ def test_smallest_avoiding_alpha_three_link():
     just above it the redundant arm snakes round to the goal."""
     a = ch7.smallest_avoiding_alpha("ch7_fig7_17_min_alpha_three_link")
     assert a == pytest.approx(1.83, abs=0.06)
-    assert CLAIMS["min_alpha_three_link"][1]().passed
+    assert ch7.CLAIMS["min_alpha_three_link"][1]().passed
 
 
 def test_approach_contact_speed_is_energy_conservation():

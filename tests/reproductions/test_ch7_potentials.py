@@ -2,14 +2,13 @@
 
 from __future__ import annotations
 
-from ddarm.reproduce import CLAIMS
-from ddarm.reproduce import ch7 as _ch7  # noqa: F401 - registers the claims
+from ddarm.reproduce import ch7
 
 
 def test_firas_traps_superquadric_reaches_the_goal():
     """From the same start FIRAS holds the point mass in an uphill minimum and the
     superquadric avoidance potential lets it reach the goal (see the claim's docstring)."""
-    c = CLAIMS["firas_trap"][1]()
+    c = ch7.CLAIMS["firas_trap"][1]()
     assert c.passed, c.simulated
 
 

@@ -23,8 +23,8 @@ from ddarm.errors import ScenarioError, UnknownNameError
 
 #: The scenario key of each law's gain, for ``--simulate``.
 SCENARIO_GAIN_KEYS = {
-    "p": "controller.gains.k_fp",
-    "i": "controller.gains.k_fi",
+    "proportional": "controller.gains.k_fp",
+    "integral": "controller.gains.k_fi",
     "low_pass": "controller.gains.k_fp",
 }
 _LAW_PARAM_KEYS = {"k_fi", "k_fd", "filter_a_rad_s"}

@@ -23,9 +23,9 @@ class ForceLaw:
         """The law's transfer function from force error to force command."""
         s = ct.tf("s")
         g = self.gains
-        if self.name == "filtered_pd":
+        if self.name == "pd_filtered":
             return (g["k_fp"] + g["k_fd"] * s) / (s + g["a"])
-        if self.name == "filtered_p":
+        if self.name == "p_filtered":
             return g["k_fp"] / (s + g["a"])
         if self.name == "low_pass":
             return g["k_fp"] / (s * (s + g["a"]))
@@ -61,13 +61,13 @@ def equivalent_force_law(Kp: float, Kv: float, mf: float, cf: float, kf: float) 
     if zero("Kp", "mf", "cf") and nonzero("Kv", "kf"):
         return ForceLaw("derivative", {"k_fd": Kv / kf})
     if zero("mf", "kf") and nonzero("Kp", "Kv", "cf"):
-        return ForceLaw("pi", {"k_fp": Kv / cf, "k_fi": Kp / cf})
+        return ForceLaw("proportional_integral", {"k_fp": Kv / cf, "k_fi": Kp / cf})
     if zero("mf", "cf") and nonzero("Kp", "Kv", "kf"):
         return ForceLaw("pd", {"k_fp": Kp / kf, "k_fd": Kv / kf})
     if zero("Kv", "mf") and nonzero("Kp", "cf", "kf"):
-        return ForceLaw("filtered_p", {"k_fp": Kp / cf, "a": kf / cf})
+        return ForceLaw("p_filtered", {"k_fp": Kp / cf, "a": kf / cf})
     if zero("mf") and nonzero("Kp", "Kv", "cf", "kf"):
-        return ForceLaw("filtered_pd", {"k_fp": Kp / cf, "k_fd": Kv / cf, "a": kf / cf})
+        return ForceLaw("pd_filtered", {"k_fp": Kp / cf, "k_fd": Kv / cf, "a": kf / cf})
     if zero("Kv", "kf") and nonzero("Kp", "mf", "cf"):
         return ForceLaw("low_pass", {"k_fp": Kp / mf, "a": cf / mf})
     raise ValueError(

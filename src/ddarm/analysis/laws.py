@@ -11,9 +11,9 @@ from scipy.optimize import brentq
 
 #: Law names ``ddarm analyze --law`` accepts, with the gain that is varied.
 LAW_GAINS = {
-    "p": "k_fp",
-    "i": "k_fi",
-    "pi": "k_fp",
+    "proportional": "k_fp",
+    "integral": "k_fi",
+    "proportional_integral": "k_fp",
     "pd": "k_fp",
     "pd_filtered": "k_fp",
     "low_pass": "k_fp",
@@ -32,16 +32,17 @@ class LawParams:
 def loop_shape(law: str, p: LawParams | None = None) -> ct.TransferFunction:
     """C(s) per unit of the varied gain: the loop is K · C(s) · G(s) (Fig. 3.1).
 
-    p: 1 (3.6); i: 1/s (3.11); pi: 1 + (K_fi/K)/s at the given K_fi is not a unit shape, so
-    PI varies K_fp with K_fi fixed via :func:`loop`; pd: 1 + K_fd s (3.13); pd_filtered:
+    proportional: 1 (3.6); integral: 1/s (3.11); proportional_integral: 1 + (K_fi/K)/s at the
+    given K_fi is not a unit shape, so PI varies K_fp with K_fi fixed via :func:`loop`; pd:
+    1 + K_fd s (3.13); pd_filtered:
     (1 + K_fd s) a/(s+a) (3.14); low_pass: 1/(s(s+a)) (§3.3.1).
     """
     p = p or LawParams()
     s = ct.tf("s")
     a = p.filter_a_rad_s
     shapes = {
-        "p": ct.tf([1.0], [1.0]),
-        "i": 1 / s,
+        "proportional": ct.tf([1.0], [1.0]),
+        "integral": 1 / s,
         "pd": 1 + p.k_fd * s,
         "pd_filtered": (1 + p.k_fd * s) * a / (s + a),
         "low_pass": 1 / (s * (s + a)),
@@ -56,7 +57,7 @@ def loop(
 ) -> ct.TransferFunction:
     """The open loop at ``gain``: K C(s) G(s); for PI (K_fp + K_fi/s) G (3.12)."""
     p = p or LawParams()
-    if law == "pi":
+    if law == "proportional_integral":
         s = ct.tf("s")
         return (gain + p.k_fi / s) * G
     return gain * loop_shape(law, p) * G
@@ -68,7 +69,7 @@ def closed_loop(
     """F_m / F_c for the law: (R + C) G / (1 + C G) with the feedforward R of eqs. 3.6-3.14
     (R = 1 for P, PD and filtered PD; R = 0 for I, PI and the low-pass)."""
     L = loop(law, gain, G, p)
-    R = 1.0 if law in ("p", "pd", "pd_filtered") else 0.0
+    R = 1.0 if law in ("proportional", "pd", "pd_filtered") else 0.0
     return (R * G + L) / (1 + L)
 
 
@@ -121,7 +122,7 @@ def root_locus(
 ) -> np.ndarray:
     """Closed-loop poles for each gain (len(gains), n) [1/s] (python-control's root_locus_map
     on the unit-gain loop; PI is traced by its own roots since K_fi is held fixed)."""
-    if law == "pi":
+    if law == "proportional_integral":
         return np.array([np.sort_complex(closed_loop_poles(law, k, G, p)) for k in gains])
     data = ct.root_locus_map(loop(law, 1.0, G, p), gains=np.asarray(gains, dtype=float))
     return np.asarray(data.loci)

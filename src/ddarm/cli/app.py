@@ -4,8 +4,8 @@ human goes to stderr. Exit codes: 0 success, 1 the run failed (partial log writt
 
 from __future__ import annotations
 
-import json
 import sys
+import warnings
 from pathlib import Path
 from typing import Annotated
 
@@ -18,8 +18,65 @@ from ddarm.errors import DdarmError, InputError
 from ddarm.jsonsafe import dumps
 from ddarm.runlog import RunLog
 
-app = typer.Typer(add_completion=False, no_args_is_help=True, help=__doc__)
+app = typer.Typer(add_completion=True, help=__doc__)
 err = Console(stderr=True)
+
+
+def _versions() -> str:
+    from ddarm.runlog import versions
+
+    v = versions()
+    return (
+        f"ddarm {v['ddarm']} (MuJoCo {v['mujoco']}, Pinocchio {v['pinocchio']}, "
+        f"Python {v['python']})"
+    )
+
+
+def _version(value: bool) -> None:
+    if value:
+        sys.stdout.write(_versions() + "\n")
+        raise typer.Exit(0)
+
+
+@app.callback(invoke_without_command=True)
+def _main(
+    ctx: typer.Context,
+    version: Annotated[
+        bool,
+        typer.Option(
+            "--version", callback=_version, is_eager=True, help="print the versions and exit"
+        ),
+    ] = False,
+) -> None:
+    """ddarm: force control of the CMU DD Arm II in MuJoCo (Volpe, 1990)."""
+    if ctx.invoked_subcommand is None:  # no command: the help, and success
+        typer.echo(ctx.get_help())
+        raise typer.Exit(0)
+
+
+def _show_warnings(caught: list[warnings.WarningMessage]) -> None:
+    for w in caught:
+        err.print(f"[bold yellow]warning:[/] {w.message}", highlight=False, soft_wrap=True)
+
+
+def controller_override(spec: str) -> list[str]:
+    """``--controller SPEC`` as an override of the scenario's whole ``[controller]`` table: a
+    preset name or ``.toml`` file, else a law spec (a relative ``file.py:Class`` resolves
+    against the current folder). The scenario's gain overrides are dropped, as they belong to
+    the law it named; ``--set controller.gains.KEY=V`` sets new ones."""
+    import json as _json
+
+    from ddarm import paths
+
+    path = paths.locate("controller", spec)
+    if path is not None or spec.endswith(".toml"):
+        value = str(Path(path).resolve()) if path is not None else spec
+        return [f"controller={{preset = {_json.dumps(value)}}}"]
+    where, sep, name = spec.rpartition(":")
+    if sep and where.endswith(".py") and not Path(where).is_absolute():
+        spec = f"{Path(where).resolve()}:{name}"
+    return [f"controller={{law = {_json.dumps(spec)}}}"]
+
 
 #: Runs whose simulated duration exceeds this get a progress bar [s].
 PROGRESS_MIN_DURATION_S = 5.0
@@ -36,6 +93,13 @@ def run(
     scenario: Annotated[str, typer.Argument(help="scenario file or name (see `ddarm list`)")],
     set_: Annotated[
         list[str] | None, typer.Option("--set", help="override KEY=VALUE, e.g. duration_s=2")
+    ] = None,
+    controller: Annotated[
+        str | None,
+        typer.Option(
+            help="run this controller instead of the scenario's: a preset name or file, a law "
+            "name, package.module:Class or path/to/file.py:Class"
+        ),
     ] = None,
     out: Annotated[Path | None, typer.Option(help="output folder (default out/<scenario>)")] = None,
     json_: Annotated[
@@ -61,8 +125,12 @@ def run(
     try:
         if scenario_kind(scenario) == "planar":
             return _run_planar(scenario, set_ or [], out, json_, plots)
-        resolved = load_scenario(scenario, set_ or [])
-        sim = loop.build(resolved)
+        sets = [*(controller_override(controller) if controller else []), *(set_ or [])]
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            resolved = load_scenario(scenario, sets)
+        _show_warnings(caught)
+        sim = loop.Simulation(resolved)
     except DdarmError as exc:
         raise _fail(exc) from None
     out_dir = out or Path("out") / resolved.scenario.name
@@ -77,9 +145,9 @@ def run(
             transient=True,
         ) as bar:
             task = bar.add_task("run", total=sim.n_ticks)
-            log = loop.run(sim, lambda k, n: bar.update(task, completed=k))
+            log = sim.run(lambda k, n: bar.update(task, completed=k))
     else:
-        log = loop.run(sim)
+        log = sim.run()
     paths = log.save(out_dir)
     if plots and log.arrays["t_s"].size > 1:
         write_run_plots(log, out_dir / "plots")
@@ -179,7 +247,11 @@ def _run_planar(scenario: str, sets: list[str], out: Path | None, json_: bool, p
     with err.status(f"{sc.name} …"):
         run = planar.run_scenario(sc)
     out_dir = out or Path("out") / sc.name
-    planar.save(sc, run, out_dir, plots)
+    planar.save(sc, run, out_dir)
+    if plots:
+        from ddarm.viz.planar_plots import write_planar_plots
+
+        write_planar_plots(sc, run, out_dir / "plots")
     summary = planar.summary(sc, run)
     if json_:
         sys.stdout.write(dumps(summary) + "\n")
@@ -210,6 +282,10 @@ def sweep(
         list[str], typer.Option(help="KEY=START:STOP:COUNT or KEY=V1,V2,... (repeatable)")
     ],
     set_: Annotated[list[str] | None, typer.Option("--set", help="override KEY=VALUE")] = None,
+    controller: Annotated[
+        str | None,
+        typer.Option(help="run this controller instead of the scenario's (as `ddarm run`)"),
+    ] = None,
     workers: Annotated[
         int | None, typer.Option(help="worker processes (default: all cores)")
     ] = None,
@@ -240,10 +316,11 @@ def sweep(
             for _, values in grids:
                 n *= len(values)
             task = bar.add_task("sweep", total=n)
+            sets = [*(controller_override(controller) if controller else []), *(set_ or [])]
             rows = run_sweep(
                 scenario,
                 grids,
-                set_ or [],
+                sets,
                 workers,
                 lambda k, _n: bar.update(task, completed=k),
                 traces=figures,
@@ -334,7 +411,12 @@ def reproduce(
 
 @app.command()
 def analyze(
-    law: Annotated[str, typer.Option(help="p, i, pi, pd, pd_filtered or low_pass")],
+    law: Annotated[
+        str,
+        typer.Option(
+            help="proportional, integral, proportional_integral, pd, pd_filtered or low_pass"
+        ),
+    ],
     plant: Annotated[
         str, typer.Option(help="thesis4, thesis4_first, thesis2 or a scenario")
     ] = "thesis4",
@@ -432,30 +514,13 @@ def identify(
 def _load_run_or_scenario(run: str) -> RunLog:
     """A RunLog from a saved run (its folder, or run.npz beside summary.json), or by running
     a scenario."""
-    import numpy as np
-
     from ddarm import loop
     from ddarm.scenario import load_scenario
 
     p = Path(run)
     folder = p if p.is_dir() else p.parent
     if (folder / "run.npz").is_file() and (folder / "summary.json").is_file():
-        summary = json.loads((folder / "summary.json").read_text())
-        with np.load(folder / "run.npz") as z:
-            arrays = {k: z[k] for k in z.files}
-        return RunLog(
-            arrays,
-            summary["metrics"],
-            summary["sim_time_s"],
-            summary["wall_time_s"],
-            None,
-            summary["resolved_scenario"],
-            summary["scenario"],
-            summary["source"],
-            summary["scenario_hash"],
-            summary["seed"],
-            summary.get("switches", []),
-        )
+        return RunLog.load(folder)
     return loop.run(loop.build(load_scenario(run)))
 
 
@@ -463,43 +528,68 @@ def _load_run_or_scenario(run: str) -> RunLog:
 def list_(
     json_: Annotated[bool, typer.Option("--json", help="print as JSON on stdout")] = False,
 ) -> None:
-    """List scenarios, controllers, models and environments."""
+    """List scenarios, controller presets, laws, models and environments, with where each
+    comes from (the current folder, DDARM_PATH, an installed package, or packaged with ddarm)."""
     import tomllib
 
-    from ddarm.plant import ENVIRONMENTS, available_models
-    from ddarm.scenario import available_controllers, available_scenarios, load_controller_preset
+    from ddarm import paths
+    from ddarm.control import available_laws, resolve_law
+    from ddarm.plant import available_environments
+    from ddarm.scenario import load_controller_preset
 
-    items: dict[str, dict[str, str]] = {
+    Entry = dict[str, str]
+    items: dict[str, dict[str, Entry]] = {
         "scenarios": {},
         "controllers": {},
+        "laws": {},
         "models": {},
         "environments": {},
     }
-    for name, path in available_scenarios().items():
-        with path.open("rb") as fh:
-            items["scenarios"][name] = str(tomllib.load(fh).get("description", ""))
-    for name in available_controllers():
+
+    def entry(description: str, origin: str, path: Path | None) -> Entry:
+        return {"description": description, "origin": origin, "path": str(path or "")}
+
+    for name, hit in paths.available("scenario").items():
         try:
-            items["controllers"][name] = load_controller_preset(name).description
+            with hit.path.open("rb") as fh:
+                desc = str(tomllib.load(fh).get("description", ""))
+        except (OSError, tomllib.TOMLDecodeError) as exc:
+            desc = f"(invalid: {exc})"
+        items["scenarios"][name] = entry(desc, hit.origin, hit.path)
+    for name, hit in paths.available("controller").items():
+        try:
+            desc = load_controller_preset(hit.path).description
         except DdarmError as exc:
-            items["controllers"][name] = f"(invalid: {exc})"
-    for name in available_models():
-        items["models"][name] = _model_description(name)
-    items["environments"] = dict(ENVIRONMENTS)
+            desc = f"(invalid: {exc})"
+        items["controllers"][name] = entry(desc, hit.origin, hit.path)
+    for name, origin in available_laws().items():
+        try:
+            cls = resolve_law(name).cls
+            items["laws"][name] = entry(cls.description, origin, None)
+        except DdarmError as exc:
+            items["laws"][name] = entry(f"(invalid: {exc})", origin, None)
+    for name, hit in paths.available("model").items():
+        items["models"][name] = entry(_model_description(hit.path), hit.origin, hit.path)
+    for name, info in available_environments().items():
+        if info is None:
+            hit = paths.available("environment")[name]
+            items["environments"][name] = entry(
+                "(invalid: does not meet the environment contract)", hit.origin, hit.path
+            )
+        else:
+            items["environments"][name] = entry(info.description, info.origin, info.path)
     if json_:
         sys.stdout.write(dumps(items) + "\n")
         return
     for kind, entries in items.items():
         table = Table(title=kind, show_header=False, title_justify="left")
-        for name, desc in entries.items():
-            table.add_row(f"[bold]{name}", desc)
+        for name, e in entries.items():
+            table.add_row(f"[bold]{name}", e["description"], f"[dim]{e['origin']}")
         err.print(table)
 
 
-def _model_description(name: str) -> str:
-    from ddarm.paths import MODELS_DIR
-
-    text = (MODELS_DIR / f"{name}.xml").read_text()
+def _model_description(path: Path) -> str:
+    text = path.read_text(errors="replace")
     if "<!--" in text:
         first = text.split("<!--", 1)[1].split("-->", 1)[0].strip().splitlines()[0]
         return first.removeprefix("ddarm: ").strip()

@@ -1,4 +1,5 @@
-"""Control laws behind one interface, the supervisor, and the registry of laws by name."""
+"""Control laws behind one contract (:class:`Controller`), the supervisor, and the registry that
+finds a law by its spec (:mod:`ddarm.control.registry`)."""
 
 from __future__ import annotations
 
@@ -11,11 +12,11 @@ from ddarm.control.impedance_dynamics import ImpedanceDynamicsController, Impeda
 from ddarm.control.integral import IntegralForceController, IntegralGains
 from ddarm.control.low_pass import LowPassForceController, LowPassGains
 from ddarm.control.open_loop_force import OpenLoopForceController, OpenLoopForceGains
-from ddarm.control.pd_filtered import FilteredPDForceController, FilteredPDGains
+from ddarm.control.pd_filtered import PDFilteredForceController, PDFilteredGains
 from ddarm.control.position import PositionController, PositionGains
 from ddarm.control.position_dynamics import (
-    ResolvedAccelerationController,
-    ResolvedAccelerationGains,
+    PositionDynamicsController,
+    PositionDynamicsGains,
 )
 from ddarm.control.potential_field import PotentialFieldController, PotentialFieldGains
 from ddarm.control.proportional import ProportionalForceController, ProportionalGains
@@ -23,48 +24,35 @@ from ddarm.control.proportional_integral import (
     ProportionalIntegralForceController,
     ProportionalIntegralGains,
 )
-from ddarm.control.supervisor import Supervisor, SupervisorGains, Switch
+from ddarm.control.registry import (
+    ENTRY_POINT_GROUP,
+    SHIPPED,
+    LawError,
+    LawRef,
+    available_laws,
+    check_contract,
+    ref_of,
+    resolve_law,
+)
+from ddarm.control.supervisor import Phase, Supervisor, SupervisorGains, Switch
 from ddarm.dynamics import ArmModel
 
-#: Every control law by the name a controller file gives in ``law``.
-LAWS: dict[str, type[Controller]] = {
-    c.law: c
-    for c in (
-        PositionController,
-        ResolvedAccelerationController,
-        PotentialFieldController,
-        OpenLoopForceController,
-        ProportionalForceController,
-        IntegralForceController,
-        ProportionalIntegralForceController,
-        FilteredPDForceController,
-        LowPassForceController,
-        ImpedanceController,
-        ImpedanceDynamicsController,
-        Supervisor,
-    )
-}
 
-#: Laws whose constructor takes the controller's model of the arm.
-_NEEDS_MODEL = {ImpedanceDynamicsController, ResolvedAccelerationController, Supervisor}
-
-
-def make_controller(law: str, gains: Any, period_s: float, arm: ArmModel | None) -> Controller:
-    """Instantiate ``law`` with its gains at the loop period, with the model if it needs it."""
-    cls = LAWS[law]
-    if cls in _NEEDS_MODEL:
-        return cls(gains, period_s, arm)  # type: ignore[call-arg]
-    return cls(gains, period_s)  # type: ignore[call-arg]
+def make_controller(
+    law: type[Controller], gains: Any, period_s: float, arm: ArmModel | None
+) -> Controller:
+    """Build ``law`` the one way every law is built: with its gains, the loop period and the
+    controller's model of the arm (passed only to laws that declare ``needs_arm``)."""
+    return law(gains, period_s, arm if law.needs_arm else None)
 
 
 __all__ = [
-    "LAWS",
+    "ENTRY_POINT_GROUP",
+    "SHIPPED",
     "ArmModel",
     "Command",
     "Controller",
     "ExplicitForceLaw",
-    "FilteredPDForceController",
-    "FilteredPDGains",
     "HybridController",
     "ImpedanceController",
     "ImpedanceDynamicsController",
@@ -72,12 +60,19 @@ __all__ = [
     "ImpedanceGains",
     "IntegralForceController",
     "IntegralGains",
+    "LawError",
+    "LawRef",
     "LowPassForceController",
     "LowPassGains",
     "Mode",
     "OpenLoopForceController",
     "OpenLoopForceGains",
+    "PDFilteredForceController",
+    "PDFilteredGains",
+    "Phase",
     "PositionController",
+    "PositionDynamicsController",
+    "PositionDynamicsGains",
     "PositionGains",
     "PotentialFieldController",
     "PotentialFieldGains",
@@ -85,10 +80,12 @@ __all__ = [
     "ProportionalGains",
     "ProportionalIntegralForceController",
     "ProportionalIntegralGains",
-    "ResolvedAccelerationController",
-    "ResolvedAccelerationGains",
     "Supervisor",
     "SupervisorGains",
     "Switch",
+    "available_laws",
+    "check_contract",
     "make_controller",
+    "ref_of",
+    "resolve_law",
 ]

@@ -4,20 +4,24 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from enum import IntEnum
-from typing import ClassVar, NamedTuple
+from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
+from ddarm.dynamics import ArmModel
 from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
 
 
 class Mode(IntEnum):
-    """Controller modes as logged in ``run.npz`` (``mode``) and ``summary.json``."""
+    """Controller modes as logged in ``run.npz`` (``mode``), ``summary.json`` and the viewer.
+
+    ``BLEND`` is the linear blend from impact control into force control (Fig. 6.13).
+    """
 
     POSITION = 0
     IMPACT = 1
-    TRANSITION = 2
+    BLEND = 2
     FORCE = 3
 
 
@@ -32,11 +36,39 @@ class Command(NamedTuple):
 
 
 class Controller(ABC):
-    """One control law. Subclasses name their law (``law``) and gains class (``Gains``)."""
+    """One control law: the contract every law meets, shipped or a user's.
+
+    A law declares, as class attributes:
+
+    - ``law``: its name (``summary.json``, the recording, ``ddarm list``);
+    - ``description``: one line;
+    - ``Gains``: a frozen dataclass of its gains; a preset's or scenario's ``[gains]`` table is
+      validated against it by pydantic (unknown keys, wrong types and ``__post_init__``'s
+      range checks become errors naming the file and key). ``Gains()`` must be valid;
+    - ``needs_arm``: whether it uses the controller's model of the arm (Pinocchio); it is
+      then built with one (:class:`~ddarm.dynamics.ArmModel`, the run's, with its model error).
+
+    Every law is built the same way, ``Law(gains, period_s, arm)``: ``gains`` an instance of
+    ``Gains`` (``None``: the defaults), ``period_s`` the loop period [s], ``arm`` the model
+    (``None`` for laws that do not need one). ``reset()`` clears its state; ``compute(obs,
+    ref)`` runs once per tick and returns a :class:`Command`; ``mode`` is what it reports.
+    """
 
     law: ClassVar[str]
-    description: ClassVar[str]
+    description: ClassVar[str] = ""
+    Gains: ClassVar[type[Any]]
+    needs_arm: ClassVar[bool] = False
     mode: Mode = Mode.POSITION
+    gains: Any
+
+    def __init__(
+        self, gains: Any = None, period_s: float = 1 / 300, arm: ArmModel | None = None
+    ) -> None:
+        self.gains = gains if gains is not None else self.Gains()
+        self.period_s = period_s
+        if self.needs_arm and arm is None:
+            arm = ArmModel()
+        self.arm = arm
 
     def reset(self) -> None:  # noqa: B027 - laws without state keep this no-op
         """Clear internal state (integrators, filters)."""

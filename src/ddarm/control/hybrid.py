@@ -4,6 +4,7 @@ others and joint PD on the wrist. Every explicit force and impedance law derives
 from __future__ import annotations
 
 from abc import abstractmethod
+from typing import Any
 
 import numba
 import numpy as np
@@ -11,6 +12,7 @@ import numpy as np
 from ddarm.control.controller import Command, Controller, Mode
 from ddarm.control.filters import DiscreteFilter, filter_step
 from ddarm.control.position import PositionGains, PositionLaw
+from ddarm.dynamics import ArmModel
 from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
 
@@ -66,14 +68,24 @@ def explicit_force(
 class HybridController(Controller):
     """f = (I − S) f_pos + S f_force, with S = diag(selected axes) from the reference.
 
-    Subclasses implement :meth:`force_command`, the force law along the selected axes, given
-    the commanded force vector f_c = f_c n [N] (n the reference direction).
+    The base of a force law: subclasses implement :meth:`force_command`, the force law along
+    the selected axes, given the commanded force vector f_c = f_c n [N] (n the reference
+    direction). Their ``Gains`` carry a ``position: PositionGains`` field, the Cartesian PD
+    of the other axes and the wrist's joint PD.
     """
 
     mode = Mode.FORCE
 
-    def __init__(self, position: PositionGains, period_s: float) -> None:
-        self.period_s = period_s
+    def __init__(
+        self, gains: Any = None, period_s: float = 1 / 300, arm: ArmModel | None = None
+    ) -> None:
+        super().__init__(gains, period_s, arm)
+        position = getattr(self.gains, "position", None)
+        if not isinstance(position, PositionGains):
+            raise TypeError(
+                f"{type(self).__name__}.Gains needs a field 'position: PositionGains' "
+                "(the PD of the axes that are not force-controlled)"
+            )
         self._position = PositionLaw(position)
 
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
@@ -129,12 +141,26 @@ class ExplicitForceLaw:
 
 
 class ExplicitForceController(HybridController):
-    """A hybrid controller whose force law is an :class:`ExplicitForceLaw` (P, I, PI)."""
+    """A hybrid controller whose force law is an :class:`ExplicitForceLaw` (P, I, PI).
+
+    Its gains (K_ff, K_fp, K_fi) can be blended: :meth:`force_gains` and
+    :meth:`set_force_gains` are the interface the supervisor's blend (Fig. 6.13) uses.
+    """
 
     core: ExplicitForceLaw
 
     def reset(self) -> None:
         self.core.reset()
+
+    def force_gains(self) -> tuple[float, float, float]:
+        """The explicit force law's (K_ff, K_fp, K_fi) as they act now."""
+        c = self.core
+        return c.k_ff, c.k_fp, c.k_fi
+
+    def set_force_gains(self, k_ff: float, k_fp: float, k_fi: float) -> None:
+        """Act with (K_ff, K_fp, K_fi) from the next tick on (the integral keeps its state)."""
+        c = self.core
+        c.k_ff, c.k_fp, c.k_fi = k_ff, k_fp, k_fi
 
     def force_command(self, obs: Observation, ref: ReferenceSample, f_c: np.ndarray) -> np.ndarray:
         return self.core(f_c, obs.f_world_N, obs.xd_tool_world_m_s)

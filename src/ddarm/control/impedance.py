@@ -11,6 +11,7 @@ from pydantic import ConfigDict
 from ddarm.control.gains import check_positive, check_range
 from ddarm.control.hybrid import HybridController
 from ddarm.control.position import PositionGains
+from ddarm.dynamics import ArmModel
 from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
 
@@ -44,10 +45,15 @@ class ImpedanceController(HybridController):
     law = "impedance"
     description = "second-order impedance control without dynamics compensation (eq. 6.5)"
     Gains = ImpedanceGains
+    gains: ImpedanceGains
 
-    def __init__(self, gains: ImpedanceGains | None = None, period_s: float = 1 / 300) -> None:
-        self.gains = gains or ImpedanceGains()
-        super().__init__(self.gains.position, period_s)
+    def __init__(
+        self,
+        gains: ImpedanceGains | None = None,
+        period_s: float = 1 / 300,
+        arm: ArmModel | None = None,
+    ) -> None:
+        super().__init__(gains, period_s, arm)
 
     def force_command(self, obs: Observation, ref: ReferenceSample, f_c: np.ndarray) -> np.ndarray:
         g = self.gains

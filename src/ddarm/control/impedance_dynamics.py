@@ -48,6 +48,8 @@ class ImpedanceDynamicsController(HybridController):
     law = "impedance_dynamics"
     description = "impedance control with dynamics compensation (eq. 6.7)"
     Gains = ImpedanceDynamicsGains
+    gains: ImpedanceDynamicsGains
+    needs_arm = True
 
     def __init__(
         self,
@@ -55,17 +57,17 @@ class ImpedanceDynamicsController(HybridController):
         period_s: float = 1 / 300,
         arm: ArmModel | None = None,
     ) -> None:
-        self.gains = gains or ImpedanceDynamicsGains()
-        super().__init__(self.gains.position, period_s)
-        self.arm = arm or ArmModel()
+        super().__init__(gains, period_s, arm)
+        assert self.arm is not None  # needs_arm: the base class built one if none was given
+        self._arm: ArmModel = self.arm
 
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
         cmd = super().compute(obs, ref)
-        tau = cmd.tau_joint_Nm + self.arm.coriolis(obs.q, obs.qd)
+        tau = cmd.tau_joint_Nm + self._arm.coriolis(obs.q, obs.qd)
         return Command(cmd.force_world_N, tau)
 
     def force_command(self, obs: Observation, ref: ReferenceSample, f_c: np.ndarray) -> np.ndarray:
         g = self.gains
         e = impedance_error(g.stiffness_N_per_m, g.damping_Ns_per_m, obs, ref, f_c)
         xdd = ref.force_axes * e / g.target_mass_kg  # S e, S = diag(force axes)
-        return self.arm.arm_inertia(obs.q).dot(xdd) + obs.f_world_N
+        return self._arm.arm_inertia(obs.q).dot(xdd) + obs.f_world_N

@@ -9,6 +9,7 @@ from pydantic import ConfigDict
 from ddarm.control.gains import check_positive, check_range
 from ddarm.control.hybrid import ExplicitForceController, ExplicitForceLaw
 from ddarm.control.position import PositionGains
+from ddarm.dynamics import ArmModel
 
 
 @dataclass(frozen=True)
@@ -39,9 +40,14 @@ class IntegralForceController(ExplicitForceController):
     law = "integral"
     description = "integral explicit force control (eq. 6.2)"
     Gains = IntegralGains
+    gains: IntegralGains
 
-    def __init__(self, gains: IntegralGains | None = None, period_s: float = 1 / 300) -> None:
-        self.gains = gains or IntegralGains()
-        super().__init__(self.gains.position, period_s)
+    def __init__(
+        self,
+        gains: IntegralGains | None = None,
+        period_s: float = 1 / 300,
+        arm: ArmModel | None = None,
+    ) -> None:
+        super().__init__(gains, period_s, arm)
         g = self.gains
         self.core = ExplicitForceLaw(0.0, 0.0, g.k_fi, g.kv_Ns_per_m, period_s, g.anti_windup_N)

@@ -12,6 +12,7 @@ from ddarm.control.filters import DiscreteFilter
 from ddarm.control.gains import check_positive, check_range
 from ddarm.control.hybrid import HybridController
 from ddarm.control.position import PositionGains
+from ddarm.dynamics import ArmModel
 from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
 
@@ -43,10 +44,15 @@ class LowPassForceController(HybridController):
     law = "low_pass"
     description = "second-order low-pass explicit force control K/(s(s+a)) (eq. 6.4)"
     Gains = LowPassGains
+    gains: LowPassGains
 
-    def __init__(self, gains: LowPassGains | None = None, period_s: float = 1 / 300) -> None:
-        self.gains = gains or LowPassGains()
-        super().__init__(self.gains.position, period_s)
+    def __init__(
+        self,
+        gains: LowPassGains | None = None,
+        period_s: float = 1 / 300,
+        arm: ArmModel | None = None,
+    ) -> None:
+        super().__init__(gains, period_s, arm)
         g = self.gains
         self._filter = DiscreteFilter([g.k_fp], [1.0, g.filter_a_rad_s, 0.0], period_s)
 

@@ -10,6 +10,7 @@ from pydantic import ConfigDict
 
 from ddarm.control.controller import Command, Controller, Mode
 from ddarm.control.position import PositionGains, PositionLaw, pd_law
+from ddarm.dynamics import ArmModel
 from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
 
@@ -73,9 +74,15 @@ class OpenLoopForceController(Controller):
     description = "feedforward force along one axis with active damping K_v; PD elsewhere"
     mode = Mode.FORCE
     Gains = OpenLoopForceGains
+    gains: OpenLoopForceGains
 
-    def __init__(self, gains: OpenLoopForceGains | None = None, period_s: float = 1 / 300) -> None:
-        self.gains = gains or OpenLoopForceGains()
+    def __init__(
+        self,
+        gains: OpenLoopForceGains | None = None,
+        period_s: float = 1 / 300,
+        arm: ArmModel | None = None,
+    ) -> None:
+        super().__init__(gains, period_s, arm)
         self._position = PositionLaw(self.gains.position)
         self._k_ff = float(self.gains.k_ff)
         self._kv = float(self.gains.kv_Ns_per_m)

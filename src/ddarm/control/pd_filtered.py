@@ -12,12 +12,13 @@ from ddarm.control.filters import DiscreteFilter
 from ddarm.control.gains import check_positive, check_range
 from ddarm.control.hybrid import HybridController
 from ddarm.control.position import PositionGains
+from ddarm.dynamics import ArmModel
 from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
 
 
 @dataclass(frozen=True)
-class FilteredPDGains:
+class PDFilteredGains:
     """K_fp, K_fd [s], filter pole a [rad/s], K_v [N·s/m] (Fig. 6.3: 0.5, 0.01, 10)."""
 
     __pydantic_config__ = ConfigDict(extra="forbid")
@@ -35,7 +36,7 @@ class FilteredPDGains:
         check_range("kv_Ns_per_m", self.kv_Ns_per_m, 0.0, 1000.0)
 
 
-class FilteredPDForceController(HybridController):
+class PDFilteredForceController(HybridController):
     """F = F_c + (K_fp + K_fd s)[F_c − (a/(s+a)) F_m] − K_v s X [N] (eqs. 3.5, 6.3).
 
     The reference is not filtered; the measured force is, by a/(s+a) discretized with ZOH.
@@ -45,11 +46,16 @@ class FilteredPDForceController(HybridController):
 
     law = "pd_filtered"
     description = "PD explicit force control with a first-order feedback filter (eq. 6.3)"
-    Gains = FilteredPDGains
+    Gains = PDFilteredGains
+    gains: PDFilteredGains
 
-    def __init__(self, gains: FilteredPDGains | None = None, period_s: float = 1 / 300) -> None:
-        self.gains = gains or FilteredPDGains()
-        super().__init__(self.gains.position, period_s)
+    def __init__(
+        self,
+        gains: PDFilteredGains | None = None,
+        period_s: float = 1 / 300,
+        arm: ArmModel | None = None,
+    ) -> None:
+        super().__init__(gains, period_s, arm)
         a = self.gains.filter_a_rad_s
         self._filter = DiscreteFilter([a], [1.0, a], period_s)
         self._prev_fc: np.ndarray | None = None

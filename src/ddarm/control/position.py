@@ -9,6 +9,7 @@ import numpy as np
 from pydantic import ConfigDict
 
 from ddarm.control.controller import Command, Controller, Mode, vector3
+from ddarm.dynamics import ArmModel
 from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
 
@@ -101,9 +102,15 @@ class PositionController(Controller):
     description = "Cartesian PD position control with gravity compensation"
     mode = Mode.POSITION
     Gains = PositionGains
+    gains: PositionGains
 
-    def __init__(self, gains: PositionGains | None = None, period_s: float = 1 / 300) -> None:
-        self.gains = gains or PositionGains()
+    def __init__(
+        self,
+        gains: PositionGains | None = None,
+        period_s: float = 1 / 300,
+        arm: ArmModel | None = None,
+    ) -> None:
+        super().__init__(gains, period_s, arm)
         self._law = PositionLaw(self.gains)
 
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:

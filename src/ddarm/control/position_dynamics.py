@@ -15,7 +15,7 @@ from ddarm.sensing import Observation
 
 
 @dataclass(frozen=True)
-class ResolvedAccelerationGains:
+class PositionDynamicsGains:
     """K_p [1/s²] and K_v [1/s] per axis of u = ẍ_c + K_v (ẋ_c − ẋ) + K_p (x_c − x); wrist PD."""
 
     __pydantic_config__ = ConfigDict(extra="forbid")
@@ -32,7 +32,7 @@ class ResolvedAccelerationGains:
         vector3(self.wrist_kd_Nms_per_rad, "wrist_kd_Nms_per_rad")
 
 
-class ResolvedAccelerationController(Controller):
+class PositionDynamicsController(Controller):
     """u = ẍ_c + K_v (ẋ_c − ẋ) + K_p (x_c − x) [m/s²] (eq. 4.22), f = Λ₁₋₃(q) u [N],
     τ += C(q, q̇) q̇: the arm's own inertia decouples the axes, so each follows
     s² + K_v s + K_p. ẍ_c is zero on the straight-line paths; J̇ q̇ is neglected."""
@@ -40,16 +40,19 @@ class ResolvedAccelerationController(Controller):
     law = "position_dynamics"
     description = "resolved-acceleration position control with dynamics compensation (4.22)"
     mode = Mode.POSITION
-    Gains = ResolvedAccelerationGains
+    Gains = PositionDynamicsGains
+    gains: PositionDynamicsGains
+    needs_arm = True
 
     def __init__(
         self,
-        gains: ResolvedAccelerationGains | None = None,
+        gains: PositionDynamicsGains | None = None,
         period_s: float = 1 / 300,
         arm: ArmModel | None = None,
     ) -> None:
-        self.gains = gains or ResolvedAccelerationGains()
-        self.arm = arm or ArmModel()
+        super().__init__(gains, period_s, arm)
+        assert self.arm is not None  # needs_arm: the base class built one if none was given
+        self._arm: ArmModel = self.arm
         g = self.gains
         self._kp, self._kv = np.array(g.kp_per_s2), np.array(g.kv_per_s)
         # the wrist's joint PD, shared with the other laws (its Cartesian part is unused)
@@ -64,7 +67,7 @@ class ResolvedAccelerationController(Controller):
         u = self._kp * (ref.x_world_m - obs.x_tool_world_m) + self._kv * (
             ref.xd_world_m_s - obs.xd_tool_world_m_s
         )
-        f = self.arm.arm_inertia(obs.q).dot(u)
+        f = self._arm.arm_inertia(obs.q).dot(u)
         _, tau = self._wrist(obs, ref)
-        tau += self.arm.coriolis(obs.q, obs.qd)
+        tau += self._arm.coriolis(obs.q, obs.qd)
         return Command(f, tau)

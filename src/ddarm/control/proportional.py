@@ -10,6 +10,7 @@ from pydantic import ConfigDict
 from ddarm.control.gains import check_range
 from ddarm.control.hybrid import ExplicitForceController, ExplicitForceLaw
 from ddarm.control.position import PositionGains
+from ddarm.dynamics import ArmModel
 
 
 @dataclass(frozen=True)
@@ -39,9 +40,14 @@ class ProportionalForceController(ExplicitForceController):
     law = "proportional"
     description = "proportional explicit force control with feedforward (eq. 6.1)"
     Gains = ProportionalGains
+    gains: ProportionalGains
 
-    def __init__(self, gains: ProportionalGains | None = None, period_s: float = 1 / 300) -> None:
-        self.gains = gains or ProportionalGains()
-        super().__init__(self.gains.position, period_s)
+    def __init__(
+        self,
+        gains: ProportionalGains | None = None,
+        period_s: float = 1 / 300,
+        arm: ArmModel | None = None,
+    ) -> None:
+        super().__init__(gains, period_s, arm)
         g = self.gains
         self.core = ExplicitForceLaw(g.k_ff, g.k_fp, 0.0, g.kv_Ns_per_m, period_s)

@@ -9,6 +9,7 @@ from pydantic import ConfigDict
 from ddarm.control.gains import check_positive, check_range
 from ddarm.control.hybrid import ExplicitForceController, ExplicitForceLaw
 from ddarm.control.position import PositionGains
+from ddarm.dynamics import ArmModel
 
 
 @dataclass(frozen=True)
@@ -40,12 +41,15 @@ class ProportionalIntegralForceController(ExplicitForceController):
     law = "proportional_integral"
     description = "proportional-integral explicit force control (eq. 3.3)"
     Gains = ProportionalIntegralGains
+    gains: ProportionalIntegralGains
 
     def __init__(
-        self, gains: ProportionalIntegralGains | None = None, period_s: float = 1 / 300
+        self,
+        gains: ProportionalIntegralGains | None = None,
+        period_s: float = 1 / 300,
+        arm: ArmModel | None = None,
     ) -> None:
-        self.gains = gains or ProportionalIntegralGains()
-        super().__init__(self.gains.position, period_s)
+        super().__init__(gains, period_s, arm)
         g = self.gains
         self.core = ExplicitForceLaw(
             g.k_ff, g.k_fp, g.k_fi, g.kv_Ns_per_m, period_s, g.anti_windup_N

@@ -11,10 +11,21 @@ from pydantic import ConfigDict
 
 from ddarm.control.controller import Command, Controller, Mode
 from ddarm.control.gains import check_positive, check_range
-from ddarm.control.hybrid import ExplicitForceLaw
+from ddarm.control.hybrid import ExplicitForceController
 from ddarm.dynamics import ArmModel
 from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
+
+
+@dataclass(frozen=True)
+class Phase:
+    """The law that plays one phase, resolved by the scenario layer: the law's class, its
+    validated gains, and the spec and preset it came from (for provenance)."""
+
+    law: type[Controller]
+    gains: Any
+    spec: str
+    preset: str
 
 
 @dataclass(frozen=True)
@@ -22,7 +33,9 @@ class SupervisorGains:
     """Which controllers play each phase, and when to switch.
 
     ``approach``, ``impact`` and ``contact`` name controller presets (``controllers/*.toml``);
-    ``*_gains`` override their gains. ``impact = ""`` goes straight to the contact law.
+    ``*_gains`` override their gains. ``impact = ""`` goes straight to the contact law. The
+    scenario layer resolves the three into ``phases`` (approach, impact or ``None``,
+    contact); a file never sets ``phases`` itself.
     Thresholds on the measured force along the reference direction [N]; ``rate_hz`` is how
     often the supervisor looks (150 Hz on the DD Arm II); the impact law is held
     ``impact_hold_s`` after contact, then its gains are blended linearly into the contact
@@ -43,6 +56,7 @@ class SupervisorGains:
     rate_hz: float = 150.0
     impact_hold_s: float = 0.15
     blend_s: float = 0.15
+    phases: tuple[Phase | None, ...] = ()
 
     def __post_init__(self) -> None:
         check_range("up_threshold_N", self.up_threshold_N, 0.0, 100.0)
@@ -72,8 +86,10 @@ class Supervisor(Controller):
     """
 
     law = "supervisor"
-    description = "hybrid supervisor: position, impact, transition, force (§6.7.3, Fig. 6.13)"
+    description = "hybrid supervisor: position, impact, blend, force (§6.7.3, Fig. 6.13)"
     Gains = SupervisorGains
+    gains: SupervisorGains
+    needs_arm = True  # handed on to phase laws that need it
 
     def __init__(
         self,
@@ -81,36 +97,34 @@ class Supervisor(Controller):
         period_s: float = 1 / 300,
         arm: ArmModel | None = None,
     ) -> None:
-        from ddarm.control import make_controller
-        from ddarm.scenario.load import resolve_preset
+        super().__init__(gains, period_s, arm)
+        g = self.gains
+        if len(g.phases) != 3:
+            raise ValueError(
+                "a supervisor's phases are resolved from its preset names by the scenario "
+                "layer (ddarm.load_scenario, or ddarm.scenario.resolve_phases)"
+            )
 
-        self.gains = g = gains or SupervisorGains()
-        self.period_s = period_s
+        def build(phase: Phase) -> Controller:
+            if issubclass(phase.law, Supervisor):
+                raise ValueError(f"a supervisor cannot nest another supervisor ({phase.preset!r})")
+            return phase.law(phase.gains, period_s, arm)
 
-        def build(name: str, over: dict[str, Any]) -> Controller:
-            law, gains_obj = resolve_preset(name, over)
-            if law == self.law:
-                raise ValueError(f"a supervisor cannot nest another supervisor ({name!r})")
-            return make_controller(law, gains_obj, period_s, arm)
-
-        self.approach = build(g.approach, g.approach_gains)
-        self.impact = build(g.impact, g.impact_gains) if g.impact else None
-        self.contact = build(g.contact, g.contact_gains)
-        self._impact_core = getattr(self.impact, "core", None)
-        self._contact_core: ExplicitForceLaw | None = getattr(self.contact, "core", None)
-        blendable = isinstance(self._impact_core, ExplicitForceLaw) and isinstance(
-            self._contact_core, ExplicitForceLaw
-        )
-        if g.blend_s > 0 and self.impact is not None and not blendable:
+        approach, impact, contact = g.phases
+        assert approach is not None and contact is not None
+        self.approach = build(approach)
+        self.impact = build(impact) if impact is not None else None
+        self.contact = build(contact)
+        blend_i = self.impact if isinstance(self.impact, ExplicitForceController) else None
+        blend_c = self.contact if isinstance(self.contact, ExplicitForceController) else None
+        if g.blend_s > 0 and self.impact is not None and (blend_i is None or blend_c is None):
             raise ValueError(
                 "blend_s > 0 needs explicit force laws (proportional, integral, "
                 "proportional_integral) for impact and contact; set blend_s = 0 otherwise"
             )
-        self._contact_gains = (
-            (self._contact_core.k_ff, self._contact_core.k_fp, self._contact_core.k_fi)
-            if self._contact_core
-            else None
-        )
+        # the blend's ends: the impact law's gains and the contact law's own
+        self._blend = (blend_i, blend_c)
+        self._contact_gains = blend_c.force_gains() if blend_c is not None else None
         self._every = max(1, round(1.0 / (g.rate_hz * period_s)))
         self.reset()
 
@@ -150,9 +164,9 @@ class Supervisor(Controller):
         return ref._replace(x_world_m=x, xd_world_m_s=(1.0 - a) * ref.xd_world_m_s)
 
     def _restore_contact_gains(self) -> None:
-        if self._contact_core is not None and self._contact_gains is not None:
-            c = self._contact_core
-            c.k_ff, c.k_fp, c.k_fi = self._contact_gains
+        blend_c = self._blend[1]
+        if blend_c is not None and self._contact_gains is not None:
+            blend_c.set_force_gains(*self._contact_gains)
 
     def _timed(self, t: float) -> None:
         """Impact hold and blend: transitions driven by time since contact."""
@@ -160,12 +174,12 @@ class Supervisor(Controller):
         since = t - self._contact_t
         if self.mode == Mode.IMPACT and since >= g.impact_hold_s:
             if g.blend_s > 0:
-                assert self._contact_core is not None
-                self._contact_core.reset()
-                self._switch(t, Mode.TRANSITION, None)
+                assert self._blend[1] is not None
+                self._blend[1].reset()
+                self._switch(t, Mode.BLEND, None)
             else:
                 self._switch(t, Mode.FORCE, None)
-        if self.mode == Mode.TRANSITION and since >= g.impact_hold_s + g.blend_s:
+        if self.mode == Mode.BLEND and since >= g.impact_hold_s + g.blend_s:
             self._restore_contact_gains()
             self._switch(t, Mode.FORCE, None)
 
@@ -175,7 +189,7 @@ class Supervisor(Controller):
         if self._tick % self._every == 0:
             self._decide(t, float(ref.force_direction_world.dot(obs.f_world_N)))
         self._tick += 1
-        if self.mode in (Mode.IMPACT, Mode.TRANSITION):
+        if self.mode in (Mode.IMPACT, Mode.BLEND):
             self._timed(t)
         if self.mode == Mode.POSITION:
             return self.approach.compute(obs, ref)
@@ -183,14 +197,13 @@ class Supervisor(Controller):
         if self.mode == Mode.IMPACT:
             assert self.impact is not None
             return self.impact.compute(obs, ref)
-        if self.mode == Mode.TRANSITION:
-            assert self._contact_core is not None and self._impact_core is not None
+        if self.mode == Mode.BLEND:
+            blend_i, blend_c = self._blend
+            assert blend_i is not None and blend_c is not None
             assert self._contact_gains is not None
             a = (t - self._contact_t - self.gains.impact_hold_s) / self.gains.blend_s
             a = min(max(a, 0.0), 1.0)
-            i, c = self._impact_core, self._contact_core
+            i_ff, i_fp, _ = blend_i.force_gains()
             kff, kfp, kfi = self._contact_gains
-            c.k_ff = (1 - a) * i.k_ff + a * kff
-            c.k_fp = (1 - a) * i.k_fp + a * kfp
-            c.k_fi = a * kfi
+            blend_c.set_force_gains((1 - a) * i_ff + a * kff, (1 - a) * i_fp + a * kfp, a * kfi)
         return self.contact.compute(obs, ref)

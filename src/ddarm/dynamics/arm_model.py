@@ -13,8 +13,8 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from ddarm import paths
 from ddarm.errors import ModelFileError
-from ddarm.paths import MODELS_DIR
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -41,7 +41,7 @@ class ArmModel:
     TOOL_FRAME = "tool_tip"
 
     def __init__(self, model_name: str = "ddarm2", *, tool_mass_error_kg: float = 0.0) -> None:
-        path = MODELS_DIR / f"{model_name}.xml"
+        path = paths.find("model", model_name)
         self.path = Path(path)
         try:
             full = pin.buildModelFromMJCF(str(path))

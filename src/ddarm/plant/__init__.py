@@ -1,21 +1,29 @@
 """The simulated plant: MuJoCo model composition, stepping, torque limits, instability."""
 
 from ddarm.plant.compose import (
-    ENVIRONMENTS,
     ArmLayout,
     EnvironmentSpec,
-    available_environments,
     available_models,
     compose_model,
+    model_path,
+)
+from ddarm.plant.environments import (
+    CoarseTimestepWarning,
+    EnvironmentInfo,
+    available_environments,
+    environment,
 )
 from ddarm.plant.plant import Plant
 
 __all__ = [
-    "ENVIRONMENTS",
     "ArmLayout",
+    "CoarseTimestepWarning",
+    "EnvironmentInfo",
     "EnvironmentSpec",
     "Plant",
     "available_environments",
     "available_models",
     "compose_model",
+    "environment",
+    "model_path",
 ]

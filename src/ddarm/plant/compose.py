@@ -1,26 +1,21 @@
 """Compose the MuJoCo model of a run: the arm, one environment, and the plant's imperfections.
 
 The arm comes from ``models/<name>.xml``; an environment from ``models/environments/<env>.xml``
-is attached as a second body tree (Pinocchio, which reads only the first tree, never sees it).
+(both found on the search path, :mod:`ddarm.paths`) is attached as a second body tree
+(Pinocchio, which reads only the first tree, never sees it).
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import mujoco
 import numpy as np
 
+from ddarm import paths
 from ddarm.errors import ModelFileError, UnknownNameError
-from ddarm.paths import ENVIRONMENTS_DIR, MODELS_DIR
-
-#: Environments a scenario may name, with a one-line description each.
-ENVIRONMENTS: dict[str, str] = {
-    "soft": "the thesis' modelled surface: 0.04 kg on k3 = 13000 N/m, c3 = 26.3 N·s/m, along -z",
-    "steel_z": "steel pedestal top, the stiffest point: 1 kg on 2e6 N/m, 400 N·s/m, along -z",
-    "steel_x": "angle-iron face, pressed along +x: 1 kg on 4e5 N/m, 200 N·s/m",
-    "none": "free space: no environment",
-}
+from ddarm.plant import environments as envs
 
 ARM_JOINTS = ("j1", "j2", "j3", "j4", "j5", "j6")
 SENSOR_JOINTS = ("sensor_x", "sensor_y", "sensor_z")
@@ -30,13 +25,13 @@ ENV_PREFIX = "env_"
 
 
 def available_models() -> list[str]:
-    """Names of the arm models in ``models/``."""
-    return sorted(p.stem for p in MODELS_DIR.glob("*.xml"))
+    """Names of the arm models on the search path (``models/*.xml``)."""
+    return list(paths.available("model"))
 
 
-def available_environments() -> list[str]:
-    """Names of the environments a scenario may select."""
-    return list(ENVIRONMENTS)
+def model_path(name_or_path: str) -> Path:
+    """The MJCF file of arm model ``name_or_path`` (a name on the search path, or a file)."""
+    return paths.find("model", name_or_path)
 
 
 @dataclass(frozen=True)
@@ -127,28 +122,26 @@ def compose_model(
     model_name: str = "ddarm2",
     environment: EnvironmentSpec | None = None,
     *,
-    timestep_s: float = 1.0 / 3000.0,
+    timestep_s: float | None = None,
     integrator: str = "implicitfast",
     torque_scale: float = 1.0,
 ) -> mujoco.MjModel:
     """Compile the arm ``model_name`` with ``environment`` attached.
 
-    ``torque_scale`` is the fraction of the commanded torque the motors deliver (1 for ideal
-    motors); it becomes the actuators' gain. Auto-reset on instability is disabled so that a
-    diverging run is reported, not silently restarted.
+    ``timestep_s`` is the physics step [s]; ``None`` takes the environment file's recommended
+    step (1/3000 s in free space). ``torque_scale`` is the fraction of the commanded torque the
+    motors deliver (1 for ideal motors); it becomes the actuators' gain. Auto-reset on
+    instability is disabled so that a diverging run is reported, not silently restarted.
     """
     environment = environment or EnvironmentSpec()
-    path = MODELS_DIR / f"{model_name}.xml"
-    if not path.is_file():
-        raise UnknownNameError("model", model_name, available_models())
-    if environment.name not in ENVIRONMENTS:
-        raise UnknownNameError("environment", environment.name, ENVIRONMENTS)
+    path = model_path(model_name)
+    env = envs.environment(environment.name) if environment.name != envs.NONE else None
     try:
         spec = mujoco.MjSpec.from_file(str(path))
     except Exception as exc:
         raise ModelFileError(str(path), str(exc)) from exc
-    if environment.name != "none":
-        env_path = ENVIRONMENTS_DIR / f"{environment.name}.xml"
+    if env is not None and env.path is not None:
+        env_path = env.path
         try:
             env_spec = mujoco.MjSpec.from_file(str(env_path))
         except Exception as exc:
@@ -175,6 +168,8 @@ def compose_model(
         model = spec.compile()
     except Exception as exc:
         raise ModelFileError(str(path), str(exc)) from exc
+    if timestep_s is None:
+        timestep_s = env.timestep_s if env is not None else envs.FREE_SPACE_TIMESTEP_S
     model.opt.timestep = timestep_s
     model.opt.integrator = integrators[integrator]
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)

@@ -1,6 +1,15 @@
-"""Superquadric artificial potentials (thesis chapter 7): shapes, energies, wells, fields."""
+"""Superquadric artificial potentials (thesis chapter 7): shapes, energies, wells, fields, and
+the obstacle spec that builds them."""
 
-from ddarm.potentials.energies import Approach, Avoidance, ConicalWell, Firas, QuadraticWell
+from ddarm.potentials.energies import (
+    Approach,
+    Avoidance,
+    ConicalWell,
+    Firas,
+    QuadraticWell,
+    make_energy,
+    make_well,
+)
 from ddarm.potentials.field import Field, Obstacle
 from ddarm.potentials.shapes import (
     Box,
@@ -13,6 +22,7 @@ from ddarm.potentials.shapes import (
     Triangle,
     Wedge,
 )
+from ddarm.potentials.spec import ObstacleSpec, build_field, build_obstacle
 
 __all__ = [
     "Approach",
@@ -24,6 +34,7 @@ __all__ = [
     "Field",
     "Firas",
     "Obstacle",
+    "ObstacleSpec",
     "Pyramid",
     "QuadraticWell",
     "Rectangle",
@@ -31,4 +42,8 @@ __all__ = [
     "Trapezoid",
     "Triangle",
     "Wedge",
+    "build_field",
+    "build_obstacle",
+    "make_energy",
+    "make_well",
 ]

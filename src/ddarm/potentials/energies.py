@@ -71,7 +71,12 @@ class QuadraticWell:
     k: float = 1.0
 
     def potential_gradient(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        dx = np.atleast_2d(points) - np.asarray(self.goal)
+        """U (N,) and ∇U (N, d) at (N, d) points."""
+        return self.potential_gradient_of_offset(np.atleast_2d(points) - np.asarray(self.goal))
+
+    def potential_gradient_of_offset(self, dx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """U (N,) and ∇U (N, d) at offsets dx = x − x_g (N, d) from the goal, for a goal that
+        moves (the potential-field law's reference)."""
         return 0.5 * self.k * np.sum(dx**2, axis=1), self.k * dx
 
 
@@ -84,8 +89,15 @@ class ConicalWell:
     s: float = 0.1
 
     def potential_gradient(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        dx = np.atleast_2d(points) - np.asarray(self.goal)
-        r = np.linalg.norm(dx, axis=1)
+        """U (N,) and ∇U (N, d) at (N, d) points."""
+        return self.potential_gradient_of_offset(np.atleast_2d(points) - np.asarray(self.goal))
+
+    def potential_gradient_of_offset(self, dx: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """U (N,) and ∇U (N, d) at offsets dx = x − x_g (N, d) from the goal: ∇U = 2 k dx
+        inside s, 2 k s dx/|dx| outside (the force's magnitude bounded at 2 k s)."""
+        # |dx| = √(dx·dx) by the inner product (BLAS); np.linalg.norm(axis=1) sums the squares
+        # in another order, 1 ulp apart at times, which a run through contact amplifies
+        r = np.sqrt(np.vecdot(dx, dx))
         inner = r < self.s
         U = np.where(inner, self.k * r**2, 2 * self.k * self.s * r - self.k * self.s**2)
         safe = np.where(r > 0, r, 1.0)
@@ -94,6 +106,7 @@ class ConicalWell:
 
 
 ENERGIES = ("avoidance", "approach", "firas")
+WELLS = ("quadratic", "conical", "none")
 
 
 def make_energy(kind: str, A: float, r0: float = 1.5) -> Avoidance | Approach | Firas:
@@ -105,3 +118,17 @@ def make_energy(kind: str, A: float, r0: float = 1.5) -> Avoidance | Approach | 
     if kind == "firas":
         return Firas(A, r0)
     raise ValueError(f"energy must be one of {', '.join(ENERGIES)}, got {kind!r}")
+
+
+def make_well(
+    kind: str, goal: tuple[float, ...], k: float, s: float
+) -> QuadraticWell | ConicalWell | None:
+    """The attractive well named ``kind``: ``quadratic`` (eq. 7.4, stiffness ``k``), ``conical``
+    (eq. 7.8, ``k`` and radius ``s``) or ``none`` (no well: None)."""
+    if kind == "quadratic":
+        return QuadraticWell(goal, k=k)
+    if kind == "conical":
+        return ConicalWell(goal, k=k, s=s)
+    if kind == "none":
+        return None
+    raise ValueError(f"well must be one of {', '.join(WELLS)}, got {kind!r}")

@@ -24,6 +24,13 @@ class Obstacle:
     beta: float = 1.0
     metric: str = "superquadric"  # or "euclidean": the flat-sided distance (FIRAS's own)
 
+    def distance(self, points: np.ndarray) -> np.ndarray:
+        """The distance K (N,) of (N, d) points in the obstacle's metric: the superquadric
+        pseudo-distance (eqs. 7.12-7.15) or the true, flat-sided one."""
+        if self.metric == "euclidean":
+            return self.shape.euclidean_distance_gradient(points)[0]
+        return self.shape.pseudo_distance(points, self.alpha, self.beta)
+
     def evaluate(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The distance K (N,), the potential U (N,) and its gradient ∇U (N, d)."""
         if self.metric == "euclidean":

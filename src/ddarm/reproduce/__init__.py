@@ -6,6 +6,17 @@ value with the thesis' statement, and returns a :class:`Claim`. The tests in
 writes the figures.
 """
 
-from ddarm.reproduce.claims import CLAIMS, Claim, run_cached, run_claims
+from ddarm.reproduce import ch2_3_5, ch6, ch7
+from ddarm.reproduce import claims as _claims
+from ddarm.reproduce.claims import Claim, ClaimFn, run_cached
 
-__all__ = ["CLAIMS", "Claim", "run_cached", "run_claims"]
+#: Every claim by name, in chapter order: the chapter modules, listed here.
+CLAIMS: dict[str, tuple[str, ClaimFn]] = {**ch2_3_5.CLAIMS, **ch6.CLAIMS, **ch7.CLAIMS}
+
+
+def run_claims(target: str = "all") -> list[Claim]:
+    """Evaluate the claims of ``target``: "all", a chapter ("ch6") or a figure ("fig6.13")."""
+    return _claims.run_claims(CLAIMS, target)
+
+
+__all__ = ["CLAIMS", "Claim", "ch2_3_5", "ch6", "ch7", "run_cached", "run_claims"]

@@ -7,14 +7,17 @@ from ddarm.analysis import MODIFIED_2_7_5 as M
 from ddarm.analysis.identify import identify_tap
 from ddarm.analysis.impact import fourth_order_closest_approach, second_order_double_root
 from ddarm.analysis.laws import LawParams, loop, margins, stability_limit_gain
-from ddarm.reproduce.claims import Claim, claim, run_cached
+from ddarm.reproduce.claims import Claim, ClaimSet, run_cached
+
+#: This chapter's claims, in order (ddarm.reproduce lists the chapter modules).
+CLAIMS = ClaimSet()
 
 
 def _within(value: float, target: float, rel: float) -> bool:
     return abs(value - target) <= rel * abs(target)
 
 
-@claim("tap_identification", "2.22-2.26")
+@CLAIMS.claim("tap_identification", "2.22-2.26")
 def tap_identification() -> Claim:
     """The simulated tap test identified as in §2.7.4: ω within 10 % of 90 rad/s, σ within
     25 % of −11.3 1/s, K' within 30 % of 1e4 N/m, |C'| within 30 % of 66 N·s/m (C' comes out
@@ -54,21 +57,25 @@ def _margin_claim(law: str, figure: str, gm: float, w: float, lp: LawParams, the
     )
 
 
-@claim("p_margins", "3.4")
+@CLAIMS.claim("p_margins", "3.4")
 def p_margins() -> Claim:
     """Proportional control (eq. 3.6): gain margin 1.2 at 118 rad/s (Fig. 3.4), within 5 %."""
-    return _margin_claim("p", "3.4", 1.2, 118.0, LawParams(), "gain margin 1.2 at 118 rad/s")
+    return _margin_claim(
+        "proportional", "3.4", 1.2, 118.0, LawParams(), "gain margin 1.2 at 118 rad/s"
+    )
 
 
-@claim("i_margins", "3.9")
+@CLAIMS.claim("i_margins", "3.9")
 def i_margins() -> Claim:
     """Integral control (eq. 3.11): gain margin 28 at 85 rad/s, phase margin near 90°."""
-    c = _margin_claim("i", "3.9", 28.0, 85.0, LawParams(), "gain margin 28 at 85 rad/s; PM ≈ 90°")
-    pm = margins(loop("i", 1.0, M.tf_fourth_order())).phase_margin_deg
+    c = _margin_claim(
+        "integral", "3.9", 28.0, 85.0, LawParams(), "gain margin 28 at 85 rad/s; PM ≈ 90°"
+    )
+    pm = margins(loop("integral", 1.0, M.tf_fourth_order())).phase_margin_deg
     return Claim(c.figure, c.claim, c.thesis, c.simulated, c.passed and 85.0 <= pm <= 90.0)
 
 
-@claim("low_pass_margins", "3.18")
+@CLAIMS.claim("low_pass_margins", "3.18")
 def low_pass_margins() -> Claim:
     """Second-order low-pass, a = 20: gain margin about 1854 at about 48 rad/s (Fig. 3.18),
     within 5 %."""
@@ -82,7 +89,7 @@ def low_pass_margins() -> Claim:
     )
 
 
-@claim("impact_double_root", "5.3-5.4")
+@CLAIMS.claim("impact_double_root", "5.3-5.4")
 def impact_double_root() -> Claim:
     """Eq. 5.4 solved exactly on the second-order model (m_r = m_A, m_e = m_B, §2.7.5, K_v = 10):
     K_fp = −0.99867 (K'_f = 1.33e-3). The thesis reads K_fp ≈ −0.9985 (K'_f ≈ 1.5e-3) off
@@ -98,7 +105,7 @@ def impact_double_root() -> Claim:
     )
 
 
-@claim("impact_closest_approach", "5.7")
+@CLAIMS.claim("impact_closest_approach", "5.7")
 def impact_closest_approach() -> Claim:
     """Fourth-order model: the environment poles come closest to the real axis at
     K_fp ≈ −0.8 (Fig. 5.7), within 0.05."""

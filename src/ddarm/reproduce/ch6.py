@@ -10,8 +10,11 @@ import itertools
 
 import numpy as np
 
-from ddarm.reproduce.claims import Claim, claim, run_cached
+from ddarm.reproduce.claims import Claim, ClaimSet, run_cached
 from ddarm.runlog import RunLog
+
+#: This chapter's claims, in order (ddarm.reproduce lists the chapter modules).
+CLAIMS = ClaimSet()
 
 P = "ch6_fig6_1_proportional"
 I = "ch6_fig6_2_integral"  # noqa: E741
@@ -35,7 +38,7 @@ def _kfp(k: float, *more: str) -> RunLog:
     return run_cached(P, f"controller.gains.k_fp={k}", *more)
 
 
-@claim("p_type0", "6.1")
+@CLAIMS.claim("p_type0", "6.1")
 def p_type0() -> Claim:
     """Type 0: a steady error on the 20 N step that shrinks as K_fp grows (default plant); the
     unity feedforward cancels it on the ideal plant; the ramp error grows."""
@@ -58,7 +61,7 @@ def p_type0() -> Claim:
     )
 
 
-@claim("p_oscillation", "6.1")
+@CLAIMS.claim("p_oscillation", "6.1")
 def p_oscillation() -> Claim:
     """After the step the force rings at the environment's natural frequency, ~15 Hz
     (asserted 12-16 Hz at K_fp = 0 and 0.25). At K_fp = 0.5, next to the simulated
@@ -74,7 +77,7 @@ def p_oscillation() -> Claim:
     )
 
 
-@claim("p_stability", "6.1")
+@CLAIMS.claim("p_stability", "6.1")
 def p_stability() -> Claim:
     """Stable at K_fp = 0.5, unstable by 1.3 (thesis: unstable at ≈ 1; model: 1.2)."""
     s05, s13 = _kfp(0.5).metrics["stable"], _kfp(1.3).metrics["stable"]
@@ -104,7 +107,7 @@ def p_limit(n: int) -> float:
     return 0.0 if last is None else last
 
 
-@claim("velocity_window", "§6.7.1")
+@CLAIMS.claim("velocity_window", "§6.7.1")
 def velocity_window() -> Claim:
     """The P stability limit for velocity windows n = 1, 3, 5 (§6.7.1: lag moves the limit).
 
@@ -126,7 +129,7 @@ def _kfi(k: float, *more: str) -> RunLog:
     return run_cached(I, f"controller.gains.k_fi={k}", *more)
 
 
-@claim("i_type1", "6.2")
+@CLAIMS.claim("i_type1", "6.2")
 def i_type1() -> Claim:
     """Integral control, K_fi = 15: no step error (< 2 %), a constant ramp error ≈ rate/K_fi."""
     log = _kfi(15.0)
@@ -147,7 +150,7 @@ def i_type1() -> Claim:
     )
 
 
-@claim("i_stability", "6.2")
+@CLAIMS.claim("i_stability", "6.2")
 def i_stability() -> Claim:
     """The integral stability limit lies between K_fi = 25 and 40 (model ≈ 28, arm high 30s)."""
     _, limit = _stability_scan(_kfi, np.arange(25.0, 40.01, 1.0))
@@ -161,7 +164,7 @@ def i_stability() -> Claim:
     )
 
 
-@claim("pd_vs_p", "6.3")
+@CLAIMS.claim("pd_vs_p", "6.3")
 def pd_vs_p() -> Claim:
     """PD (K_fp 0.5, K_fd 0.01, a 10) against P at the same K_fp.
 
@@ -184,7 +187,7 @@ def pd_vs_p() -> Claim:
 LOW_PASS = {15: (33.0, 100.0, 300.0), 45: (300.0, 500.0, 1500.0), 180: (1200.0, 3600.0, 7200.0)}
 
 
-@claim("low_pass", "6.7")
+@CLAIMS.claim("low_pass", "6.7")
 def low_pass() -> Claim:
     """Second-order low-pass: the best (lowest mean RMS error) stable response, and the
     unstable corner (a = 180, K_fp = 7200).
@@ -215,7 +218,7 @@ def low_pass() -> Claim:
     )
 
 
-@claim("impedance_is_p", "6.8, 6.9")
+@CLAIMS.claim("impedance_is_p", "6.8, 6.9")
 def impedance_is_p() -> Claim:
     """Impedance control with Λ M⁻¹ = 1 + K_fp tracks like P control (eq. 6.6): RMS
     difference within 10 % of the 10 N step, with and without dynamics compensation, for
@@ -242,7 +245,7 @@ def _impact(scenario: str, key: str, value: float) -> RunLog:
     return run_cached(scenario, f"{key}={value}")
 
 
-@claim("integral_impact", "6.10")
+@CLAIMS.claim("integral_impact", "6.10")
 def integral_impact() -> Claim:
     """Integral control at impact (K_fi 7.5): jumps away, strikes harder the second time,
     settles; a larger gain (15) never settles."""
@@ -265,7 +268,7 @@ def integral_impact() -> Claim:
     )
 
 
-@claim("proportional_impact", "6.11")
+@CLAIMS.claim("proportional_impact", "6.11")
 def proportional_impact() -> Claim:
     """P with feedforward at impact: negative gains keep contact, positive ones bounce; the
     impact peak is of the thesis' order (≈ 90 N) and grows slightly as K_fp → −1."""
@@ -289,7 +292,7 @@ def proportional_impact() -> Claim:
     )
 
 
-@claim("impedance_impact", "6.12")
+@CLAIMS.claim("impedance_impact", "6.12")
 def impedance_impact() -> Claim:
     """Impedance at impact: mass ratio 0.25 behaves like K_fp −0.75 (keeps contact), 1.75 like
     +0.75 (bounces)."""
@@ -306,7 +309,7 @@ def impedance_impact() -> Claim:
     )
 
 
-@claim("transition", "6.13")
+@CLAIMS.claim("transition", "6.13")
 def transition() -> Claim:
     """Impact control, 0.15 s blend, integral control: no contact loss, 20 ± 1 N within 1 s."""
     log = run_cached("ch6_fig6_13_impact_transition")
@@ -322,11 +325,11 @@ def transition() -> Claim:
         f"contact losses {log.metrics['contact_losses']}; "
         f"peak {log.metrics['peak_impact_force_N']:.0f} N; "
         f"|f − 20| ≤ 1 N from 1 s after contact: {ok}; modes {' → '.join(modes)}",
-        bool(ok and modes == ["impact", "transition", "force"]),
+        bool(ok and modes == ["impact", "blend", "force"]),
     )
 
 
-@claim("steel_proportional", "6.14")
+@CLAIMS.claim("steel_proportional", "6.14")
 def steel_proportional() -> Claim:
     """On the steel top, P control tolerates gains that are unstable on the soft surface.
 
@@ -351,7 +354,7 @@ def steel_proportional() -> Claim:
     )
 
 
-@claim("steel_integral", "6.16, 6.17")
+@CLAIMS.claim("steel_integral", "6.16, 6.17")
 def steel_integral() -> Claim:
     """Integral control is stable at K_fi = 50 on the pedestal top (z) and the angle iron (x)."""
     z = run_cached("ch6_fig6_16_steel_z_integral", "controller.gains.k_fi=50.0")
@@ -365,7 +368,7 @@ def steel_integral() -> Claim:
     )
 
 
-@claim("steel_impact_z", "6.18")
+@CLAIMS.claim("steel_impact_z", "6.18")
 def steel_impact_z() -> Claim:
     """Impact at 0.4 m/s on the pedestal top: K_fp = 0 bounces at least once; K_fp = −0.85
     comes back within 1 s and stays in contact."""
@@ -387,7 +390,7 @@ def steel_impact_z() -> Claim:
     )
 
 
-@claim("steel_impact_x", "6.19")
+@CLAIMS.claim("steel_impact_x", "6.19")
 def steel_impact_x() -> Claim:
     """Impact on the angle iron (x): K_fp = −0.75 gives fewer and smaller peaks than +0.75."""
     key = "controller.gains.contact_gains.k_fp"

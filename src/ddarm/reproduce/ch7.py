@@ -9,6 +9,7 @@ potential needs α ≈ 10 (at α = 7 it still holds an uphill minimum), which is
 
 from __future__ import annotations
 
+import dataclasses
 from functools import lru_cache
 from typing import Any
 
@@ -17,7 +18,10 @@ from scipy.optimize import bisect
 
 from ddarm.potentials import Avoidance, ConicalWell, Field, Firas, Obstacle, Rectangle
 from ddarm.potentials.minima import local_minima, simulate_point_mass
-from ddarm.reproduce.claims import Claim, claim, run_cached
+from ddarm.reproduce.claims import Claim, ClaimSet, run_cached
+
+#: This chapter's claims, in order (ddarm.reproduce lists the chapter modules).
+CLAIMS = ClaimSet()
 
 RECT = Rectangle(centre=(0.0, 0.0), width=0.5, height=2.0)
 GOAL = np.array([1.5, 0.0])
@@ -33,7 +37,7 @@ def superquadric_field(alpha: float = 10.0) -> Field:
     return Field((Obstacle(RECT, Avoidance(A=0.05), alpha=alpha),), (WELL,))
 
 
-@claim("firas_trap", "7.14-7.15")
+@CLAIMS.claim("firas_trap", "7.14-7.15")
 def firas_trap() -> Claim:
     """FIRAS (r0 = 1.5) holds a local minimum uphill of the rectangle that traps the point
     mass; the superquadric avoidance potential, from the same start, lets it reach the goal."""
@@ -70,7 +74,7 @@ def _planar_cached(name: str, sets: tuple[str, ...], alpha: float | None) -> tup
 
     sc = load_planar_scenario(name, list(sets))
     if alpha is not None:
-        first = sc.obstacles[0].model_copy(update={"alpha": alpha})
+        first = dataclasses.replace(sc.obstacles[0], alpha=alpha)
         sc = sc.model_copy(update={"obstacles": (first, *sc.obstacles[1:])})
     return sc, planar.run_scenario(sc)
 
@@ -78,7 +82,7 @@ def _planar_cached(name: str, sets: tuple[str, ...], alpha: float | None) -> tup
 def _shadow(sc: Any, tip: np.ndarray) -> bool:
     """The tip is in front of the (first) obstacle, within its width: the uphill region."""
     o = sc.obstacles[0]
-    return bool(abs(tip[0] - o.centre[0]) < o.width / 2 and tip[1] < o.centre[1])
+    return bool(abs(tip[0] - o.centre[0]) < o.dimensions["width"] / 2 and tip[1] < o.centre[1])
 
 
 def escapes(name: str, alpha: float, t_end_s: float = 12.0) -> bool:
@@ -95,7 +99,7 @@ def smallest_avoiding_alpha(name: str, bracket: tuple[float, float] = (0.5, 8.0)
     )
 
 
-@claim("firas_arm", "7.13-7.14")
+@CLAIMS.claim("firas_arm", "7.13-7.14")
 def firas_arm() -> Claim:
     """FIRAS (r0 = 1.5) on the two-link arm: from the first start the links' repulsion helps
     the tip round to the goal; approaching normal to the face it settles uphill."""
@@ -112,7 +116,7 @@ def firas_arm() -> Claim:
     )
 
 
-@claim("superquadric_arm", "7.15")
+@CLAIMS.claim("superquadric_arm", "7.15")
 def superquadric_arm() -> Claim:
     """The superquadric avoidance potential (α = 7) from the start of Fig. 7.13."""
     sc, r = _planar("ch7_fig7_15_superquadric")
@@ -126,7 +130,7 @@ def superquadric_arm() -> Claim:
     )
 
 
-@claim("min_alpha_two_link", "7.16")
+@CLAIMS.claim("min_alpha_two_link", "7.16")
 def min_alpha_two_link() -> Claim:
     """The smallest α that gets the two-link tip out of the uphill region from the start of
     Fig. 7.14; with it the arm gets round the side and is stopped by its own geometry."""
@@ -144,7 +148,7 @@ def min_alpha_two_link() -> Claim:
     )
 
 
-@claim("min_alpha_three_link", "7.17")
+@CLAIMS.claim("min_alpha_three_link", "7.17")
 def min_alpha_three_link() -> Claim:
     """The same for the redundant three-link arm, which then snakes round to the goal."""
     name = "ch7_fig7_17_min_alpha_three_link"
@@ -160,7 +164,7 @@ def min_alpha_three_link() -> Claim:
     )
 
 
-@claim("four_obstacles", "7.18-7.19")
+@CLAIMS.claim("four_obstacles", "7.18-7.19")
 def four_obstacles() -> Claim:
     """Four obstacles in a conical well, start and goal interchanged."""
     sa, ra = _planar("ch7_fig7_18_four_obstacles")
@@ -176,7 +180,7 @@ def four_obstacles() -> Claim:
     )
 
 
-@claim("approach", "7.20-7.21")
+@CLAIMS.claim("approach", "7.20-7.21")
 def approach() -> Claim:
     """The approach potential from 1 unit/s with the surface potential at a fraction f of
     the energy. With the energy conserved the contact speed is √(1 − f) of the initial one
@@ -209,13 +213,13 @@ def _tool_xy(name: str) -> np.ndarray:
 
 
 def _obstacles(name: str) -> list[Any]:
-    from ddarm.control.potential_field import build_obstacle
+    from ddarm.potentials.spec import build_obstacle
     from ddarm.scenario import load_scenario
 
     return [build_obstacle(o) for o in load_scenario(name).gains.obstacles]
 
 
-@claim("ddarm_one_obstacle", "7.22")
+@CLAIMS.claim("ddarm_one_obstacle", "7.22")
 def ddarm_one_obstacle() -> Claim:
     """Both starts reach the goal of the conical well round one obstacle."""
     from ddarm.scenario import load_scenario
@@ -234,7 +238,7 @@ def ddarm_one_obstacle() -> Claim:
     )
 
 
-@claim("ddarm_two_obstacles", "7.23")
+@CLAIMS.claim("ddarm_two_obstacles", "7.23")
 def ddarm_two_obstacles() -> Claim:
     """The path between a rectangle and a triangle: it crosses the segment joining their
     centres between them, and reaches the goal."""
@@ -259,7 +263,7 @@ def ddarm_two_obstacles() -> Claim:
     )
 
 
-@claim("teleoperation", "7.7")
+@CLAIMS.claim("teleoperation", "7.7")
 def teleoperation() -> Claim:
     """A scripted operator drives straight through an obstacle; the tool goes round."""
     name = "ch7_teleoperation"

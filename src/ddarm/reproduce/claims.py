@@ -26,18 +26,23 @@ class Claim:
 
 
 ClaimFn = Callable[[], Claim]
-#: Every claim by name, in chapter order; filled by the chapter modules' ``@claim``.
-CLAIMS: dict[str, tuple[str, ClaimFn]] = {}
 
 
-def claim(name: str, figure: str) -> Callable[[ClaimFn], ClaimFn]:
-    """Register a claim function under ``name`` for ``figure``."""
+class ClaimSet(dict[str, tuple[str, ClaimFn]]):
+    """One chapter module's claims by name, in the order they are defined: each module owns
+    one (``CLAIMS = ClaimSet()``) and fills it with ``@CLAIMS.claim(name, figure)``; the
+    package lists the chapter modules explicitly (:data:`ddarm.reproduce.CLAIMS`)."""
 
-    def register(fn: ClaimFn) -> ClaimFn:
-        CLAIMS[name] = (figure, fn)
-        return fn
+    def claim(self, name: str, figure: str) -> Callable[[ClaimFn], ClaimFn]:
+        """Register a claim function under ``name`` for ``figure``."""
 
-    return register
+        def register(fn: ClaimFn) -> ClaimFn:
+            if name in self:
+                raise ValueError(f"claim {name!r} is defined twice")
+            self[name] = (figure, fn)
+            return fn
+
+        return register
 
 
 @lru_cache(maxsize=512)
@@ -50,15 +55,9 @@ def run_cached(scenario: str, *overrides: str) -> RunLog:
     return _run(scenario, tuple(overrides))
 
 
-def run_claims(target: str = "all") -> list[Claim]:
+def run_claims(claims: dict[str, tuple[str, ClaimFn]], target: str = "all") -> list[Claim]:
     """Evaluate the claims of ``target``: "all", a chapter ("ch6") or a figure ("fig6.13")."""
-    from ddarm.reproduce import ch2_3_5, ch6, ch7  # noqa: F401 - registers the claims
-
-    out = []
-    for name, (figure, fn) in CLAIMS.items():
-        if _selected(target, name, figure):
-            out.append(fn())
-    return out
+    return [fn() for name, (figure, fn) in claims.items() if _selected(target, name, figure)]
 
 
 def _selected(target: str, name: str, figure: str) -> bool:

@@ -60,8 +60,8 @@ def analysis_figures(target: str, out_dir: Path) -> list[Path]:
         )
     if t in ("all", "ch3"):
         for law, folder, sets in (
-            ("p", "fig3_2_4_proportional", []),
-            ("i", "fig3_7_9_integral", []),
+            ("proportional", "fig3_2_4_proportional", []),
+            ("integral", "fig3_7_9_integral", []),
             ("low_pass", "fig3_16_18_low_pass", ["filter_a_rad_s=20"]),
         ):
             res = analyze(
@@ -74,7 +74,11 @@ def analysis_figures(target: str, out_dir: Path) -> list[Path]:
             ("thesis4", "fig5_5_7_fourth_order"),
         ):
             res = analyze(
-                plant, "p", gain=-0.75, gains=np.linspace(-0.999, 0.0, 5), out=out_dir / folder
+                plant,
+                "proportional",
+                gain=-0.75,
+                gains=np.linspace(-0.999, 0.0, 5),
+                out=out_dir / folder,
             )
             paths += [Path(p) for p in res["figures"]]
     if t in ("all", "ch7"):
@@ -89,7 +93,7 @@ def chapter7_figures(out_dir: Path) -> list[Path]:
 
     from ddarm import planar
     from ddarm import potentials as pot
-    from ddarm.control.potential_field import obstacle_field
+    from ddarm.potentials.spec import build_field
     from ddarm.reproduce.ch7 import _planar
     from ddarm.scenario import load_scenario
     from ddarm.viz.planar_plots import contour_figure, surface_figure, tool_path_figure
@@ -152,7 +156,7 @@ def chapter7_figures(out_dir: Path) -> list[Path]:
         sc, run = _planar(name)
         from ddarm.viz.planar_plots import plot_planar_run
 
-        paths.append(plot_planar_run(sc, planar.build_field(sc), run, out_dir / f"{name}.png"))
+        paths.append(plot_planar_run(sc, planar.scenario_field(sc), run, out_dir / f"{name}.png"))
     for name in (
         "ch7_fig7_22_one_obstacle_a",
         "ch7_fig7_22_one_obstacle_b",
@@ -161,7 +165,7 @@ def chapter7_figures(out_dir: Path) -> list[Path]:
     ):
         rs = load_scenario(name)
         g = rs.gains
-        field = obstacle_field(g.obstacles)
+        field = build_field(g.obstacles)
         xy = run_cached(name).arrays["x_tool_world_m"][:, :2]
         goal = None if g.goal_world_m is None else np.array(g.goal_world_m[:2])
         paths.append(

@@ -1,31 +1,49 @@
-"""Load and validate scenarios and controller presets; apply ``--set KEY=VALUE`` overrides."""
+"""Load and validate scenarios and controller presets; apply ``--set KEY=VALUE`` overrides.
+
+Names resolve on the search path (:mod:`ddarm.paths`); a controller's law resolves by its spec
+(:mod:`ddarm.control.registry`). This layer also resolves a supervisor's phase presets into
+the laws it injects (:func:`resolve_phases`): the control layer never reads files.
+"""
 
 from __future__ import annotations
 
 import copy
 import hashlib
 import json
+import os
 import tomllib
-from dataclasses import asdict, dataclass
+import warnings
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, fields, is_dataclass, replace
 from pathlib import Path
 from typing import Any
 
 from pydantic import BaseModel, TypeAdapter, ValidationError
 
-from ddarm.control import LAWS, Controller, make_controller
+from ddarm import paths
+from ddarm.control import (
+    Controller,
+    LawRef,
+    Phase,
+    Supervisor,
+    SupervisorGains,
+    make_controller,
+    ref_of,
+    resolve_law,
+)
 from ddarm.dynamics import ArmModel
-from ddarm.errors import ScenarioError, UnknownNameError
-from ddarm.paths import CONTROLLERS_DIR, SCENARIOS_DIR
+from ddarm.errors import InputError, ScenarioError, UnknownNameError
 from ddarm.scenario.planar import PlanarScenario, validate_planar
 from ddarm.scenario.schema import Scenario
 
 
 @dataclass(frozen=True)
 class ControllerPreset:
-    """A controller file: one law, its gains and a one-line description."""
+    """A controller file: one law (a spec, see :mod:`ddarm.control.registry`), its gains and a
+    one-line description."""
 
     name: str
-    law: str
+    law: LawRef
     description: str
     gains: dict[str, Any]
     path: Path
@@ -33,39 +51,76 @@ class ControllerPreset:
 
 @dataclass(frozen=True)
 class ResolvedScenario:
-    """A validated scenario with its controller's law and gains resolved."""
+    """A validated scenario with its controller's law and gains resolved.
+
+    ``law`` is the law that runs (its spec, class and source hash), ``gains`` its validated
+    gains dataclass, ``preset`` the controller file they came from (``None`` when the scenario
+    or the caller named the law itself).
+    """
 
     scenario: Scenario
     source: str
-    law: str
+    law: LawRef
     gains: Any  # the law's frozen gains dataclass
+    preset: str | None = None
+
+    @property
+    def timestep_s(self) -> float:
+        """The physics step [s]: the scenario's, or its environment's recommended one."""
+        step = self.scenario.plant.timestep_s
+        assert step is not None  # validate_scenario fills it in
+        return step
 
     def make_controller(self, arm: ArmModel | None = None) -> Controller:
         """The scenario's controller at its loop rate, using ``arm`` as its model."""
-        return make_controller(self.law, self.gains, 1.0 / self.scenario.loop.rate_hz, arm)
+        return make_controller(self.law.cls, self.gains, 1.0 / self.scenario.loop.rate_hz, arm)
+
+    def with_controller(
+        self, law: LawRef, gains: Any, preset: str | None = None
+    ) -> ResolvedScenario:
+        """This scenario run by another law (the scenario hash then names that law)."""
+        return replace(self, law=law, gains=gains, preset=preset)
 
     def as_dict(self) -> dict[str, Any]:
-        """The resolved scenario as plain data (JSON-serialisable)."""
+        """The resolved scenario as plain data (JSON-serialisable); its ``controller`` names
+        the law that runs: preset, law, spec, class, source SHA-256 and the gains."""
         d = self.scenario.model_dump(mode="json")
         d["controller"] = {
-            "preset": self.scenario.controller.preset,
-            "law": self.law,
-            "gains": asdict(self.gains),
+            "preset": self.preset,
+            **self.law.provenance(),
+            "gains": gains_dict(self.gains),
         }
         return d
 
     def hash(self) -> str:
         """SHA-256 of the resolved scenario's canonical JSON."""
-        text = json.dumps(self.as_dict(), sort_keys=True, separators=(",", ":"))
+        text = json.dumps(self.as_dict(), sort_keys=True, separators=(",", ":"), default=str)
         return hashlib.sha256(text.encode()).hexdigest()
 
 
+def gains_dict(gains: Any) -> Any:
+    """A gains dataclass as plain data; a supervisor's resolved phases become their preset,
+    law, spec, source hash and gains."""
+    if isinstance(gains, Phase):
+        ref = ref_of(gains.law, gains.spec)
+        return {"preset": gains.preset, **ref.provenance(), "gains": gains_dict(gains.gains)}
+    if is_dataclass(gains) and not isinstance(gains, type):
+        return {f.name: gains_dict(getattr(gains, f.name)) for f in fields(gains)}
+    if isinstance(gains, tuple | list):
+        return [gains_dict(g) for g in gains]
+    if isinstance(gains, dict):
+        return {k: gains_dict(v) for k, v in gains.items()}
+    return gains
+
+
 def available_scenarios() -> dict[str, Path]:
-    return {p.stem: p for p in sorted(SCENARIOS_DIR.glob("*.toml"))}
+    """Every scenario on the search path by name (:func:`ddarm.paths.available`)."""
+    return {k: v.path for k, v in paths.available("scenario").items()}
 
 
 def available_controllers() -> dict[str, Path]:
-    return {p.stem: p for p in sorted(CONTROLLERS_DIR.glob("*.toml"))}
+    """Every controller preset on the search path by name."""
+    return {k: v.path for k, v in paths.available("controller").items()}
 
 
 def _read_toml(path: Path) -> dict[str, Any]:
@@ -76,21 +131,22 @@ def _read_toml(path: Path) -> dict[str, Any]:
         raise ScenarioError(str(path), [("(file)", f"not valid TOML: {exc}")]) from exc
 
 
-def resolve_path(name_or_path: str | Path, kind: str, known: dict[str, Path]) -> Path:
-    """A file path, or the name of a shipped file of ``kind``."""
-    p = Path(name_or_path)
-    if p.is_file():
+def resolve_path(name_or_path: str | os.PathLike[str], kind: str) -> Path:
+    """A file path, or the name of a file of ``kind`` on the search path."""
+    p = paths.locate(kind, name_or_path)
+    if p is not None:
         return p
-    if str(name_or_path) in known:
-        return known[str(name_or_path)]
-    if p.suffix == ".toml" or "/" in str(name_or_path):
-        raise UnknownNameError(f"{kind} file", str(name_or_path), known)
-    raise UnknownNameError(kind, str(name_or_path), known)
+    known = paths.available(kind)
+    text = str(name_or_path)
+    if text.endswith(".toml") or "/" in text:
+        raise UnknownNameError(f"{kind} file", text, known)
+    raise UnknownNameError(kind, text, known)
 
 
-def load_controller_preset(name_or_path: str | Path) -> ControllerPreset:
-    """Read a controller file (``law``, ``description``, ``[gains]``)."""
-    path = resolve_path(name_or_path, "controller", available_controllers())
+def load_controller_preset(name_or_path: str | os.PathLike[str]) -> ControllerPreset:
+    """Read a controller file (``law``, ``description``, ``[gains]``); its law spec resolves
+    against the file's folder."""
+    path = resolve_path(name_or_path, "controller")
     raw = _read_toml(path)
     extra = set(raw) - {"law", "description", "gains"}
     if extra:
@@ -99,10 +155,17 @@ def load_controller_preset(name_or_path: str | Path) -> ControllerPreset:
             [(k, "unknown key; expected one of: law, description, gains") for k in sorted(extra)],
         )
     law = raw.get("law")
-    if law not in LAWS:
-        raise ScenarioError(str(path), [("law", f"expected one of {', '.join(LAWS)}, got {law!r}")])
+    if not isinstance(law, str):
+        raise ScenarioError(
+            str(path),
+            [("law", f"expected a law name or spec (package.module:Class), got {law!r}")],
+        )
+    try:
+        ref = resolve_law(law, path.parent)
+    except InputError as exc:
+        raise ScenarioError(str(path), [("law", str(exc))]) from None
     return ControllerPreset(
-        path.stem, law, str(raw.get("description", "")), raw.get("gains", {}), path
+        path.stem, ref, str(raw.get("description", "")), raw.get("gains", {}), path
     )
 
 
@@ -179,47 +242,127 @@ def _problems(
     return out
 
 
-def validate_scenario(raw: dict[str, Any], source: str) -> ResolvedScenario:
-    """Validate a scenario dict and resolve its controller."""
+def validate_scenario(
+    raw: dict[str, Any], source: str, base_dir: Path | None = None
+) -> ResolvedScenario:
+    """Validate a scenario dict and resolve its controller; relative law files resolve against
+    ``base_dir`` (the scenario file's folder)."""
     try:
         scenario = Scenario.model_validate(raw)
     except ValidationError as exc:
         raise ScenarioError(source, _problems(exc, Scenario)) from None
+    scenario = _fill_timestep(scenario, source)
+    c = scenario.controller
+    if c.law is not None:
+        try:
+            ref = resolve_law(c.law, base_dir)
+        except InputError as exc:
+            raise ScenarioError(source, [("controller.law", str(exc))]) from None
+        base: dict[str, Any] = {}
+        preset_name = None
+        if "preset" in c.model_fields_set:  # a preset's gains as the base for the given law
+            base = _preset(c.preset, source, "controller.preset").gains
+            preset_name = c.preset
+    else:
+        preset = _preset(c.preset, source, "controller.preset")
+        ref, base, preset_name = preset.law, preset.gains, preset.name
+    gains = _validated_gains(ref, _deep_merge(base, c.gains), source, "controller.gains")
+    gains = resolve_phases(gains, source, "controller.gains")
+    return ResolvedScenario(scenario, source, ref, gains, preset_name)
+
+
+def _fill_timestep(scenario: Scenario, source: str) -> Scenario:
+    """The environment's recommended physics step where the scenario sets none; a warning
+    where it forces a coarser one."""
+    from ddarm.plant.environments import CoarseTimestepWarning, environment
+
     try:
-        preset = load_controller_preset(scenario.controller.preset)
+        env = environment(scenario.plant.environment)
+    except InputError as exc:
+        raise ScenarioError(source, [("plant.environment", str(exc))]) from None
+    step = scenario.plant.timestep_s
+    if step is None:
+        plant = scenario.plant.model_copy(update={"timestep_s": env.timestep_s})
+        scenario = scenario.model_copy(update={"plant": plant})
+        try:  # the substep check, now that the step is known
+            scenario.check_substeps()
+        except ValueError as exc:
+            raise ScenarioError(source, [("(top level)", str(exc))]) from None
+    elif step > env.timestep_s * (1 + 1e-9):
+        warnings.warn(
+            f"{source}: plant.timestep_s = {step:.6g} s is coarser than the {env.name!r} "
+            f"environment's recommended {env.timestep_s:.6g} s ({env.path}); its contact may "
+            "chatter or be lost",
+            CoarseTimestepWarning,
+            stacklevel=3,
+        )
+    return scenario
+
+
+def resolve_controller(
+    spec: str, base_dir: Path | None = None, overrides: Mapping[str, Any] | None = None
+) -> tuple[LawRef, Any, str | None]:
+    """A controller named by one string, as ``--controller`` and ``simulate(controller=...)``
+    take it: a preset name or ``.toml`` file (its law and gains), else a law spec (its default
+    gains). ``overrides`` are merged into the gains. Returns (law, validated gains, preset)."""
+    source = f"controller {spec!r}"
+    if spec.endswith(".toml") or paths.locate("controller", spec) is not None:
+        preset = _preset(spec, source, "controller")
+        ref, base, name = preset.law, preset.gains, preset.name
+    else:
+        try:
+            ref = resolve_law(spec, base_dir)
+        except InputError as exc:
+            raise ScenarioError(source, [("controller", str(exc))]) from None
+        base, name = {}, None
+    gains = _validated_gains(ref, _deep_merge(base, dict(overrides or {})), source, "gains")
+    return ref, resolve_phases(gains, source, "gains"), name
+
+
+def _preset(name: str, source: str, key: str) -> ControllerPreset:
+    try:
+        return load_controller_preset(name)
     except UnknownNameError as exc:
-        raise ScenarioError(source, [("controller.preset", str(exc))]) from None
-    law, gains = _validated_gains(preset, scenario.controller.gains, source, "controller.gains.")
-    if law == "supervisor":  # check the presets it names, and their overrides, now
-        for phase in ("approach", "impact", "contact"):
-            name = getattr(gains, phase)
-            if not name:
-                continue
-            try:
-                sub = load_controller_preset(name)
-            except UnknownNameError as exc:
-                raise ScenarioError(source, [(f"controller.gains.{phase}", str(exc))]) from None
-            _validated_gains(
-                sub, getattr(gains, f"{phase}_gains"), source, f"controller.gains.{phase}_gains."
+        raise ScenarioError(source, [(key, str(exc))]) from None
+
+
+def resolve_phases(gains: Any, source: str, prefix: str = "gains") -> Any:
+    """A supervisor's gains with its phase presets resolved into :class:`Phase` objects (the
+    scenario layer does this, so the supervisor never reads files); other gains unchanged."""
+    if not isinstance(gains, SupervisorGains):
+        return gains
+    phases: list[Phase | None] = []
+    for name in ("approach", "impact", "contact"):
+        preset_name = getattr(gains, name)
+        if not preset_name:
+            if name != "impact":
+                raise ScenarioError(source, [(f"{prefix}.{name}", "a controller preset is needed")])
+            phases.append(None)
+            continue
+        sub = _preset(preset_name, source, f"{prefix}.{name}")
+        if issubclass(sub.law.cls, Supervisor):
+            raise ScenarioError(
+                source,
+                [(f"{prefix}.{name}", f"a supervisor cannot nest another ({preset_name!r})")],
             )
-    return ResolvedScenario(scenario, source, law, gains)
+        over = getattr(gains, f"{name}_gains")
+        sub_gains = _validated_gains(
+            sub.law, _deep_merge(sub.gains, over), source, f"{prefix}.{name}_gains"
+        )
+        phases.append(Phase(sub.law.cls, sub_gains, sub.law.spec, sub.name))
+    return replace(gains, phases=tuple(phases))
 
 
-def _validated_gains(
-    preset: ControllerPreset, overrides: dict[str, Any], source: str, prefix: str
-) -> tuple[str, Any]:
-    gains_raw = _deep_merge(preset.gains, overrides)
-    cls = LAWS[preset.law].Gains  # type: ignore[attr-defined]
+def _validated_gains(law: LawRef, gains_raw: dict[str, Any], source: str, prefix: str) -> Any:
+    if "phases" in gains_raw and issubclass(law.cls, Supervisor):
+        raise ScenarioError(
+            source, [(f"{prefix}.phases", "set by ddarm from approach, impact and contact")]
+        )
+    cls = law.cls.Gains
     try:
-        return preset.law, TypeAdapter(cls).validate_python(gains_raw)
+        return TypeAdapter(cls).validate_python(gains_raw)
     except ValidationError as exc:
-        raise ScenarioError(source, _gain_problems(exc, cls, prefix)) from None
-
-
-def resolve_preset(name: str, overrides: dict[str, Any] | None = None) -> tuple[str, Any]:
-    """The law and validated gains of controller preset ``name`` with ``overrides``."""
-    preset = load_controller_preset(name)
-    return _validated_gains(preset, overrides or {}, str(preset.path), "gains.")
+        raise ScenarioError(source, _gain_problems(exc, cls, prefix + ".")) from None
 
 
 def _gain_problems(
@@ -244,29 +387,74 @@ def _deep_merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def load_scenario(name_or_path: str | Path, overrides: list[str] | None = None) -> ResolvedScenario:
-    """Read, override and validate a scenario file (or a shipped scenario by name) of the
-    DD Arm II; a planar-arm file (``kind = "planar"``) is refused here, see
-    :func:`load_planar_scenario`."""
-    path = resolve_path(name_or_path, "scenario", available_scenarios())
-    raw = apply_overrides(_read_toml(path), overrides or [])
-    source = str(path) + (" (with --set overrides)" if overrides else "")
+#: Overrides: a dict of dotted keys to values, or a list of "KEY=VALUE" strings.
+Overrides = Mapping[str, Any] | Sequence[str] | None
+
+
+def override_texts(overrides: Overrides) -> list[str]:
+    """Overrides as ``KEY=VALUE`` texts (a dict's values written as TOML values)."""
+    if overrides is None:
+        return []
+    if isinstance(overrides, Mapping):
+        return [f"{k}={_toml_value(v)}" for k, v in overrides.items()]
+    if isinstance(overrides, str):
+        raise TypeError("overrides: expected a dict or a list of 'KEY=VALUE' strings, got a str")
+    return list(overrides)
+
+
+def _toml_value(v: Any) -> str:
+    """A Python value as a TOML value (for dict overrides)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, float):
+        return repr(v) if v == v and abs(v) != float("inf") else ("nan" if v != v else repr(v))
+    if isinstance(v, int):
+        return str(v)
+    if isinstance(v, tuple | list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    if isinstance(v, Mapping):
+        return "{" + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + "}"
+    raise TypeError(f"override value {v!r}: expected a bool, number, string, list or dict")
+
+
+def _read_scenario(
+    name_or_path: str | os.PathLike[str], overrides: Overrides
+) -> tuple[Path, dict[str, Any], str]:
+    path = resolve_path(name_or_path, "scenario")
+    texts = override_texts(overrides)
+    raw = apply_overrides(_read_toml(path), texts)
+    source = str(path) + (" (with --set overrides)" if texts else "")
+    return path, raw, source
+
+
+def load_scenario(
+    name_or_path: str | os.PathLike[str], overrides: Overrides = None
+) -> ResolvedScenario:
+    """Read, override and validate a scenario of the DD Arm II: a file, or a name on the search
+    path (:mod:`ddarm.paths`).
+
+    ``overrides`` is a dict of dotted keys to values (``{"duration_s": 2,
+    "controller.gains.k_fi": 20.0}``) or a list of ``"KEY=VALUE"`` strings as ``--set`` takes
+    them (VALUE read as TOML). A planar-arm file (``kind = "planar"``) is refused here, see
+    :func:`load_planar_scenario`.
+    """
+    path, raw, source = _read_scenario(name_or_path, overrides)
     if raw.get("kind") == "planar":
         raise ScenarioError(source, [("kind", "a planar-arm scenario; load_planar_scenario")])
-    return validate_scenario(raw, source)
+    return validate_scenario(raw, source, path.parent)
 
 
-def scenario_kind(name_or_path: str | Path) -> str:
+def scenario_kind(name_or_path: str | os.PathLike[str]) -> str:
     """``arm`` (the DD Arm II) or ``planar`` (the chapter-7 planar arms)."""
-    path = resolve_path(name_or_path, "scenario", available_scenarios())
+    path = resolve_path(name_or_path, "scenario")
     return str(_read_toml(path).get("kind", "arm"))
 
 
 def load_planar_scenario(
-    name_or_path: str | Path, overrides: list[str] | None = None
+    name_or_path: str | os.PathLike[str], overrides: Overrides = None
 ) -> PlanarScenario:
     """Read, override and validate a planar-arm scenario file (``kind = "planar"``)."""
-    path = resolve_path(name_or_path, "scenario", available_scenarios())
-    raw = apply_overrides(_read_toml(path), overrides or [])
-    source = str(path) + (" (with --set overrides)" if overrides else "")
+    _, raw, source = _read_scenario(name_or_path, overrides)
     return validate_planar(raw, source)

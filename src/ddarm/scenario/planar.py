@@ -8,38 +8,28 @@
     duration_s = 20.0
     mode = "avoidance"            # or "approach"
     [well]                        # quadratic (k), conical (k, s) or none
-    [[obstacles]]                 # rectangle / trapezoid / triangle with its energy
+    [[obstacles]]                 # a 2D ddarm.potentials.spec.ObstacleSpec, in model units
+    shape = "rectangle"
+    centre = [0.0, 6.0]
+    dimensions = { width = 1.5, height = 1.0 }
+    orientation = [0.0, 0.0, 0.0]  # the z angle turns it in the plane [rad]
+    A = 1.0
 """
 
 from __future__ import annotations
 
 from typing import Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator
 
 from ddarm.errors import ScenarioError
+from ddarm.potentials.spec import SHAPES_2D, ObstacleSpec
+
+_ARM_LINKS = {"planar2": 2, "planar3": 3}
 
 
 class _Strict(BaseModel):
     model_config = ConfigDict(extra="forbid", frozen=True)
-
-
-class ObstacleConfig(_Strict):
-    """A 2D obstacle (units of the arm's model). ``metric`` defaults to the superquadric
-    pseudo-distance, and to the true (flat-sided) distance for ``firas``."""
-
-    shape: Literal["rectangle", "trapezoid", "triangle"]
-    centre: tuple[float, float]
-    orientation_rad: float = 0.0
-    width: float = Field(gt=0)
-    height: float | None = Field(default=None, gt=0)
-    height_left: float | None = Field(default=None, gt=0)
-    height_right: float | None = Field(default=None, ge=0)
-    energy: Literal["avoidance", "approach", "firas"] = "avoidance"
-    A: float = Field(default=1.0, gt=0)
-    alpha: float = Field(default=7.0, gt=0, le=100)
-    r0: float = Field(default=1.5, gt=0)
-    metric: Literal["superquadric", "euclidean"] | None = None
 
 
 class WellConfig(_Strict):
@@ -66,8 +56,26 @@ class PlanarScenario(_Strict):
     link_interaction: bool = True
     goal_tolerance: float = Field(default=0.25, gt=0)
     well: WellConfig = WellConfig()
-    obstacles: tuple[ObstacleConfig, ...] = ()
+    obstacles: tuple[ObstacleSpec, ...] = ()
     approach: ApproachConfig = ApproachConfig()
+
+    @field_validator("start_joints_rad")
+    @classmethod
+    def _one_angle_per_link(cls, v: tuple[float, ...], info: ValidationInfo) -> tuple[float, ...]:
+        arm = info.data.get("arm")
+        if arm in _ARM_LINKS and len(v) != _ARM_LINKS[arm]:
+            raise ValueError(f"expected {_ARM_LINKS[arm]} angles for {arm}, got {len(v)}")
+        return v
+
+    @field_validator("obstacles")
+    @classmethod
+    def _in_the_plane(cls, v: tuple[ObstacleSpec, ...]) -> tuple[ObstacleSpec, ...]:
+        for o in v:
+            if not o.planar:
+                raise ValueError(
+                    f"a planar arm's obstacles are 2D ({', '.join(SHAPES_2D)}), got {o.shape}"
+                )
+        return v
 
 
 def validate_planar(raw: dict[str, Any], source: str) -> PlanarScenario:
@@ -77,17 +85,8 @@ def validate_planar(raw: dict[str, Any], source: str) -> PlanarScenario:
         sc = PlanarScenario.model_validate(raw)
     except ValidationError as exc:
         raise ScenarioError(source, _problems(exc, PlanarScenario)) from None
-    n = {"planar2": 2, "planar3": 3}[sc.arm]
-    problems = []
-    if len(sc.start_joints_rad) != n:
-        problems.append(("start_joints_rad", f"expected {n} angles for {sc.arm}"))
-    for i, o in enumerate(sc.obstacles):
-        need = {"rectangle": ("height",), "trapezoid": ("height_left", "height_right")}
-        for key in need.get(o.shape, ("height_left",)):
-            if getattr(o, key) is None:
-                problems.append((f"obstacles.{i}.{key}", f"required for a {o.shape}"))
     if sc.mode == "approach" and not any(o.energy == "approach" for o in sc.obstacles):
-        problems.append(("obstacles", "approach mode needs an obstacle with energy = approach"))
-    if problems:
-        raise ScenarioError(source, problems)
+        raise ScenarioError(
+            source, [("obstacles", "approach mode needs an obstacle with energy = approach")]
+        )
     return sc

@@ -10,7 +10,7 @@ from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
 
-from ddarm.plant.compose import ENVIRONMENTS
+from ddarm.plant.environments import NONE
 from ddarm.reference import DIRECTIONS
 
 Vec3 = tuple[float, float, float]
@@ -46,14 +46,18 @@ class PlantConfig(_Strict):
     environment_params: EnvironmentParams = EnvironmentParams()
     ideal: bool = False
     imperfections: Imperfections = Imperfections()
-    timestep_s: float = Field(1.0 / 3000.0, gt=0, le=0.002)
+    #: physics step [s]; unset: the environment file's recommended step (1/3000 s in free space)
+    timestep_s: float | None = Field(None, gt=0, le=0.002)
     integrator: Literal["implicitfast", "implicit", "Euler", "RK4"] = "implicitfast"
 
     @field_validator("environment")
     @classmethod
     def _known_environment(cls, v: str) -> str:
-        if v not in ENVIRONMENTS:
-            raise ValueError(f"expected one of {', '.join(ENVIRONMENTS)}, got {v!r}")
+        from ddarm import paths
+
+        if v != NONE and paths.locate("environment", v) is None:
+            known = [NONE, *paths.available("environment")]
+            raise ValueError(f"expected one of {', '.join(known)} or an .xml file, got {v!r}")
         return v
 
 
@@ -148,7 +152,13 @@ class ReferenceConfig(_Strict):
 
 
 class ControllerConfig(_Strict):
+    """The controller: a preset (``controllers/*.toml``: a law and its gains), or a law named
+    directly (``law = "integral"``, ``"package.module:Class"``, ``"path/to/file.py:Class"``,
+    relative to the scenario file). With both, the preset's gains are the base for ``law``.
+    ``gains`` override either."""
+
     preset: str = "position"
+    law: str | None = None
     gains: dict[str, Any] = {}
 
 
@@ -188,10 +198,16 @@ class Scenario(_Strict):
 
     @model_validator(mode="after")
     def _substeps(self) -> Scenario:
+        if self.plant.timestep_s is not None:  # else checked once the environment's is filled in
+            self.check_substeps()
+        return self
+
+    def check_substeps(self) -> None:
+        """Raise ValueError unless the loop period is a whole number of physics steps."""
+        assert self.plant.timestep_s is not None
         ratio = 1.0 / (self.loop.rate_hz * self.plant.timestep_s)
         if abs(ratio - round(ratio)) > 1e-6 or round(ratio) < 1:
             raise ValueError(
                 "loop.rate_hz must divide the physics rate 1/plant.timestep_s into a whole "
                 f"number of substeps; got {ratio:.4f} substeps"
             )
-        return self

@@ -1,5 +1,5 @@
 """Thesis-style figures of the reproduced experiments: one panel per gain, reference dashed,
-measured solid, impact and transition phases shaded."""
+measured solid, impact and blend phases shaded."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ import numpy as np
 from ddarm.control import Mode
 from ddarm.viz.plots import save_figure
 
-_SHADE = {Mode.IMPACT: ("tab:red", "impact"), Mode.TRANSITION: ("tab:orange", "transition")}
+_SHADE = {Mode.IMPACT: ("tab:red", "impact"), Mode.BLEND: ("tab:orange", "blend")}
 
 
 class HasArrays(Protocol):

@@ -87,6 +87,14 @@ def plot_planar_run(sc: PlanarScenario, field: Field, run: PlanarRun, path: Path
     return save_figure(fig, path)
 
 
+def write_planar_plots(sc: PlanarScenario, run: PlanarRun, plots_dir: Path) -> Path:
+    """``plots_dir``/path.png of a planar run (:func:`plot_planar_run` over the scenario's
+    field): what ``ddarm run`` writes beside run.npz and summary.json."""
+    from ddarm.planar import scenario_field
+
+    return plot_planar_run(sc, scenario_field(sc), run, plots_dir / "path.png")
+
+
 def contour_figure(
     field: Field, lower: tuple[float, float], upper: tuple[float, float], title: str, path: Path
 ) -> Path:

@@ -26,7 +26,7 @@ if TYPE_CHECKING:
 CHUNK_TICKS = 3000
 POSE_RATE_HZ = 60.0
 APP_ID = "ddarm"
-MODES = ("position", "impact", "transition", "force")
+MODES = ("position", "impact", "blend", "force")
 
 _RED, _BLUE, _GREY = (214, 39, 40), (31, 119, 180), (127, 127, 127)
 _AXIS_COLOURS = ((214, 39, 40), (44, 160, 44), (31, 119, 180))
@@ -89,6 +89,9 @@ def _properties(rec: rr.RecordingStream, log: RunLog) -> None:
             source=log.scenario_source,
             seed=log.seed,
             scenario_hash=log.scenario_hash,
+            law=str(s["law"].get("law")),
+            law_spec=str(s["law"].get("spec")),
+            law_source_sha256=str(s["law"].get("source_sha256")),
             status=s["status"],
             versions=json.dumps(s["versions"]),
             git_commit=str(s["git_commit"]),
@@ -97,8 +100,9 @@ def _properties(rec: rr.RecordingStream, log: RunLog) -> None:
 
 
 def _gains_document(rec: rr.RecordingStream, log: RunLog) -> None:
-    """The controller and the gains in effect (for a supervisor: each phase's law and
-    gains), as a document beside the timeline; switches name the phase they go to."""
+    """The controller that ran (its preset, law, spec, class and source SHA-256) and the gains
+    in effect (for a supervisor: each phase's), as a document beside the timeline; switches
+    name the phase they go to."""
     ctrl = log.scenario["controller"]
     text = "# controller\n\n```json\n" + json.dumps(ctrl, indent=2, default=str) + "\n```\n"
     rec.log("/controller", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
@@ -289,7 +293,7 @@ def _static_geom(rec: rr.RecordingStream, m: mujoco.MjModel, g: int, parent: str
 # -- obstacles and their isopotentials --------------------------------------------------------
 def _obstacle_specs(log: RunLog) -> list[Any]:
     """The potential-field obstacles of the run's controller (or its supervisor's approach)."""
-    from ddarm.control.potential_field import ObstacleSpec
+    from ddarm.potentials.spec import ObstacleSpec
 
     ctrl = log.scenario["controller"]
     gains = ctrl.get("gains", {}) or {}
@@ -298,7 +302,7 @@ def _obstacle_specs(log: RunLog) -> list[Any]:
 
 
 def _obstacles(rec: rr.RecordingStream, log: RunLog, sim: Simulation) -> None:
-    from ddarm.control.potential_field import build_obstacle
+    from ddarm.potentials.spec import build_obstacle
 
     z0 = float(log.arrays["x_tool_world_m"][0, 2]) if len(log.arrays["t_s"]) else 0.0
     for i, spec in enumerate(_obstacle_specs(log)):

@@ -1,6 +1,6 @@
 """Physics time-step convergence study: the press and the tap test at dt and dt/2.
 
-``python -m ddarm.plant.convergence`` (``make convergence``) prints the table that the README
+``python -m ddarm.analysis.convergence`` (``make convergence``) prints the table that the README
 records; ``tests/test_convergence.py`` asserts the 2 % agreement at the default step.
 """
 

@@ -1,0 +1,223 @@
+"""Finding a control law by its spec: one mechanism for the shipped laws and a user's.
+
+A spec is one of:
+
+- a shipped law's name (``integral``; :data:`SHIPPED`);
+- the name a package registers in the entry-point group ``ddarm.laws``
+  (``[project.entry-points."ddarm.laws"] my_pi = "my_pkg.laws:MyPI"``);
+- ``package.module:Class``, imported;
+- ``path/to/file.py:Class``, loaded from the file; a relative path resolves against the
+  folder of the file that names it (a preset or scenario), else the current folder.
+
+Whatever the door, the class must subclass :class:`~ddarm.control.controller.Controller` and
+declare the contract (``law``, ``Gains``). :class:`LawRef` keeps what a run needs for its
+provenance: a spec that finds the law again (in another process too: sweep workers), and the
+SHA-256 of the source file it came from.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib
+import importlib.util
+import inspect
+import sys
+from dataclasses import dataclass, is_dataclass
+from functools import lru_cache
+from importlib.metadata import entry_points
+from pathlib import Path
+from typing import Any
+
+from ddarm.control.controller import Controller
+from ddarm.control.impedance import ImpedanceController
+from ddarm.control.impedance_dynamics import ImpedanceDynamicsController
+from ddarm.control.integral import IntegralForceController
+from ddarm.control.low_pass import LowPassForceController
+from ddarm.control.open_loop_force import OpenLoopForceController
+from ddarm.control.pd_filtered import PDFilteredForceController
+from ddarm.control.position import PositionController
+from ddarm.control.position_dynamics import PositionDynamicsController
+from ddarm.control.potential_field import PotentialFieldController
+from ddarm.control.proportional import ProportionalForceController
+from ddarm.control.proportional_integral import ProportionalIntegralForceController
+from ddarm.control.supervisor import Supervisor
+from ddarm.errors import InputError, UnknownNameError
+
+#: The entry-point group installed packages register their laws in.
+ENTRY_POINT_GROUP = "ddarm.laws"
+
+#: The laws ddarm ships, by name: the same registry and contract as a user's.
+SHIPPED: dict[str, type[Controller]] = {
+    c.law: c
+    for c in (
+        PositionController,
+        PositionDynamicsController,
+        PotentialFieldController,
+        OpenLoopForceController,
+        ProportionalForceController,
+        IntegralForceController,
+        ProportionalIntegralForceController,
+        PDFilteredForceController,
+        LowPassForceController,
+        ImpedanceController,
+        ImpedanceDynamicsController,
+        Supervisor,
+    )
+}
+
+
+class LawError(InputError):
+    """A law spec that cannot be found, loaded, or that breaks the contract."""
+
+
+@dataclass(frozen=True)
+class LawRef:
+    """A law found by its spec: the class and its provenance.
+
+    ``spec`` finds the law again from any folder and process: a shipped or entry-point name,
+    ``module:Class``, or an absolute ``/…/file.py:Class``.
+    """
+
+    spec: str
+    cls: type[Controller]
+    source_file: str | None
+    source_sha256: str | None
+
+    @property
+    def name(self) -> str:
+        return self.cls.law
+
+    def provenance(self) -> dict[str, Any]:
+        """What ``summary.json``, the scenario hash and the recording say of the law."""
+        return {
+            "spec": self.spec,
+            "law": self.cls.law,
+            "class": f"{self.cls.__module__}.{self.cls.__qualname__}",
+            "source_sha256": self.source_sha256,
+        }
+
+
+def _sha256(path: str | None) -> str | None:
+    if path is None:
+        return None
+    try:
+        return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+    except OSError:
+        return None
+
+
+def check_contract(cls: Any, spec: str) -> type[Controller]:
+    """``cls`` if it is a law that meets the contract, else a :class:`LawError` saying why."""
+    if not (isinstance(cls, type) and issubclass(cls, Controller)):
+        raise LawError(f"law {spec!r}: {cls!r} is not a subclass of ddarm.Controller")
+    if inspect.isabstract(cls):
+        raise LawError(f"law {spec!r}: {cls.__name__} is abstract (it must implement compute)")
+    missing = [a for a in ("law", "Gains") if not hasattr(cls, a)]
+    if missing:
+        raise LawError(
+            f"law {spec!r}: {cls.__name__} must declare the class attributes {', '.join(missing)}"
+            " (see ddarm.Controller)"
+        )
+    if not is_dataclass(cls.Gains):
+        raise LawError(f"law {spec!r}: {cls.__name__}.Gains must be a (frozen) dataclass")
+    return cls
+
+
+def ref_of(cls: type[Controller], spec: str | None = None) -> LawRef:
+    """The :class:`LawRef` of a law class; ``spec`` defaults to the shipped name, the file
+    (``/…/file.py:Class``) a file law was loaded from, or ``module:Class``. A class defined in
+    a script (``__main__``) has no spec another process can import."""
+    check_contract(cls, spec or cls.__name__)
+    source = _module_file(cls)
+    if spec is None:
+        if SHIPPED.get(cls.law) is cls:
+            spec = cls.law
+        elif cls.__module__.startswith(_FILE_PREFIX) and source is not None:
+            spec = f"{source}:{cls.__qualname__}"
+        else:
+            spec = f"{cls.__module__}:{cls.__qualname__}"
+    return LawRef(spec, cls, source, _sha256(source))
+
+
+def _module_file(cls: type) -> str | None:
+    try:
+        return inspect.getsourcefile(cls)
+    except (TypeError, OSError):
+        return None
+
+
+#: Modules loaded from a file by spec are named with this prefix.
+_FILE_PREFIX = "ddarm_user_law_"
+
+
+@lru_cache(maxsize=1)
+def _entry_points() -> dict[str, Any]:
+    return {ep.name: ep for ep in entry_points(group=ENTRY_POINT_GROUP)}
+
+
+def available_laws() -> dict[str, str]:
+    """Every law that has a name, with where it comes from: ``shipped`` or the entry point's
+    value (``package.module:Class``)."""
+    out = {name: "shipped" for name in SHIPPED}
+    for name, ep in _entry_points().items():
+        out.setdefault(name, f"entry point {ep.value}")
+    return out
+
+
+def resolve_law(spec: str, base_dir: Path | None = None) -> LawRef:
+    """The law that ``spec`` names (see the module docstring)."""
+    spec = spec.strip()
+    if spec in SHIPPED:
+        return ref_of(SHIPPED[spec], spec)
+    eps = _entry_points()
+    if spec in eps:
+        try:
+            cls = eps[spec].load()
+        except Exception as exc:
+            raise LawError(f"law {spec!r} (entry point {eps[spec].value}): {exc}") from exc
+        return ref_of(check_contract(cls, spec), spec)
+    if ":" not in spec:
+        raise UnknownNameError(
+            "law", spec, [*available_laws(), "(or package.module:Class, path/to/file.py:Class)"]
+        )
+    where, _, name = spec.rpartition(":")
+    if where.endswith(".py"):
+        path = Path(where).expanduser()
+        if not path.is_absolute():
+            path = (base_dir or Path.cwd()) / path
+        path = path.resolve()
+        module = _load_file(path, spec)
+        canonical = f"{path}:{name}"
+    else:
+        try:
+            module = importlib.import_module(where)
+        except Exception as exc:
+            raise LawError(f"law {spec!r}: cannot import {where!r}: {exc}") from exc
+        canonical = spec
+    cls = getattr(module, name, None)
+    if cls is None:
+        raise LawError(f"law {spec!r}: {where} has no attribute {name!r}")
+    return ref_of(check_contract(cls, spec), canonical)
+
+
+def _load_file(path: Path, spec: str) -> Any:
+    """Import the Python file ``path`` once per process, under a name of its own."""
+    if not path.is_file():
+        raise LawError(f"law {spec!r}: no such file {path}")
+    digest = hashlib.sha256(str(path).encode()).hexdigest()[:12]
+    mod_name = f"{_FILE_PREFIX}{path.stem}_{digest}"
+    if mod_name in sys.modules:
+        return sys.modules[mod_name]
+    loader_spec = importlib.util.spec_from_file_location(mod_name, path)
+    if loader_spec is None or loader_spec.loader is None:
+        raise LawError(f"law {spec!r}: cannot load {path} as Python")
+    module = importlib.util.module_from_spec(loader_spec)
+    sys.modules[mod_name] = module  # before exec: dataclasses and pickling look it up
+    try:
+        loader_spec.loader.exec_module(module)
+    except Exception as exc:
+        del sys.modules[mod_name]
+        raise LawError(
+            f"law {spec!r}: {path} failed to import: {type(exc).__name__}: {exc}"
+        ) from exc
+    return module

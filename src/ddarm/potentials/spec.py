@@ -1,0 +1,172 @@
+"""An obstacle of an artificial-potential field as data, and the field it builds (thesis §7.4,
+§7.6, §7.7): the one obstacle spec of the DD Arm II's potential-field law and of the planar-arm
+scenarios, and the one builder from specs to :class:`~ddarm.potentials.field.Obstacle` and
+:class:`~ddarm.potentials.field.Field`.
+
+    { shape = "rectangle", centre = [0.47, 0.24], dimensions = { width = 0.12, height = 0.06 },
+      orientation = [0.0, 0.0, 0.6], energy = "avoidance", A = 0.1, alpha = 20.0 }
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from typing import Literal, get_args
+
+from pydantic import ConfigDict
+
+import ddarm.potentials.shapes as shapes
+from ddarm.potentials.energies import ENERGIES, make_energy
+from ddarm.potentials.field import Field, Obstacle, Well
+
+ShapeName = Literal[
+    "box", "wedge", "pyramid", "cone", "ellipsoid", "rectangle", "trapezoid", "triangle"
+]
+EnergyName = Literal["avoidance", "approach", "firas"]
+MetricName = Literal["superquadric", "euclidean"]
+
+SHAPES: tuple[str, ...] = get_args(ShapeName)
+SHAPES_2D = ("rectangle", "trapezoid", "triangle")
+SHAPES_3D = tuple(s for s in SHAPES if s not in SHAPES_2D)
+METRICS: tuple[str, ...] = get_args(MetricName)
+
+#: each shape's dimensions, the keywords of its class in :mod:`ddarm.potentials.shapes`:
+#: (required, optional); a triangle is a trapezoid whose right height is zero
+DIMENSIONS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    "rectangle": (("width", "height"), ()),
+    "trapezoid": (("width", "height_left", "height_right"), ()),
+    "triangle": (("width", "height_left"), ()),
+    "box": (("width", "height", "depth"), ()),
+    "wedge": (("width", "height_left", "height_right", "depth"), ()),
+    "pyramid": (("width", "base"), ("top",)),
+    "cone": (("radius", "height"), ("top_radius",)),
+    "ellipsoid": (("semi_axes",), ()),
+}
+_APEX = ("height_right", "top", "top_radius")  # dimensions that may be zero: an apex
+_EUCLIDEAN = ("rectangle", "box")  # constant half-extents: the shapes with a true distance
+
+_CLASSES: dict[str, Callable[..., shapes.Shape]] = {
+    "box": shapes.Box,
+    "wedge": shapes.Wedge,
+    "pyramid": shapes.Pyramid,
+    "cone": shapes.Cone,
+    "ellipsoid": shapes.Ellipsoid,
+    "rectangle": shapes.Rectangle,
+    "trapezoid": shapes.Trapezoid,
+    "triangle": shapes.Triangle,
+}
+
+
+@dataclass(frozen=True)
+class ObstacleSpec:
+    """One obstacle: a 3D shape (``box``, ``wedge``, ``pyramid``, ``cone``, ``ellipsoid``,
+    eqs. 7.21-7.30) or a 2D one (``rectangle``, ``trapezoid``, ``triangle``, eqs. 7.12-7.20:
+    the planar arms' plane, or the DD Arm II's horizontal plane as a prism along z, §7.7).
+
+    ``centre`` and ``dimensions`` are in the arm's length unit ([m] on the DD Arm II, the
+    model's unit on the planar arms), ``centre`` (x, y) for a 2D shape; ``dimensions`` holds
+    the shape's own keywords (:data:`DIMENSIONS`). ``orientation`` [rad] is x-y-z Euler
+    angles; a 2D shape turns only in its plane, by the z angle. ``energy`` is ``avoidance``
+    (eq. 7.31), ``approach`` (eq. 7.32) or ``firas`` (eq. 7.9), of height ``A`` [J on the arm]
+    and with FIRAS' reach ``r0``; ``alpha`` is the α of eqs. 7.15 and 7.31. ``metric`` is the
+    distance the energy is taken of: the superquadric pseudo-distance K or the true,
+    flat-sided ``euclidean`` one (rectangles and boxes only); unset, it is the true one for
+    FIRAS on a rectangle or a box (its own, eq. 7.9) and K otherwise."""
+
+    __pydantic_config__ = ConfigDict(extra="forbid")
+
+    shape: ShapeName
+    centre: tuple[float, ...]
+    dimensions: dict[str, float | tuple[float, float, float]]
+    orientation: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    energy: EnergyName = "avoidance"
+    A: float = 0.1
+    alpha: float = 7.0
+    r0: float = 1.5
+    metric: MetricName | None = None
+
+    def __post_init__(self) -> None:
+        if self.shape not in SHAPES:
+            raise ValueError(f"shape must be one of {', '.join(SHAPES)}, got {self.shape!r}")
+        if self.energy not in ENERGIES:
+            raise ValueError(f"energy must be one of {', '.join(ENERGIES)}, got {self.energy!r}")
+        if self.metric is not None and self.metric not in METRICS:
+            raise ValueError(f"metric must be one of {', '.join(METRICS)}, got {self.metric!r}")
+        dim = 2 if self.planar else 3
+        if len(self.centre) != dim:
+            raise ValueError(f"centre of a {self.shape} needs {dim} values, got {self.centre}")
+        if len(self.orientation) != 3:
+            raise ValueError(f"orientation needs 3 angles (x-y-z), got {self.orientation}")
+        if self.planar and any(self.orientation[:2]):
+            raise ValueError(
+                f"a {self.shape} turns only in its plane: orientation = [0, 0, angle], "
+                f"got {self.orientation}"
+            )
+        self._check_dimensions()
+        _check_range("A", self.A, 0.0, 1e4)
+        _check_range("alpha", self.alpha, 0.0, 100.0, open_low=True)
+        _check_range("r0", self.r0, 0.0, math.inf, open_low=True)
+        if self.metric == "euclidean" and self.shape not in _EUCLIDEAN:
+            raise ValueError(
+                f"metric euclidean needs a shape with a true distance ({', '.join(_EUCLIDEAN)}), "
+                f"got {self.shape}"
+            )
+
+    def _check_dimensions(self) -> None:
+        required, optional = DIMENSIONS[self.shape]
+        missing = [k for k in required if k not in self.dimensions]
+        unknown = sorted(set(self.dimensions) - {*required, *optional})
+        if missing or unknown:
+            allowed = ", ".join([*required, *(f"{k} (optional)" for k in optional)])
+            wrong = [f"missing {', '.join(missing)}"] if missing else []
+            wrong += [f"unknown {', '.join(unknown)}"] if unknown else []
+            raise ValueError(
+                f"dimensions of a {self.shape} are {allowed}: {'; '.join(wrong)} "
+                f"(got {', '.join(self.dimensions) or 'none'})"
+            )
+        for key, value in self.dimensions.items():
+            if key == "semi_axes":
+                axes = tuple(value) if isinstance(value, tuple | list) else (value,)
+                if len(axes) != 3:
+                    raise ValueError(f"dimensions.semi_axes needs 3 values, got {value}")
+                for a in axes:
+                    _check_range("dimensions.semi_axes", a, 0.0, math.inf, open_low=True)
+            elif isinstance(value, tuple | list):
+                raise ValueError(f"dimensions.{key} must be a number, got {value}")
+            else:
+                _check_range(f"dimensions.{key}", value, 0.0, math.inf, open_low=key not in _APEX)
+
+    @property
+    def planar(self) -> bool:
+        """A 2D shape: it acts in a plane (x, y)."""
+        return self.shape in SHAPES_2D
+
+    @property
+    def distance_metric(self) -> str:
+        """The metric in force: ``metric``, or its default (see the class)."""
+        if self.metric is not None:
+            return self.metric
+        return (
+            "euclidean" if self.energy == "firas" and self.shape in _EUCLIDEAN else "superquadric"
+        )
+
+
+def _check_range(name: str, value: float, lo: float, hi: float, open_low: bool = False) -> None:
+    ok = math.isfinite(value) and (lo < value if open_low else lo <= value) and value <= hi
+    if not ok:
+        raise ValueError(f"{name} must be in {'(' if open_low else '['}{lo}, {hi}], got {value}")
+
+
+def build_obstacle(spec: ObstacleSpec) -> Obstacle:
+    """The potentials' obstacle of ``spec``: its shape placed and turned (a 2D shape by the z
+    angle), its energy (eqs. 7.9, 7.31, 7.32), α and metric."""
+    orientation = spec.orientation[2] if spec.planar else spec.orientation
+    shape = _CLASSES[spec.shape](centre=spec.centre, orientation=orientation, **spec.dimensions)
+    energy = make_energy(spec.energy, spec.A, spec.r0)
+    return Obstacle(shape, energy, alpha=spec.alpha, metric=spec.distance_metric)
+
+
+def build_field(specs: Sequence[ObstacleSpec], wells: Sequence[Well] = ()) -> Field:
+    """The field U = Σ obstacles + Σ wells of the specs' obstacles and ``wells``."""
+    return Field(tuple(build_obstacle(o) for o in specs), tuple(wells))

@@ -1,0 +1,391 @@
+"""ddarm as a platform: names resolve on a search path, a user's law comes in through every
+door (preset, scenario, --controller, entry point, instance) with the provenance of what ran,
+a user's environment from a user folder, and the steppable simulation."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import shutil
+import subprocess
+import sys
+import warnings
+from dataclasses import replace
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import ddarm
+from ddarm import loop, paths
+from ddarm.control import SHIPPED, LawError, check_contract, resolve_law
+from ddarm.errors import RunFailedError, ScenarioError, UnknownNameError
+from ddarm.plant import CoarseTimestepWarning
+from ddarm.runlog import RunLog
+from ddarm.scenario import load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+EXAMPLE_LAW = ROOT / "examples" / "pi_force_law.py"
+SHORT = {"duration_s": 0.5}
+
+
+def _ddarm(*args: str, cwd: Path, env: dict[str, str] | None = None):
+    return subprocess.run(
+        [sys.executable, "-m", "ddarm", *args], cwd=cwd, capture_output=True, text=True,
+        env={**os.environ, **(env or {})}, timeout=600,
+    )  # fmt: skip
+
+
+def _sha256(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+# -- names: an explicit path, the current folder, DDARM_PATH, the package ---------------------
+def test_names_resolve_current_folder_then_ddarm_path_then_package(tmp_path, monkeypatch):
+    user, extra = tmp_path / "project", tmp_path / "shared"
+    (user / "scenarios").mkdir(parents=True)
+    (extra / "scenarios").mkdir(parents=True)
+    packaged = ROOT / "scenarios" / "press_soft.toml"
+    text = packaged.read_text()
+    (user / "scenarios" / "press_soft.toml").write_text(
+        text.replace("duration_s = 3.0", "duration_s = 1.25")
+    )
+    (extra / "scenarios" / "press_soft.toml").write_text(
+        text.replace("duration_s = 3.0", "duration_s = 2.5")
+    )
+    (extra / "scenarios" / "press_other.toml").write_text(
+        text.replace('name = "press_soft"', 'name = "press_other"')
+    )
+    monkeypatch.chdir(user)
+    monkeypatch.setenv("DDARM_PATH", str(extra))
+    found = paths.available("scenario")
+    assert found["press_soft"].origin == "current folder"
+    assert found["press_other"].origin == "DDARM_PATH"
+    assert found["full_task"].origin == "packaged"
+    assert load_scenario("press_soft").scenario.duration_s == 1.25  # the current folder's
+    assert load_scenario(str(packaged)).scenario.duration_s == 3.0  # an explicit path wins
+    monkeypatch.chdir(tmp_path)
+    assert load_scenario("press_soft").scenario.duration_s == 2.5  # then DDARM_PATH's
+    monkeypatch.delenv("DDARM_PATH")
+    assert load_scenario("press_soft").scenario.duration_s == 3.0  # then the package's
+    with pytest.raises(UnknownNameError, match="press_other"):
+        load_scenario("press_other")
+
+
+# -- environments -------------------------------------------------------------------------
+def _foam(folder: Path, body: str | None = None) -> Path:
+    env = folder / "models" / "environments"
+    env.mkdir(parents=True, exist_ok=True)
+    text = (ROOT / "models" / "environments" / "soft.xml").read_text()
+    text = text.replace('stiffness="13000"', 'stiffness="5000"')
+    text = text.replace('data="0.0003333333333333333"', 'data="0.00016666666666666666"')
+    text = text.replace("the thesis' modelled surface", "a foam pad")
+    if body is not None:
+        text = body
+    (env / "foam.xml").write_text(text)
+    return env / "foam.xml"
+
+
+def test_a_users_environment_runs_from_a_user_folder(tmp_path, monkeypatch):
+    """A self-described environment file in ./models/environments: found by name, its
+    recommended step used, its spring in the plant; ddarm list says where it comes from."""
+    _foam(tmp_path)
+    monkeypatch.chdir(tmp_path)
+    rs = load_scenario("press_soft", {"plant.environment": "foam", **SHORT})
+    assert rs.timestep_s == pytest.approx(1 / 6000, rel=1e-12)
+    sim = loop.Simulation(rs)
+    lay, m = sim.plant.layout, sim.plant.model
+    assert m.jnt_stiffness[m.dof_jntid[lay.env_dof]] == 5000.0
+    assert sim.substeps == 20
+    log = sim.run()
+    assert log.ok and log.metrics["peak_force_true_N"] > 5.0  # it pressed on the foam
+    r = _ddarm("list", "--json", cwd=tmp_path)
+    foam = json.loads(r.stdout)["environments"]["foam"]
+    assert foam["origin"] == "current folder" and foam["description"].startswith("a foam pad")
+
+
+def test_an_environment_that_breaks_the_contract_is_named(tmp_path, monkeypatch):
+    path = _foam(tmp_path, "<mujoco><worldbody><body name='plate'/></worldbody></mujoco>")
+    monkeypatch.chdir(tmp_path)
+    with pytest.raises(ScenarioError) as exc:
+        load_scenario("press_soft", {"plant.environment": "foam"})
+    text = str(exc.value)
+    assert str(path) in text and "'surface'" in text and "ddarm_description" in text
+
+
+def test_steel_takes_its_recommended_step_and_a_coarser_one_warns():
+    rs = load_scenario("press_soft", {"plant.environment": "steel_z"})
+    assert rs.timestep_s == 1 / 12000
+    with pytest.warns(CoarseTimestepWarning, match="steel_z"):
+        load_scenario("press_soft", {"plant.environment": "steel_z", "plant.timestep_s": 1 / 3000})
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        assert load_scenario("press_soft").timestep_s == 1 / 3000  # soft: no warning
+
+
+def test_the_cli_prints_the_coarse_step_warning(tmp_path):
+    r = _ddarm(
+        "run", "press_soft", "--set", "plant.environment=steel_z", "--set", "duration_s=0.2",
+        "--set", "plant.timestep_s=0.0003333333333333333", "--out", str(tmp_path), "--no-plots",
+        cwd=tmp_path,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert "warning:" in r.stderr and "coarser than the 'steel_z'" in r.stderr
+
+
+# -- the law contract and registry ------------------------------------------------------------
+@pytest.mark.parametrize("name", sorted(SHIPPED))
+def test_every_shipped_law_meets_the_contract(name, arm_model):
+    cls = SHIPPED[name]
+    assert check_contract(cls, name) is cls and cls.law == name
+    assert resolve_law(name).cls is cls
+    if name == "supervisor":  # its phases come from the scenario layer
+        with pytest.raises(ValueError, match="resolved"):
+            cls(cls.Gains(), 1 / 300, arm_model)
+        return
+    law = cls(cls.Gains(), 1 / 300, arm_model if cls.needs_arm else None)
+    law.reset()
+    assert law.gains == cls.Gains()
+
+
+def test_bad_law_specs_say_what_is_wrong(tmp_path):
+    with pytest.raises(UnknownNameError, match="integral"):
+        resolve_law("no_such_law")
+    with pytest.raises(LawError, match="no such file"):
+        resolve_law(str(tmp_path / "missing.py") + ":Law")
+    (tmp_path / "notalaw.py").write_text("class Law:\n    pass\n")
+    with pytest.raises(LawError, match=r"not a subclass of ddarm\.Controller"):
+        resolve_law(f"{tmp_path / 'notalaw.py'}:Law")
+    with pytest.raises(LawError, match="no attribute 'Nope'"):
+        resolve_law(f"{EXAMPLE_LAW}:Nope")
+    (tmp_path / "broken.py").write_text("raise RuntimeError('boom')\n")
+    with pytest.raises(LawError, match="boom"):
+        resolve_law(f"{tmp_path / 'broken.py'}:Law")
+    r = _ddarm("run", "press_soft", "--controller", "no_such_law", cwd=tmp_path)
+    assert r.returncode == 2 and "unknown law 'no_such_law'" in r.stderr
+    assert "Traceback" not in r.stderr
+
+
+# -- a user's law through every door ----------------------------------------------------------
+def test_a_preset_names_a_users_law_relative_to_itself(tmp_path, monkeypatch):
+    (tmp_path / "laws").mkdir()
+    shutil.copy(EXAMPLE_LAW, tmp_path / "laws" / "pi.py")
+    (tmp_path / "controllers").mkdir()
+    (tmp_path / "controllers" / "my_pi.toml").write_text(
+        'law = "../laws/pi.py:PIForceLaw"\ndescription = "my PI"\n[gains]\nk_fp = 0.1\n'
+    )
+    monkeypatch.chdir(tmp_path)
+    rs = load_scenario("ch6_fig6_2_integral", {"controller": {"preset": "my_pi"}, **SHORT})
+    assert rs.law.cls.__name__ == "PIForceLaw" and rs.gains.k_fp == 0.1
+    assert rs.law.spec == f"{(tmp_path / 'laws' / 'pi.py').resolve()}:PIForceLaw"
+    log = ddarm.simulate(rs)
+    assert log.ok
+    law = log.summary()["law"]
+    assert law["preset"] == "my_pi" and law["law"] == "pi_example"
+    assert law["source_sha256"] == _sha256(tmp_path / "laws" / "pi.py")
+
+
+def test_a_scenario_names_a_law_directly(tmp_path):
+    sc = (ROOT / "scenarios" / "ch6_fig6_2_integral.toml").read_text()
+    shutil.copy(EXAMPLE_LAW, tmp_path / "pi.py")
+    start = sc.index("[controller]")
+    end = sc.index("\n[", start + 1)
+    sc = sc[:start] + '[controller]\nlaw = "pi.py:PIForceLaw"\n' + sc[end:]
+    (tmp_path / "mine.toml").write_text(sc)
+    rs = load_scenario(tmp_path / "mine.toml", SHORT)
+    assert rs.law.cls.law == "pi_example" and rs.preset is None
+    assert rs.gains == rs.law.cls.Gains()  # the law's defaults
+
+
+def test_cli_controller_override_records_what_ran(tmp_path):
+    """--controller FILE:Class replaces the scenario's law; --set reaches its gains; the
+    summary, the scenario hash and the recording name the law that ran."""
+    out = tmp_path / "out"
+    args = ["run", "ch6_fig6_2_integral", "--set", "duration_s=0.5", "--json", "--no-plots"]
+    own = json.loads(_ddarm(*args, "--out", str(out / "own"), cwd=tmp_path).stdout)
+    r = _ddarm(
+        *args, "--controller", str(EXAMPLE_LAW.relative_to(ROOT)) + ":PIForceLaw",
+        "--set", "controller.gains.k_fp=0.05", "--out", str(out / "pi"),
+        "--rrd", str(out / "pi.rrd"), cwd=ROOT,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    s = json.loads(r.stdout)
+    assert s["law"]["spec"] == f"{EXAMPLE_LAW}:PIForceLaw" and s["law"]["law"] == "pi_example"
+    assert s["law"]["source_sha256"] == _sha256(EXAMPLE_LAW)
+    assert s["resolved_scenario"]["controller"]["gains"]["k_fp"] == 0.05
+    assert own["law"]["law"] == "integral" and own["scenario_hash"] != s["scenario_hash"]
+    # the recording's controller document and properties are the summary's (test_recording
+    # reads the recording back); here: what they are built from names the law that ran
+    from ddarm.viz import recording
+
+    logged: dict[str, object] = {}
+
+    class Rec:
+        def log(self, entity, value, static=False):
+            logged[entity] = value
+
+        def send_recording_name(self, name):
+            pass
+
+        def send_property(self, name, values):
+            logged[name] = values
+
+    log = RunLog.load(out / "pi")
+    recording._gains_document(Rec(), log)  # type: ignore[arg-type]
+    recording._properties(Rec(), log)  # type: ignore[arg-type]
+    text = str(logged["/controller"].text.as_arrow_array().to_pylist())  # type: ignore[attr-defined]
+    assert _sha256(EXAMPLE_LAW) in text and f"{EXAMPLE_LAW}:PIForceLaw" in text
+    assert (out / "pi.rrd").stat().st_size > 0
+
+
+def test_an_installed_package_registers_a_law_by_entry_point(tmp_path):
+    site = tmp_path / "site"
+    (site / "my_laws").mkdir(parents=True)
+    shutil.copy(EXAMPLE_LAW, site / "my_laws" / "pi.py")
+    (site / "my_laws" / "__init__.py").write_text("")
+    info = site / "my_laws-0.1.dist-info"
+    info.mkdir()
+    (info / "METADATA").write_text("Metadata-Version: 2.1\nName: my-laws\nVersion: 0.1\n")
+    (info / "entry_points.txt").write_text("[ddarm.laws]\nmy_pi = my_laws.pi:PIForceLaw\n")
+    env = {"PYTHONPATH": str(site)}
+    r = _ddarm("list", "--json", cwd=tmp_path, env=env)
+    assert json.loads(r.stdout)["laws"]["my_pi"]["origin"] == "entry point my_laws.pi:PIForceLaw"
+    r = _ddarm(
+        "run", "ch6_fig6_2_integral", "--controller", "my_pi", "--set", "duration_s=0.3",
+        "--json", "--no-plots", "--out", str(tmp_path / "o"), cwd=tmp_path, env=env,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["law"]["spec"] == "my_pi"
+
+
+def test_simulate_takes_an_instance_and_names_it():
+    from ddarm.scenario.load import load_scenario as load
+
+    module = resolve_law(f"{EXAMPLE_LAW}:PIForceLaw")
+    law = module.cls(module.cls.Gains(k_fp=0.1))
+    rs = load("ch6_fig6_2_integral", SHORT)
+    log = ddarm.simulate(rs, controller=law)
+    own = ddarm.simulate(rs)
+    assert log.ok and log.summary()["law"]["class"].endswith("PIForceLaw")
+    assert log.scenario["controller"]["gains"]["k_fp"] == 0.1
+    assert log.scenario_hash != own.scenario_hash
+    assert not np.array_equal(log.arrays["force_meas_N"], own.arrays["force_meas_N"])
+    # a law class, and a preset by name (the thesis' gains)
+    assert ddarm.simulate(rs, controller=module.cls).summary()["law"]["law"] == "pi_example"
+    assert ddarm.simulate(rs, controller="impact").summary()["law"]["preset"] == "impact"
+
+
+def test_a_sweep_runs_a_users_law_in_its_workers(tmp_path):
+    r = _ddarm(
+        "sweep", "ch6_fig6_2_integral", "--controller", f"{EXAMPLE_LAW}:PIForceLaw",
+        "--grid", "controller.gains.k_fp=0.05,0.1", "--set", "duration_s=0.3", "--workers", "2",
+        "--json", "--no-figures", cwd=tmp_path,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    rows = json.loads(r.stdout)
+    assert [row["controller.gains.k_fp"] for row in rows] == [0.05, 0.1]
+    assert all(row["status"] == "ok" for row in rows)
+
+
+# -- the public API -------------------------------------------------------------------------
+def test_the_public_api_names():
+    for name in (
+        "load_scenario", "simulate", "RunLog", "Simulation", "Controller", "Observation",
+        "Command", "ReferenceSample", "ForceProfile", "PositionPath",
+    ):  # fmt: skip
+        assert name in ddarm.__all__ and getattr(ddarm, name) is not None
+
+
+def test_load_scenario_takes_a_dict_or_a_list_of_overrides():
+    a = load_scenario("press_soft", {"duration_s": 1.5, "controller.gains.k_ff": 0.5})
+    b = load_scenario("press_soft", ["duration_s=1.5", "controller.gains.k_ff=0.5"])
+    assert a.hash() == b.hash() and a.gains.k_ff == 0.5
+    with pytest.raises(TypeError, match="dict or a list"):
+        load_scenario("press_soft", "duration_s=1")  # type: ignore[arg-type]
+
+
+def test_runlog_saves_and_loads_with_str_paths(tmp_path):
+    log = ddarm.simulate("press_soft", out=str(tmp_path / "run"))
+    back = RunLog.load(str(tmp_path / "run"))
+    assert set(back.arrays) == set(log.arrays)
+    for k, v in log.arrays.items():
+        assert np.array_equal(back.arrays[k], v), k
+    assert back.scenario_hash == log.scenario_hash and back.metrics == json.loads(
+        json.dumps(log.metrics, default=float)
+    )
+    with pytest.raises(ddarm.InputError, match="not a saved run"):
+        RunLog.load(tmp_path)
+
+
+# -- the steppable simulation ---------------------------------------------------------------
+def test_stepping_gives_the_bits_of_a_run():
+    rs = load_scenario("ch6_fig6_13_impact_transition", {"duration_s": 1.0})
+    whole = loop.Simulation(rs).run()
+    sim = loop.Simulation(rs)
+    obs = sim.reset()
+    steps = 0
+    while obs is not None:
+        obs = sim.step()
+        steps += 1
+    assert steps == sim.n_ticks and sim.done
+    stepped = sim.log()
+    for k in whole.arrays:
+        assert np.array_equal(whole.arrays[k], stepped.arrays[k]), k
+    assert whole.switches == stepped.switches
+    with pytest.raises(RunFailedError, match="done"):
+        sim.step()
+
+
+def test_an_outside_agent_commands_the_force():
+    """step(command): the agent's command reaches the motors exactly as the law's would."""
+    rs = load_scenario("ch6_fig6_2_integral", {"duration_s": 0.5})
+    whole = loop.Simulation(rs).run()
+    sim = loop.Simulation(rs)
+    agent = rs.make_controller(sim.arm)  # an outside copy of the same law
+    obs = sim.reset()
+    sim.external_mode = agent.mode
+    k = 0
+    while obs is not None:
+        obs = sim.step(agent.compute(obs, sim.reference_schedule.sample(k)))
+        k += 1
+    for key in whole.arrays:
+        assert np.array_equal(whole.arrays[key], sim.log().arrays[key]), key
+
+
+def test_reset_with_a_seed_draws_new_noise_and_repeats_it():
+    rs = load_scenario("press_soft", {"duration_s": 0.3})
+    sim = loop.Simulation(rs)
+    a = sim.run().arrays["force_meas_N"]
+    sim.reset(seed=7)
+    b = sim.run()
+    sim.reset(seed=7)
+    c = sim.run()
+    assert b.seed == 7 and np.array_equal(b.arrays["force_meas_N"], c.arrays["force_meas_N"])
+    assert not np.array_equal(a, b.arrays["force_meas_N"])
+    sim.reset(seed=0)
+    assert np.array_equal(a, sim.run().arrays["force_meas_N"])
+
+
+def test_a_log_mid_run_holds_the_ticks_so_far():
+    sim = loop.Simulation(load_scenario("press_soft", {"duration_s": 0.3}))
+    for _ in range(10):
+        sim.step()
+    assert sim.tick == 10 and len(sim.log().arrays["t_s"]) == 10
+
+
+def test_examples_run(tmp_path):
+    """The examples: a PI law in its own file, and the script that runs it beside the shipped
+    integral law and plots both."""
+    r = subprocess.run(
+        [sys.executable, str(ROOT / "examples" / "compare_laws.py"), str(tmp_path / "cmp.png")],
+        cwd=tmp_path, capture_output=True, text=True, timeout=600,
+    )  # fmt: skip
+    assert r.returncode == 0, r.stderr
+    assert (tmp_path / "cmp.png").stat().st_size > 10_000
+    assert "PIForceLaw" in r.stdout and "law integral" in r.stdout
+
+
+def test_replace_keeps_a_resolved_scenario_frozen():
+    rs = load_scenario("press_soft")
+    assert replace(rs, preset="x").preset == "x" and rs.preset == "open_loop_force"
