@@ -130,3 +130,21 @@ def test_resolved_acceleration_follows_the_line():
     log = loop.run(loop.build(rs))
     e = np.linalg.norm(log.arrays["x_ref_world_m"] - log.arrays["x_tool_world_m"], axis=1)
     assert log.ok and e.max() < 0.005 and e[-30:].max() < 1e-3
+
+
+def test_open_loop_force_acts_on_the_reference_axes():
+    """open_loop_force is the explicit force law with K_fp = K_fi = 0 on reference.force.axes:
+    with axes "xz" the x axis gets K_ff f_c n_x − K_v ẋ_x = −K_v ẋ_x, not the position PD."""
+    push = 'disturbances=[{body="tool", start_s=0.05, duration_s=0.05, force_N=[5.0, 0.0, 0.0]}]'
+    both = loop.run(
+        loop.build(
+            load_scenario("press_soft", ["duration_s=0.3", push, 'reference.force.axes="xz"'])
+        )
+    )
+    z_only = loop.run(loop.build(load_scenario("press_soft", ["duration_s=0.3", push])))
+    assert np.abs(both.arrays["xd_tool_meas_world_m_s"][:, 0]).max() > 1e-3  # x moves
+    kv = 10.0
+    for log, force_x in ((both, True), (z_only, False)):
+        f_x = log.arrays["force_cmd_world_N"][:, 0]
+        damping_x = -kv * log.arrays["xd_tool_meas_world_m_s"][:, 0]
+        assert np.allclose(f_x, damping_x, rtol=0, atol=1e-12) == force_x

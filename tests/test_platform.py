@@ -389,3 +389,48 @@ def test_examples_run(tmp_path):
 def test_replace_keeps_a_resolved_scenario_frozen():
     rs = load_scenario("press_soft")
     assert replace(rs, preset="x").preset == "x" and rs.preset == "open_loop_force"
+
+
+# -- sensor models --------------------------------------------------------------------------
+def test_ideal_sensors_report_the_true_state_and_force():
+    """sensors.model = "ideal": the controller's readings are the plant's true joint state and
+    the true spring force at every tick (no quantization, window, sampling or noise)."""
+    rs = load_scenario("ch6_fig6_2_integral", {"duration_s": 0.5, "sensors.model": "ideal"})
+    log = ddarm.simulate(rs)
+    a = log.arrays
+    assert log.ok and log.summary()["sensor_model"] == "ideal"
+    np.testing.assert_array_equal(a["q_meas"], a["q"])
+    np.testing.assert_array_equal(a["qd_meas"], a["qd"])
+    np.testing.assert_allclose(a["force_meas_world_N"], a["force_true_world_N"], atol=1e-9)
+    assert np.all(a["force_age_s"] == 0.0)
+    dd = ddarm.simulate(load_scenario("ch6_fig6_2_integral", {"duration_s": 0.5}))
+    assert not np.array_equal(dd.arrays["q_meas"], dd.arrays["q"])  # the resolvers quantize
+
+
+def test_a_users_sensor_model_through_the_api():
+    """A factory passed to Simulation builds the sensors (again on a reseeding reset); the
+    summary names it; a force bias shows in the true force integral control settles to."""
+    from ddarm.sensing import SensorSuite, dd_arm_sensors
+
+    calls = []
+
+    class Biased(SensorSuite):
+        def observe(self, k, t_s):
+            obs = super().observe(k, t_s)
+            obs.f_world_N[2] -= 0.5  # reads 0.5 N too much along -z, into the surface
+            return obs
+
+    def biased(setup):
+        calls.append(setup.seed)
+        s = dd_arm_sensors(setup)
+        return Biased(s.arm, s.resolvers, s.velocity, s.force, setup.model.opt.gravity)
+
+    rs = load_scenario("ch6_fig6_2_integral", {"duration_s": 2.0})
+    sim = loop.Simulation(rs, sensors=biased)
+    log = sim.run()
+    assert log.summary()["sensor_model"].endswith("biased")
+    own = ddarm.simulate(rs)
+    shift = own.metrics["steady_force_true_N"] - log.metrics["steady_force_true_N"]
+    assert shift == pytest.approx(0.5, abs=0.1)  # integral control holds the biased reading
+    sim.reset(seed=4)
+    assert calls == [rs.scenario.seed, 4]

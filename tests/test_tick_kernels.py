@@ -12,36 +12,60 @@ import pytest
 
 from ddarm.control.filters import DiscreteFilter
 from ddarm.control.hybrid import explicit_force, select_axes
-from ddarm.control.open_loop_force import open_loop_law
 from ddarm.control.position import PositionGains, PositionLaw, pd_law
-from ddarm.plant.actuation import CLAMPED, WITHIN_LIMITS, command_torque, joint_torque
+from ddarm.plant.actuation import CLAMPED, WITHIN_LIMITS, command_torque
 from ddarm.sensing import AveragedVelocity, Resolvers
-from ddarm.sensing.tick import hold_sample, read_joints, read_tool
+from ddarm.sensing.force_sensor import hold_sample
+from ddarm.sensing.tick import read_tool
+
+
+def joint_torque(
+    tau_joint_Nm: np.ndarray,
+    gravity_Nm: np.ndarray,
+    force_world_N: np.ndarray,
+    J_tool_world: np.ndarray,
+) -> np.ndarray:
+    """The plain numpy definition of command_torque's torque before clamping (6,):
+    τ = τ_joint + g, plus J_vᵀ f on joints 1-3."""
+    tau = tau_joint_Nm + gravity_Nm
+    tau[:3] += force_world_N.dot(J_tool_world[:3, :3])
+    return tau
+
 
 SPANS = np.array([2 * np.pi] * 2 + [0.4] + [2 * np.pi] * 3)
 
 
-def test_read_joints_equals_resolvers_and_averaged_velocity(rng):
-    """Quantized readings and eq. 6.11 velocities, bit for bit, over a random walk that also
-    lands exactly on half steps (where rint rounds to even)."""
+def test_resolver_and_velocity_kernels_equal_their_definitions(rng):
+    """Each sensor's own kernel against its numpy definition: quantized readings and eq. 6.11
+    velocities, bit for bit, over a random walk that also lands exactly on half steps (where
+    rint rounds to even); the resolvers report whether a reading changed."""
     res = Resolvers(SPANS, bits=16)
     ref_vel = AveragedVelocity((5, 5, 5, 3, 3, 3), 1 / 300)
     kern_vel = AveragedVelocity((5, 5, 5, 3, 3, 3), 1 / 300)
     q0 = rng.uniform(-1, 1, 6)
     ref_vel.reset(res.read(q0))
-    kern_vel.reset(res.read(q0))
+    kern_vel.reset(res.reset(q0))
     n = 400
     walk = q0 + np.cumsum(rng.normal(0, 1e-3, (n, 6)), axis=0)
     walk[::7] = (np.round(walk[::7] / res.resolution) + 0.5) * res.resolution  # ties
+    walk[100:110] = walk[99]  # a still arm: unchanged readings
+    q_true = np.zeros(6)
     q_out, qd_out = np.zeros((n, 6)), np.zeros((n, 6))
-    for k, q_true in enumerate(walk):
-        read_joints(
-            q_true, res.inv_resolution, res.resolution, kern_vel.ring, kern_vel.past_slot,
-            kern_vel.inv_span_s, k, q_out, qd_out,
-        )  # fmt: skip
-        q = res.read(q_true)
-        np.testing.assert_array_equal(q_out[k], q)
-        np.testing.assert_array_equal(qd_out[k], ref_vel.update(q))
+    res.bind(q_true, q_out)
+    kern_vel.bind(q_out, qd_out)
+    prev = res.read(q0)
+    unchanged = 0
+    for k, q in enumerate(walk):
+        q_true[:] = q
+        changed = res.tick(k)
+        kern_vel.tick(k)
+        expected = res.read(q)
+        np.testing.assert_array_equal(q_out[k], expected)
+        np.testing.assert_array_equal(qd_out[k], ref_vel.update(expected))
+        assert changed == bool(np.any(expected != prev))
+        unchanged += not changed
+        prev = expected
+    assert unchanged >= 10  # the still stretch was reported unchanged
     assert np.abs(qd_out).max() > 0.1  # the walk moves: the comparison is not of zeros
 
 
@@ -128,23 +152,6 @@ def test_pd_law_equals_its_formula(rng):
         pd_law(G, kw_qw, x_ref, x, xd_ref, xd, q, qd, f, tau)
         np.testing.assert_array_equal(f, kp * (x_ref - x) + kd * (xd_ref - xd))
         np.testing.assert_array_equal(tau, kw_qw - kw * q - dw * qd)
-
-
-def test_open_loop_law_equals_its_formula(rng):
-    """f = (I − n nᵀ) f_pos + (f_ff − K_v n·ẋ) n with f_pos the PD force."""
-    G = PositionLaw(PositionGains()).gains
-    for _ in range(100):
-        n = rng.normal(size=3)
-        n /= np.linalg.norm(n)
-        free = np.eye(3) - np.outer(n, n)
-        x_ref, x, xd_ref, xd = (rng.normal(0, 0.5, 3) for _ in range(4))
-        q, qd, kw_qw = rng.normal(0, 1, 6), rng.normal(0, 1, 6), rng.normal(0, 10, 6)
-        f, tau = np.empty(3), np.empty(6)
-        open_loop_law(G, kw_qw, x_ref, x, xd_ref, xd, q, qd, free, n, 20.0, 10.0, f, tau)
-        f_pos = G[0, :3] * (x_ref - x) + G[1, :3] * (xd_ref - xd)
-        expected = free @ f_pos + (20.0 - 10.0 * n.dot(xd)) * n
-        np.testing.assert_allclose(f, expected, rtol=0, atol=1e-12 * np.abs(f_pos).max())
-        assert abs(f.dot(n) - (20.0 - 10.0 * n.dot(xd))) < 1e-9  # the force axis is open loop
 
 
 def test_select_axes_is_the_selection_matrix(rng):

@@ -14,25 +14,16 @@ import time
 from collections.abc import Callable
 from dataclasses import replace
 
-import mujoco
 import numpy as np
 
 from ddarm.control import Command, Controller, Mode
 from ddarm.dynamics import ArmModel
 from ddarm.errors import RunFailedError, ScenarioError
 from ddarm.plant import EnvironmentSpec, Plant, compose_model
-from ddarm.plant.actuation import command_torque
 from ddarm.reference import DIRECTIONS, ForceProfile, PositionPath, References, ReferenceSchedule
 from ddarm.runlog import Recorder, RunContext, RunLog
 from ddarm.scenario import ResolvedScenario
-from ddarm.sensing import (
-    AveragedVelocity,
-    ForceSensor,
-    ForceSensorParams,
-    Observation,
-    Resolvers,
-    SensorSuite,
-)
+from ddarm.sensing import SENSOR_MODELS, Observation, SensorFactory, SensorModel, SensorSetup
 
 #: One tick: (k, the observation of tick k, an outside command or None) -> the observation
 #: of tick k + 1 (None after the last tick).
@@ -42,13 +33,20 @@ Tick = Callable[[int, Observation, Command | None], Observation | None]
 class Simulation:
     """One run of a resolved scenario, steppable.
 
-    ``controller`` replaces the scenario's law (its provenance then names the law that runs).
+    ``controller`` replaces the scenario's law (its provenance then names the law that runs);
+    ``sensors`` is a sensor factory (:mod:`ddarm.sensing.model`) replacing the scenario's
+    ``sensors.model``.
     The constructor composes the plant, the controller's model, the references and the
     controller; :meth:`reset` (called by the first :meth:`step` or :meth:`run` if not before)
     puts the arm at its start and the sensors and controller at their initial state.
     """
 
-    def __init__(self, resolved: ResolvedScenario, controller: Controller | None = None) -> None:
+    def __init__(
+        self,
+        resolved: ResolvedScenario,
+        controller: Controller | None = None,
+        sensors: SensorFactory | None = None,
+    ) -> None:
         if controller is not None:
             from ddarm.control import ref_of
 
@@ -82,7 +80,12 @@ class Simulation:
         self.n_ticks = round(sc.duration_s / self.period_s)
         self.references = self._references()
         self.disturbance_ticks = self._disturbances()
-        self.sensors = self._sensors()
+        self._sensor_factory = sensors or SENSOR_MODELS[sc.sensors.model]
+        self.sensor_model: str = sc.sensors.model
+        if sensors is not None:  # a user's factory: named by where it is defined
+            where = getattr(sensors, "__module__", "?")
+            self.sensor_model = f"{where}:{getattr(sensors, '__qualname__', repr(sensors))}"
+        self.sensors: SensorModel = self._sensor_factory(self.sensor_setup())
         self.controller = (
             controller if controller is not None else resolved.make_controller(self.arm)
         )
@@ -131,49 +134,13 @@ class Simulation:
             out.append((first, max(last, first + 1), body, np.array(dd.force_N, dtype=float)))
         return out
 
-    def _force_sensor(self) -> ForceSensor:
-        """The force sensor of a run with the scenario's seed: the sample's phase (when the
-        scenario leaves it unset) and its noise are drawn from it."""
+    def sensor_setup(self) -> SensorSetup:
+        """What a sensor factory is given for this run."""
         sc = self.resolved.scenario
-        lay = self.plant.layout
-        rng = np.random.default_rng(np.random.SeedSequence(sc.seed))
-        s = sc.sensors
-        phase = (
-            s.force_phase_s
-            if s.force_phase_s is not None
-            else float(rng.uniform(0, 1 / s.force_rate_hz))
-        )
-        n_samples = int(np.ceil(sc.duration_s * s.force_rate_hz)) + 2
-        noise = rng.normal(0.0, s.force_noise_N, size=(n_samples, 3))
-        fparams = ForceSensorParams(
-            stiffness_N_per_m=s.force_stiffness_N_per_m or lay.sensor_stiffness_N_per_m,
-            rate_hz=s.force_rate_hz,
-            phase_s=phase,
-            noise_N=s.force_noise_N,
-            tool_mass_kg=lay.tool_mass_kg if s.tool_mass_kg is None else s.tool_mass_kg,
-        )
-        return ForceSensor(fparams, noise)
-
-    def _sensors(self) -> SensorSuite:
-        """The resolvers, the averaged velocity and the force sensor, read through the
-        controller's model of the arm."""
-        s = self.resolved.scenario.sensors
-        model, lay = self.plant.model, self.plant.layout
-        spans = np.array(
-            [
-                (model.jnt_range[j, 1] - model.jnt_range[j, 0])
-                if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_SLIDE
-                else 2 * np.pi
-                for j in model.dof_jntid[lay.arm_dof]
-            ]
-        )
-        return SensorSuite(
-            self.arm,
-            Resolvers(spans, s.resolver_bits),
-            AveragedVelocity(s.velocity_cycles, self.period_s),
-            self._force_sensor(),
-            model.opt.gravity.copy(),
-        )
+        return SensorSetup(
+            self.arm, self.plant.model, self.plant.layout, self.period_s, sc.sensors, sc.seed,
+            sc.duration_s,
+        )  # fmt: skip
 
     # -- the run ------------------------------------------------------------------------------
     def reset(self, seed: int | None = None) -> Observation:
@@ -184,8 +151,8 @@ class Simulation:
             sc = self.resolved.scenario.model_copy(update={"seed": int(seed)})
             self.resolved = replace(self.resolved, scenario=sc)
             reseed = True
-        if reseed:  # a new draw of the force sensor's noise (and phase) from the seed
-            self.sensors.force = self._force_sensor()
+        if reseed:  # new sensors: their noise (and phase) drawn from the seed
+            self.sensors = self._sensor_factory(self.sensor_setup())
         plant = self.plant
         plant.set_arm(self.q0)
         plant.clamp_count = 0
@@ -194,8 +161,10 @@ class Simulation:
         self.controller.reset()
         n = self.n_ticks
         self._refs = self.references.schedule(n, self.period_s)
-        qpos = plant.data.qpos
-        readings = self.sensors.start(qpos[lay.arm_qpos], qpos[lay.sensor_qpos], n)
+        qpos, qvel = plant.data.qpos, plant.data.qvel
+        readings = self.sensors.start(
+            qpos[lay.arm_qpos], qvel[lay.arm_dof], qpos[lay.sensor_qpos], n
+        )
         self._recorder = Recorder(n, plant.model.nq, plant.model.nv, readings)
         self._tick = self._make_tick()
         self._k = 0
@@ -235,16 +204,15 @@ class Simulation:
         hand back an :class:`~ddarm.sensing.Observation` of views of that row.
         """
         plant, sensors, ctrl = self.plant, self.sensors, self.controller
-        m, d = plant.model, plant.data
+        d = plant.data
         # Views of MjData's memory, made once: they follow the state as it is stepped.
-        qpos, qvel, xfrc, motors = d.qpos, d.qvel, d.xfrc_applied, d.ctrl
+        qpos, qvel = d.qpos, d.qvel
         n, nsub, period = self.n_ticks, self.substeps, self.period_s
         refs = self._refs
-        sample_step, sample_time = sensors.force.schedule(n, period, plant.dt_s)
+        sample_step, sample_time = sensors.force_schedule(n, period, plant.dt_s)
         rec = self._recorder
         rec_qpos, rec_qvel, rec_tau, rec_f = rec.qpos, rec.qvel, rec.tau_Nm, rec.force_cmd_world_N
         rec_mode, rec_contacts = rec.mode.append, rec.contacts.append
-        limit = plant.torque_limit_Nm
         # tick -> [(body, force)]: the disturbances switched on or off at that tick
         switches: dict[int, list[tuple[int, np.ndarray]]] = {}
         for first, last, body, f in self.disturbance_ticks:
@@ -256,37 +224,38 @@ class Simulation:
             ctrl.compute,
             refs.sample,
         )
-        step, check, account = mujoco.mj_step, plant.check_stable, plant.account
+        actuate, step, push, check = (
+            plant.actuate,
+            plant.step,
+            plant.apply_force,
+            plant.check_stable,
+        )
         external = self
 
         def tick(k: int, obs: Observation, command: Command | None) -> Observation | None:
             t = k * period
             cmd = compute(obs, ref_at(k)) if command is None else command
             kin = obs.kin
-            status = command_torque(
-                cmd.tau_joint_Nm, kin.gravity_Nm, cmd.force_world_N, kin.J_tool_world, limit,
-                motors, k, rec_tau, rec_f,
+            actuate(
+                cmd.tau_joint_Nm, cmd.force_world_N, kin.gravity_Nm, kin.J_tool_world, k, rec_tau,
+                rec_f,
             )  # fmt: skip
-            if status:  # a clamp, or a non-finite torque (then nothing reached the motors)
-                account(
-                    status, cmd.tau_joint_Nm, kin.gravity_Nm, cmd.force_world_N, kin.J_tool_world
-                )
             if k in switches:
                 for body, f in switches[k]:
-                    xfrc[body, :3] = f
+                    push(body, f)
             rec_qpos[k] = qpos
             rec_qvel[k] = qvel
             rec_contacts(d.ncon)
             rec_mode(ctrl.mode if command is None else external.external_mode)  # last: recorded
             j = sample_step[k]
             if j < 0:
-                step(m, d, nsub)
+                step(nsub)
             else:  # split the tick at the force sample
                 if j:
-                    step(m, d, j)
+                    step(j)
                 sample(sample_time[k])
                 if j < nsub:
-                    step(m, d, nsub - j)
+                    step(nsub - j)
             check(t)
             return observe(k + 1, (k + 1) * period) if k + 1 < n else None
 
@@ -354,10 +323,11 @@ class Simulation:
             model=self.plant.model,
             layout=lay,
             period_s=self.period_s,
-            force_stiffness_N_per_m=self.sensors.force.params.stiffness_N_per_m,
+            force_stiffness_N_per_m=self.sensors.force_gain_N_per_m,
             weight_compensation_N=self.sensors.weight_compensation_N,
             torque_clamp_ticks=self.plant.clamp_count,
             switches=list(getattr(self.controller, "switches", [])),
+            sensor_model=self.sensor_model,
         )
 
     @property

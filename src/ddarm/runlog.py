@@ -99,6 +99,7 @@ class RunContext:
     weight_compensation_N: np.ndarray  # (3,) [N]
     torque_clamp_ticks: int
     switches: list[Any]  # the supervisor's Switch records
+    sensor_model: str = "dd_arm"  # the scenario's sensors.model, or a user factory's name
 
 
 class Recorder:
@@ -187,6 +188,7 @@ class Recorder:
             scenario_hash=resolved.hash(),
             seed=sc.seed,
             switches=switches,
+            sensor_model=ctx.sensor_model,
         )
 
 
@@ -391,6 +393,7 @@ class RunLog:
     scenario_hash: str
     seed: int
     switches: list[dict[str, Any]] = field(default_factory=list)
+    sensor_model: str = "dd_arm"
 
     @property
     def ok(self) -> bool:
@@ -408,6 +411,7 @@ class RunLog:
                 for k, v in self.scenario.get("controller", {}).items()
                 if k in ("preset", "law", "spec", "class", "source_sha256")
             },
+            "sensor_model": self.sensor_model,
             "status": "ok" if self.ok else "failed",
             "error": None if self.ok else str(self.error),
             "duration_s": self.scenario["duration_s"],
@@ -469,4 +473,5 @@ class RunLog:
             scenario_hash=summary["scenario_hash"],
             seed=summary["seed"],
             switches=summary.get("switches", []),
+            sensor_model=summary.get("sensor_model", "dd_arm"),
         )

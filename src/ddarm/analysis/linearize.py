@@ -1,7 +1,9 @@
 """Linearize the MuJoCo plant in contact under the ideal (continuous, noise-free) control law.
 
 The loop's controller sees quantized, delayed, sampled signals; for comparison with the
-thesis' continuous model the law is closed here on the true state at every physics step.
+thesis' continuous model the law is closed here on the true state at every physics step,
+through the ideal sensor model (:class:`~ddarm.sensing.IdealSensors`) and the plant's own
+torque mapping (:meth:`~ddarm.plant.Plant.torque`).
 ``mujoco.mjd_transitionFD`` gives the discrete open-loop (A, B); the law's state feedback K
 comes from central differences; the continuous poles are log(eig(A + B K)) / dt.
 """
@@ -15,7 +17,7 @@ import numpy as np
 
 from ddarm.loop import Simulation
 from ddarm.reference import ReferenceSample
-from ddarm.sensing import Observation
+from ddarm.sensing import IdealSensors, ideal_sensors
 
 
 @dataclass(frozen=True)
@@ -44,17 +46,15 @@ class ContactLinearization:
 
 
 def _ideal_torque(
-    sim: Simulation, ref: ReferenceSample, qpos: np.ndarray, qvel: np.ndarray
+    sim: Simulation, sensors: IdealSensors, ref: ReferenceSample, qpos: np.ndarray, qvel: np.ndarray
 ) -> np.ndarray:
+    """The motor torques of ``sim``'s law closed on the true state (ideal sensors), mapped by
+    the plant's own actuation."""
     lay = sim.plant.layout
-    q, qd = qpos[lay.arm_qpos], qvel[lay.arm_dof]
-    kin = sim.arm.kinematics(q)
-    f = sim.sensors.true_force_world_N(kin.R_tool_world, qpos[lay.sensor_qpos])
-    obs = Observation(ref.t_s, q, qd, kin.x_tool_world_m, kin.J_tool_world[:3] @ qd, f, 0.0, kin)
+    obs = sensors.read(qpos[lay.arm_qpos], qvel[lay.arm_dof], qpos[lay.sensor_qpos], ref.t_s)
     cmd = sim.controller.compute(obs, ref)
-    tau = cmd.tau_joint_Nm + kin.gravity_Nm
-    tau[:3] += kin.J_tool_world[:3, :3].T @ cmd.force_world_N
-    return tau
+    kin = obs.kin
+    return sim.plant.torque(cmd.tau_joint_Nm, cmd.force_world_N, kin.gravity_Nm, kin.J_tool_world)
 
 
 def linearize_in_contact(
@@ -65,11 +65,12 @@ def linearize_in_contact(
     """Settle ``sim``'s plant under the ideal law at its t = 0 references, then linearize."""
     m, d = sim.plant.model, sim.plant.data
     ref = sim.references.at(0.0)
+    ideal = ideal_sensors(sim.sensor_setup())
     for _ in range(round(settle_s / m.opt.timestep)):
-        d.ctrl[:] = _ideal_torque(sim, ref, d.qpos, d.qvel)
+        d.ctrl[:] = _ideal_torque(sim, ideal, ref, d.qpos, d.qvel)
         mujoco.mj_step(m, d)
     qpos0, qvel0 = d.qpos.copy(), d.qvel.copy()
-    u0 = _ideal_torque(sim, ref, qpos0, qvel0)
+    u0 = _ideal_torque(sim, ideal, ref, qpos0, qvel0)
     nv, nu = m.nv, m.nu
     # State feedback K = ∂τ/∂(dq, v) by central differences (all joints are hinges or slides).
     K = np.zeros((nu, 2 * nv))
@@ -83,7 +84,8 @@ def linearize_in_contact(
         else:
             vp[i - nv] += eps
             vm[i - nv] -= eps
-        K[:, i] = (_ideal_torque(sim, ref, dp, vp) - _ideal_torque(sim, ref, dm, vm)) / (2 * eps)
+        tau_p = _ideal_torque(sim, ideal, ref, dp, vp)
+        K[:, i] = (tau_p - _ideal_torque(sim, ideal, ref, dm, vm)) / (2 * eps)
     d.qpos[:], d.qvel[:], d.ctrl[:] = qpos0, qvel0, u0
     mujoco.mj_forward(m, d)
     A = np.zeros((2 * nv, 2 * nv))

@@ -10,20 +10,6 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-
-def joint_torque(
-    tau_joint_Nm: np.ndarray,
-    gravity_Nm: np.ndarray,
-    force_world_N: np.ndarray,
-    J_tool_world: np.ndarray,
-) -> np.ndarray:
-    """The plain numpy definition of :func:`command_torque`'s torque, before clamping (6,):
-    τ = τ_joint + g, plus J_vᵀ f on joints 1-3. Used for error messages and as a test oracle."""
-    tau = tau_joint_Nm + gravity_Nm
-    tau[:3] += force_world_N.dot(J_tool_world[:3, :3])
-    return tau
-
-
 #: :func:`command_torque`'s status: every torque within its limit, written as computed.
 WITHIN_LIMITS = 0
 #: :func:`command_torque`'s status: at least one torque was clamped to its limit.
@@ -47,7 +33,8 @@ def command_torque(
     row ``k`` of ``tau_out`` (n, 6); the force is recorded in row ``k`` of ``force_out``.
 
     Returns :data:`WITHIN_LIMITS` or :data:`CLAMPED`; or −1 − j when τ_j is NaN or infinite,
-    in which case nothing is written: a non-finite torque never reaches the motors.
+    in which case nothing reaches ``ctrl`` (a non-finite torque never reaches the motors) and
+    the bad value is left in ``tau_out[k, j]`` for the error message.
     """
     n = tau_joint_Nm.shape[0]
     status = WITHIN_LIMITS
@@ -57,6 +44,7 @@ def command_torque(
             s = force_world_N[0] * J_tool_world[0, j] + force_world_N[1] * J_tool_world[1, j]
             t += s + force_world_N[2] * J_tool_world[2, j]
         if not np.isfinite(t):
+            tau_out[k, j] = t
             return -1 - j
         if t > limit_Nm[j]:
             t = limit_Nm[j]

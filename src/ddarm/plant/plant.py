@@ -6,7 +6,7 @@ import mujoco
 import numpy as np
 
 from ddarm.errors import NonFiniteTorqueError, SimulationUnstableError
-from ddarm.plant.actuation import CLAMPED, command_torque, joint_torque
+from ddarm.plant.actuation import CLAMPED, command_torque
 from ddarm.plant.compose import ArmLayout
 
 _ZERO3, _ZERO6, _ZERO66 = np.zeros(3), np.zeros(6), np.zeros((6, 6))
@@ -72,38 +72,68 @@ class Plant:
         """Deflection of the sensor slides in the tool frame, (3,) [m] (a copy)."""
         return self.data.qpos[self.layout.sensor_qpos].copy()
 
-    # -- actuation and stepping ---------------------------------------------------------------
-    def set_torque(self, tau_Nm: np.ndarray) -> np.ndarray:
-        """Send commanded torques (6,) to the motors, clamped to their limits.
-
-        Raises :class:`NonFiniteTorqueError` before anything reaches ``data.ctrl`` if a torque
-        is NaN or infinite. Returns the clamped torque actually commanded.
-        """
-        out = np.zeros((1, len(self._ctrl)))
-        status = command_torque(
-            np.asarray(tau_Nm, dtype=float), _ZERO6, _ZERO3, _ZERO66, self.torque_limit_Nm,
-            self._ctrl, 0, out, np.zeros((1, 3)),
-        )  # fmt: skip
-        self.account(status, tau_Nm, _ZERO6, _ZERO3, _ZERO66)
-        return out[0]
-
-    def account(
+    # -- actuation and stepping: the one path of the loop, the linearization and the tests --
+    def actuate(
         self,
-        status: int,
         tau_joint_Nm: np.ndarray,
-        gravity_Nm: np.ndarray,
         force_world_N: np.ndarray,
+        gravity_Nm: np.ndarray,
         J_tool_world: np.ndarray,
+        k: int,
+        tau_rows: np.ndarray,
+        force_rows: np.ndarray,
     ) -> None:
-        """Act on the status :func:`~ddarm.plant.actuation.command_torque` returned for these
-        inputs: count a clamp, or raise :class:`NonFiniteTorqueError` naming the motor and
-        its torque (computed only then)."""
+        """Send a command to the motors: τ = τ_joint + g + J_vᵀ f (the force through joints
+        1-3), clamped to the motor limits, written to ``data.ctrl`` and to row ``k`` of
+        ``tau_rows`` (n, 6); the force is recorded in row ``k`` of ``force_rows`` (n, 3).
+
+        One compiled call (:func:`~ddarm.plant.actuation.command_torque`). A clamp is counted
+        (:attr:`clamp_count`); a NaN or infinite torque raises
+        :class:`NonFiniteTorqueError` naming the motor, and nothing reaches the motors.
+        """
+        status = command_torque(
+            tau_joint_Nm, gravity_Nm, force_world_N, J_tool_world, self.torque_limit_Nm,
+            self._ctrl, k, tau_rows, force_rows,
+        )  # fmt: skip
         if status == CLAMPED:
             self.clamp_count += 1
         elif status < 0:
             j = -1 - status
-            tau = joint_torque(tau_joint_Nm, gravity_Nm, force_world_N, J_tool_world)
-            raise NonFiniteTorqueError(self.time_s, self.model.actuator(j).name, float(tau[j]))
+            raise NonFiniteTorqueError(
+                self.time_s, self.model.actuator(j).name, float(tau_rows[k, j])
+            )
+
+    def torque(
+        self,
+        tau_joint_Nm: np.ndarray,
+        force_world_N: np.ndarray,
+        gravity_Nm: np.ndarray,
+        J_tool_world: np.ndarray,
+    ) -> np.ndarray:
+        """The clamped motor torques (6,) :meth:`actuate` would send for this command, without
+        sending them (for the linearization)."""
+        tau, f = np.zeros((1, 6)), np.zeros((1, 3))
+        status = command_torque(
+            tau_joint_Nm, gravity_Nm, force_world_N, J_tool_world, self.torque_limit_Nm,
+            np.zeros(len(self._ctrl)), 0, tau, f,
+        )  # fmt: skip
+        if status < 0:
+            j = -1 - status
+            raise NonFiniteTorqueError(self.time_s, self.model.actuator(j).name, float(tau[0, j]))
+        return tau[0]
+
+    def set_torque(self, tau_Nm: np.ndarray) -> np.ndarray:
+        """Send joint torques (6,) to the motors, clamped to their limits (no gravity
+        compensation, no Cartesian force); returns the torque actually commanded."""
+        out = np.zeros((1, len(self._ctrl)))
+        self.actuate(
+            np.asarray(tau_Nm, dtype=float), _ZERO3, _ZERO6, _ZERO66, 0, out, np.zeros((1, 3))
+        )
+        return out[0]
+
+    def apply_force(self, body: int, force_world_N: np.ndarray) -> None:
+        """Hold an external force (3,) [N] on ``body`` (a disturbance) until changed."""
+        self.data.xfrc_applied[body, :3] = force_world_N
 
     def step(self, n: int) -> None:
         """Advance ``n`` physics substeps under the held torques."""

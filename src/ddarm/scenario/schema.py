@@ -62,6 +62,12 @@ class PlantConfig(_Strict):
 
 
 class SensorConfig(_Strict):
+    """The sensors: ``model = "dd_arm"`` is what the real controller had (§6.7: resolvers,
+    averaged velocity, the sampled and noisy force sensor, with the keys below); ``"ideal"``
+    gives the controller the true state and force at every tick (the keys below but
+    ``force_stiffness_N_per_m`` and ``tool_mass_kg`` then have no effect)."""
+
+    model: Literal["dd_arm", "ideal"] = "dd_arm"
     force_rate_hz: float = Field(400.0, gt=0, le=10000)
     force_noise_N: float = Field(0.1, ge=0, le=100)
     force_phase_s: float | None = Field(None, ge=0)

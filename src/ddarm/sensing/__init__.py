@@ -1,16 +1,35 @@
-"""What the controller can know: force sensor, resolvers, averaged velocity (thesis §6.7)."""
+"""What the controller can know: the sensor-model protocol, the DD Arm II's sensors (force
+sensor, resolvers, averaged velocity, thesis §6.7) and ideal sensors."""
+
+from collections.abc import Callable
 
 from ddarm.sensing.force_sensor import ForceSensor, ForceSensorParams
-from ddarm.sensing.observation import Observation, SensorColumns, SensorSuite
+from ddarm.sensing.ideal import IdealSensors, ideal_sensors
+from ddarm.sensing.model import SensorModel, SensorSetup
+from ddarm.sensing.observation import Observation, SensorColumns
 from ddarm.sensing.resolver import Resolvers
+from ddarm.sensing.suite import SensorSuite, dd_arm_sensors
 from ddarm.sensing.velocity import AveragedVelocity
 
+#: A sensor factory: builds a run's sensors from its setup (called again on a reseeding reset).
+SensorFactory = Callable[[SensorSetup], SensorModel]
+
+#: The shipped sensor models, by the name a scenario gives in ``sensors.model``.
+SENSOR_MODELS: dict[str, SensorFactory] = {"dd_arm": dd_arm_sensors, "ideal": ideal_sensors}
+
 __all__ = [
+    "SENSOR_MODELS",
     "AveragedVelocity",
     "ForceSensor",
     "ForceSensorParams",
+    "IdealSensors",
     "Observation",
     "Resolvers",
     "SensorColumns",
+    "SensorFactory",
+    "SensorModel",
+    "SensorSetup",
     "SensorSuite",
+    "dd_arm_sensors",
+    "ideal_sensors",
 ]

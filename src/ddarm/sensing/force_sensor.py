@@ -5,9 +5,17 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
-from ddarm.sensing.tick import hold_sample
+
+@numba.njit(cache=True)
+def hold_sample(
+    deflection_m: np.ndarray, neg_stiffness_N_per_m: float, noise_N: np.ndarray, held_N: np.ndarray
+) -> None:
+    """A force sample: held = −k_s · deflection + noise, in the tool frame, in place."""
+    for i in range(3):
+        held_N[i] = neg_stiffness_N_per_m * deflection_m[i] + noise_N[i]
 
 
 @dataclass(frozen=True)

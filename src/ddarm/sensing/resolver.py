@@ -2,7 +2,30 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
+
+
+@numba.njit(cache=True)
+def quantize(
+    q_true: np.ndarray,
+    inv_resolution: np.ndarray,
+    resolution: np.ndarray,
+    last: np.ndarray,
+    k: int,
+    q_out: np.ndarray,
+) -> bool:
+    """The resolvers' kernel: q = rint(q_true / resolution) · resolution into ``q_out[k]``
+    (no ``fastmath``: it rounds as numpy does). ``last`` (6,) holds the previous reading and
+    is updated; returns whether any reading differs from it."""
+    changed = False
+    for j in range(q_true.shape[0]):
+        q = np.rint(q_true[j] * inv_resolution[j]) * resolution[j]
+        if q != last[j]:
+            changed = True
+        last[j] = q
+        q_out[k, j] = q
+    return changed
 
 
 class Resolvers:
@@ -10,12 +33,17 @@ class Resolvers:
 
     A revolute joint's span is one turn (2π rad); a prismatic joint's is its travel
     ``range_m``. Resolution: 2π / 2**bits rad (9.6e-5 rad at 16 bits), travel / 2**bits m.
+    :meth:`read` is the plain numpy definition; :meth:`tick` runs the compiled kernel
+    :func:`quantize` on the views :meth:`bind` gave it.
     """
 
     def __init__(self, spans: np.ndarray, bits: int = 16) -> None:
         self.bits = bits
         self.resolution = np.asarray(spans, dtype=float) / float(2**bits)  # (6,) [rad or m]
         self.inv_resolution = 1.0 / self.resolution  # (6,) [1/rad or 1/m]
+        self.last = np.zeros(len(self.resolution))  # (6,) the previous reading
+        self._q_true = self.last
+        self._q_out = np.zeros((0, len(self.resolution)))
 
     def read(self, q: np.ndarray) -> np.ndarray:
         """Quantized reading of the true joint positions ``q`` (6,)."""
@@ -23,3 +51,18 @@ class Resolvers:
         np.rint(r, out=r)
         r *= self.resolution
         return r
+
+    def reset(self, q_true: np.ndarray) -> np.ndarray:
+        """Start from the reading of ``q_true`` (returned, and kept as the previous one)."""
+        self.last[:] = self.read(q_true)
+        return self.last.copy()
+
+    def bind(self, q_true: np.ndarray, q_out: np.ndarray) -> None:
+        """Read from now on the view ``q_true`` (6,) into the rows of ``q_out`` (n, 6)."""
+        self._q_true, self._q_out = q_true, q_out
+
+    def tick(self, k: int) -> bool:
+        """Read into row ``k``; whether a reading changed since the last tick."""
+        return bool(
+            quantize(self._q_true, self.inv_resolution, self.resolution, self.last, k, self._q_out)
+        )

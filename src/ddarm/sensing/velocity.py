@@ -2,7 +2,28 @@
 
 from __future__ import annotations
 
+import numba
 import numpy as np
+
+
+@numba.njit(cache=True)
+def difference(
+    q_in: np.ndarray,
+    ring: np.ndarray,
+    past: np.ndarray,
+    inv_span_s: np.ndarray,
+    k: int,
+    qd_out: np.ndarray,
+) -> None:
+    """The averaged velocity's kernel (eq. 6.11): reading ``q_in[k]`` goes to slot k mod depth
+    of the ``ring`` (depth, 6) and qd = (q − ring[past[slot]]) / (n T) into ``qd_out[k]``,
+    with ``past[slot, j]`` the slot of joint j's reading n_j ticks ago and ``inv_span_s`` =
+    1/(n T)."""
+    slot = k % ring.shape[0]
+    for j in range(q_in.shape[1]):
+        q = q_in[k, j]
+        ring[slot, j] = q
+        qd_out[k, j] = (q - ring[past[slot, j], j]) * inv_span_s[j]
 
 
 class AveragedVelocity:
@@ -14,8 +35,8 @@ class AveragedVelocity:
 
     The history is a ring of ``depth`` = max n + 1 past readings: the reading of cycle k goes
     to slot k mod depth, and ``past_slot[s, j]`` is the slot of joint j's reading n_j cycles
-    before the one in slot s. The loop's compiled tick (:func:`ddarm.sensing.tick.read_joints`)
-    uses the same ring; :meth:`update` is its plain numpy definition.
+    before the one in slot s. :meth:`tick` runs the compiled kernel :func:`difference` on the
+    views :meth:`bind` gave it; :meth:`update` is its plain numpy definition.
     """
 
     def __init__(self, cycles: tuple[int, ...], period_s: float) -> None:
@@ -27,6 +48,7 @@ class AveragedVelocity:
         self.inv_span_s = 1.0 / (self.cycles * period_s)  # (6,) 1 / (n T) [1/s]
         self._cols = np.arange(len(cycles))
         self._k = 0
+        self._q_in = self._qd_out = np.zeros((0, len(cycles)))
 
     def reset(self, q: np.ndarray) -> None:
         """Fill the history with ``q``: the arm starts at rest. The next reading is cycle 0."""
@@ -39,3 +61,11 @@ class AveragedVelocity:
         self._k += 1
         self.ring[s] = q
         return (q - self.ring[self.past_slot[s], self._cols]) * self.inv_span_s
+
+    def bind(self, q_in: np.ndarray, qd_out: np.ndarray) -> None:
+        """Difference from now on the rows of ``q_in`` (n, 6) into those of ``qd_out``."""
+        self._q_in, self._qd_out = q_in, qd_out
+
+    def tick(self, k: int) -> None:
+        """The velocity of tick ``k`` from reading ``q_in[k]``."""
+        difference(self._q_in, self.ring, self.past_slot, self.inv_span_s, k, self._qd_out)

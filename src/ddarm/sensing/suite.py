@@ -1,0 +1,158 @@
+"""The DD Arm II's sensors (thesis §6.7): resolvers, averaged velocity and the force sensor,
+read through the controller's model of the arm."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from ddarm.dynamics import ArmModel, Kinematics
+from ddarm.sensing.force_sensor import ForceSensor, ForceSensorParams
+from ddarm.sensing.model import SensorSetup, slide_spans
+from ddarm.sensing.observation import Observation, SensorColumns
+from ddarm.sensing.resolver import Resolvers
+from ddarm.sensing.tick import read_tool
+from ddarm.sensing.velocity import AveragedVelocity
+
+
+class SensorSuite:
+    """Resolvers, averaged velocity and force sensor, read through the controller's model: a
+    :class:`~ddarm.sensing.model.SensorModel`.
+
+    Each sensor runs its own compiled kernel (:meth:`Resolvers.tick`,
+    :meth:`AveragedVelocity.tick`, :meth:`ForceSensor.sample`); Pinocchio supplies the pose,
+    Jacobian and gravity torques at the readings, and :func:`~ddarm.sensing.tick.read_tool`
+    turns them into the tool's position, velocity and world-frame force. Those are a function
+    of the readings alone, so a tick whose readings equal the last tick's (quantized resolvers
+    on a still arm) reuses them: the same values, bit for bit, without calling Pinocchio.
+    """
+
+    def __init__(
+        self,
+        arm: ArmModel,
+        resolvers: Resolvers,
+        velocity: AveragedVelocity,
+        force: ForceSensor,
+        gravity_world_m_s2: np.ndarray,
+    ) -> None:
+        self.arm = arm
+        self.resolvers = resolvers
+        self.velocity = velocity
+        self.force = force
+        self.force_gain_N_per_m = force.params.stiffness_N_per_m
+        # (3,) [N] added to the rotated reading: the tool weight, as the force it applies
+        self.weight_compensation_N = force.params.tool_mass_kg * np.asarray(gravity_world_m_s2)
+        self._deflection = np.zeros(3)
+        self._bound: tuple[Any, ...] = ()
+        #: Reuse Pinocchio's values on a tick whose readings equal the last tick's (the same
+        #: bits either way; False calls Pinocchio every tick, for benchmarks and tests).
+        self.reuse_unchanged = True
+        # Pinocchio's J and H at the last readings, for a tick that reads the same (its g is
+        # the last row of the gravity column)
+        self._model_at_reading = (np.zeros((6, 6)), np.eye(4))
+
+    def reset(self, q_true: np.ndarray, deflection_m: np.ndarray) -> None:
+        """Start of run: the arm at rest at ``q_true``, a first force sample taken at t = 0."""
+        self.velocity.reset(self.resolvers.reset(q_true))
+        self.force.reset(deflection_m, 0.0)
+
+    def start(
+        self, q_true: np.ndarray, qd_true: np.ndarray, deflection_m: np.ndarray, n_ticks: int
+    ) -> SensorColumns:
+        """Read from now on the views ``q_true`` (6,) and ``deflection_m`` (3,) of the plant's
+        state (the true velocity ``qd_true`` is not measured), into fresh columns of
+        ``n_ticks`` rows, which are returned."""
+        self._deflection = deflection_m
+        c = SensorColumns.zeros(n_ticks)
+        self.resolvers.bind(q_true, c.q)
+        self.velocity.bind(c.q, c.qd)
+        # Everything observe() reads, looked up once: the 300 Hz path unpacks one tuple.
+        self._bound = (
+            self.resolvers.tick,
+            self.velocity.tick,
+            (c.q, c.qd),
+            self.arm.evaluate,
+            self.force,
+            self.weight_compensation_N,
+            (c.x_tool_world_m, c.xd_tool_world_m_s, c.f_world_N, c.gravity_Nm),
+            c.force_age_s,
+        )
+        return c
+
+    def observe(self, k: int, t_s: float) -> Observation:
+        """Read all sensors at tick ``k``, time ``t_s``; the readings go to row k of the
+        columns :meth:`start` returned, and the observation holds views of that row."""
+        (
+            resolvers,
+            velocity,
+            (q_all, qd_all),
+            evaluate,
+            force,
+            weight,
+            (x_all, xd_all, f_all, g_all),
+            age_all,
+        ) = self._bound
+        changed = resolvers(k)
+        velocity(k)
+        q, qd = q_all[k], qd_all[k]
+        if changed or not k or not self.reuse_unchanged:
+            J, g, H = evaluate(q)
+            self._model_at_reading = J, H
+        else:  # the same readings as last tick: the model's values are those of last tick
+            J, H = self._model_at_reading
+            g = g_all[k - 1]
+        read_tool(H, J, qd, force.held_N, weight, g, k, x_all, xd_all, f_all, g_all)
+        x = x_all[k]
+        age = age_all[k] = t_s - force.held_time_s
+        return Observation(
+            t_s, q, qd, x, xd_all[k], f_all[k], age, Kinematics(x, H[:3, :3], J, g_all[k])
+        )
+
+    def force_schedule(
+        self, n_ticks: int, period_s: float, dt_s: float
+    ) -> tuple[list[int], list[float]]:
+        """Where each tick's last force sample falls (:meth:`ForceSensor.schedule`)."""
+        return self.force.schedule(n_ticks, period_s, dt_s)
+
+    def sample_force(self, t_s: float) -> None:
+        """Take a force sample at ``t_s`` from the bound deflection view."""
+        self.force.sample(self._deflection, t_s)
+
+    def true_force_world_N(self, R_tool_world: np.ndarray, deflection_m: np.ndarray) -> np.ndarray:
+        """What a perfect sensor would read now: no noise, no sampling (3,) [N]."""
+        return R_tool_world @ (-self.force_gain_N_per_m * deflection_m) + self.weight_compensation_N
+
+
+def dd_arm_force_sensor(setup: SensorSetup) -> ForceSensor:
+    """The force sensor of a run: the sample's phase (when the scenario leaves it unset) and
+    its noise are drawn from the run's seed."""
+    s, lay = setup.config, setup.layout
+    rng = np.random.default_rng(np.random.SeedSequence(setup.seed))
+    phase = (
+        s.force_phase_s
+        if s.force_phase_s is not None
+        else float(rng.uniform(0, 1 / s.force_rate_hz))
+    )
+    n_samples = int(np.ceil(setup.duration_s * s.force_rate_hz)) + 2
+    noise = rng.normal(0.0, s.force_noise_N, size=(n_samples, 3))
+    params = ForceSensorParams(
+        stiffness_N_per_m=s.force_stiffness_N_per_m or lay.sensor_stiffness_N_per_m,
+        rate_hz=s.force_rate_hz,
+        phase_s=phase,
+        noise_N=s.force_noise_N,
+        tool_mass_kg=lay.tool_mass_kg if s.tool_mass_kg is None else s.tool_mass_kg,
+    )
+    return ForceSensor(params, noise)
+
+
+def dd_arm_sensors(setup: SensorSetup) -> SensorSuite:
+    """The sensors the real controller had (§6.7), with the scenario's ``[sensors]``."""
+    s = setup.config
+    return SensorSuite(
+        setup.arm,
+        Resolvers(slide_spans(setup.model, setup.layout), s.resolver_bits),
+        AveragedVelocity(s.velocity_cycles, setup.period_s),
+        dd_arm_force_sensor(setup),
+        setup.model.opt.gravity.copy(),
+    )
