@@ -81,3 +81,10 @@ def test_the_episode_ends_at_the_duration_and_on_instability():
     assert r == 1.0  # a replaced reward
     _, _, terminated, _, info = env.step(np.array([np.nan]))
     assert terminated and "non-finite" in info["error"]
+
+
+def test_gymnasium_makes_it_by_id():
+    env = gymnasium.make("ddarm.gym:ddarm/Force-v0", scenario=SCENARIO, overrides=SHORT)
+    obs, _ = env.reset(seed=2)
+    assert obs.shape == (OBSERVATION_SIZE,)
+    assert env.step(np.array([-10.0]))[0].shape == (OBSERVATION_SIZE,)

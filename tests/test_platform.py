@@ -20,7 +20,7 @@ import pytest
 import ddarm
 from ddarm import loop, paths
 from ddarm.control import SHIPPED, LawError, check_contract, resolve_law
-from ddarm.errors import RunFailedError, ScenarioError, UnknownNameError
+from ddarm.errors import ScenarioError, UnknownNameError
 from ddarm.plant import CoarseTimestepWarning
 from ddarm.runlog import RunLog
 from ddarm.scenario import load_scenario
@@ -100,6 +100,14 @@ def test_a_users_environment_runs_from_a_user_folder(tmp_path, monkeypatch):
     assert sim.substeps == 20
     log = sim.run()
     assert log.ok and log.metrics["peak_force_true_N"] > 5.0  # it pressed on the foam
+    env = log.summary()["environment"]
+    foam_file = tmp_path / "models" / "environments" / "foam.xml"
+    assert env == {
+        "name": "foam",
+        "origin": "current folder",
+        "path": str(foam_file),
+        "sha256": _sha256(foam_file),
+    }
     r = _ddarm("list", "--json", cwd=tmp_path)
     foam = json.loads(r.stdout)["environments"]["foam"]
     assert foam["origin"] == "current folder" and foam["description"].startswith("a foam pad")
@@ -286,6 +294,7 @@ def test_a_sweep_runs_a_users_law_in_its_workers(tmp_path):
     rows = json.loads(r.stdout)
     assert [row["controller.gains.k_fp"] for row in rows] == [0.05, 0.1]
     assert all(row["status"] == "ok" for row in rows)
+    assert {row["law"] for row in rows} == {f"{EXAMPLE_LAW}:PIForceLaw"}
 
 
 # -- the public API -------------------------------------------------------------------------
@@ -333,7 +342,7 @@ def test_stepping_gives_the_bits_of_a_run():
     for k in whole.arrays:
         assert np.array_equal(whole.arrays[k], stepped.arrays[k]), k
     assert whole.switches == stepped.switches
-    with pytest.raises(RunFailedError, match="done"):
+    with pytest.raises(RuntimeError, match="done"):
         sim.step()
 
 
@@ -434,3 +443,146 @@ def test_a_users_sensor_model_through_the_api():
     assert shift == pytest.approx(0.5, abs=0.1)  # integral control holds the biased reading
     sim.reset(seed=4)
     assert calls == [rs.scenario.seed, 4]
+
+
+# -- a user's law that misbehaves -------------------------------------------------------------
+BAD_LAWS = """
+import os
+import signal
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import ddarm
+
+
+@dataclass(frozen=True)
+class G:
+    k_p: float = 0.3
+    position: ddarm.PositionGains = field(default_factory=ddarm.PositionGains)
+
+
+class Short(ddarm.HybridController):
+    law = "short"
+    Gains = G
+
+    def force_command(self, obs, ref, f_c):
+        return np.zeros(2)
+
+
+class Boom(ddarm.HybridController):
+    law = "boom"
+    Gains = G
+
+    def force_command(self, obs, ref, f_c):
+        if ref.t_s > 0.1:
+            raise ZeroDivisionError("a bug in the law")
+        return f_c
+
+
+class Interrupt(ddarm.HybridController):
+    law = "interrupt"
+    Gains = G
+
+    def force_command(self, obs, ref, f_c):
+        if ref.t_s > 0.1:
+            os.kill(os.getpid(), signal.SIGINT)  # as Ctrl-C would
+        return f_c
+
+
+@dataclass(frozen=True)
+class NoPosition:
+    k_p: float = 0.3
+
+
+class NoPos(ddarm.HybridController):
+    law = "nopos"
+    Gains = NoPosition
+
+    def force_command(self, obs, ref, f_c):
+        return f_c
+"""
+
+
+@pytest.fixture
+def bad_laws(tmp_path: Path) -> Path:
+    (tmp_path / "bad.py").write_text(BAD_LAWS)
+    return tmp_path
+
+
+def _run_bad(folder: Path, cls: str, *extra: str):
+    return _ddarm(
+        "run", "ch6_fig6_2_integral", "--controller", f"bad.py:{cls}", "--set", "duration_s=0.5",
+        "--out", str(folder / cls), "--json", "--no-plots", *extra, cwd=folder,
+    )  # fmt: skip
+
+
+def test_a_users_gains_refuse_unknown_keys(bad_laws):
+    r = _run_bad(bad_laws, "Short", "--set", "controller.gains.k_q=1")
+    assert r.returncode == 2 and "controller.gains.k_q: unknown key" in r.stderr
+    assert "expected one of: k_p, position" in r.stderr
+
+
+@pytest.mark.parametrize(
+    ("cls", "fragment"),
+    [
+        ("Short", "ValueError: Short.force_command must return an array of shape (3,), got (2,)"),
+        ("Boom", "ZeroDivisionError: a bug in the law"),
+    ],
+)
+def test_a_law_that_fails_stops_the_run_and_keeps_its_log(bad_laws, cls, fragment):
+    r = _run_bad(bad_laws, cls)
+    assert r.returncode == 1 and "Traceback" not in r.stderr
+    assert fragment in r.stderr
+    summary = json.loads((bad_laws / cls / "summary.json").read_text())
+    assert summary["status"] == "failed" and fragment in summary["error"]
+    ticks = len(RunLog.load(bad_laws / cls).arrays["t_s"])
+    assert ticks == (0 if cls == "Short" else 31)  # every tick before the failing one
+
+
+def test_an_interrupted_run_keeps_its_ticks_and_exits_130(bad_laws):
+    r = _run_bad(bad_laws, "Interrupt")
+    assert r.returncode == 130 and "interrupted at t = " in r.stderr
+    assert "Traceback" not in r.stderr
+    summary = json.loads((bad_laws / "Interrupt" / "summary.json").read_text())
+    assert summary["status"] == "failed" and summary["sim_time_s"] > 0.1
+
+
+def test_a_law_that_breaks_its_contract_is_bad_input(bad_laws):
+    r = _run_bad(bad_laws, "NoPos")
+    assert r.returncode == 2 and "needs a field 'position: PositionGains'" in r.stderr
+    assert "Traceback" not in r.stderr
+    r = _ddarm("run", "press_soft", "--controller", "bad.py", cwd=bad_laws)
+    assert r.returncode == 2 and "needs its class too, e.g. bad.py:MyLaw" in r.stderr
+
+
+def test_a_law_named_by_an_override_resolves_from_the_current_folder(bad_laws, monkeypatch):
+    monkeypatch.chdir(bad_laws)
+    rs = load_scenario("ch6_fig6_2_integral", {"controller": {"law": "bad.py:Boom"}})
+    assert rs.law.spec == f"{(bad_laws / 'bad.py').resolve()}:Boom"
+
+
+def test_an_outside_command_of_the_wrong_shape_is_refused():
+    sim = loop.Simulation(load_scenario("press_soft", SHORT))
+    sim.reset()
+    with pytest.raises(
+        ddarm.RunFailedError, match=r"tau_joint_Nm must be an array of shape \(6,\)"
+    ):
+        sim.step(ddarm.Command(np.zeros(3), np.zeros(3)))
+    assert sim.done and len(sim.log().arrays["t_s"]) == 0
+
+
+def test_a_ddarm_path_entry_that_holds_no_search_folder_is_named(tmp_path, monkeypatch):
+    (tmp_path / "scenarios").mkdir()
+    monkeypatch.setenv("DDARM_PATH", str(tmp_path / "scenarios"))  # the folder itself: wrong
+    with pytest.raises(UnknownNameError) as exc:
+        load_scenario("no_such_scenario")
+    assert "these hold none" in str(exc.value) and str(tmp_path / "scenarios") in str(exc.value)
+
+
+def test_list_marks_invalid_entries(tmp_path):
+    (tmp_path / "controllers").mkdir()
+    (tmp_path / "controllers" / "broken.toml").write_text('law = "no_such_law"\n')
+    items = json.loads(_ddarm("list", "--json", cwd=tmp_path).stdout)
+    assert items["controllers"]["broken"]["valid"] is False
+    assert items["controllers"]["integral"]["valid"] is True

@@ -142,7 +142,7 @@ def test_cli_list_json():
     assert "ch2_tap_test" in items["scenarios"] and "ddarm2" in items["models"]
     assert set(items["environments"]) == {"soft", "steel_z", "steel_x", "none"}
     assert items["scenarios"]["ch2_tap_test"]["origin"] == "packaged"
-    assert items["laws"]["integral"]["origin"] == "shipped"
+    assert items["laws"]["integral"]["origin"] == "packaged"
     # fig6_2 before fig6_10: numbers in names sort by value
     names = list(items["scenarios"])
     assert names.index("ch6_fig6_2_integral") < names.index("ch6_fig6_10_integral_impact")

@@ -186,3 +186,36 @@ def test_explicit_force_equals_eqs_3_1_to_3_3(rng):
             np.testing.assert_allclose(f, expected, rtol=0, atol=1e-10)
         if limit < np.inf:
             assert np.abs(integral).max() == pytest.approx(limit)  # the bound was reached
+
+
+def test_explicit_hybrid_is_the_three_calls_bit_for_bit(rng):
+    """An explicit force controller's fused tick (explicit_hybrid) gives the bits of
+    pd_law, f_c = f_c n, explicit_force and select_axes called one after the other, integral
+    state included."""
+    from ddarm.control.hybrid import explicit_hybrid
+
+    law = PositionLaw(PositionGains())
+    T = 1 / 300
+    fused, apart = DiscreteFilter([1.0], [1.0, 0.0], T), DiscreteFilter([1.0], [1.0, 0.0], T)
+    int_fused, int_apart = np.zeros(3), np.zeros(3)
+    kw_qw = rng.normal(0, 1, 6)
+    for k in range(100):
+        x_ref, x, xd_ref, xd = (rng.normal(0, 0.1, 3) for _ in range(4))
+        q, qd, f_m = rng.normal(0, 1, 6), rng.normal(0, 1, 6), rng.normal(18, 5, 3)
+        mask = np.array([0.0, 1.0, 1.0]) if k % 2 else np.array([0.0, 0.0, 1.0])
+        n, force_N = np.array([0.0, 0.0, -1.0]), 20.0 + k
+        args = (1.0, -0.3, 15.0, 10.0)
+        f, tau = np.empty(3), np.empty(6)
+        explicit_hybrid(
+            law.gains, kw_qw, x_ref, x, xd_ref, xd, q, qd, mask, force_N, n, *args, f_m,
+            fused.b, fused.a, fused.state, int_fused, 0.5, f, tau,
+        )  # fmt: skip
+        f_pos, tau_ref, f_force, f_ref = np.empty(3), np.empty(6), np.empty(3), np.empty(3)
+        pd_law(law.gains, kw_qw, x_ref, x, xd_ref, xd, q, qd, f_pos, tau_ref)
+        explicit_force(
+            *args, force_N * n, f_m, xd, apart.b, apart.a, apart.state, int_apart, 0.5, f_force
+        )
+        select_axes(mask, f_pos, f_force, f_ref)
+        np.testing.assert_array_equal(f, f_ref)
+        np.testing.assert_array_equal(tau, tau_ref)
+        np.testing.assert_array_equal(int_fused, int_apart)

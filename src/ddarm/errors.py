@@ -35,12 +35,13 @@ class ScenarioError(InputError):
 class UnknownNameError(InputError):
     """A name (scenario, controller, model, environment) that does not exist."""
 
-    def __init__(self, kind: str, name: str, valid: Iterable[str]) -> None:
+    def __init__(self, kind: str, name: str, valid: Iterable[str], hint: str = "") -> None:
         self.kind = kind
         self.name = name
         self.valid = sorted(valid)
         super().__init__(
             f"unknown {kind} {name!r}; expected one of: {', '.join(self.valid) or '(none)'}"
+            + (f"; {hint}" if hint else "")
         )
 
 
@@ -85,3 +86,22 @@ class NonFiniteTorqueError(RunFailedError):
             f"non-finite torque {value} commanded for joint {joint!r} at t = {sim_time_s:.4f} s; "
             "expected a finite number"
         )
+
+
+class ControllerFailedError(RunFailedError):
+    """The controller raised, or returned something that is not a command: the run stops at
+    that tick (its partial log is kept) with the law, the time and what went wrong."""
+
+    def __init__(self, sim_time_s: float, law: str, problem: str) -> None:
+        self.sim_time_s = sim_time_s
+        self.law = law
+        self.problem = problem
+        super().__init__(f"the controller {law!r} failed at t = {sim_time_s:.4f} s: {problem}")
+
+
+class RunInterruptedError(RunFailedError):
+    """The run was interrupted (Ctrl-C); the ticks done so far are kept."""
+
+    def __init__(self, sim_time_s: float) -> None:
+        self.sim_time_s = sim_time_s
+        super().__init__(f"interrupted at t = {sim_time_s:.4f} s; the ticks before are kept")

@@ -27,6 +27,10 @@ replace it.
 
 **End**: an instability or a non-finite command terminates the episode (``terminated``, the
 error in ``info["error"]``); the scenario's duration truncates it (``truncated``).
+
+It is registered with gymnasium as ``ddarm/Force-v0``:
+``gymnasium.make("ddarm.gym:ddarm/Force-v0", scenario="press_soft")`` imports this module
+and builds it.
 """
 
 from __future__ import annotations
@@ -167,3 +171,9 @@ class DdarmForceEnv(gymnasium.Env[np.ndarray, np.ndarray]):
     def log(self) -> RunLog:
         """The episode so far as a run log (arrays, metrics, provenance)."""
         return self.sim.log()
+
+
+#: The id gymnasium knows the environment by.
+ENV_ID = "ddarm/Force-v0"
+if ENV_ID not in gymnasium.registry:
+    gymnasium.register(id=ENV_ID, entry_point="ddarm.gym:DdarmForceEnv")

@@ -18,12 +18,28 @@ import numpy as np
 
 from ddarm.control import Command, Controller, Mode
 from ddarm.dynamics import ArmModel
-from ddarm.errors import RunFailedError, ScenarioError
+from ddarm.errors import ControllerFailedError, RunFailedError, RunInterruptedError, ScenarioError
 from ddarm.plant import EnvironmentSpec, Plant, compose_model
+from ddarm.plant.environments import environment_provenance
 from ddarm.reference import DIRECTIONS, ForceProfile, PositionPath, References, ReferenceSchedule
 from ddarm.runlog import Recorder, RunContext, RunLog
 from ddarm.scenario import ResolvedScenario
 from ddarm.sensing import SENSOR_MODELS, Observation, SensorFactory, SensorModel, SensorSetup
+
+_FORCE_SHAPE, _TAU_SHAPE = (3,), (6,)
+
+
+def _bad(cmd: object) -> str:
+    """What is wrong with a command that is not Command(force (3,), tau (6,))."""
+    parts = []
+    for name, shape in (("force_world_N", _FORCE_SHAPE), ("tau_joint_Nm", _TAU_SHAPE)):
+        value = getattr(cmd, name, None)
+        got = getattr(value, "shape", None)
+        if got != shape:
+            what = f"shape {got}" if got is not None else type(value).__name__
+            parts.append(f"{name} must be an array of shape {shape}, got {what}")
+    return "; ".join(parts) or f"expected a ddarm.Command, got {type(cmd).__name__}"
+
 
 #: One tick: (k, the observation of tick k, an outside command or None) -> the observation
 #: of tick k + 1 (None after the last tick).
@@ -66,6 +82,7 @@ class Simulation:
             torque_scale=1.0 if ideal else imp.torque_scale,
         )
         self.plant = Plant(model)
+        self.environment = environment_provenance(sc.plant.environment)
         self.arm = ArmModel(
             sc.plant.model, tool_mass_error_kg=0.0 if ideal else imp.model_tool_mass_error_kg
         )
@@ -91,8 +108,10 @@ class Simulation:
         )
         #: the mode recorded for ticks an outside agent commands (:meth:`step` with a command)
         self.external_mode = Mode.FORCE
-        # reset() runs at the first step() or run() unless called before: until then the parts
-        # above may still be changed (a test's patched controller, a benchmark's switches)
+        # The arm is at its start state now; reset() (at the first step() or run() unless
+        # called before) binds the sensors and the tick, so until then the parts above may
+        # still be changed (a test's patched controller, a benchmark's switches).
+        self.plant.set_arm(self.q0)
         self._started = False
         self.error: RunFailedError | None = None
 
@@ -226,15 +245,35 @@ class Simulation:
         )
         actuate, step, push, check = (
             plant.actuate,
-            plant.step,
+            plant.stepper(),
             plant.apply_force,
             plant.check_stable,
         )
         external = self
 
+        law = ctrl.law
+
         def tick(k: int, obs: Observation, command: Command | None) -> Observation | None:
             t = k * period
-            cmd = compute(obs, ref_at(k)) if command is None else command
+            if command is None:
+                try:
+                    cmd = compute(obs, ref_at(k))
+                except RunFailedError:
+                    raise
+                except Exception as exc:  # a law's bug: the run stops here, its log is kept
+                    raise ControllerFailedError(t, law, f"{type(exc).__name__}: {exc}") from exc
+            else:
+                cmd = command
+            try:
+                ok = (
+                    cmd.force_world_N.shape == _FORCE_SHAPE and cmd.tau_joint_Nm.shape == _TAU_SHAPE
+                )
+            except AttributeError:
+                ok = False
+            if not ok:
+                raise ControllerFailedError(
+                    t, law if command is None else "outside agent", _bad(cmd)
+                )
             kin = obs.kin
             actuate(
                 cmd.tau_joint_Nm, cmd.force_world_N, kin.gravity_Nm, kin.J_tool_world, k, rec_tau,
@@ -272,7 +311,7 @@ class Simulation:
         """
         self._ensure_started()
         if self.done:
-            raise RunFailedError(
+            raise RuntimeError(
                 "the run is done" + (f" ({self.error})" if self.error else "") + "; reset() it"
             )
         wall0 = time.perf_counter()
@@ -282,6 +321,9 @@ class Simulation:
             self._obs = self._tick(self._k, obs, command)
         except RunFailedError as exc:
             self.error = exc
+            raise
+        except KeyboardInterrupt:
+            self.error = RunInterruptedError(self._k * self.period_s)
             raise
         finally:
             self.wall_time_s += time.perf_counter() - wall0
@@ -304,6 +346,8 @@ class Simulation:
                     progress(k, n)
         except RunFailedError as exc:
             self.error = exc
+        except KeyboardInterrupt:  # Ctrl-C: stop, and keep the ticks done
+            self.error = RunInterruptedError(self._k * self.period_s)
         self._obs = obs
         self.wall_time_s += time.perf_counter() - wall0
         if progress is not None:
@@ -328,6 +372,7 @@ class Simulation:
             torque_clamp_ticks=self.plant.clamp_count,
             switches=list(getattr(self.controller, "switches", [])),
             sensor_model=self.sensor_model,
+            environment=self.environment,
         )
 
     @property

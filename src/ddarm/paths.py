@@ -107,6 +107,23 @@ def natural_key(name: str) -> list[object]:
     return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", name)]
 
 
+def search_hint() -> str:
+    """A hint for an unknown name: DDARM_PATH folders that hold none of the searched folders
+    (a common mistake is to list ``…/scenarios`` itself instead of the folder above it)."""
+    bad = [
+        r.folder
+        for r in search_roots()
+        if r.origin == PATH_VARIABLE
+        and not any((r.folder / sub).is_dir() for sub, _ in KINDS.values())
+    ]
+    if not bad:
+        return ""
+    return (
+        f"{PATH_VARIABLE} lists folders holding scenarios/, controllers/ or models/; "
+        f"these hold none: {', '.join(str(b) for b in bad)}"
+    )
+
+
 def find(kind: str, name_or_path: str | os.PathLike[str]) -> Path:
     """:func:`locate`, raising :class:`~ddarm.errors.UnknownNameError` (with the valid names)
     where there is no such file."""
@@ -114,7 +131,7 @@ def find(kind: str, name_or_path: str | os.PathLike[str]) -> Path:
 
     p = locate(kind, name_or_path)
     if p is None:
-        raise UnknownNameError(kind, str(name_or_path), available(kind))
+        raise UnknownNameError(kind, str(name_or_path), available(kind), search_hint())
     return p
 
 

@@ -100,6 +100,7 @@ class RunContext:
     torque_clamp_ticks: int
     switches: list[Any]  # the supervisor's Switch records
     sensor_model: str = "dd_arm"  # the scenario's sensors.model, or a user factory's name
+    environment: dict[str, Any] = field(default_factory=dict)  # name, origin, path, sha256
 
 
 class Recorder:
@@ -189,6 +190,7 @@ class Recorder:
             seed=sc.seed,
             switches=switches,
             sensor_model=ctx.sensor_model,
+            environment=ctx.environment,
         )
 
 
@@ -394,6 +396,7 @@ class RunLog:
     seed: int
     switches: list[dict[str, Any]] = field(default_factory=list)
     sensor_model: str = "dd_arm"
+    environment: dict[str, Any] = field(default_factory=dict)
 
     @property
     def ok(self) -> bool:
@@ -412,6 +415,7 @@ class RunLog:
                 if k in ("preset", "law", "spec", "class", "source_sha256")
             },
             "sensor_model": self.sensor_model,
+            "environment": self.environment,
             "status": "ok" if self.ok else "failed",
             "error": None if self.ok else str(self.error),
             "duration_s": self.scenario["duration_s"],
@@ -474,4 +478,5 @@ class RunLog:
             seed=summary["seed"],
             switches=summary.get("switches", []),
             sensor_model=summary.get("sensor_model", "dd_arm"),
+            environment=summary.get("environment", {}),
         )

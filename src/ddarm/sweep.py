@@ -70,7 +70,7 @@ def _override(key: str, value: Any) -> str:
 def _row(point: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
     m = dict(summary["metrics"])
     segments = m.pop("segments", [])
-    row = {**point, "status": summary["status"], **m}
+    row = {**point, "status": summary["status"], "law": summary["law"].get("spec"), **m}
     for i, s in enumerate(segments):
         row[f"seg{i}_rms_error_N"] = s["rms_error_N"]
         row[f"seg{i}_steady_error_N"] = s["steady_error_N"]

@@ -14,7 +14,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from ddarm.errors import DdarmError, InputError
+from ddarm.errors import DdarmError, InputError, RunInterruptedError
 from ddarm.jsonsafe import dumps
 from ddarm.runlog import RunLog
 
@@ -68,6 +68,8 @@ def controller_override(spec: str) -> list[str]:
 
     from ddarm import paths
 
+    if spec.endswith(".py"):
+        raise InputError(f"--controller {spec}: a law file needs its class too, e.g. {spec}:MyLaw")
     path = paths.locate("controller", spec)
     if path is not None or spec.endswith(".toml"):
         value = str(Path(path).resolve()) if path is not None else spec
@@ -83,7 +85,7 @@ PROGRESS_MIN_DURATION_S = 5.0
 
 
 def _fail(exc: DdarmError) -> typer.Exit:
-    code = 2 if isinstance(exc, InputError) else 1
+    code = 2 if isinstance(exc, InputError) else 130 if isinstance(exc, RunInterruptedError) else 1
     err.print(f"[bold red]error:[/] {exc}", highlight=False, markup=True, soft_wrap=True)
     return typer.Exit(code)
 
@@ -343,7 +345,8 @@ def sweep(
             )
             for r, tr in zip(rows, traces, strict=True)
         ]
-        panel_figure(panels, f"sweep of {name}", path)
+        title = f"sweep of {name}" + (f" under {controller}" if controller else "")
+        panel_figure(panels, title, path)
         err.print(f"figure: {path}")
     if json_:
         sys.stdout.write(dumps(rows) + "\n")
@@ -537,7 +540,7 @@ def list_(
     from ddarm.plant import available_environments
     from ddarm.scenario import load_controller_preset
 
-    Entry = dict[str, str]
+    Entry = dict[str, str | bool]
     items: dict[str, dict[str, Entry]] = {
         "scenarios": {},
         "controllers": {},
@@ -547,7 +550,13 @@ def list_(
     }
 
     def entry(description: str, origin: str, path: Path | None) -> Entry:
-        return {"description": description, "origin": origin, "path": str(path or "")}
+        valid = not description.startswith("(invalid")
+        return {
+            "description": description,
+            "origin": origin,
+            "path": str(path or ""),
+            "valid": valid,
+        }
 
     for name, hit in paths.available("scenario").items():
         try:
@@ -584,7 +593,7 @@ def list_(
     for kind, entries in items.items():
         table = Table(title=kind, show_header=False, title_justify="left")
         for name, e in entries.items():
-            table.add_row(f"[bold]{name}", e["description"], f"[dim]{e['origin']}")
+            table.add_row(f"[bold]{name}", str(e["description"]), f"[dim]{e['origin']}")
         err.print(table)
 
 
@@ -598,4 +607,8 @@ def _model_description(path: Path) -> str:
 
 def main() -> None:
     """Console entry point."""
-    app()
+    try:
+        app()
+    except KeyboardInterrupt:  # outside a run (a run keeps its ticks and exits 130 itself)
+        err.print("[bold red]interrupted[/]")
+        raise SystemExit(130) from None

@@ -11,7 +11,7 @@ import numpy as np
 
 from ddarm.control.controller import Command, Controller, Mode
 from ddarm.control.filters import DiscreteFilter, filter_step
-from ddarm.control.position import PositionGains, PositionLaw
+from ddarm.control.position import PositionGains, PositionLaw, pd_law
 from ddarm.dynamics import ArmModel
 from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
@@ -65,6 +65,48 @@ def explicit_force(
         f_out[i] = f - kv_Ns_per_m * xd[i]
 
 
+@numba.njit(cache=True)
+def explicit_hybrid(
+    pd_gains: np.ndarray,
+    kw_qw_ref: np.ndarray,
+    x_ref: np.ndarray,
+    x: np.ndarray,
+    xd_ref: np.ndarray,
+    xd: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    mask: np.ndarray,
+    force_N: float,
+    n: np.ndarray,
+    k_ff: float,
+    k_fp: float,
+    k_fi: float,
+    kv_Ns_per_m: float,
+    f_m: np.ndarray,
+    b: np.ndarray,
+    a: np.ndarray,
+    z: np.ndarray,
+    integral: np.ndarray,
+    integral_limit: float,
+    f_out: np.ndarray,
+    tau_out: np.ndarray,
+) -> None:
+    """One tick of an explicit force controller in one compiled call: the position PD
+    (:func:`~ddarm.control.position.pd_law`), f_c = f_c n, the explicit force law
+    (:func:`explicit_force`) and the axis selection (:func:`select_axes`), the same
+    operations in the same order as the three calls (a test checks the bits)."""
+    f_pos = np.empty(3)
+    pd_law(pd_gains, kw_qw_ref, x_ref, x, xd_ref, xd, q, qd, f_pos, tau_out)
+    f_c = np.empty(3)
+    for i in range(3):
+        f_c[i] = force_N * n[i]
+    f_force = np.empty(3)
+    explicit_force(
+        k_ff, k_fp, k_fi, kv_Ns_per_m, f_c, f_m, xd, b, a, z, integral, integral_limit, f_force
+    )
+    select_axes(mask, f_pos, f_force, f_out)
+
+
 class HybridController(Controller):
     """f = (I − S) f_pos + S f_force, with S = diag(selected axes) from the reference.
 
@@ -92,7 +134,13 @@ class HybridController(Controller):
         f_pos, tau = self._position(obs, ref)
         f_c = ref.force_N * ref.force_direction_world
         f = np.empty(3)
-        select_axes(ref.force_axes, f_pos, self.force_command(obs, ref, f_c), f)
+        f_force = self.force_command(obs, ref, f_c)
+        if getattr(f_force, "shape", None) != (3,):  # the compiled selection reads 3 values
+            got = getattr(f_force, "shape", type(f_force).__name__)
+            raise ValueError(
+                f"{type(self).__name__}.force_command must return an array of shape (3,), got {got}"
+            )
+        select_axes(ref.force_axes, f_pos, f_force, f)
         return Command(f, tau)
 
     @abstractmethod
@@ -127,11 +175,16 @@ class ExplicitForceLaw:
         self._integrator.reset()
         self.integral[:] = 0.0
 
+    def integral_limit(self) -> float:
+        """The anti-windup bound on ∫e at the present K_fi [N·s] (inf: none)."""
+        k_fi = self.k_fi
+        if self.anti_windup_N is not None and k_fi != 0.0:
+            return self.anti_windup_N / abs(k_fi)
+        return np.inf
+
     def __call__(self, f_c: np.ndarray, f_m: np.ndarray, xd: np.ndarray) -> np.ndarray:
         k_fi = self.k_fi
-        lim = np.inf
-        if self.anti_windup_N is not None and k_fi != 0.0:
-            lim = self.anti_windup_N / abs(k_fi)
+        lim = self.integral_limit()
         f, integ = np.empty(3), self._integrator
         explicit_force(
             self.k_ff, self.k_fp, k_fi, self.kv, f_c, f_m, xd, integ.b, integ.a, integ.state,
@@ -164,3 +217,18 @@ class ExplicitForceController(HybridController):
 
     def force_command(self, obs: Observation, ref: ReferenceSample, f_c: np.ndarray) -> np.ndarray:
         return self.core(f_c, obs.f_world_N, obs.xd_tool_world_m_s)
+
+    def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
+        """:meth:`HybridController.compute` with :meth:`force_command`, in one compiled call
+        (:func:`explicit_hybrid`)."""
+        gains, kw_qw = self._position.operands(ref)
+        c = self.core
+        integ = c._integrator
+        f, tau = np.empty(3), np.empty(6)
+        explicit_hybrid(
+            gains, kw_qw, ref.x_world_m, obs.x_tool_world_m, ref.xd_world_m_s,
+            obs.xd_tool_world_m_s, obs.q, obs.qd, ref.force_axes, ref.force_N,
+            ref.force_direction_world, c.k_ff, c.k_fp, c.k_fi, c.kv, obs.f_world_N, integ.b,
+            integ.a, integ.state, c.integral, c.integral_limit(), f, tau,
+        )  # fmt: skip
+        return Command(f, tau)

@@ -109,7 +109,8 @@ def _sha256(path: str | None) -> str | None:
 def check_contract(cls: Any, spec: str) -> type[Controller]:
     """``cls`` if it is a law that meets the contract, else a :class:`LawError` saying why."""
     if not (isinstance(cls, type) and issubclass(cls, Controller)):
-        raise LawError(f"law {spec!r}: {cls!r} is not a subclass of ddarm.Controller")
+        what = cls.__qualname__ if isinstance(cls, type) else repr(cls)
+        raise LawError(f"law {spec!r}: {what} is not a subclass of ddarm.Controller")
     if inspect.isabstract(cls):
         raise LawError(f"law {spec!r}: {cls.__name__} is abstract (it must implement compute)")
     missing = [a for a in ("law", "Gains") if not hasattr(cls, a)]
@@ -156,9 +157,9 @@ def _entry_points() -> dict[str, Any]:
 
 
 def available_laws() -> dict[str, str]:
-    """Every law that has a name, with where it comes from: ``shipped`` or the entry point's
-    value (``package.module:Class``)."""
-    out = {name: "shipped" for name in SHIPPED}
+    """Every law that has a name, with where it comes from: ``packaged`` (shipped with ddarm)
+    or ``entry point package.module:Class``."""
+    out = {name: "packaged" for name in SHIPPED}
     for name, ep in _entry_points().items():
         out.setdefault(name, f"entry point {ep.value}")
     return out
@@ -177,8 +178,10 @@ def resolve_law(spec: str, base_dir: Path | None = None) -> LawRef:
             raise LawError(f"law {spec!r} (entry point {eps[spec].value}): {exc}") from exc
         return ref_of(check_contract(cls, spec), spec)
     if ":" not in spec:
+        if spec.endswith(".py"):
+            raise LawError(f"law {spec!r}: a law file needs its class too, e.g. {spec}:MyLaw")
         raise UnknownNameError(
-            "law", spec, [*available_laws(), "(or package.module:Class, path/to/file.py:Class)"]
+            "law", spec, available_laws(), "or package.module:Class or path/to/file.py:Class"
         )
     where, _, name = spec.rpartition(":")
     if where.endswith(".py"):

@@ -115,3 +115,18 @@ def environment(name_or_path: str) -> EnvironmentInfo:
     if hit is None:
         raise UnknownNameError("environment", name_or_path, [NONE, *paths.available("environment")])
     return describe(hit.path, hit.origin)
+
+
+def environment_provenance(name_or_path: str) -> dict[str, str | None]:
+    """What a run's summary says of its environment: name, origin, file and the file's
+    SHA-256 (``none``: no file)."""
+    import hashlib
+
+    info = environment(name_or_path)
+    sha = hashlib.sha256(info.path.read_bytes()).hexdigest() if info.path is not None else None
+    return {
+        "name": info.name,
+        "origin": info.origin or None,
+        "path": str(info.path) if info.path is not None else None,
+        "sha256": sha,
+    }

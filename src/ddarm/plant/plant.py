@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from functools import partial
+
 import mujoco
 import numpy as np
 
@@ -138,7 +141,12 @@ class Plant:
     def step(self, n: int) -> None:
         """Advance ``n`` physics substeps under the held torques."""
         if n > 0:
-            mujoco.mj_step(self.model, self.data, nstep=n)
+            mujoco.mj_step(self.model, self.data, n)
+
+    def stepper(self) -> Callable[[int], None]:
+        """:meth:`step` for the 300 Hz path: ``stepper()(n)`` advances ``n`` > 0 substeps
+        (``mj_step`` with this model and data bound: no Python frame per call)."""
+        return partial(mujoco.mj_step, self.model, self.data)
 
     def check_stable(self, last_good_time_s: float) -> None:
         """Raise :class:`SimulationUnstableError` if MuJoCo flagged a bad state (a non-finite or

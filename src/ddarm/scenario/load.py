@@ -73,7 +73,12 @@ class ResolvedScenario:
 
     def make_controller(self, arm: ArmModel | None = None) -> Controller:
         """The scenario's controller at its loop rate, using ``arm`` as its model."""
-        return make_controller(self.law.cls, self.gains, 1.0 / self.scenario.loop.rate_hz, arm)
+        try:
+            return make_controller(self.law.cls, self.gains, 1.0 / self.scenario.loop.rate_hz, arm)
+        except (TypeError, ValueError, AttributeError) as exc:  # the law breaks its contract
+            raise ScenarioError(
+                self.source, [("controller.law", f"{self.law.spec}: {type(exc).__name__}: {exc}")]
+            ) from None
 
     def with_controller(
         self, law: LawRef, gains: Any, preset: str | None = None
@@ -140,7 +145,7 @@ def resolve_path(name_or_path: str | os.PathLike[str], kind: str) -> Path:
     text = str(name_or_path)
     if text.endswith(".toml") or "/" in text:
         raise UnknownNameError(f"{kind} file", text, known)
-    raise UnknownNameError(kind, text, known)
+    raise UnknownNameError(kind, text, known, paths.search_hint())
 
 
 def load_controller_preset(name_or_path: str | os.PathLike[str]) -> ControllerPreset:
@@ -230,7 +235,8 @@ def _problems(
     out = []
     for err in exc.errors():
         loc = tuple(err["loc"])
-        key = prefix + ".".join(str(p) for p in loc)
+        joined = ".".join(str(p) for p in loc)
+        key = prefix + joined if joined else prefix.rstrip(".")
         if err["type"] in ("extra_forbidden", "unexpected_keyword_argument"):
             valid = _valid_keys(model, loc[:-1]) if model else []
             msg = "unknown key" + (f"; expected one of: {', '.join(valid)}" if valid else "")
@@ -261,13 +267,16 @@ def validate_scenario(
         base: dict[str, Any] = {}
         preset_name = None
         if "preset" in c.model_fields_set:  # a preset's gains as the base for the given law
-            base = _preset(c.preset, source, "controller.preset").gains
+            base = _preset(c.preset, source, "controller.preset", base_dir).gains
             preset_name = c.preset
     else:
-        preset = _preset(c.preset, source, "controller.preset")
+        preset = _preset(c.preset, source, "controller.preset", base_dir)
         ref, base, preset_name = preset.law, preset.gains, preset.name
-    gains = _validated_gains(ref, _deep_merge(base, c.gains), source, "controller.gains")
-    gains = resolve_phases(gains, source, "controller.gains")
+    where = source
+    if base:  # a bad value may come from the preset's [gains]: name it too
+        where = f"{source} (the base gains from controller preset {preset_name!r})"
+    gains = _validated_gains(ref, _deep_merge(base, c.gains), where, "controller.gains")
+    gains = resolve_phases(gains, where, "controller.gains")
     return ResolvedScenario(scenario, source, ref, gains, preset_name)
 
 
@@ -319,7 +328,15 @@ def resolve_controller(
     return ref, resolve_phases(gains, source, "gains"), name
 
 
-def _preset(name: str, source: str, key: str) -> ControllerPreset:
+def _preset(name: str, source: str, key: str, base_dir: Path | None = None) -> ControllerPreset:
+    relative = Path(name)
+    if (
+        base_dir is not None
+        and name.endswith(".toml")
+        and not relative.is_absolute()
+        and (base_dir / relative).is_file()
+    ):  # a preset file relative to the scenario's folder
+        name = str(base_dir / relative)
     try:
         return load_controller_preset(name)
     except UnknownNameError as exc:
@@ -359,10 +376,36 @@ def _validated_gains(law: LawRef, gains_raw: dict[str, Any], source: str, prefix
             source, [(f"{prefix}.phases", "set by ddarm from approach, impact and contact")]
         )
     cls = law.cls.Gains
+    unknown = _unknown_gain_keys(cls, gains_raw, prefix)
+    if unknown:  # every law's gains refuse unknown keys, whether or not its Gains says so
+        raise ScenarioError(source, unknown)
     try:
         return TypeAdapter(cls).validate_python(gains_raw)
     except ValidationError as exc:
         raise ScenarioError(source, _gain_problems(exc, cls, prefix + ".")) from None
+    except (TypeError, ValueError) as exc:  # a Gains that pydantic cannot build or check
+        raise ScenarioError(source, [(prefix, f"{type(exc).__name__}: {exc}")]) from None
+
+
+def _unknown_gain_keys(cls: type, raw: Any, prefix: str) -> list[tuple[str, str]]:
+    """Keys of ``raw`` that are not fields of the gains dataclass ``cls`` (and of its nested
+    gains dataclasses), as (key path, message)."""
+    if not (is_dataclass(cls) and isinstance(raw, dict)):
+        return []
+    import typing
+
+    names = [f.name for f in fields(cls)]
+    try:
+        hints = typing.get_type_hints(cls)
+    except Exception:  # unresolvable annotations: check the top level only
+        hints = {}
+    out: list[tuple[str, str]] = []
+    for key, value in raw.items():
+        if key not in names:
+            out.append((f"{prefix}.{key}", f"unknown key; expected one of: {', '.join(names)}"))
+        elif isinstance(hints.get(key), type):
+            out += _unknown_gain_keys(hints[key], value, f"{prefix}.{key}")
+    return out
 
 
 def _gain_problems(
@@ -442,8 +485,21 @@ def load_scenario(
     """
     path, raw, source = _read_scenario(name_or_path, overrides)
     if raw.get("kind") == "planar":
-        raise ScenarioError(source, [("kind", "a planar-arm scenario; load_planar_scenario")])
-    return validate_scenario(raw, source, path.parent)
+        raise ScenarioError(
+            source,
+            [
+                (
+                    "kind",
+                    "a planar-arm scenario (chapter 7): run it with `ddarm run`, or load it "
+                    "with ddarm.scenario.load_planar_scenario and ddarm.planar.run_scenario",
+                )
+            ],
+        )
+    # a law file named by an override has no file of its own: it resolves from the current
+    # folder; one the scenario file names, from the scenario's folder
+    keys = [text.split("=", 1)[0].strip() for text in override_texts(overrides)]
+    named_here = any(k in ("controller", "controller.law") for k in keys)
+    return validate_scenario(raw, source, Path.cwd() if named_here else path.parent)
 
 
 def scenario_kind(name_or_path: str | os.PathLike[str]) -> str:

@@ -56,7 +56,11 @@ class PlantConfig(_Strict):
         from ddarm import paths
 
         if v != NONE and paths.locate("environment", v) is None:
-            known = [NONE, *paths.available("environment")]
+            if v.endswith(".xml"):
+                raise ValueError(f"no such environment file {v!r}")
+            from ddarm.plant.environments import available_environments
+
+            known = [n for n, info in available_environments().items() if info is not None]
             raise ValueError(f"expected one of {', '.join(known)} or an .xml file, got {v!r}")
         return v
 

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from functools import partial
+
 import numba
 import numpy as np
 
@@ -12,8 +15,8 @@ def quantize(
     inv_resolution: np.ndarray,
     resolution: np.ndarray,
     last: np.ndarray,
-    k: int,
     q_out: np.ndarray,
+    k: int,
 ) -> bool:
     """The resolvers' kernel: q = rint(q_true / resolution) · resolution into ``q_out[k]``
     (no ``fastmath``: it rounds as numpy does). ``last`` (6,) holds the previous reading and
@@ -33,8 +36,9 @@ class Resolvers:
 
     A revolute joint's span is one turn (2π rad); a prismatic joint's is its travel
     ``range_m``. Resolution: 2π / 2**bits rad (9.6e-5 rad at 16 bits), travel / 2**bits m.
-    :meth:`read` is the plain numpy definition; :meth:`tick` runs the compiled kernel
-    :func:`quantize` on the views :meth:`bind` gave it.
+    :meth:`read` is the plain numpy definition; after :meth:`bind`, ``tick(k)`` runs the
+    compiled kernel :func:`quantize` on the bound views (a partial of it: no Python frame on
+    the 300 Hz path).
     """
 
     def __init__(self, spans: np.ndarray, bits: int = 16) -> None:
@@ -42,8 +46,8 @@ class Resolvers:
         self.resolution = np.asarray(spans, dtype=float) / float(2**bits)  # (6,) [rad or m]
         self.inv_resolution = 1.0 / self.resolution  # (6,) [1/rad or 1/m]
         self.last = np.zeros(len(self.resolution))  # (6,) the previous reading
-        self._q_true = self.last
-        self._q_out = np.zeros((0, len(self.resolution)))
+        #: Read tick k into the bound columns; whether a reading changed (set by bind()).
+        self.tick: Callable[[int], bool] = self._unbound
 
     def read(self, q: np.ndarray) -> np.ndarray:
         """Quantized reading of the true joint positions ``q`` (6,)."""
@@ -58,11 +62,12 @@ class Resolvers:
         return self.last.copy()
 
     def bind(self, q_true: np.ndarray, q_out: np.ndarray) -> None:
-        """Read from now on the view ``q_true`` (6,) into the rows of ``q_out`` (n, 6)."""
-        self._q_true, self._q_out = q_true, q_out
-
-    def tick(self, k: int) -> bool:
-        """Read into row ``k``; whether a reading changed since the last tick."""
-        return bool(
-            quantize(self._q_true, self.inv_resolution, self.resolution, self.last, k, self._q_out)
+        """Read from now on the view ``q_true`` (6,) into the rows of ``q_out`` (n, 6):
+        ``tick(k)`` reads into row k."""
+        self.tick = partial(
+            quantize, q_true, self.inv_resolution, self.resolution, self.last, q_out
         )
+
+    @staticmethod
+    def _unbound(k: int) -> bool:
+        raise RuntimeError("Resolvers.tick before bind()")

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from functools import partial
+
 import numba
 import numpy as np
 
@@ -12,8 +15,8 @@ def difference(
     ring: np.ndarray,
     past: np.ndarray,
     inv_span_s: np.ndarray,
-    k: int,
     qd_out: np.ndarray,
+    k: int,
 ) -> None:
     """The averaged velocity's kernel (eq. 6.11): reading ``q_in[k]`` goes to slot k mod depth
     of the ``ring`` (depth, 6) and qd = (q − ring[past[slot]]) / (n T) into ``qd_out[k]``,
@@ -35,8 +38,9 @@ class AveragedVelocity:
 
     The history is a ring of ``depth`` = max n + 1 past readings: the reading of cycle k goes
     to slot k mod depth, and ``past_slot[s, j]`` is the slot of joint j's reading n_j cycles
-    before the one in slot s. :meth:`tick` runs the compiled kernel :func:`difference` on the
-    views :meth:`bind` gave it; :meth:`update` is its plain numpy definition.
+    before the one in slot s. After :meth:`bind`, ``tick(k)`` runs the compiled kernel
+    :func:`difference` on the bound views (a partial of it); :meth:`update` is its plain numpy
+    definition.
     """
 
     def __init__(self, cycles: tuple[int, ...], period_s: float) -> None:
@@ -48,7 +52,8 @@ class AveragedVelocity:
         self.inv_span_s = 1.0 / (self.cycles * period_s)  # (6,) 1 / (n T) [1/s]
         self._cols = np.arange(len(cycles))
         self._k = 0
-        self._q_in = self._qd_out = np.zeros((0, len(cycles)))
+        #: The velocity of tick k from the bound readings (set by bind()).
+        self.tick: Callable[[int], None] = self._unbound
 
     def reset(self, q: np.ndarray) -> None:
         """Fill the history with ``q``: the arm starts at rest. The next reading is cycle 0."""
@@ -63,9 +68,10 @@ class AveragedVelocity:
         return (q - self.ring[self.past_slot[s], self._cols]) * self.inv_span_s
 
     def bind(self, q_in: np.ndarray, qd_out: np.ndarray) -> None:
-        """Difference from now on the rows of ``q_in`` (n, 6) into those of ``qd_out``."""
-        self._q_in, self._qd_out = q_in, qd_out
+        """Difference from now on the rows of ``q_in`` (n, 6) into those of ``qd_out``:
+        ``tick(k)`` computes row k from reading ``q_in[k]``."""
+        self.tick = partial(difference, q_in, self.ring, self.past_slot, self.inv_span_s, qd_out)
 
-    def tick(self, k: int) -> None:
-        """The velocity of tick ``k`` from reading ``q_in[k]``."""
-        difference(self._q_in, self.ring, self.past_slot, self.inv_span_s, k, self._qd_out)
+    @staticmethod
+    def _unbound(k: int) -> None:
+        raise RuntimeError("AveragedVelocity.tick before bind()")
