@@ -110,11 +110,12 @@ def test_installed_wheel_runs_from_an_empty_folder(installed: Path, tmp_path: Pa
     assert set(items["controllers"]) == _shipped("controllers", ".toml")
     assert set(items["environments"]) == {"none", *_shipped("models/environments", ".xml")}
 
-    r = _run(installed, tmp_path, "run", "press_soft", "--json", "--no-plots")
+    r = _run(installed, tmp_path, "run", "press_soft", "--json")
     assert r.returncode == 0, r.stderr
     assert json.loads(r.stdout)["status"] == "ok"
     assert (tmp_path / "out" / "press_soft" / "summary.json").is_file()
 
-    r = _run(installed, tmp_path, "reproduce", "fig6.13", "--no-figures")
+    r = _run(installed, tmp_path, "reproduce", "fig6.13")
     assert r.returncode == 0, r.stderr[-2000:]
     assert "Traceback" not in r.stderr
+    assert (tmp_path / "out" / "reproduce" / "gallery.html").is_file()

@@ -138,14 +138,10 @@ class Plant:
         """Hold an external force (3,) [N] on ``body`` (a disturbance) until changed."""
         self.data.xfrc_applied[body, :3] = force_world_N
 
-    def step(self, n: int) -> None:
-        """Advance ``n`` physics substeps under the held torques."""
-        if n > 0:
-            mujoco.mj_step(self.model, self.data, n)
-
     def stepper(self) -> Callable[[int], None]:
-        """:meth:`step` for the 300 Hz path: ``stepper()(n)`` advances ``n`` > 0 substeps
-        (``mj_step`` with this model and data bound: no Python frame per call)."""
+        """The physics under the held torques: ``stepper()(n)`` advances ``n`` > 0 substeps
+        (``mj_step`` with this model and data bound, so the 300 Hz path pays no Python frame
+        per call)."""
         return partial(mujoco.mj_step, self.model, self.data)
 
     def check_stable(self, last_good_time_s: float) -> None:
