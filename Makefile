@@ -40,4 +40,4 @@ convergence: $(STAMP)
 	$(BIN)/python -m ddarm.analysis.convergence
 
 clean:
-	rm -rf $(VENV) out .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) out build dist src/ddarm.egg-info .pytest_cache .mypy_cache .ruff_cache

@@ -19,6 +19,7 @@ SHORT = {"duration_s": 1.0}
 
 
 def test_passes_the_env_checker():
+    """gymnasium's env_checker passes (two of its generic advisories filtered)."""
     env = DdarmForceEnv(SCENARIO, SHORT)
     with warnings.catch_warnings():
         # the action is a force in newtons, not normalized to [-1, 1]: the checker's advice
@@ -42,6 +43,7 @@ def _episode(env: DdarmForceEnv, policy, seed: int, steps: int):
 
 
 def test_a_random_and_a_proportional_policy_and_seeded_episodes():
+    """A random and a proportional policy run; one seed gives one episode; P tracks."""
     env = DdarmForceEnv(SCENARIO, SHORT)
     assert env.observation_space.shape == (OBSERVATION_SIZE,) and env.action_space.shape == (1,)
     rng = np.random.default_rng(3)
@@ -70,6 +72,7 @@ def test_a_random_and_a_proportional_policy_and_seeded_episodes():
 
 
 def test_the_episode_ends_at_the_duration_and_on_instability():
+    """Truncation at the duration, termination on a NaN command, a replaced reward."""
     env = DdarmForceEnv(SCENARIO, {"duration_s": 0.05})
     env.reset(seed=0)
     for k in range(15):
@@ -84,6 +87,7 @@ def test_the_episode_ends_at_the_duration_and_on_instability():
 
 
 def test_gymnasium_makes_it_by_id():
+    """gymnasium.make builds it by its registered id."""
     env = gymnasium.make("ddarm.gym:ddarm/Force-v0", scenario=SCENARIO, overrides=SHORT)
     obs, _ = env.reset(seed=2)
     assert obs.shape == (OBSERVATION_SIZE,)

@@ -67,10 +67,12 @@ def cycles(graph: dict[str, set[str]]) -> list[list[str]]:
 
 
 def test_the_cycle_finder_finds_a_cycle():
+    """The cycle finder finds a three-part cycle (so the next test can fail)."""
     assert cycles({"a": {"b"}, "b": {"c"}, "c": {"a"}, "d": {"a"}}) == [["a", "b", "c"]]
 
 
 def test_no_import_cycles_among_ddarms_parts():
+    """No two parts of ddarm import each other, directly or round a cycle."""
     graph = import_graph()
     assert {"loop", "runlog", "control", "scenario", "viz", "planar"} <= set(graph)
     assert cycles(graph) == []

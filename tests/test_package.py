@@ -26,10 +26,23 @@ def _shipped(folder: str, suffix: str) -> set[str]:
 
 @pytest.fixture(scope="module")
 def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The wheel, built from a copy of the checkout's tracked files (so nothing stale in a
+    build/ folder of the checkout can slip in, and the checkout is left as it was)."""
+    import shutil
+
     out = tmp_path_factory.mktemp("dist")
+    src = tmp_path_factory.mktemp("src")
+    tracked = subprocess.run(
+        ["git", "-C", str(ROOT), "ls-files", "-co", "--exclude-standard"],
+        check=True, capture_output=True, text=True,
+    ).stdout.split()  # fmt: skip
+    for name in tracked:
+        if (ROOT / name).is_file():
+            (src / name).parent.mkdir(parents=True, exist_ok=True)
+            shutil.copy2(ROOT / name, src / name)
     subprocess.run(
         [sys.executable, "-m", "pip", "wheel", "--no-deps", "--no-build-isolation", "-q",
-         "-w", str(out), str(ROOT)],
+         "-w", str(out), str(src)],
         check=True, capture_output=True, text=True,
     )  # fmt: skip
     (whl,) = out.glob("ddarm-*.whl")
@@ -66,6 +79,7 @@ def _run(bin_dir: Path, cwd: Path, *args: str) -> subprocess.CompletedProcess[st
 
 
 def test_wheel_carries_the_shipped_data(wheel: Path) -> None:
+    """Every shipped scenario, preset, model and environment is inside the wheel."""
     names = set(zipfile.ZipFile(wheel).namelist())
     for folder, sub, suffix in (
         ("scenarios", "scenarios", ".toml"),
@@ -90,6 +104,8 @@ def test_the_package_list_names_every_package() -> None:
 
 
 def test_installed_wheel_runs_from_an_empty_folder(installed: Path, tmp_path: Path) -> None:
+    """From an empty folder the installed wheel shows its versions, lists every shipped
+    scenario as packaged, runs the press and reproduces Fig. 6.13."""
     where = subprocess.run(
         [str(installed / "python"), "-c",
          "import ddarm, ddarm.paths as p; print(ddarm.__file__); print(p.packaged_root())"],
@@ -112,7 +128,8 @@ def test_installed_wheel_runs_from_an_empty_folder(installed: Path, tmp_path: Pa
 
     r = _run(installed, tmp_path, "run", "press_soft", "--json")
     assert r.returncode == 0, r.stderr
-    assert json.loads(r.stdout)["status"] == "ok"
+    summary = json.loads(r.stdout)
+    assert summary["status"] == "ok" and summary["git_commit"] is None  # not a checkout
     assert (tmp_path / "out" / "press_soft" / "summary.json").is_file()
 
     r = _run(installed, tmp_path, "reproduce", "fig6.13")

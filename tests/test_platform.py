@@ -43,6 +43,7 @@ def _sha256(path: Path) -> str:
 
 # -- names: an explicit path, the current folder, DDARM_PATH, the package ---------------------
 def test_names_resolve_current_folder_then_ddarm_path_then_package(tmp_path, monkeypatch):
+    """A name resolves: explicit path, the current folder, DDARM_PATH, the package."""
     user, extra = tmp_path / "project", tmp_path / "shared"
     (user / "scenarios").mkdir(parents=True)
     (extra / "scenarios").mkdir(parents=True)
@@ -114,6 +115,7 @@ def test_a_users_environment_runs_from_a_user_folder(tmp_path, monkeypatch):
 
 
 def test_an_environment_that_breaks_the_contract_is_named(tmp_path, monkeypatch):
+    """An environment file without the contract's body and description is refused by name."""
     path = _foam(tmp_path, "<mujoco><worldbody><body name='plate'/></worldbody></mujoco>")
     monkeypatch.chdir(tmp_path)
     with pytest.raises(ScenarioError) as exc:
@@ -123,6 +125,7 @@ def test_an_environment_that_breaks_the_contract_is_named(tmp_path, monkeypatch)
 
 
 def test_steel_takes_its_recommended_step_and_a_coarser_one_warns():
+    """An unset step is the environment's recommended one; a coarser one warns."""
     rs = load_scenario("press_soft", {"plant.environment": "steel_z"})
     assert rs.timestep_s == 1 / 12000
     with pytest.warns(CoarseTimestepWarning, match="steel_z"):
@@ -133,6 +136,7 @@ def test_steel_takes_its_recommended_step_and_a_coarser_one_warns():
 
 
 def test_the_cli_prints_the_coarse_step_warning(tmp_path):
+    """ddarm run prints the coarse-step warning as a warning: line."""
     r = _ddarm(
         "run", "press_soft", "--set", "plant.environment=steel_z", "--set", "duration_s=0.2",
         "--set", "plant.timestep_s=0.0003333333333333333", "--out", str(tmp_path), "--no-plots",
@@ -145,6 +149,7 @@ def test_the_cli_prints_the_coarse_step_warning(tmp_path):
 # -- the law contract and registry ------------------------------------------------------------
 @pytest.mark.parametrize("name", sorted(SHIPPED))
 def test_every_shipped_law_meets_the_contract(name, arm_model):
+    """Each shipped law is found by name and built the one way the contract says."""
     cls = SHIPPED[name]
     assert check_contract(cls, name) is cls and cls.law == name
     assert resolve_law(name).cls is cls
@@ -158,6 +163,7 @@ def test_every_shipped_law_meets_the_contract(name, arm_model):
 
 
 def test_bad_law_specs_say_what_is_wrong(tmp_path):
+    """Bad law specs: unknown name, missing file, not a Controller, no class, import error."""
     with pytest.raises(UnknownNameError, match="integral"):
         resolve_law("no_such_law")
     with pytest.raises(LawError, match="no such file"):
@@ -177,6 +183,7 @@ def test_bad_law_specs_say_what_is_wrong(tmp_path):
 
 # -- a user's law through every door ----------------------------------------------------------
 def test_a_preset_names_a_users_law_relative_to_itself(tmp_path, monkeypatch):
+    """A preset's law file resolves against the preset's folder; provenance names it."""
     (tmp_path / "laws").mkdir()
     shutil.copy(EXAMPLE_LAW, tmp_path / "laws" / "pi.py")
     (tmp_path / "controllers").mkdir()
@@ -195,6 +202,7 @@ def test_a_preset_names_a_users_law_relative_to_itself(tmp_path, monkeypatch):
 
 
 def test_a_scenario_names_a_law_directly(tmp_path):
+    """A scenario's controller.law runs that law with its default gains."""
     sc = (ROOT / "scenarios" / "ch6_fig6_2_integral.toml").read_text()
     shutil.copy(EXAMPLE_LAW, tmp_path / "pi.py")
     start = sc.index("[controller]")
@@ -248,6 +256,7 @@ def test_cli_controller_override_records_what_ran(tmp_path):
 
 
 def test_an_installed_package_registers_a_law_by_entry_point(tmp_path):
+    """A law registered under the ddarm.laws entry point is listed and runs by name."""
     site = tmp_path / "site"
     (site / "my_laws").mkdir(parents=True)
     shutil.copy(EXAMPLE_LAW, site / "my_laws" / "pi.py")
@@ -268,6 +277,7 @@ def test_an_installed_package_registers_a_law_by_entry_point(tmp_path):
 
 
 def test_simulate_takes_an_instance_and_names_it():
+    """simulate(controller=instance, class or preset) runs it and names it in provenance."""
     from ddarm.scenario.load import load_scenario as load
 
     module = resolve_law(f"{EXAMPLE_LAW}:PIForceLaw")
@@ -285,6 +295,7 @@ def test_simulate_takes_an_instance_and_names_it():
 
 
 def test_a_sweep_runs_a_users_law_in_its_workers(tmp_path):
+    """Sweep workers import a user's law by its spec; rows name it."""
     r = _ddarm(
         "sweep", "ch6_fig6_2_integral", "--controller", f"{EXAMPLE_LAW}:PIForceLaw",
         "--grid", "controller.gains.k_fp=0.05,0.1", "--set", "duration_s=0.3", "--workers", "2",
@@ -299,6 +310,7 @@ def test_a_sweep_runs_a_users_law_in_its_workers(tmp_path):
 
 # -- the public API -------------------------------------------------------------------------
 def test_the_public_api_names():
+    """ddarm.__all__ holds the public API the issue lists."""
     for name in (
         "load_scenario", "simulate", "RunLog", "Simulation", "Controller", "Observation",
         "Command", "ReferenceSample", "ForceProfile", "PositionPath",
@@ -307,6 +319,7 @@ def test_the_public_api_names():
 
 
 def test_load_scenario_takes_a_dict_or_a_list_of_overrides():
+    """Dict and KEY=VALUE overrides give the same scenario; a bare string is refused."""
     a = load_scenario("press_soft", {"duration_s": 1.5, "controller.gains.k_ff": 0.5})
     b = load_scenario("press_soft", ["duration_s=1.5", "controller.gains.k_ff=0.5"])
     assert a.hash() == b.hash() and a.gains.k_ff == 0.5
@@ -315,6 +328,7 @@ def test_load_scenario_takes_a_dict_or_a_list_of_overrides():
 
 
 def test_runlog_saves_and_loads_with_str_paths(tmp_path):
+    """RunLog.save and RunLog.load take str paths and round-trip the arrays."""
     log = ddarm.simulate("press_soft", out=str(tmp_path / "run"))
     back = RunLog.load(str(tmp_path / "run"))
     assert set(back.arrays) == set(log.arrays)
@@ -329,6 +343,7 @@ def test_runlog_saves_and_loads_with_str_paths(tmp_path):
 
 # -- the steppable simulation ---------------------------------------------------------------
 def test_stepping_gives_the_bits_of_a_run():
+    """Stepping tick by tick gives the bits of run(); a done run refuses to step."""
     rs = load_scenario("ch6_fig6_13_impact_transition", {"duration_s": 1.0})
     whole = loop.Simulation(rs).run()
     sim = loop.Simulation(rs)
@@ -363,6 +378,7 @@ def test_an_outside_agent_commands_the_force():
 
 
 def test_reset_with_a_seed_draws_new_noise_and_repeats_it():
+    """reset(seed) draws the sensor noise anew; the same seed repeats it."""
     rs = load_scenario("press_soft", {"duration_s": 0.3})
     sim = loop.Simulation(rs)
     a = sim.run().arrays["force_meas_N"]
@@ -377,6 +393,7 @@ def test_reset_with_a_seed_draws_new_noise_and_repeats_it():
 
 
 def test_a_log_mid_run_holds_the_ticks_so_far():
+    """log() mid-run holds the ticks done."""
     sim = loop.Simulation(load_scenario("press_soft", {"duration_s": 0.3}))
     for _ in range(10):
         sim.step()
@@ -396,6 +413,7 @@ def test_examples_run(tmp_path):
 
 
 def test_replace_keeps_a_resolved_scenario_frozen():
+    """A resolved scenario is a frozen value: replace() makes another."""
     rs = load_scenario("press_soft")
     assert replace(rs, preset="x").preset == "x" and rs.preset == "open_loop_force"
 
@@ -518,6 +536,7 @@ def _run_bad(folder: Path, cls: str, *extra: str):
 
 
 def test_a_users_gains_refuse_unknown_keys(bad_laws):
+    """A user's law's gains refuse unknown keys (exit 2), as the shipped laws' do."""
     r = _run_bad(bad_laws, "Short", "--set", "controller.gains.k_q=1")
     assert r.returncode == 2 and "controller.gains.k_q: unknown key" in r.stderr
     assert "expected one of: k_p, position" in r.stderr
@@ -531,6 +550,7 @@ def test_a_users_gains_refuse_unknown_keys(bad_laws):
     ],
 )
 def test_a_law_that_fails_stops_the_run_and_keeps_its_log(bad_laws, cls, fragment):
+    """A law that raises or returns a wrong shape fails the run (exit 1) with its partial log."""
     r = _run_bad(bad_laws, cls)
     assert r.returncode == 1 and "Traceback" not in r.stderr
     assert fragment in r.stderr
@@ -541,6 +561,7 @@ def test_a_law_that_fails_stops_the_run_and_keeps_its_log(bad_laws, cls, fragmen
 
 
 def test_an_interrupted_run_keeps_its_ticks_and_exits_130(bad_laws):
+    """Ctrl-C during a run writes the ticks done and exits 130."""
     r = _run_bad(bad_laws, "Interrupt")
     assert r.returncode == 130 and "interrupted at t = " in r.stderr
     assert "Traceback" not in r.stderr
@@ -549,6 +570,7 @@ def test_an_interrupted_run_keeps_its_ticks_and_exits_130(bad_laws):
 
 
 def test_a_law_that_breaks_its_contract_is_bad_input(bad_laws):
+    """A law that breaks its contract, or a .py spec without a class, is bad input (exit 2)."""
     r = _run_bad(bad_laws, "NoPos")
     assert r.returncode == 2 and "needs a field 'position: PositionGains'" in r.stderr
     assert "Traceback" not in r.stderr
@@ -557,12 +579,14 @@ def test_a_law_that_breaks_its_contract_is_bad_input(bad_laws):
 
 
 def test_a_law_named_by_an_override_resolves_from_the_current_folder(bad_laws, monkeypatch):
+    """A law file named by an override resolves from the current folder."""
     monkeypatch.chdir(bad_laws)
     rs = load_scenario("ch6_fig6_2_integral", {"controller": {"law": "bad.py:Boom"}})
     assert rs.law.spec == f"{(bad_laws / 'bad.py').resolve()}:Boom"
 
 
 def test_an_outside_command_of_the_wrong_shape_is_refused():
+    """An outside agent's command of the wrong shape fails the run before the motors."""
     sim = loop.Simulation(load_scenario("press_soft", SHORT))
     sim.reset()
     with pytest.raises(
@@ -573,6 +597,7 @@ def test_an_outside_command_of_the_wrong_shape_is_refused():
 
 
 def test_a_ddarm_path_entry_that_holds_no_search_folder_is_named(tmp_path, monkeypatch):
+    """An unknown name's error names DDARM_PATH entries that hold no search folder."""
     (tmp_path / "scenarios").mkdir()
     monkeypatch.setenv("DDARM_PATH", str(tmp_path / "scenarios"))  # the folder itself: wrong
     with pytest.raises(UnknownNameError) as exc:
@@ -581,8 +606,142 @@ def test_a_ddarm_path_entry_that_holds_no_search_folder_is_named(tmp_path, monke
 
 
 def test_list_marks_invalid_entries(tmp_path):
+    """ddarm list --json marks a broken preset invalid."""
     (tmp_path / "controllers").mkdir()
     (tmp_path / "controllers" / "broken.toml").write_text('law = "no_such_law"\n')
     items = json.loads(_ddarm("list", "--json", cwd=tmp_path).stdout)
     assert items["controllers"]["broken"]["valid"] is False
     assert items["controllers"]["integral"]["valid"] is True
+
+
+# -- provenance follows what ran (review findings) ----------------------------------------------
+def test_replacing_the_controller_names_it():
+    """Assigning sim.controller makes the summary and the hash name the law that ran."""
+    from ddarm.control import IntegralForceController
+
+    sim = loop.build(load_scenario("press_soft", SHORT))
+    own_hash = sim.resolved.hash()
+    sim.controller = IntegralForceController()
+    log = sim.run()
+    assert log.summary()["law"]["law"] == "integral" and log.scenario_hash != own_hash
+
+
+def test_an_outside_agent_is_named_as_the_law():
+    """Runs with commands from outside record an outside agent, not the scenario's law."""
+    rs = load_scenario("press_soft", SHORT)
+    sim = loop.Simulation(rs)
+    agent = rs.make_controller(sim.arm)
+    obs = sim.reset()
+    for k in range(5):
+        obs = sim.step(agent.compute(obs, sim.reference_schedule.sample(k)))
+    law = sim.log().scenario["controller"]
+    assert law["law"] == "outside agent" and law["external_ticks"] == 5
+    assert sim.log().scenario_hash != rs.hash()
+
+
+def test_a_law_built_for_another_period_is_refused():
+    """A law instance discretized at another loop period is refused, not run wrongly."""
+    from ddarm.control import IntegralForceController
+
+    rs = load_scenario("ch6_fig6_2_integral", {"loop.rate_hz": 150, **SHORT})
+    with pytest.raises(ddarm.InputError, match=r"period_s = 0\.00333333 s; .* 150 Hz"):
+        ddarm.simulate(rs, controller=IntegralForceController())
+    assert ddarm.simulate(rs, controller=IntegralForceController(period_s=1 / 150)).ok
+
+
+def test_a_user_sensor_model_changes_the_scenario_hash():
+    """The sensor factory is part of what ran: in resolved_scenario and the hash."""
+    from ddarm.sensing import dd_arm_sensors
+
+    def mine(setup):
+        return dd_arm_sensors(setup)
+
+    rs = load_scenario("press_soft", SHORT)
+    log = loop.Simulation(rs, sensors=mine).run()
+    assert log.scenario["sensors"]["model"].endswith("mine")
+    assert log.scenario_hash != rs.hash()
+
+
+def test_an_edited_law_file_runs_and_hashes_as_edited(tmp_path):
+    """A law file edited between two runs in one process: the new code runs, and its
+    SHA-256 is the new file's."""
+    law = tmp_path / "law.py"
+    law.write_text(EXAMPLE_LAW.read_text())
+    rs = load_scenario("ch6_fig6_2_integral", SHORT)
+    first = ddarm.simulate(rs, controller=f"{law}:PIForceLaw")
+    law.write_text(EXAMPLE_LAW.read_text().replace("k_fp: float = 0.2", "k_fp: float = 0.0"))
+    second = ddarm.simulate(rs, controller=f"{law}:PIForceLaw")
+    assert second.summary()["law"]["source_sha256"] == _sha256(law)
+    assert first.summary()["law"]["source_sha256"] != _sha256(law)
+    assert second.scenario["controller"]["gains"]["k_fp"] == 0.0
+
+
+def test_run_passes_ctrl_c_on_and_keeps_the_ticks(monkeypatch):
+    """Ctrl-C in run(): it stops, KeyboardInterrupt goes on, log() holds the ticks done."""
+    sim = loop.Simulation(load_scenario("press_soft", SHORT))
+    calls = 0
+
+    def interrupt(k, n):
+        nonlocal calls
+        calls += 1
+        if calls == 3:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        sim.run(progress=interrupt)
+    log = sim.log()
+    assert isinstance(log.error, ddarm.RunFailedError) and "interrupted" in str(log.error)
+    assert 0 < len(log.arrays["t_s"]) < sim.n_ticks
+
+
+def test_a_saved_run_keeps_its_versions(tmp_path):
+    """RunLog.load then save keeps the versions and commit it was made with."""
+    log = ddarm.simulate("press_soft", out=tmp_path / "a")
+    back = RunLog.load(tmp_path / "a")
+    back = replace(back, versions={**back.versions, "ddarm": "9.9"})
+    back.save(tmp_path / "b")
+    assert json.loads((tmp_path / "b" / "summary.json").read_text())["versions"]["ddarm"] == "9.9"
+    assert back.git_commit == log.git_commit
+
+
+def test_files_a_scenario_names_resolve_against_its_folder(tmp_path, monkeypatch):
+    """A supervisor's phase preset and an environment file given relative to the scenario's
+    folder are found from any current folder."""
+    exp = tmp_path / "exp"
+    exp.mkdir()
+    _foam(exp)
+    shutil.copy(exp / "models" / "environments" / "foam.xml", exp / "foam.xml")
+    (exp / "my_contact.toml").write_text('law = "integral"\n[gains]\nk_fi = 10.0\n')
+    sc = (ROOT / "scenarios" / "ch6_fig6_13_impact_transition.toml").read_text()
+    (exp / "sup.toml").write_text(sc)
+    monkeypatch.chdir(tmp_path)
+    rs = load_scenario(
+        exp / "sup.toml",
+        ['plant.environment="foam.xml"', 'controller.gains.contact="my_contact.toml"'],
+    )
+    assert rs.scenario.plant.environment == str((exp / "foam.xml").resolve())
+    assert rs.gains.phases[2].gains.k_fi == 10.0
+
+
+def test_a_direction_the_environment_is_not_pressed_along_warns():
+    """press_soft's -z reference on the +x angle-iron face warns."""
+    with pytest.warns(ddarm_plant().EnvironmentMismatchWarning, match=r"'\+x'"):
+        load_scenario("press_soft", {"plant.environment": "steel_x"})
+
+
+def ddarm_plant():
+    import ddarm.plant
+
+    return ddarm.plant
+
+
+def test_the_api_takes_names_and_law_classes():
+    """Simulation takes a scenario name; simulate takes a supervisor class (its phases are
+    resolved); a planar scenario refuses --controller."""
+    from ddarm.control import Supervisor
+
+    assert loop.Simulation("press_soft").resolved.scenario.name == "press_soft"
+    rs = load_scenario("ch6_fig6_13_impact_transition", {"duration_s": 0.3})
+    assert ddarm.simulate(rs, controller=Supervisor).summary()["law"]["law"] == "supervisor"
+    r = _ddarm("run", "ch7_fig7_15_superquadric", "--controller", "integral", cwd=ROOT)
+    assert r.returncode == 2 and "takes no law" in r.stderr

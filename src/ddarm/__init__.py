@@ -18,7 +18,18 @@ import importlib
 import os
 from typing import TYPE_CHECKING, Any
 
-__version__ = "0.1.0"
+
+def _version() -> str:
+    """The installed distribution's version (pyproject.toml is its one source)."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("ddarm")
+    except PackageNotFoundError:  # imported from a source tree that is not installed
+        return "0+unknown"
+
+
+__version__ = _version()
 
 #: public name -> the module that defines it
 _EXPORTS: dict[str, str] = {
@@ -118,11 +129,10 @@ def simulate(
     from pathlib import Path
 
     from ddarm.control.controller import Controller as _Controller
-    from ddarm.control.registry import ref_of
     from ddarm.loop import Simulation as _Simulation
     from ddarm.scenario.load import ResolvedScenario as _Resolved
     from ddarm.scenario.load import load_scenario as _load
-    from ddarm.scenario.load import resolve_controller
+    from ddarm.scenario.load import resolve_controller, resolve_law_class
 
     resolved = scenario if isinstance(scenario, _Resolved) else _load(scenario)
     instance = None
@@ -131,8 +141,7 @@ def simulate(
     elif isinstance(controller, str):
         resolved = resolved.with_controller(*resolve_controller(controller, Path.cwd()))
     elif controller is not None:
-        ref = ref_of(controller)
-        resolved = resolved.with_controller(ref, ref.cls.Gains())
+        resolved = resolved.with_controller(*resolve_law_class(controller))
     log = _Simulation(resolved, instance).run()
     if out is not None:
         log.save(out)

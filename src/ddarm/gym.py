@@ -26,7 +26,9 @@ the :class:`~ddarm.sensing.Observation` and :class:`~ddarm.reference.ReferenceSa
 replace it.
 
 **End**: an instability or a non-finite command terminates the episode (``terminated``, the
-error in ``info["error"]``); the scenario's duration truncates it (``truncated``).
+error in ``info["error"]``, reward −``max_force_N``); the scenario's duration truncates it
+(``truncated``, reward 0). There is no reading after the tick that ends an episode, so that
+step returns the last observation again.
 
 It is registered with gymnasium as ``ddarm/Force-v0``:
 ``gymnasium.make("ddarm.gym:ddarm/Force-v0", scenario="press_soft")`` imports this module

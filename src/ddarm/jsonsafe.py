@@ -28,3 +28,21 @@ def jsonable(value: Any) -> Any:
 def dumps(value: Any, **kwargs: Any) -> str:
     """``json.dumps`` of :func:`jsonable` ``value``, refusing NaN."""
     return json.dumps(jsonable(value), allow_nan=False, **kwargs)
+
+
+def canonical_hash(scenario: dict[str, Any]) -> str:
+    """SHA-256 of a resolved scenario's canonical JSON. The law's ``spec`` is left out (it may
+    hold this machine's path to the law file; the source's SHA-256 identifies the code)."""
+    import hashlib
+
+    def strip(node: Any) -> Any:
+        if isinstance(node, dict):
+            return {k: strip(v) for k, v in node.items() if k != "spec"}
+        if isinstance(node, list):
+            return [strip(v) for v in node]
+        return node
+
+    d = dict(scenario)
+    d["controller"] = strip(d.get("controller", {}))
+    text = json.dumps(d, sort_keys=True, separators=(",", ":"), default=str)
+    return hashlib.sha256(text.encode()).hexdigest()

@@ -10,6 +10,7 @@ go through the same tick function, so a stepped run and a run to the end give th
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable
 from dataclasses import replace
@@ -18,7 +19,13 @@ import numpy as np
 
 from ddarm.control import Command, Controller, Mode
 from ddarm.dynamics import ArmModel
-from ddarm.errors import ControllerFailedError, RunFailedError, RunInterruptedError, ScenarioError
+from ddarm.errors import (
+    ControllerFailedError,
+    InputError,
+    RunFailedError,
+    RunInterruptedError,
+    ScenarioError,
+)
 from ddarm.plant import EnvironmentSpec, Plant, compose_model
 from ddarm.plant.environments import environment_provenance
 from ddarm.reference import DIRECTIONS, ForceProfile, PositionPath, References, ReferenceSchedule
@@ -59,14 +66,14 @@ class Simulation:
 
     def __init__(
         self,
-        resolved: ResolvedScenario,
+        resolved: ResolvedScenario | str | os.PathLike[str],
         controller: Controller | None = None,
         sensors: SensorFactory | None = None,
     ) -> None:
-        if controller is not None:
-            from ddarm.control import ref_of
+        if not isinstance(resolved, ResolvedScenario):  # a scenario name or file
+            from ddarm.scenario import load_scenario
 
-            resolved = resolved.with_controller(ref_of(type(controller)), controller.gains)
+            resolved = load_scenario(resolved)
         self.resolved = resolved
         sc = resolved.scenario
         ideal = sc.plant.ideal
@@ -103,9 +110,11 @@ class Simulation:
             where = getattr(sensors, "__module__", "?")
             self.sensor_model = f"{where}:{getattr(sensors, '__qualname__', repr(sensors))}"
         self.sensors: SensorModel = self._sensor_factory(self.sensor_setup())
-        self.controller = (
-            controller if controller is not None else resolved.make_controller(self.arm)
-        )
+        if controller is None:  # the scenario's own law: its provenance is the scenario's
+            self._controller = resolved.make_controller(self.arm)
+        else:
+            self.controller = controller
+        self._external_ticks = 0
         #: the mode recorded for ticks an outside agent commands (:meth:`step` with a command)
         self.external_mode = Mode.FORCE
         # The arm is at its start state now; reset() (at the first step() or run() unless
@@ -114,6 +123,27 @@ class Simulation:
         self.plant.set_arm(self.q0)
         self._started = False
         self.error: RunFailedError | None = None
+
+    @property
+    def controller(self) -> Controller:
+        """The law that runs. Setting another makes the provenance name it, and the run starts
+        again at the next :meth:`step` or :meth:`run` (or :meth:`reset`)."""
+        return self._controller
+
+    @controller.setter
+    def controller(self, law: Controller) -> None:
+        from ddarm.control import ref_of
+
+        period = getattr(law, "period_s", self.period_s)
+        if abs(period - self.period_s) > 1e-12:
+            raise InputError(
+                f"the controller {type(law).__name__} was built for period_s = {period:.6g} s; "
+                f"this scenario's loop runs at {1 / self.period_s:g} Hz: build it with "
+                f"period_s = {self.period_s!r}"
+            )
+        self.resolved = self.resolved.with_controller(ref_of(type(law)), law.gains)
+        self._controller = law
+        self._started = False
 
     # -- construction -------------------------------------------------------------------------
     def _references(self) -> References:
@@ -190,6 +220,7 @@ class Simulation:
         self.error = None
         self.wall_time_s = 0.0
         self._obs = self.sensors.observe(0, 0.0) if n > 0 else None
+        self._external_ticks = 0
         self._started = True
         return self._obs  # type: ignore[return-value]
 
@@ -317,6 +348,8 @@ class Simulation:
         wall0 = time.perf_counter()
         obs = self._obs
         assert obs is not None
+        if command is not None:
+            self._external_ticks += 1
         try:
             self._obs = self._tick(self._k, obs, command)
         except RunFailedError as exc:
@@ -332,7 +365,9 @@ class Simulation:
 
     def run(self, progress: Callable[[int, int], None] | None = None) -> RunLog:
         """Run to the end, or to the tick where it fails, and return the log (a failed run's
-        log holds every tick up to the failure and carries the error in ``RunLog.error``)."""
+        log holds every tick up to the failure and carries the error in ``RunLog.error``).
+        Ctrl-C (``KeyboardInterrupt``) stops the run and is raised on; :meth:`log` then holds
+        the ticks done, with a :class:`~ddarm.errors.RunInterruptedError`."""
         self._ensure_started()
         n = self.n_ticks
         every = max(1, n // 100)
@@ -346,8 +381,10 @@ class Simulation:
                     progress(k, n)
         except RunFailedError as exc:
             self.error = exc
-        except KeyboardInterrupt:  # Ctrl-C: stop, and keep the ticks done
+        except KeyboardInterrupt:  # Ctrl-C: stop, keep the ticks done, and pass it on
             self.error = RunInterruptedError(self._k * self.period_s)
+            self.wall_time_s += time.perf_counter() - wall0
+            raise
         self._obs = obs
         self.wall_time_s += time.perf_counter() - wall0
         if progress is not None:
@@ -373,6 +410,7 @@ class Simulation:
             switches=list(getattr(self.controller, "switches", [])),
             sensor_model=self.sensor_model,
             environment=self.environment,
+            external_ticks=self._external_ticks,
         )
 
     @property
@@ -383,7 +421,7 @@ class Simulation:
 
 
 def build(resolved: ResolvedScenario, controller: Controller | None = None) -> Simulation:
-    """A :class:`Simulation` of ``resolved``, reset and ready to step or run."""
+    """A :class:`Simulation` of ``resolved``, ready to step or run (it resets at the first)."""
     return Simulation(resolved, controller)
 
 

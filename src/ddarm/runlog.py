@@ -15,7 +15,7 @@ import mujoco
 import numpy as np
 
 from ddarm.errors import InputError, RunFailedError
-from ddarm.jsonsafe import dumps
+from ddarm.jsonsafe import canonical_hash, dumps
 from ddarm.plant.compose import ArmLayout
 
 if TYPE_CHECKING:
@@ -101,6 +101,7 @@ class RunContext:
     switches: list[Any]  # the supervisor's Switch records
     sensor_model: str = "dd_arm"  # the scenario's sensors.model, or a user factory's name
     environment: dict[str, Any] = field(default_factory=dict)  # name, origin, path, sha256
+    external_ticks: int = 0  # ticks an outside agent commanded (Simulation.step(command))
 
 
 class Recorder:
@@ -177,16 +178,29 @@ class Recorder:
             {"t_s": w.t_s, "from": w.from_mode, "to": w.to_mode, "force_N": w.force_N}
             for w in ctx.switches
         ]
+        scenario = resolved.as_dict()
+        if ctx.sensor_model != sc.sensors.model:  # a user's sensor factory ran
+            scenario["sensors"]["model"] = ctx.sensor_model
+        if ctx.external_ticks:  # an outside agent commanded: it, not the scenario's law, ran
+            scenario["controller"] = {
+                "preset": None,
+                "law": "outside agent",
+                "spec": None,
+                "class": None,
+                "source_sha256": None,
+                "external_ticks": ctx.external_ticks,
+                "gains": {},
+            }
         return RunLog(
             arrays=arrays,
             metrics=metrics,
             sim_time_s=sim_time,
             wall_time_s=wall_s,
             error=error,
-            scenario=resolved.as_dict(),
+            scenario=scenario,
             scenario_name=sc.name,
             scenario_source=resolved.source,
-            scenario_hash=resolved.hash(),
+            scenario_hash=canonical_hash(scenario),
             seed=sc.seed,
             switches=switches,
             sensor_model=ctx.sensor_model,
@@ -356,8 +370,12 @@ def compute_metrics(
 
 @lru_cache(maxsize=1)
 def _git_commit() -> str | None:
+    """ddarm's commit when it runs from a git checkout of itself (not from a wheel installed
+    in a virtualenv that may sit inside someone else's repository)."""
+    root = Path(__file__).resolve().parents[2]
+    if not ((root / "src" / "ddarm").is_dir() and (root / ".git").exists()):
+        return None
     try:
-        root = Path(__file__).resolve().parents[2]
         r = subprocess.run(
             ["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5
         )
@@ -397,6 +415,10 @@ class RunLog:
     switches: list[dict[str, Any]] = field(default_factory=list)
     sensor_model: str = "dd_arm"
     environment: dict[str, Any] = field(default_factory=dict)
+    #: the versions and ddarm commit the run was made with (those of this process by default;
+    #: a loaded run keeps its own)
+    versions: dict[str, str] = field(default_factory=lambda: versions())
+    git_commit: str | None = field(default_factory=lambda: _git_commit())
 
     @property
     def ok(self) -> bool:
@@ -428,8 +450,8 @@ class RunLog:
             "physics_timestep_s": self.scenario["plant"]["timestep_s"],
             "metrics": self.metrics,
             "switches": self.switches,
-            "versions": versions(),
-            "git_commit": _git_commit(),
+            "versions": self.versions,
+            "git_commit": self.git_commit,
             "resolved_scenario": self.scenario,
         }
 
@@ -479,4 +501,6 @@ class RunLog:
             switches=summary.get("switches", []),
             sensor_model=summary.get("sensor_model", "dd_arm"),
             environment=summary.get("environment", {}),
+            versions=summary.get("versions", {}),
+            git_commit=summary.get("git_commit"),
         )

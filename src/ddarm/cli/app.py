@@ -6,8 +6,10 @@ from __future__ import annotations
 
 import sys
 import warnings
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated
+from typing import Annotated, Any, cast
 
 import typer
 from rich.console import Console
@@ -54,9 +56,26 @@ def _main(
         raise typer.Exit(0)
 
 
-def _show_warnings(caught: list[warnings.WarningMessage]) -> None:
-    for w in caught:
-        err.print(f"[bold yellow]warning:[/] {w.message}", highlight=False, soft_wrap=True)
+@contextmanager
+def _ddarm_warnings() -> Iterator[None]:
+    """ddarm's own warnings (:class:`~ddarm.plant.DdarmWarning`) printed as ``warning:`` lines
+    when the block ends; any other warning goes its usual way."""
+    from ddarm.plant import DdarmWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", DdarmWarning)
+        try:
+            yield
+        finally:
+            ours = [w for w in caught if issubclass(w.category, DdarmWarning)]
+            for w in caught:
+                if w not in ours:
+                    warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    seen = set()
+    for w in ours:
+        if str(w.message) not in seen:
+            seen.add(str(w.message))
+            err.print(f"[bold yellow]warning:[/] {w.message}", highlight=False, soft_wrap=True)
 
 
 def controller_override(spec: str) -> list[str]:
@@ -126,12 +145,15 @@ def run(
 
     try:
         if scenario_kind(scenario) == "planar":
+            if controller:
+                raise InputError(
+                    f"--controller {controller}: {scenario} is a planar-arm scenario "
+                    "(chapter 7), whose potentials are its controller; it takes no law"
+                )
             return _run_planar(scenario, set_ or [], out, json_, plots)
         sets = [*(controller_override(controller) if controller else []), *(set_ or [])]
-        with warnings.catch_warnings(record=True) as caught:
-            warnings.simplefilter("always")
+        with _ddarm_warnings():
             resolved = load_scenario(scenario, sets)
-        _show_warnings(caught)
         sim = loop.Simulation(resolved)
     except DdarmError as exc:
         raise _fail(exc) from None
@@ -147,9 +169,9 @@ def run(
             transient=True,
         ) as bar:
             task = bar.add_task("run", total=sim.n_ticks)
-            log = sim.run(lambda k, n: bar.update(task, completed=k))
+            log = _run_keeping_ticks(sim, lambda k, n: bar.update(task, completed=k))
     else:
-        log = sim.run()
+        log = _run_keeping_ticks(sim, None)
     paths = log.save(out_dir)
     if plots and log.arrays["t_s"].size > 1:
         write_run_plots(log, out_dir / "plots")
@@ -169,6 +191,14 @@ def run(
         _open_viewer(rrd, web=not _has_display(), port=9090)
     if log.error is not None:
         raise _fail(log.error)
+
+
+def _run_keeping_ticks(sim: Any, progress: Any) -> RunLog:
+    """``sim.run(progress)``; on Ctrl-C the log of the ticks done (its error says where)."""
+    try:
+        return cast(RunLog, sim.run(progress))
+    except KeyboardInterrupt:
+        return cast(RunLog, sim.log())
 
 
 def _has_display() -> bool:
@@ -319,6 +349,10 @@ def sweep(
                 n *= len(values)
             task = bar.add_task("sweep", total=n)
             sets = [*(controller_override(controller) if controller else []), *(set_ or [])]
+            with _ddarm_warnings():
+                from ddarm.scenario import load_scenario
+
+                load_scenario(scenario, sets)  # its warnings once, before the points run
             rows = run_sweep(
                 scenario,
                 grids,

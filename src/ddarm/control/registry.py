@@ -130,6 +130,8 @@ def ref_of(cls: type[Controller], spec: str | None = None) -> LawRef:
     a script (``__main__``) has no spec another process can import."""
     check_contract(cls, spec or cls.__name__)
     source = _module_file(cls)
+    module = sys.modules.get(cls.__module__)
+    loaded_sha = getattr(module, _SOURCE_SHA, None)
     if spec is None:
         if SHIPPED.get(cls.law) is cls:
             spec = cls.law
@@ -137,7 +139,7 @@ def ref_of(cls: type[Controller], spec: str | None = None) -> LawRef:
             spec = f"{source}:{cls.__qualname__}"
         else:
             spec = f"{cls.__module__}:{cls.__qualname__}"
-    return LawRef(spec, cls, source, _sha256(source))
+    return LawRef(spec, cls, source, loaded_sha or _sha256(source))
 
 
 def _module_file(cls: type) -> str | None:
@@ -147,8 +149,10 @@ def _module_file(cls: type) -> str | None:
         return None
 
 
-#: Modules loaded from a file by spec are named with this prefix.
+#: Modules loaded from a file by spec are named with this prefix, and carry the SHA-256 of the
+#: source they were executed from in this attribute.
 _FILE_PREFIX = "ddarm_user_law_"
+_SOURCE_SHA = "__ddarm_source_sha256__"
 
 
 @lru_cache(maxsize=1)
@@ -209,12 +213,15 @@ def _load_file(path: Path, spec: str) -> Any:
         raise LawError(f"law {spec!r}: no such file {path}")
     digest = hashlib.sha256(str(path).encode()).hexdigest()[:12]
     mod_name = f"{_FILE_PREFIX}{path.stem}_{digest}"
-    if mod_name in sys.modules:
-        return sys.modules[mod_name]
+    source_sha = _sha256(str(path))
+    cached = sys.modules.get(mod_name)
+    if cached is not None and getattr(cached, _SOURCE_SHA, None) == source_sha:
+        return cached  # the file is as it was imported; else import it again, as it is now
     loader_spec = importlib.util.spec_from_file_location(mod_name, path)
     if loader_spec is None or loader_spec.loader is None:
         raise LawError(f"law {spec!r}: cannot load {path} as Python")
     module = importlib.util.module_from_spec(loader_spec)
+    setattr(module, _SOURCE_SHA, source_sha)  # the hash of the code that runs
     sys.modules[mod_name] = module  # before exec: dataclasses and pickling look it up
     try:
         loader_spec.loader.exec_module(module)

@@ -76,7 +76,7 @@ class Switch(NamedTuple):
 
 
 class Supervisor(Controller):
-    """Modes position → impact → transition → force, on measured force (§6.7.3):
+    """Modes position → impact → blend → force, on measured force (§6.7.3):
 
     to force control (through impact control when configured) when f_m > 2 N, back to
     position control when f_m < 1 N (bidirectional only); impact control for 0.15 s from

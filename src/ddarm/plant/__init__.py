@@ -9,7 +9,9 @@ from ddarm.plant.compose import (
 )
 from ddarm.plant.environments import (
     CoarseTimestepWarning,
+    DdarmWarning,
     EnvironmentInfo,
+    EnvironmentMismatchWarning,
     available_environments,
     environment,
 )
@@ -18,7 +20,9 @@ from ddarm.plant.plant import Plant
 __all__ = [
     "ArmLayout",
     "CoarseTimestepWarning",
+    "DdarmWarning",
     "EnvironmentInfo",
+    "EnvironmentMismatchWarning",
     "EnvironmentSpec",
     "Plant",
     "available_environments",

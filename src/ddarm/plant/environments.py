@@ -38,8 +38,16 @@ FREE_SPACE_TIMESTEP_S = 1.0 / 3000.0
 DIRECTIONS = ("+x", "-x", "+y", "-y", "+z", "-z")
 
 
-class CoarseTimestepWarning(UserWarning):
+class DdarmWarning(UserWarning):
+    """Root of ddarm's warnings (the command line prints these as ``warning:``)."""
+
+
+class CoarseTimestepWarning(DdarmWarning):
     """A physics step coarser than the environment's file recommends."""
+
+
+class EnvironmentMismatchWarning(DdarmWarning):
+    """A scenario presses along another direction than its environment is pressed."""
 
 
 @dataclass(frozen=True)
@@ -65,9 +73,13 @@ def describe(path: Path, origin: str = "explicit") -> EnvironmentInfo:
     problems = []
     if spec.body("surface") is None:
         problems.append("a body named 'surface'")
+    surface = spec.body("surface")
     joint = spec.joint("normal")
-    if joint is None or joint.type != mujoco.mjtJoint.mjJNT_SLIDE:
+    on_surface = surface is not None and any(j.name == "normal" for j in surface.joints)
+    if joint is None or joint.type != mujoco.mjtJoint.mjJNT_SLIDE or not on_surface:
         problems.append("a slide joint named 'normal' on the surface body")
+    if surface is not None and not any(g.conaffinity for g in surface.geoms):
+        problems.append('a geom on the surface body with conaffinity="1" (what the tool touches)')
     if not texts.get("ddarm_description"):
         problems.append('<custom><text name="ddarm_description" data="…"/></custom>')
     direction = texts.get("ddarm_pressing_direction", "")

@@ -8,7 +8,6 @@ the laws it injects (:func:`resolve_phases`): the control layer never reads file
 from __future__ import annotations
 
 import copy
-import hashlib
 import json
 import os
 import tomllib
@@ -33,6 +32,7 @@ from ddarm.control import (
 )
 from ddarm.dynamics import ArmModel
 from ddarm.errors import InputError, ScenarioError, UnknownNameError
+from ddarm.jsonsafe import canonical_hash
 from ddarm.scenario.planar import PlanarScenario, validate_planar
 from ddarm.scenario.schema import Scenario
 
@@ -98,9 +98,8 @@ class ResolvedScenario:
         return d
 
     def hash(self) -> str:
-        """SHA-256 of the resolved scenario's canonical JSON."""
-        text = json.dumps(self.as_dict(), sort_keys=True, separators=(",", ":"), default=str)
-        return hashlib.sha256(text.encode()).hexdigest()
+        """SHA-256 of the canonical JSON (:func:`~ddarm.jsonsafe.canonical_hash`)."""
+        return canonical_hash(self.as_dict())
 
 
 def gains_dict(gains: Any) -> Any:
@@ -253,6 +252,7 @@ def validate_scenario(
 ) -> ResolvedScenario:
     """Validate a scenario dict and resolve its controller; relative law files resolve against
     ``base_dir`` (the scenario file's folder)."""
+    raw = _files_from(raw, base_dir)
     try:
         scenario = Scenario.model_validate(raw)
     except ValidationError as exc:
@@ -276,14 +276,35 @@ def validate_scenario(
     if base:  # a bad value may come from the preset's [gains]: name it too
         where = f"{source} (the base gains from controller preset {preset_name!r})"
     gains = _validated_gains(ref, _deep_merge(base, c.gains), where, "controller.gains")
-    gains = resolve_phases(gains, where, "controller.gains")
+    gains = resolve_phases(gains, source, "controller.gains", base_dir)
     return ResolvedScenario(scenario, source, ref, gains, preset_name)
+
+
+def _files_from(raw: dict[str, Any], base_dir: Path | None) -> dict[str, Any]:
+    """``plant.model`` and ``plant.environment`` given as relative ``.xml`` paths resolve
+    against the scenario's folder (made absolute), as a law file does."""
+    plant = raw.get("plant")
+    if base_dir is None or not isinstance(plant, dict):
+        return raw
+    out = None
+    for key in ("model", "environment"):
+        value = plant.get(key)
+        if isinstance(value, str) and value.endswith(".xml") and not Path(value).is_absolute():
+            candidate = base_dir / value
+            if candidate.is_file():
+                out = out or {**raw, "plant": dict(plant)}
+                out["plant"][key] = str(candidate.resolve())
+    return out or raw
 
 
 def _fill_timestep(scenario: Scenario, source: str) -> Scenario:
     """The environment's recommended physics step where the scenario sets none; a warning
     where it forces a coarser one."""
-    from ddarm.plant.environments import CoarseTimestepWarning, environment
+    from ddarm.plant.environments import (
+        CoarseTimestepWarning,
+        EnvironmentMismatchWarning,
+        environment,
+    )
 
     try:
         env = environment(scenario.plant.environment)
@@ -297,6 +318,16 @@ def _fill_timestep(scenario: Scenario, source: str) -> Scenario:
             scenario.check_substeps()
         except ValueError as exc:
             raise ScenarioError(source, [("(top level)", str(exc))]) from None
+    force = scenario.reference.force
+    if env.path is not None and force is not None and force.direction != env.pressing_direction:
+        warnings.warn(
+            f"{source}: reference.force.direction = {force.direction!r}, but the {env.name!r} "
+            f"environment is pressed along {env.pressing_direction!r} ({env.path})",
+            EnvironmentMismatchWarning,
+            stacklevel=3,
+        )
+    if step is None:
+        pass
     elif step > env.timestep_s * (1 + 1e-9):
         warnings.warn(
             f"{source}: plant.timestep_s = {step:.6g} s is coarser than the {env.name!r} "
@@ -328,6 +359,15 @@ def resolve_controller(
     return ref, resolve_phases(gains, source, "gains"), name
 
 
+def resolve_law_class(law: type[Controller]) -> tuple[LawRef, Any]:
+    """A law class with its default gains, validated and (for a supervisor) its phases
+    resolved, as ``simulate(controller=LawClass)`` takes it."""
+    ref = ref_of(law)
+    source = f"controller {law.__qualname__}"
+    gains = _validated_gains(ref, {}, source, "gains")
+    return ref, resolve_phases(gains, source, "gains")
+
+
 def _preset(name: str, source: str, key: str, base_dir: Path | None = None) -> ControllerPreset:
     relative = Path(name)
     if (
@@ -343,7 +383,9 @@ def _preset(name: str, source: str, key: str, base_dir: Path | None = None) -> C
         raise ScenarioError(source, [(key, str(exc))]) from None
 
 
-def resolve_phases(gains: Any, source: str, prefix: str = "gains") -> Any:
+def resolve_phases(
+    gains: Any, source: str, prefix: str = "gains", base_dir: Path | None = None
+) -> Any:
     """A supervisor's gains with its phase presets resolved into :class:`Phase` objects (the
     scenario layer does this, so the supervisor never reads files); other gains unchanged."""
     if not isinstance(gains, SupervisorGains):
@@ -356,7 +398,7 @@ def resolve_phases(gains: Any, source: str, prefix: str = "gains") -> Any:
                 raise ScenarioError(source, [(f"{prefix}.{name}", "a controller preset is needed")])
             phases.append(None)
             continue
-        sub = _preset(preset_name, source, f"{prefix}.{name}")
+        sub = _preset(preset_name, source, f"{prefix}.{name}", base_dir)
         if issubclass(sub.law.cls, Supervisor):
             raise ScenarioError(
                 source,

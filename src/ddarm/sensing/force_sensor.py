@@ -52,7 +52,7 @@ class ForceSensor:
     steps the physics to it, and calls :meth:`sample` with the deflection there. The reading
     held between samples is ``-k_s * deflection + noise``: the force the sensor spring exerts
     on the tool, in the tool frame (weight compensation happens in the world frame, in
-    :class:`~ddarm.sensing.observation.SensorSuite`).
+    :class:`~ddarm.sensing.suite.SensorSuite`).
     """
 
     def __init__(self, params: ForceSensorParams, noise: np.ndarray) -> None:

@@ -119,10 +119,6 @@ class SensorSuite:
         """Take a force sample at ``t_s`` from the bound deflection view."""
         self.force.sample(self._deflection, t_s)
 
-    def true_force_world_N(self, R_tool_world: np.ndarray, deflection_m: np.ndarray) -> np.ndarray:
-        """What a perfect sensor would read now: no noise, no sampling (3,) [N]."""
-        return R_tool_world @ (-self.force_gain_N_per_m * deflection_m) + self.weight_compensation_N
-
 
 def dd_arm_force_sensor(setup: SensorSetup) -> ForceSensor:
     """The force sensor of a run: the sample's phase (when the scenario leaves it unset) and
