@@ -28,3 +28,15 @@ def test_full_task_goes_round_the_obstacle_and_presses():
     m = log.metrics
     assert m["contact_losses"] == 0 and m["peak_impact_force_N"] < 45.0
     assert abs(m["steady_force_meas_N"] - 30.0) < 1.0
+
+
+def test_full_task_force_error_counts_from_force_mode():
+    """The first segment's error counts from the supervisor's first tick in force mode, not
+    over the 5 s free-space approach; the hold that continues the ramp reports no overshoot."""
+    log = loop.run(loop.build(load_scenario("full_task")))
+    first, ramp, last = log.metrics["segments"]
+    force_from = log.arrays["t_s"][np.argmax(log.arrays["mode"] == 3)]
+    assert first["from_s"] == force_from > log.metrics["first_contact_s"]
+    assert first["rms_error_N"] < 2.0 and first["settling_time_s"] is not None
+    assert ramp["from_s"] == ramp["start_s"] == 6.0
+    assert abs(last["step_N"]) < 0.05 and last["overshoot"] is None

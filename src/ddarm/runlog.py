@@ -263,42 +263,69 @@ DECAY_WINDOW_S = 0.3
 DECAY_RATIO = 0.5
 #: More contact losses than this after the first contact is "keeps losing contact".
 MAX_CONTACT_LOSSES = 2
+#: The controller mode recorded for force control (``mode`` in run.npz: 3 is force).
+FORCE_MODE = 3
 #: The impact peak is the largest true force within this time after first contact [s].
 IMPACT_WINDOW_S = 0.1
 
 
+def engaged_time_s(t: np.ndarray, contact: np.ndarray, mode: np.ndarray) -> float | None:
+    """When force control is engaged: the first contact, or, where the controller enters force
+    mode (a supervisor), the first tick in force mode after it; ``None`` if never."""
+    if not contact.any():
+        return None
+    first = int(np.argmax(contact))
+    if (mode == FORCE_MODE).all() or not (mode == FORCE_MODE).any():
+        return float(t[first])  # a force law from the start, or none at all: the contact
+    force = np.flatnonzero((mode == FORCE_MODE) & (np.arange(len(t)) >= first))
+    return float(t[force[0]]) if len(force) else None
+
+
 def segment_metrics(
-    t: np.ndarray, f_meas: np.ndarray, f_true: np.ndarray, f_ref: np.ndarray, starts: list[float]
+    t: np.ndarray,
+    f_meas: np.ndarray,
+    f_true: np.ndarray,
+    f_ref: np.ndarray,
+    starts: list[float],
+    engaged_s: float | None = 0.0,
 ) -> list[dict[str, Any]]:
     """RMS and steady error, overshoot and settling time of the measured force for each
-    reference segment; whether the (noise-free) force oscillation decays in a hold."""
+    reference segment, counted from ``engaged_s`` (:func:`engaged_time_s`): a segment that
+    ends before it is left out, one that straddles it is measured from it (``from_s``); whether
+    the (noise-free) force oscillation decays in a hold."""
     out: list[dict[str, Any]] = []
-    if not starts:
+    if not starts or engaged_s is None:
         return out
-    ends = [*starts[1:], float(t[-1]) + (t[1] - t[0] if len(t) > 1 else 0.0)]
+    dt = t[1] - t[0] if len(t) > 1 else 0.0
+    ends = [*starts[1:], float(t[-1]) + dt]
     for a, b in zip(starts, ends, strict=True):
         m = (t >= a) & (t < b)
+        hold = bool(np.ptp(f_ref[m]) < 1e-9) if m.any() else True
+        prev = float(f_ref[t < a][-1]) if (t < a).any() else 0.0
+        first_ref = float(f_ref[m][0]) if m.any() else 0.0
+        m &= t >= engaged_s - 1e-12
         if m.sum() < 2:
             continue
         e = f_ref[m] - f_meas[m]
         ts = t[m]
-        hold = bool(np.ptp(f_ref[m]) < 1e-9)
         steady = ts >= ts[-1] - STEADY_WINDOW_S
         row: dict[str, Any] = {
             "start_s": a,
             "end_s": b,
+            "from_s": float(ts[0]),
             "kind": "hold" if hold else "ramp",
             "ref_N": float(f_ref[m][-1]),
             "rms_error_N": float(np.sqrt(np.mean(e**2))),
             "steady_error_N": float(e[steady].mean()),
         }
         if hold:
-            prev = float(f_ref[t < a][-1]) if (t < a).any() else 0.0
-            step = float(f_ref[m][0]) - prev
+            step = first_ref - prev
             row["step_N"] = step
+            # a step under the settling band (e.g. a hold after a ramp that reached its value)
+            # has no overshoot to speak of
             row["overshoot"] = (
                 float(max(0.0, (f_meas[m] - f_ref[m]).max() * np.sign(step)) / abs(step))
-                if abs(step) > 1e-9
+                if abs(step) > SETTLE_ABS_N
                 else None
             )
             # settling to the segment's own final value (a Type-0 law never reaches f_ref)
@@ -308,10 +335,11 @@ def segment_metrics(
             if len(outside) == 0:
                 row["settling_time_s"] = 0.0
             elif outside[-1] < len(e) - 1:
-                row["settling_time_s"] = float(ts[outside[-1] + 1] - a)
+                origin = a if ts[0] - a < dt else float(ts[0])  # from the engagement, if later
+                row["settling_time_s"] = float(ts[outside[-1] + 1] - origin)
             else:
                 row["settling_time_s"] = None  # never settles within the segment
-            n_win = round(DECAY_WINDOW_S / (t[1] - t[0]))
+            n_win = round(DECAY_WINDOW_S / dt)
             if len(e) >= 3 * n_win:
                 e_true = f_ref[m] - f_true[m]
                 early, late = np.ptp(e_true[:n_win]), np.ptp(e_true[-n_win:])
@@ -337,7 +365,8 @@ def compute_metrics(
     if first is not None:
         c = contact[first:]
         losses = int(np.count_nonzero(c[:-1] & ~c[1:]))
-    segments = segment_metrics(t, f_meas, f_true, a["force_ref_N"], list(segment_starts))
+    engaged = engaged_time_s(t, contact, a["mode"])
+    segments = segment_metrics(t, f_meas, f_true, a["force_ref_N"], list(segment_starts), engaged)
     after = t >= (t[first] if first is not None else t[0])
     err = a["force_ref_N"] - f_true
     out: dict[str, Any] = {
