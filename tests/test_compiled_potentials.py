@@ -1,0 +1,81 @@
+"""The compiled pseudo-distance (ddarm.potentials.compiled) against the scipy path it replaces,
+which stays the oracle: 1e-10 relative in K and 1e-8 in ∇K over hypothesis-generated shapes,
+poses and points, the surface and subnormal coordinates included."""
+
+from __future__ import annotations
+
+import numpy as np
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from test_potentials import shapes
+
+from ddarm.potentials import Box, Rectangle
+from ddarm.potentials.compiled import parameters, pseudo_distance_gradient
+
+
+def _agree(shape, pts: np.ndarray, alpha: float) -> None:  # type: ignore[no-untyped-def]
+    K0, g0 = shape.pseudo_distance_gradient(pts, alpha)
+    K1, g1 = pseudo_distance_gradient(shape, pts, alpha)
+    np.testing.assert_allclose(K1, K0, rtol=1e-10, atol=1e-10)
+    scale = np.maximum(1.0, np.linalg.norm(g0, axis=1))[:, None]
+    np.testing.assert_allclose(g1 / scale, g0 / scale, rtol=0, atol=1e-8)
+
+
+@settings(max_examples=80, deadline=None)
+@given(shape=shapes(), alpha=st.floats(1.0, 20.0), seed=st.integers(0, 2**31))
+def test_compiled_k_and_gradient_equal_the_scipy_oracle(shape, alpha, seed):
+    """Random shapes, poses, α and points, near and far (inside too)."""
+    rng = np.random.default_rng(seed)
+    near = np.asarray(shape.centre) + rng.uniform(-1.5, 1.5, (30, shape.dim))
+    far = np.asarray(shape.centre) + rng.uniform(-20, 20, (10, shape.dim))
+    _agree(shape, np.vstack([near, far]), alpha)
+
+
+@settings(max_examples=40, deadline=None)
+@given(shape=shapes(), alpha=st.floats(1.0, 20.0), seed=st.integers(0, 2**31))
+def test_points_on_the_surface_and_subnormal_coordinates(shape, alpha, seed):
+    """Points on a face (K = 0 to rounding) and points with a subnormal local coordinate
+    (whose 2n/q overflows while its weight underflows) agree with the oracle."""
+    rng = np.random.default_rng(seed)
+    prm = parameters(shape)
+    d = shape.dim
+    local = np.zeros((6, d))
+    local[:, 0] = prm.offset[0]  # on the +x face's plane, at the centre line
+    local[3:, 0] = prm.offset[0] * (1 + rng.uniform(0.01, 2.0, 3))
+    local[3:, 1:] = 5e-324  # subnormal
+    pts = local @ prm.R.T + prm.centre
+    _agree(shape, pts, alpha)
+
+
+def test_a_warm_start_finds_the_same_k_in_fewer_iterations():
+    """Started from a nearby K (the last tick's), Newton needs fewer steps, and lands on the
+    same K and ∇K."""
+    from ddarm.potentials.compiled import pseudo_distance_gradient_kernel
+
+    box = Box(centre=(0.0, 0.0, 0.0), orientation=(0.1, 0.2, 0.3), width=1, height=0.4, depth=0.7)
+    prm = parameters(box)
+    pts = np.array([[1.5, 0.3, 0.2], [0.2, 2.0, -1.0]])
+    K_cold, g_cold = np.empty(2), np.empty((2, 3))
+    cold = pseudo_distance_gradient_kernel(
+        pts, prm.centre, prm.R, prm.offset, prm.slope, prm.along, prm.kind, prm.fixed_n,
+        prm.corner, prm.eps_floor, 7.0, 1.0, np.full(2, -1.0), K_cold, g_cold,
+    )  # fmt: skip
+    K_warm, g_warm = np.empty(2), np.empty((2, 3))
+    warm = pseudo_distance_gradient_kernel(
+        pts + 1e-4, prm.centre, prm.R, prm.offset, prm.slope, prm.along, prm.kind,
+        prm.fixed_n, prm.corner, prm.eps_floor, 7.0, 1.0, K_cold, K_warm, g_warm,
+    )  # fmt: skip
+    K_ref, g_ref = pseudo_distance_gradient(box, pts + 1e-4, 7.0)
+    np.testing.assert_allclose(K_warm, K_ref, rtol=1e-12)
+    np.testing.assert_allclose(g_warm, g_ref, rtol=1e-10)
+    assert warm < cold
+
+
+def test_steep_and_flat_exponents_agree_with_the_oracle():
+    """At high α, just off the surface, at a corner and far away (where the exponent is
+    steepest or flattest), K stays ≥ 0 and equals the oracle's."""
+    rect = Rectangle(centre=(0.0, 0.0), width=1.0, height=0.2)
+    pts = np.array([[0.5 + 1e-6, 0.0], [0.5001, 0.0999], [3.0, 0.0], [0.0, 40.0]])
+    K, _ = pseudo_distance_gradient(rect, pts, 50.0)
+    assert np.all(K >= 0)
+    _agree(rect, pts, 50.0)
