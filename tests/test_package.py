@@ -32,10 +32,19 @@ def wheel(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
     out = tmp_path_factory.mktemp("dist")
     src = tmp_path_factory.mktemp("src")
-    tracked = subprocess.run(
+    listed = subprocess.run(
         ["git", "-C", str(ROOT), "ls-files", "-co", "--exclude-standard"],
-        check=True, capture_output=True, text=True,
-    ).stdout.split()  # fmt: skip
+        capture_output=True, text=True,
+    )  # fmt: skip
+    if listed.returncode == 0:
+        tracked = listed.stdout.split()
+    else:  # not a git checkout: what the build reads
+        tracked = [
+            str(f.relative_to(ROOT))
+            for top in ("src", "models", "controllers", "scenarios")
+            for f in (ROOT / top).rglob("*")
+            if f.is_file() and "__pycache__" not in f.parts and ".egg-info" not in str(f)
+        ] + ["pyproject.toml", "README.md", "LICENSE"]
     for name in tracked:
         if (ROOT / name).is_file():
             (src / name).parent.mkdir(parents=True, exist_ok=True)
