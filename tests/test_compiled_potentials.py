@@ -1,6 +1,11 @@
 """The compiled pseudo-distance (ddarm.potentials.compiled) against the scipy path it replaces,
 which stays the oracle: 1e-10 relative in K and 1e-8 in ∇K over hypothesis-generated shapes,
-poses and points, the surface and subnormal coordinates included."""
+poses and points, the surface and subnormal coordinates included.
+
+Shapes whose half-extents scale with K can have several roots of K + 1 = Φ at a point. There
+the compiled K is the first root; the oracle's bracketing may settle on a later one, and the
+test then checks that both are roots and the compiled one is the first (see the note in
+ddarm.potentials.compiled)."""
 
 from __future__ import annotations
 
@@ -13,15 +18,41 @@ from ddarm.potentials import Box, Rectangle
 from ddarm.potentials.compiled import parameters, pseudo_distance_gradient
 
 
+def _g(prm, q: np.ndarray, K: np.ndarray, alpha: float) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """g(K) = Φ(q, K) − 1 − K at local coordinates q, for each K."""
+    from ddarm.potentials.compiled import _phi
+
+    scratch = np.empty(len(q))
+    args = (prm.offset, prm.slope, prm.along, prm.kind, prm.fixed_n, prm.corner, prm.eps_floor)
+    return np.array([_phi(q, *args, max(k, 1e-9), alpha, 1.0, scratch)[0] - 1.0 - k for k in K])
+
+
+def _local_q(prm, p: np.ndarray) -> np.ndarray:  # type: ignore[no-untyped-def]
+    x = (p - prm.centre) @ prm.R
+    return np.array([x[2], np.hypot(x[0], x[1])]) if prm.kind == 1 else x
+
+
 def _agree(shape, pts: np.ndarray, alpha: float) -> None:  # type: ignore[no-untyped-def]
+    """K and ∇K equal the oracle's; where they differ, g has several roots there, both Ks are
+    roots, and the compiled K is the first (the scipy path may bracket a later one)."""
     K0, g0 = shape.pseudo_distance_gradient(pts, alpha)
     K1, g1 = pseudo_distance_gradient(shape, pts, alpha)
-    np.testing.assert_allclose(K1, K0, rtol=1e-10, atol=1e-10)
+    same = np.abs(K1 - K0) <= 1e-10 * np.maximum(1.0, np.abs(K0))
+    prm = parameters(shape)
+    for i in np.flatnonzero(~same):
+        q = _local_q(prm, pts[i])
+        grid = np.linspace(0.0, max(K0[i], K1[i]) * 1.2, 4001)
+        g = _g(prm, q, grid, alpha)
+        changes = np.flatnonzero(np.sign(g[1:]) != np.sign(g[:-1]))
+        assert len(changes) >= 2, (shape, pts[i], K0[i], K1[i])  # a genuine multi-root point
+        assert abs(K1[i] - grid[changes[0]]) <= grid[1], "the compiled K is the first root"
+        assert np.abs(_g(prm, q, np.array([K0[i], K1[i]]), alpha)).max() < 1e-9  # both roots
     scale = np.maximum(1.0, np.linalg.norm(g0, axis=1))[:, None]
-    np.testing.assert_allclose(g1 / scale, g0 / scale, rtol=0, atol=1e-8)
+    np.testing.assert_allclose(g1[same] / scale[same], g0[same] / scale[same], rtol=0, atol=1e-8)
+    assert same.mean() >= 0.9  # multi-root points are rare
 
 
-@settings(max_examples=80, deadline=None)
+@settings(max_examples=300, deadline=None)
 @given(shape=shapes(), alpha=st.floats(1.0, 20.0), seed=st.integers(0, 2**31))
 def test_compiled_k_and_gradient_equal_the_scipy_oracle(shape, alpha, seed):
     """Random shapes, poses, α and points, near and far (inside too)."""
@@ -69,6 +100,20 @@ def test_a_warm_start_finds_the_same_k_in_fewer_iterations():
     np.testing.assert_allclose(K_warm, K_ref, rtol=1e-12)
     np.testing.assert_allclose(g_warm, g_ref, rtol=1e-10)
     assert warm < cold
+
+
+def test_the_first_of_several_roots_is_k():
+    """A trapezoid whose g has three roots (0.057, 0.40, 0.44) at this point: K is the first,
+    the oracle's (hypothesis found it; kept as an explicit case)."""
+    from ddarm.potentials import Trapezoid
+
+    trap = Trapezoid(
+        centre=(0.0, 0.0), orientation=1.875, width=0.53125, height_left=1.0, height_right=1.625
+    )
+    pts = np.random.default_rng(24170).uniform(-1.5, 1.5, (30, 2))[:1]
+    K, _ = pseudo_distance_gradient(trap, pts, 1.875)
+    assert abs(K[0] - 0.0571905) < 1e-6
+    _agree(trap, pts, 1.875)
 
 
 def test_steep_and_flat_exponents_agree_with_the_oracle():

@@ -9,6 +9,12 @@ and its top is doubled until g < 0 there. A warm start (the previous tick's K) s
 there when it lies inside the bracket. ∇K = (∂Φ/∂p) / (1 − ∂Φ/∂K) by implicit
 differentiation, as the oracle.
 
+With half-extents that scale with K (trapezoid, triangle, wedge, pyramid, cone) g can change
+sign more than once in [0, hi], so that K + 1 = Φ has several roots there (hypothesis found a
+trapezoid with roots 0.057, 0.40 and 0.44). K is the first: for these shapes a geometric scan
+up from the surface brackets the first sign change before Newton, and a warm start is used
+only inside that bracket. (Grids are therefore not warm-started from their neighbours.)
+
 A shape is described to the kernels by :func:`parameters`: its half-extent profiles
 (offset, slope, the coordinate they scale with), whether it is a cone (coordinates (z, r)) or
 an ellipsoid (its own Φ), its fixed exponent if any, the corner normalisation and the apex
@@ -28,6 +34,11 @@ from ddarm.potentials.shapes import _EPS_K, _MIN_H, Cone, Ellipsoid, Shape
 #: Chandrupatla tolerances).
 _TOL = 1e-13
 _MAX_ITER = 100
+#: The scan for the first root of a shape with scaled half-extents: from hi·1e-4 up to hi in
+#: geometric steps.
+_SCAN_POINTS = 24
+_SCAN_FIRST = 1e-4
+_SCAN_RATIO = (1.0 / _SCAN_FIRST) ** (1.0 / (_SCAN_POINTS - 1))
 
 KIND_SUPERQUADRIC, KIND_CONE, KIND_ELLIPSOID = 0, 1, 2
 
@@ -211,6 +222,20 @@ def _solve(
         if g_hi < 0.0:
             break
         lo, hi = hi, 2.0 * hi
+    sloped = False
+    for i in range(m):
+        sloped = sloped or slope[i] != 0.0
+    if sloped and lo == 0.0:
+        # half-extents that scale with K can give g several roots in [0, hi]; K is the first
+        # (the first contour through q as K grows from the surface): a geometric scan up from
+        # the surface brackets it before Newton
+        x_j = hi * _SCAN_FIRST
+        for _ in range(_SCAN_POINTS):
+            if _phi(q, *args, max(x_j, _EPS_K), alpha, beta, scratch)[0] - 1.0 - x_j < 0.0:
+                hi = x_j
+                break
+            lo = x_j
+            x_j *= _SCAN_RATIO
     x = K_warm if lo < K_warm < hi else 0.5 * (lo + hi)
     iterations = 0
     for _ in range(_MAX_ITER):
