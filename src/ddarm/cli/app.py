@@ -6,10 +6,10 @@ from __future__ import annotations
 
 import sys
 import warnings
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Annotated, Any, cast
+from typing import TYPE_CHECKING, Annotated
 
 import typer
 from rich.console import Console
@@ -19,6 +19,9 @@ from rich.table import Table
 from ddarm.errors import DdarmError, InputError, RunInterruptedError
 from ddarm.jsonsafe import dumps
 from ddarm.runlog import RunLog
+
+if TYPE_CHECKING:
+    from ddarm.loop import Simulation
 
 app = typer.Typer(add_completion=True, help=__doc__)
 err = Console(stderr=True)
@@ -193,12 +196,12 @@ def run(
         raise _fail(log.error)
 
 
-def _run_keeping_ticks(sim: Any, progress: Any) -> RunLog:
+def _run_keeping_ticks(sim: Simulation, progress: Callable[[int, int], None] | None) -> RunLog:
     """``sim.run(progress)``; on Ctrl-C the log of the ticks done (its error says where)."""
     try:
-        return cast(RunLog, sim.run(progress))
+        return sim.run(progress)
     except KeyboardInterrupt:
-        return cast(RunLog, sim.log())
+        return sim.log()
 
 
 def _has_display() -> bool:

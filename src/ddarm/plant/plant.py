@@ -101,10 +101,7 @@ class Plant:
         if status == CLAMPED:
             self.clamp_count += 1
         elif status < 0:
-            j = -1 - status
-            raise NonFiniteTorqueError(
-                self.time_s, self.model.actuator(j).name, float(tau_rows[k, j])
-            )
+            self._refuse(status, tau_rows[k])
 
     def torque(
         self,
@@ -121,9 +118,14 @@ class Plant:
             np.zeros(len(self._ctrl)), 0, tau, f,
         )  # fmt: skip
         if status < 0:
-            j = -1 - status
-            raise NonFiniteTorqueError(self.time_s, self.model.actuator(j).name, float(tau[0, j]))
+            self._refuse(status, tau[0])
         return tau[0]
+
+    def _refuse(self, status: int, tau_row: np.ndarray) -> None:
+        """The error for :func:`~ddarm.plant.actuation.command_torque`'s status −1 − j: motor
+        j's torque (left in ``tau_row``) is NaN or infinite."""
+        j = -1 - status
+        raise NonFiniteTorqueError(self.time_s, self.model.actuator(j).name, float(tau_row[j]))
 
     def set_torque(self, tau_Nm: np.ndarray) -> np.ndarray:
         """Send joint torques (6,) to the motors, clamped to their limits (no gravity

@@ -8,7 +8,6 @@ the laws it injects (:func:`resolve_phases`): the control layer never reads file
 from __future__ import annotations
 
 import copy
-import json
 import os
 import tomllib
 import warnings
@@ -173,6 +172,10 @@ def load_controller_preset(name_or_path: str | os.PathLike[str]) -> ControllerPr
     )
 
 
+#: Overrides: a dict of dotted keys to values, or a list of "KEY=VALUE" strings.
+Overrides = Mapping[str, Any] | Sequence[str] | None
+
+
 def parse_override(text: str) -> tuple[list[str], Any]:
     """``KEY=VALUE`` → (key path, value); VALUE is read as a TOML value, else as a string."""
     if "=" not in text:
@@ -190,11 +193,11 @@ def parse_override(text: str) -> tuple[list[str], Any]:
     return key.split("."), parsed
 
 
-def apply_overrides(raw: dict[str, Any], overrides: list[str]) -> dict[str, Any]:
-    """A copy of ``raw`` with each ``KEY=VALUE`` override set."""
+def apply_overrides(raw: dict[str, Any], overrides: Overrides) -> dict[str, Any]:
+    """A copy of ``raw`` with each override set: ``KEY=VALUE`` texts (VALUE read as TOML) or a
+    dict of dotted keys to values."""
     out = copy.deepcopy(raw)
-    for text in overrides:
-        path, value = parse_override(text)
+    for path, value, text in override_pairs(overrides):
         node = out
         for i, part in enumerate(path[:-1]):
             nxt = node.setdefault(part, {})
@@ -472,45 +475,23 @@ def _deep_merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-#: Overrides: a dict of dotted keys to values, or a list of "KEY=VALUE" strings.
-Overrides = Mapping[str, Any] | Sequence[str] | None
-
-
-def override_texts(overrides: Overrides) -> list[str]:
-    """Overrides as ``KEY=VALUE`` texts (a dict's values written as TOML values)."""
+def override_pairs(overrides: Overrides) -> list[tuple[list[str], Any, str]]:
+    """Overrides as (key path, value, how to name it in a message)."""
     if overrides is None:
         return []
     if isinstance(overrides, Mapping):
-        return [f"{k}={_toml_value(v)}" for k, v in overrides.items()]
+        return [(str(k).split("."), v, f"{k}={v!r}") for k, v in overrides.items()]
     if isinstance(overrides, str):
         raise TypeError("overrides: expected a dict or a list of 'KEY=VALUE' strings, got a str")
-    return list(overrides)
-
-
-def _toml_value(v: Any) -> str:
-    """A Python value as a TOML value (for dict overrides)."""
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, float):
-        return repr(v) if v == v and abs(v) != float("inf") else ("nan" if v != v else repr(v))
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, tuple | list):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    if isinstance(v, Mapping):
-        return "{" + ", ".join(f"{k} = {_toml_value(x)}" for k, x in v.items()) + "}"
-    raise TypeError(f"override value {v!r}: expected a bool, number, string, list or dict")
+    return [(*parse_override(text), text) for text in overrides]
 
 
 def _read_scenario(
     name_or_path: str | os.PathLike[str], overrides: Overrides
 ) -> tuple[Path, dict[str, Any], str]:
     path = resolve_path(name_or_path, "scenario")
-    texts = override_texts(overrides)
-    raw = apply_overrides(_read_toml(path), texts)
-    source = str(path) + (" (with --set overrides)" if texts else "")
+    raw = apply_overrides(_read_toml(path), overrides)
+    source = str(path) + (" (with --set overrides)" if overrides else "")
     return path, raw, source
 
 
@@ -539,8 +520,10 @@ def load_scenario(
         )
     # a law file named by an override has no file of its own: it resolves from the current
     # folder; one the scenario file names, from the scenario's folder
-    keys = [text.split("=", 1)[0].strip() for text in override_texts(overrides)]
-    named_here = any(k in ("controller", "controller.law") for k in keys)
+    named_here = any(
+        ".".join(path) in ("controller", "controller.law")
+        for path, _, _ in override_pairs(overrides)
+    )
     return validate_scenario(raw, source, Path.cwd() if named_here else path.parent)
 
 
