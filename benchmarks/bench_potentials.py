@@ -72,10 +72,7 @@ def compiled(base: float, p: np.ndarray, grid: np.ndarray) -> None:
     from ddarm.potentials.compiled import parameters, pseudo_distance_gradient_kernel
 
     def kernel(prm, pts, warm, K, G):  # type: ignore[no-untyped-def]
-        return pseudo_distance_gradient_kernel(
-            pts, prm.centre, prm.R, prm.offset, prm.slope, prm.along, prm.kind, prm.fixed_n,
-            prm.corner, prm.eps_floor, 7.0, 1.0, warm, K, G,
-        )  # fmt: skip
+        return pseudo_distance_gradient_kernel(pts, *prm, 7.0, 1.0, warm, K, G)
 
     shapes = [field(8).obstacles[i].shape for i in range(8)]
     prms = [parameters(s) for s in shapes]

@@ -23,8 +23,7 @@ def _g(prm, q: np.ndarray, K: np.ndarray, alpha: float) -> np.ndarray:  # type: 
     from ddarm.potentials.compiled import _phi
 
     scratch = np.empty(len(q))
-    args = (prm.offset, prm.slope, prm.along, prm.kind, prm.fixed_n, prm.corner, prm.eps_floor)
-    return np.array([_phi(q, *args, max(k, 1e-9), alpha, 1.0, scratch)[0] - 1.0 - k for k in K])
+    return np.array([_phi(q, prm, max(k, 1e-9), alpha, 1.0, scratch)[0] - 1.0 - k for k in K])
 
 
 def _local_q(prm, p: np.ndarray) -> np.ndarray:  # type: ignore[no-untyped-def]
@@ -32,7 +31,7 @@ def _local_q(prm, p: np.ndarray) -> np.ndarray:  # type: ignore[no-untyped-def]
     return np.array([x[2], np.hypot(x[0], x[1])]) if prm.kind == 1 else x
 
 
-def _agree(shape, pts: np.ndarray, alpha: float) -> None:  # type: ignore[no-untyped-def]
+def _agree(shape, pts: np.ndarray, alpha: float, rare: bool = True) -> None:  # type: ignore[no-untyped-def]
     """K and ∇K equal the oracle's; where they differ, g has several roots there, both Ks are
     roots, and the compiled K is the first (the scipy path may bracket a later one)."""
     K0, g0 = shape.pseudo_distance_gradient(pts, alpha)
@@ -49,7 +48,7 @@ def _agree(shape, pts: np.ndarray, alpha: float) -> None:  # type: ignore[no-unt
         assert np.abs(_g(prm, q, np.array([K0[i], K1[i]]), alpha)).max() < 1e-9  # both roots
     scale = np.maximum(1.0, np.linalg.norm(g0, axis=1))[:, None]
     np.testing.assert_allclose(g1[same] / scale[same], g0[same] / scale[same], rtol=0, atol=1e-8)
-    assert same.mean() >= 0.9  # multi-root points are rare
+    assert not rare or same.mean() >= 0.9  # multi-root points are rare where sampled
 
 
 @settings(max_examples=300, deadline=None)
@@ -87,15 +86,9 @@ def test_a_warm_start_finds_the_same_k_in_fewer_iterations():
     prm = parameters(box)
     pts = np.array([[1.5, 0.3, 0.2], [0.2, 2.0, -1.0]])
     K_cold, g_cold = np.empty(2), np.empty((2, 3))
-    cold = pseudo_distance_gradient_kernel(
-        pts, prm.centre, prm.R, prm.offset, prm.slope, prm.along, prm.kind, prm.fixed_n,
-        prm.corner, prm.eps_floor, 7.0, 1.0, np.full(2, -1.0), K_cold, g_cold,
-    )  # fmt: skip
+    cold = pseudo_distance_gradient_kernel(pts, *prm, 7.0, 1.0, np.full(2, -1.0), K_cold, g_cold)
     K_warm, g_warm = np.empty(2), np.empty((2, 3))
-    warm = pseudo_distance_gradient_kernel(
-        pts + 1e-4, prm.centre, prm.R, prm.offset, prm.slope, prm.along, prm.kind,
-        prm.fixed_n, prm.corner, prm.eps_floor, 7.0, 1.0, K_cold, K_warm, g_warm,
-    )  # fmt: skip
+    warm = pseudo_distance_gradient_kernel(pts + 1e-4, *prm, 7.0, 1.0, K_cold, K_warm, g_warm)
     K_ref, g_ref = pseudo_distance_gradient(box, pts + 1e-4, 7.0)
     np.testing.assert_allclose(K_warm, K_ref, rtol=1e-12)
     np.testing.assert_allclose(g_warm, g_ref, rtol=1e-10)
@@ -103,8 +96,8 @@ def test_a_warm_start_finds_the_same_k_in_fewer_iterations():
 
 
 def test_the_first_of_several_roots_is_k():
-    """A trapezoid whose g has three roots (0.057, 0.40, 0.44) at this point: K is the first,
-    the oracle's (hypothesis found it; kept as an explicit case)."""
+    """Cases hypothesis found with several roots: a trapezoid whose g has three (0.057, 0.40,
+    0.44) at a point, K the first, the oracle's; and a thin box."""
     from ddarm.potentials import Trapezoid
 
     trap = Trapezoid(
@@ -114,6 +107,14 @@ def test_the_first_of_several_roots_is_k():
     K, _ = pseudo_distance_gradient(trap, pts, 1.875)
     assert abs(K[0] - 0.0571905) < 1e-6
     _agree(trap, pts, 1.875)
+    # a thin box, constant half-extents: its far-field weights (h_i/h_1)² = 100 give g several
+    # roots near it; at this point the scipy path settles on 1.411, the first root is 0.110
+    plate = Box(centre=(0.0, 0.0, 0.0), orientation=(0.0, 1.0, 2.375), width=0.203125,
+                height=2.0, depth=2.0)  # fmt: skip
+    pts = np.array([[0.4126, 0.2205, 0.0568], [-0.203, 0.7397, 0.289], [3.0, 2.0, 1.0]])
+    K, _ = pseudo_distance_gradient(plate, pts, 2.0)
+    assert abs(K[0] - 0.1103) < 1e-3 and plate.pseudo_distance(pts[:1], 2.0)[0] > 1.4
+    _agree(plate, pts, 2.0, rare=False)
 
 
 def test_steep_and_flat_exponents_agree_with_the_oracle():

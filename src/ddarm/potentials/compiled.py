@@ -9,11 +9,11 @@ and its top is doubled until g < 0 there. A warm start (the previous tick's K) s
 there when it lies inside the bracket. ∇K = (∂Φ/∂p) / (1 − ∂Φ/∂K) by implicit
 differentiation, as the oracle.
 
-With half-extents that scale with K (trapezoid, triangle, wedge, pyramid, cone) g can change
-sign more than once in [0, hi], so that K + 1 = Φ has several roots there (hypothesis found a
-trapezoid with roots 0.057, 0.40 and 0.44). K is the first: for these shapes a geometric scan
-up from the surface brackets the first sign change before Newton, and a warm start is used
-only inside that bracket. (Grids are therefore not warm-started from their neighbours.)
+g can change sign more than once in [0, hi], so that K + 1 = Φ has several roots there:
+hypothesis found a trapezoid with roots 0.057, 0.40 and 0.44, and a thin box (0.2 × 2 × 2)
+with roots 0.072 and 5.4. K is the first: a geometric scan up from the surface brackets the
+first sign change before Newton. A warm start (the previous tick's K) that brackets a root
+within ±10 % skips the scan and follows that root's branch; grids are not warm-started.
 
 A shape is described to the kernels by :func:`parameters`: its half-extent profiles
 (offset, slope, the coordinate they scale with), whether it is a cone (coordinates (z, r)) or
@@ -36,9 +36,12 @@ _TOL = 1e-13
 _MAX_ITER = 100
 #: The scan for the first root of a shape with scaled half-extents: from hi·1e-4 up to hi in
 #: geometric steps.
-_SCAN_POINTS = 24
-_SCAN_FIRST = 1e-4
+_SCAN_POINTS = 12
+_SCAN_FIRST = 1e-3
 _SCAN_RATIO = (1.0 / _SCAN_FIRST) ** (1.0 / (_SCAN_POINTS - 1))
+#: A warm start K_w skips the scan when [K_w (1 − span), K_w (1 + span)] brackets a root: the
+#: loop's tool moves little in a tick, so it follows the root of the tick before.
+_WARM_SPAN = 0.1
 
 KIND_SUPERQUADRIC, KIND_CONE, KIND_ELLIPSOID = 0, 1, 2
 
@@ -54,7 +57,7 @@ class ShapeParameters(NamedTuple):
     along: np.ndarray  # (m,) int: the coordinate each slope scales with
     fixed_n: float  # the fixed exponent, or 0 for n(K) of eq. 7.15
     corner: float  # c: the number of terms, or 1
-    eps_floor: float  # the apex floor ε of sloped half-extents (0: none)
+    eps_floor: float  # the apex floor ε of sloped half-extents (0: none sloped)
 
 
 def parameters(shape: Shape) -> ShapeParameters:
@@ -84,34 +87,24 @@ def parameters(shape: Shape) -> ShapeParameters:
 
 @numba.njit(cache=True)
 def _phi(
-    q: np.ndarray,
-    offset: np.ndarray,
-    slope: np.ndarray,
-    along: np.ndarray,
-    kind: int,
-    fixed_n: float,
-    corner: float,
-    eps_floor: float,
-    K: float,
-    alpha: float,
-    beta: float,
-    dphi_dq: np.ndarray,
+    q: np.ndarray, s: ShapeParameters, K: float, alpha: float, beta: float, dphi_dq: np.ndarray
 ) -> tuple[float, float]:
     """Φ and ∂Φ/∂K at K (> 0), and ∂Φ/∂q into ``dphi_dq`` (m,)."""
+    offset, slope, along, eps_floor = s.offset, s.slope, s.along, s.eps_floor
     m = q.shape[0]
     K1 = K + 1.0
-    if kind == KIND_ELLIPSOID:
+    if s.kind == KIND_ELLIPSOID:
         hmax = offset.max()
-        s = 0.0
+        u2 = 0.0
         dK = 0.0
         for i in range(m):
             hk = hmax + (offset[i] - hmax) / K1
             dhk = -(offset[i] - hmax) / (K1 * K1)
             u = q[i] / hk
-            s += u * u
+            u2 += u * u
             dK += -(u * u) * dhk / hk
             dphi_dq[i] = u / hk
-        phi = np.sqrt(s)
+        phi = np.sqrt(u2)
         safe = phi if phi > 0.0 else 1.0
         for i in range(m):
             dphi_dq[i] /= safe
@@ -131,14 +124,14 @@ def _phi(
                 h[i] = 0.5 * (h[i] + root)
                 dh_dK[i] *= factor
                 dh_dq[i] *= factor
-    if fixed_n > 0.0:
-        n = fixed_n
+    if s.fixed_n > 0.0:
+        n = s.fixed_n
         dn = 0.0
     else:
         e = np.exp(-alpha * beta * max(K, _EPS_K))
         n = 1.0 / (1.0 - e)
         dn = -alpha * beta * e / ((1.0 - e) * (1.0 - e))
-    log_c = np.log(corner)
+    log_c = np.log(s.corner)
     logr = np.empty(m)
     logT = np.empty(m)
     top = -np.inf
@@ -166,10 +159,10 @@ def _phi(
         dlnS_dh[j] = w[j] * (2.0 - 2.0 * n) / h[j]
     dlnS_dh[0] -= 2.0 / h[0]
     dlnphi_dn = -logS / (2.0 * n * n) + dlnS_dn / (2.0 * n)
-    s = 0.0
+    dlnS_dK = 0.0
     for j in range(m):
-        s += dlnS_dh[j] * dh_dK[j]
-    dlnphi_dK = dlnphi_dn * dn + s / (2.0 * n)
+        dlnS_dK += dlnS_dh[j] * dh_dK[j]
+    dlnphi_dK = dlnphi_dn * dn + dlnS_dK / (2.0 * n)
     for k in range(m):
         # ∂ln T_k/∂q_k = 2n/q_k, 0 where the weight is 0 (q_k = 0, or subnormal q_k)
         d = w[k] * 2.0 * n / q[k] if (q[k] != 0.0 and w[k] > 0.0) else 0.0
@@ -183,20 +176,10 @@ def _phi(
 
 @numba.njit(cache=True)
 def _solve(
-    q: np.ndarray,
-    offset: np.ndarray,
-    slope: np.ndarray,
-    along: np.ndarray,
-    kind: int,
-    fixed_n: float,
-    corner: float,
-    eps_floor: float,
-    alpha: float,
-    beta: float,
-    K_warm: float,
-    dK_dq: np.ndarray,
+    q: np.ndarray, s: ShapeParameters, alpha: float, beta: float, K_warm: float, dK_dq: np.ndarray
 ) -> tuple[float, int]:
     """K at local coordinates q (m,) and dK/dq into ``dK_dq``; also the iterations used."""
+    offset, slope, along = s.offset, s.slope, s.along
     m = q.shape[0]
     scratch = np.empty(m)
     # inside, or on the surface to rounding: K = 0, ∇K = 0
@@ -209,29 +192,33 @@ def _solve(
         total += r * r
     for i in range(m):
         dK_dq[i] = 0.0
-    inside = total <= 1.0 + 1e-9 if kind == KIND_ELLIPSOID else ratio <= 1.0 + 1e-9
+    inside = total <= 1.0 + 1e-9 if s.kind == KIND_ELLIPSOID else ratio <= 1.0 + 1e-9
     if inside:
         return 0.0, 0
-    args = (offset, slope, along, kind, fixed_n, corner, eps_floor)
-    g0 = _phi(q, *args, _EPS_K, alpha, beta, scratch)[0] - 1.0
+    g0 = _phi(q, s, _EPS_K, alpha, beta, scratch)[0] - 1.0
     if g0 <= 1e-12:
         return 0.0, 0
-    lo, hi = 0.0, ratio + 1.0
+    hi = ratio + 1.0
     for _ in range(200):  # grow the bracket's top until g < 0 there
-        g_hi = _phi(q, *args, max(hi, _EPS_K), alpha, beta, scratch)[0] - 1.0 - hi
-        if g_hi < 0.0:
+        if _phi(q, s, max(hi, _EPS_K), alpha, beta, scratch)[0] - 1.0 - hi < 0.0:
             break
-        lo, hi = hi, 2.0 * hi
-    sloped = False
-    for i in range(m):
-        sloped = sloped or slope[i] != 0.0
-    if sloped and lo == 0.0:
-        # half-extents that scale with K can give g several roots in [0, hi]; K is the first
-        # (the first contour through q as K grows from the surface): a geometric scan up from
-        # the surface brackets it before Newton
+        hi *= 2.0
+    # g can have several roots in [0, hi] (scaled half-extents; a thin plate's weights); K is
+    # the first, the first contour through q as K grows from the surface: a geometric scan up
+    # from the surface brackets it before Newton
+    lo = 0.0
+    a, b = (1.0 - _WARM_SPAN) * K_warm, (1.0 + _WARM_SPAN) * K_warm
+    if (  # a warm start brackets its own root nearby: follow that branch, no scan
+        K_warm > 0.0
+        and b < hi
+        and _phi(q, s, max(a, _EPS_K), alpha, beta, scratch)[0] - 1.0 - a > 0.0
+        and _phi(q, s, b, alpha, beta, scratch)[0] - 1.0 - b < 0.0
+    ):
+        lo, hi = a, b
+    else:
         x_j = hi * _SCAN_FIRST
         for _ in range(_SCAN_POINTS):
-            if _phi(q, *args, max(x_j, _EPS_K), alpha, beta, scratch)[0] - 1.0 - x_j < 0.0:
+            if _phi(q, s, max(x_j, _EPS_K), alpha, beta, scratch)[0] - 1.0 - x_j < 0.0:
                 hi = x_j
                 break
             lo = x_j
@@ -240,7 +227,7 @@ def _solve(
     iterations = 0
     for _ in range(_MAX_ITER):
         iterations += 1
-        phi, dphi_dK = _phi(q, *args, max(x, _EPS_K), alpha, beta, scratch)
+        phi, dphi_dK = _phi(q, s, max(x, _EPS_K), alpha, beta, scratch)
         gx = phi - 1.0 - x
         if gx == 0.0:
             break
@@ -257,7 +244,7 @@ def _solve(
         if done or hi - lo <= _TOL + _TOL * abs(x):
             break
     K = max(x, 0.0)
-    _, dphi_dK = _phi(q, *args, max(K, _EPS_K), alpha, beta, scratch)
+    _, dphi_dK = _phi(q, s, max(K, _EPS_K), alpha, beta, scratch)
     for i in range(m):
         dK_dq[i] = scratch[i] / (1.0 - dphi_dK)
     return K, iterations
@@ -266,12 +253,12 @@ def _solve(
 @numba.njit(cache=True)
 def pseudo_distance_gradient_kernel(
     points: np.ndarray,
+    kind: int,
     centre: np.ndarray,
     R: np.ndarray,
     offset: np.ndarray,
     slope: np.ndarray,
     along: np.ndarray,
-    kind: int,
     fixed_n: float,
     corner: float,
     eps_floor: float,
@@ -282,7 +269,12 @@ def pseudo_distance_gradient_kernel(
     grad_out: np.ndarray,
 ) -> int:
     """K (N,) and ∇K (N, d) in the world frame at world points (N, d), warm-started from
-    ``K_warm`` (N,) (negative: none); returns the Newton iterations used in all."""
+    ``K_warm`` (N,) (negative: none); returns the Newton iterations used in all.
+
+    The shape comes as the fields of :class:`ShapeParameters` in order (call it with
+    ``points, *params, ...``): flat arguments dispatch faster than a named tuple, which the
+    kernel builds once for the inner functions."""
+    s = ShapeParameters(kind, centre, R, offset, slope, along, fixed_n, corner, eps_floor)
     d = points.shape[1]
     m = offset.shape[0]
     p = np.empty(d)
@@ -292,23 +284,20 @@ def pseudo_distance_gradient_kernel(
     total = 0
     for n in range(points.shape[0]):
         for j in range(d):  # p_local = (p − centre) R
-            s = 0.0
+            acc = 0.0
             for i in range(d):
-                s += (points[n, i] - centre[i]) * R[i, j]
-            p[j] = s
-        if kind == KIND_CONE:  # q = (z, r)
+                acc += (points[n, i] - centre[i]) * R[i, j]
+            p[j] = acc
+        if s.kind == KIND_CONE:  # q = (z, r)
             r = np.hypot(p[0], p[1])
             q[0], q[1] = p[2], r
         else:
             for j in range(m):
                 q[j] = p[j]
-        K, it = _solve(
-            q, offset, slope, along, kind, fixed_n, corner, eps_floor, alpha, beta, K_warm[n],
-            dK_dq,
-        )  # fmt: skip
+        K, it = _solve(q, s, alpha, beta, K_warm[n], dK_dq)
         total += it
         K_out[n] = K
-        if kind == KIND_CONE:
+        if s.kind == KIND_CONE:
             r = q[1]
             g_local[0] = dK_dq[1] * p[0] / r if r > 0.0 else 0.0
             g_local[1] = dK_dq[1] * p[1] / r if r > 0.0 else 0.0
@@ -317,10 +306,10 @@ def pseudo_distance_gradient_kernel(
             for j in range(d):
                 g_local[j] = dK_dq[j]
         for i in range(d):  # ∇K_world = R ∇K_local
-            s = 0.0
+            acc = 0.0
             for j in range(d):
-                s += R[i, j] * g_local[j]
-            grad_out[n, i] = s
+                acc += R[i, j] * g_local[j]
+            grad_out[n, i] = acc
     return total
 
 
@@ -341,8 +330,5 @@ def pseudo_distance_gradient(
     K = np.empty(n)
     grad = np.empty_like(pts)
     warm = np.full(n, -1.0) if K_warm is None else np.asarray(K_warm, dtype=float)
-    pseudo_distance_gradient_kernel(
-        pts, prm.centre, prm.R, prm.offset, prm.slope, prm.along, prm.kind, prm.fixed_n,
-        prm.corner, prm.eps_floor, float(alpha), float(beta), warm, K, grad,
-    )  # fmt: skip
+    pseudo_distance_gradient_kernel(pts, *prm, float(alpha), float(beta), warm, K, grad)
     return K, grad
