@@ -745,3 +745,56 @@ def test_the_api_takes_names_and_law_classes():
     assert ddarm.simulate(rs, controller=Supervisor).summary()["law"]["law"] == "supervisor"
     r = _ddarm("run", "ch7_fig7_15_superquadric", "--controller", "integral", cwd=ROOT)
     assert r.returncode == 2 and "takes no law" in r.stderr
+
+
+# -- the seams the loop and the linearization go through ----------------------------------------
+def test_steel_z_press_keeps_contact_at_its_recommended_step():
+    """press_soft on steel_z, the step unset: run at the steel file's 1/12000 s, it no longer
+    loses contact (at 1/3000 s it lost it 63 times and still said ok)."""
+    log = ddarm.simulate(load_scenario("press_soft", {"plant.environment": "steel_z"}))
+    assert log.summary()["physics_timestep_s"] == 1 / 12000
+    assert log.ok and log.metrics["contact_losses"] <= 2 and log.metrics["stable"]
+
+
+def test_the_loop_acts_through_the_plant():
+    """Every tick's command reaches the motors through Plant.actuate (the one actuation path)."""
+    sim = loop.Simulation(load_scenario("press_soft", SHORT))
+    calls = 0
+    actuate = sim.plant.actuate
+
+    def counted(*args):  # type: ignore[no-untyped-def]
+        nonlocal calls
+        calls += 1
+        actuate(*args)
+
+    sim.plant.actuate = counted  # type: ignore[method-assign]
+    sim.run()
+    assert calls == sim.n_ticks
+
+
+def test_the_linearization_uses_ideal_sensors_and_the_plants_torque(monkeypatch):
+    """linearize_in_contact closes the law through the IdealSensors class and maps it by
+    Plant.torque, not by a path of its own."""
+    from ddarm.analysis import linearize
+    from ddarm.sensing import IdealSensors
+
+    reads = torques = 0
+    read, torque = IdealSensors.read, None
+
+    def counted_read(self, *args, **kw):  # type: ignore[no-untyped-def]
+        nonlocal reads
+        reads += 1
+        return read(self, *args, **kw)
+
+    monkeypatch.setattr(IdealSensors, "read", counted_read)
+    sim = loop.Simulation(load_scenario("press_soft"))
+    torque = sim.plant.torque
+
+    def counted_torque(*args):  # type: ignore[no-untyped-def]
+        nonlocal torques
+        torques += 1
+        return torque(*args)
+
+    sim.plant.torque = counted_torque  # type: ignore[method-assign]
+    lin = linearize.linearize_in_contact(sim, settle_s=0.05)
+    assert reads == torques > 0 and len(lin.poles) == 2 * sim.plant.model.nv
