@@ -5,14 +5,11 @@ from __future__ import annotations
 
 import warnings
 
+import gymnasium  # the optional extra ddarm[gym]; the dev extra installs it, so it never skips
 import numpy as np
-import pytest
+from gymnasium.utils.env_checker import check_env
 
-gymnasium = pytest.importorskip("gymnasium", reason="the optional extra ddarm[gym]")
-
-from gymnasium.utils.env_checker import check_env  # noqa: E402
-
-from ddarm.gym import OBSERVATION_SIZE, DdarmForceEnv  # noqa: E402
+from ddarm.gym import OBSERVATION_SIZE, DdarmForceEnv
 
 SCENARIO = "ch6_fig6_2_integral"
 SHORT = {"duration_s": 1.0}
