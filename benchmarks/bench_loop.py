@@ -1,10 +1,13 @@
 """Full loop against bare physics, in one process (``make bench``).
 
-Bare physics: ``mj_step`` with the same model and the same substeps per tick, torques held.
-Full loop: sensors, Pinocchio, controller and recording (``ddarm.loop.run``'s tick loop,
-the time it reports as ``wall_time_s``). The target, on the 10 s press, is full / bare <= 1.3.
-The two are timed alternately, and each reported as the best of ``REPEATS`` runs, so that a
-busy machine slows both alike; the median of the per-pair ratios is printed too.
+Bare physics: ``mj_step`` with the same model and the same substeps per tick, replaying the
+torques the loop sent to the motors, tick by tick: the same trajectory and the same contacts,
+so the ratio is what the loop adds to the physics. Full loop: sensors, Pinocchio, controller
+and recording (``ddarm.loop.run``'s tick loop, the time it reports as ``wall_time_s``).
+Targets: full / bare <= 1.3 on the 10 s press; <= 1.5 on ``full_task`` (9 s: potentials in
+free space, then impact, blend and integral force control; issue 12). The two are timed
+alternately, and each reported as the best of ``REPEATS`` runs, so that a busy machine slows
+both alike; the median of the per-pair ratios is printed too.
 
 Also printed, outside the target:
 - the whole ``loop.run`` call, which adds the reference schedule before the ticks and the
@@ -27,25 +30,35 @@ from ddarm import loop
 from ddarm.scenario import load_scenario
 
 REPEATS = 25
-CASES = (("press_soft", True), ("press_soft", False))
+#: (scenario, its duration [s], Pinocchio reuse on, the target ratio or None)
+CASES = (
+    ("press_soft", 10.0, True, 1.3),
+    ("press_soft", 10.0, False, None),
+    ("full_task", 9.0, True, 1.5),
+)
 
 
-def bare_physics(sim: loop.Simulation) -> float:
+def bare_physics(sim: loop.Simulation, tau_Nm: np.ndarray) -> float:
+    """Seconds to step ``sim``'s plant through its ticks with the torques (n, 6) of a run of
+    the loop written to the motors, as the loop writes them, and nothing else."""
     m, d = sim.plant.model, sim.plant.data
-    d.ctrl[:] = 0.0
-    d.ctrl[2] = 15.3 - 20.0  # gravity compensation minus the press, held
+    ctrl, nsub = d.ctrl, sim.substeps
     t0 = time.perf_counter()
-    for _ in range(sim.n_ticks):
-        mujoco.mj_step(m, d, nstep=sim.substeps)
+    for tau in tau_Nm:
+        ctrl[:] = tau
+        mujoco.mj_step(m, d, nstep=nsub)
     return time.perf_counter() - t0
 
 
-def compare(name: str, reuse: bool) -> None:
-    over = ["duration_s=10"]
+def compare(
+    name: str, duration_s: float, reuse: bool, target: float | None, repeats: int = REPEATS
+) -> None:
+    over = [f"duration_s={duration_s:g}"]
     loop.run(loop.build(load_scenario(name, ["duration_s=0.1"])))  # compile, warm up
+    tau = loop.run(loop.build(load_scenario(name, over))).arrays["tau_Nm"]
     bare_times, full_times, whole_times = [], [], []
-    for _ in range(REPEATS):
-        bare_times.append(bare_physics(loop.build(load_scenario(name, over))))
+    for _ in range(repeats):
+        bare_times.append(bare_physics(loop.build(load_scenario(name, over)), tau))
         sim = loop.build(load_scenario(name, over))
         sim.sensors.reuse_unchanged = reuse
         t0 = time.perf_counter()
@@ -57,12 +70,12 @@ def compare(name: str, reuse: bool) -> None:
     q = log.arrays["q_meas"]
     reused = float(np.mean(np.all(q[1:] == q[:-1], axis=1)))
     how = "" if reuse else ", Pinocchio called on every tick"
-    print(f"{name}, {log.sim_time_s:.0f} s simulated, {REPEATS} alternating runs{how}")
+    print(f"{name}, {log.sim_time_s:.0f} s simulated, {repeats} alternating runs{how}")
     print(f"  bare physics : best {bare:.3f} s  (real-time factor {log.sim_time_s / bare:.1f})")
     print(f"  full loop    : best {full:.3f} s  (real-time factor {log.sim_time_s / full:.1f})")
     print(
         f"  ratio full / bare: of bests {full / bare:.2f}, median {statistics.median(ratios):.2f}"
-        + ("  (target <= 1.3)" if reuse else "")
+        + (f"  (target <= {target})" if target else "")
     )
     print(
         f"  whole loop.run call, schedule and post-processing included: best {whole:.3f} s"
@@ -72,9 +85,30 @@ def compare(name: str, reuse: bool) -> None:
         print(f"  ticks reusing the previous tick's Pinocchio values: {100 * reused:.0f} %")
 
 
+def scipy_path() -> None:
+    """``full_task`` with each obstacle's K and ∇K by the scipy path, as before issue 12 (the
+    fields' path then, and the compiled evaluator's test oracle now)."""
+    from ddarm.potentials.field import Obstacle
+
+    def gradient_at(self: Obstacle, point: np.ndarray, K_warm: np.ndarray) -> np.ndarray:
+        K, dK = self.shape.pseudo_distance_gradient(point[None, :], self.alpha, self.beta)
+        _, dU = self.energy(K, self.alpha)
+        K_warm[:] = K
+        return dU[0] * dK[0]
+
+    compiled = Obstacle.gradient_at
+    Obstacle.gradient_at = gradient_at  # type: ignore[method-assign]
+    try:
+        print("before issue 12 (the scipy path in the loop):")
+        compare("full_task", 9.0, True, None, repeats=3)
+    finally:
+        Obstacle.gradient_at = compiled  # type: ignore[method-assign]
+
+
 def main() -> None:
-    for name, reuse in CASES:
-        compare(name, reuse)
+    for case in CASES:
+        compare(*case)
+    scipy_path()
 
 
 if __name__ == "__main__":

@@ -2,10 +2,9 @@
 which stays the oracle: 1e-10 relative in K and 1e-8 in ∇K over hypothesis-generated shapes,
 poses and points, the surface and subnormal coordinates included.
 
-Shapes whose half-extents scale with K can have several roots of K + 1 = Φ at a point. There
-the compiled K is the first root; the oracle's bracketing may settle on a later one, and the
-test then checks that both are roots and the compiled one is the first (see the note in
-ddarm.potentials.compiled)."""
+Some shapes have several roots of K + 1 = Φ at a point (half-extents that scale with K; a thin
+plate). K is the first root, the first contour through the point as K grows from the surface:
+both paths bracket it the same way, and the tests check that it is a root and the first."""
 
 from __future__ import annotations
 
@@ -20,10 +19,9 @@ from ddarm.potentials.compiled import parameters, pseudo_distance_gradient
 
 def _g(prm, q: np.ndarray, K: np.ndarray, alpha: float) -> np.ndarray:  # type: ignore[no-untyped-def]
     """g(K) = Φ(q, K) − 1 − K at local coordinates q, for each K."""
-    from ddarm.potentials.compiled import _phi
+    from ddarm.potentials.compiled import g_at
 
-    scratch = np.empty(len(q))
-    return np.array([_phi(q, prm, max(k, 1e-9), alpha, 1.0, scratch)[0] - 1.0 - k for k in K])
+    return g_at(np.asarray(q, dtype=float), prm, np.asarray(K, dtype=float), alpha, 1.0)
 
 
 def _local_q(prm, p: np.ndarray) -> np.ndarray:  # type: ignore[no-untyped-def]
@@ -31,24 +29,20 @@ def _local_q(prm, p: np.ndarray) -> np.ndarray:  # type: ignore[no-untyped-def]
     return np.array([x[2], np.hypot(x[0], x[1])]) if prm.kind == 1 else x
 
 
-def _agree(shape, pts: np.ndarray, alpha: float, rare: bool = True) -> None:  # type: ignore[no-untyped-def]
-    """K and ∇K equal the oracle's; where they differ, g has several roots there, both Ks are
-    roots, and the compiled K is the first (the scipy path may bracket a later one)."""
+def _agree(shape, pts: np.ndarray, alpha: float) -> None:  # type: ignore[no-untyped-def]
+    """K and ∇K equal the oracle's (1e-10 relative in K, 1e-8 in ∇K relative to max(1, |∇K|)),
+    and K is a root of g with no sign change of g on a fine grid below it: the first root."""
     K0, g0 = shape.pseudo_distance_gradient(pts, alpha)
     K1, g1 = pseudo_distance_gradient(shape, pts, alpha)
-    same = np.abs(K1 - K0) <= 1e-10 * np.maximum(1.0, np.abs(K0))
-    prm = parameters(shape)
-    for i in np.flatnonzero(~same):
-        q = _local_q(prm, pts[i])
-        grid = np.linspace(0.0, max(K0[i], K1[i]) * 1.2, 4001)
-        g = _g(prm, q, grid, alpha)
-        changes = np.flatnonzero(np.sign(g[1:]) != np.sign(g[:-1]))
-        assert len(changes) >= 2, (shape, pts[i], K0[i], K1[i])  # a genuine multi-root point
-        assert abs(K1[i] - grid[changes[0]]) <= grid[1], "the compiled K is the first root"
-        assert np.abs(_g(prm, q, np.array([K0[i], K1[i]]), alpha)).max() < 1e-9  # both roots
+    np.testing.assert_allclose(K1, K0, rtol=1e-10, atol=1e-10)
     scale = np.maximum(1.0, np.linalg.norm(g0, axis=1))[:, None]
-    np.testing.assert_allclose(g1[same] / scale[same], g0[same] / scale[same], rtol=0, atol=1e-8)
-    assert not rare or same.mean() >= 0.9  # multi-root points are rare where sampled
+    np.testing.assert_allclose(g1 / scale, g0 / scale, rtol=0, atol=1e-8)
+    prm = parameters(shape)
+    for i in np.flatnonzero(K1 > 1e-6):
+        q = _local_q(prm, pts[i])
+        grid = np.linspace(0.0, K1[i], 401)[:-1]
+        assert (_g(prm, q, grid, alpha) > 0).all(), "a root below K"
+        assert abs(_g(prm, q, K1[i : i + 1], alpha)[0]) < 1e-9
 
 
 @settings(max_examples=300, deadline=None)
@@ -95,26 +89,73 @@ def test_a_warm_start_finds_the_same_k_in_fewer_iterations():
     assert warm < cold
 
 
+def _roots(prm, q: np.ndarray, alpha: float, top: float) -> np.ndarray:  # type: ignore[no-untyped-def]
+    """The sign changes of g on a fine grid over [0, top]: the roots of K + 1 = Φ."""
+    grid = np.linspace(0.0, top, 30001)
+    return grid[np.flatnonzero(np.diff(np.sign(_g(prm, q, grid, alpha))))]
+
+
 def test_the_first_of_several_roots_is_k():
-    """Cases hypothesis found with several roots: a trapezoid whose g has three (0.057, 0.40,
-    0.44) at a point, K the first, the oracle's; and a thin box."""
+    """Where g has several roots the scan brackets the first. Half-extents that scale with K
+    can still give several (3 of 4500 random points over sloped shapes): a trapezoid
+    hypothesis found has three at a point (0.057, 0.40 and 0.44). K is the first, on both
+    paths."""
     from ddarm.potentials import Trapezoid
 
     trap = Trapezoid(
         centre=(0.0, 0.0), orientation=1.875, width=0.53125, height_left=1.0, height_right=1.625
     )
-    pts = np.random.default_rng(24170).uniform(-1.5, 1.5, (30, 2))[:1]
-    K, _ = pseudo_distance_gradient(trap, pts, 1.875)
-    assert abs(K[0] - 0.0571905) < 1e-6
-    _agree(trap, pts, 1.875)
-    # a thin box, constant half-extents: its far-field weights (h_i/h_1)² = 100 give g several
-    # roots near it; at this point the scipy path settles on 1.411, the first root is 0.110
-    plate = Box(centre=(0.0, 0.0, 0.0), orientation=(0.0, 1.0, 2.375), width=0.203125,
-                height=2.0, depth=2.0)  # fmt: skip
-    pts = np.array([[0.4126, 0.2205, 0.0568], [-0.203, 0.7397, 0.289], [3.0, 2.0, 1.0]])
-    K, _ = pseudo_distance_gradient(plate, pts, 2.0)
-    assert abs(K[0] - 0.1103) < 1e-3 and plate.pseudo_distance(pts[:1], 2.0)[0] > 1.4
-    _agree(plate, pts, 2.0, rare=False)
+    prm = parameters(trap)
+    p = np.random.default_rng(24170).uniform(-1.5, 1.5, (30, 2))[:1]
+    roots = _roots(prm, _local_q(prm, p[0]), 1.875, 2.0)
+    assert len(roots) == 3
+    K, _ = pseudo_distance_gradient(prm, p, 1.875)
+    assert abs(K[0] - 0.0571905) < 1e-6 and abs(K[0] - roots[0]) < 1e-4
+    assert abs(_g(prm, _local_q(prm, p[0]), K, 1.875)[0]) < 1e-12
+    _agree(trap, p, 1.875)
+
+
+@settings(max_examples=60, deadline=None)
+@given(
+    dims=st.lists(st.floats(0.02, 2.0), min_size=3, max_size=3),
+    alpha=st.floats(1.0, 20.0),
+    seed=st.integers(0, 2**31),
+)
+def test_constant_half_extents_give_one_root(dims, alpha, seed):
+    """Boxes and rectangles of any proportions: with the weights referred to the longest axis
+    every weight is at most 1 and g strictly falls, so K + 1 = Φ has exactly one root at
+    every point outside: K is continuous."""
+    rng = np.random.default_rng(seed)
+    for shape in (
+        Box(centre=(0.0, 0.0, 0.0), width=dims[0], height=dims[1], depth=dims[2]),
+        Rectangle(centre=(0.0, 0.0), width=dims[0], height=dims[1]),
+    ):
+        prm = parameters(shape)
+        pts = rng.uniform(-1.5, 1.5, (20, shape.dim)) * max(dims)
+        K, _ = pseudo_distance_gradient(shape, pts, alpha)
+        for p, k in zip(pts, K, strict=True):
+            if k > 1e-6:
+                roots = _roots(prm, _local_q(prm, p), alpha, 2.0 * k + 1.0)
+                assert len(roots) == 1 and abs(roots[0] - k) < 2e-4 * (2 * k + 1), (p, roots)
+
+
+def test_the_flagship_box_had_three_roots_referred_to_its_short_side():
+    """The cause of full_task's chatter (issue 12): its 6 × 6 × 30 cm box, with the weights
+    referred to its first (6 cm) axis as before, has three roots beside its long faces where
+    the tool passed, and the first jumps from 0.35 to 0.08 over half a millimetre. Referred
+    to the longest axis it has one, and K changes by less than 0.001 between the points."""
+    box = Box(centre=(0.52, 0.12, 0.36), width=0.06, height=0.06, depth=0.3)
+    prm = parameters(box)
+    before, after = np.array([0.545, 0.0795, 0.414]), np.array([0.545, 0.0800, 0.414])
+    old = prm._replace(ref=0)  # the weights (h_i / h_x)²: 1, 1 and 25
+    for p in (before, after):
+        q = _local_q(prm, p)
+        assert len(_roots(prm, q, 10.0, 3.0)) == 1
+    old_roots = [_roots(old, _local_q(old, p), 10.0, 3.0) for p in (before, after)]
+    assert max(len(r) for r in old_roots) == 3
+    assert abs(old_roots[1][0] - old_roots[0][0]) > 0.2  # the first root jumps
+    K = pseudo_distance_gradient(box, np.stack([before, after]), 10.0)[0]
+    assert abs(K[1] - K[0]) < 0.001
 
 
 def test_steep_and_flat_exponents_agree_with_the_oracle():

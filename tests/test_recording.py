@@ -153,3 +153,75 @@ def test_run_view_without_display_serves_the_web_viewer(tmp_path: Path):
             proc.stderr.close()
     assert "web viewer: http://localhost:9090/?url=" in seen, seen
     assert (tmp_path / "recording.rrd").is_file()
+
+
+def _ray_hits_box(eye: np.ndarray, p: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> bool:
+    """Whether the segment eye → p passes through the box [lo, hi] (slab method)."""
+    d = p - eye
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t1, t2 = (lo - eye) / d, (hi - eye) / d
+    t_in = np.nanmax(np.minimum(t1, t2))
+    t_out = np.nanmin(np.maximum(t1, t2))
+    return bool(t_in <= t_out and t_out >= 0.0 and t_in <= 1.0)
+
+
+def test_the_3d_view_frames_the_path_round_the_obstacle():
+    """The default camera of full_task's recording sees the whole tool path and the box
+    within 25° of its axis, and no line of sight from it to the tool, where the tool passes
+    within 10 cm of the box, goes through the box: the tool is seen going round it, not
+    inside it."""
+    from ddarm.reproduce.claims import run_cached
+    from ddarm.viz.recording import framing
+
+    log = run_cached("full_task")
+    eye, target = (np.array(v) for v in framing(log))
+    axis = (target - eye) / np.linalg.norm(target - eye)
+    x = log.arrays["x_tool_world_m"]
+    c, half = np.array([0.52, 0.12, 0.36]), np.array([0.03, 0.03, 0.15])
+    corners = c + half * np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)])
+    for p in np.vstack([x, corners]):
+        u = (p - eye) / np.linalg.norm(p - eye)
+        assert np.degrees(np.arccos(np.clip(u @ axis, -1, 1))) < 25.0
+    near = np.abs(x[:, :2] - c[:2]).max(axis=1) < 0.1
+    assert near.any()
+    assert not any(_ray_hits_box(eye, p, c - half, c + half) for p in x[near])
+
+
+def test_a_moving_obstacle_moves_in_the_recording_and_the_arrow_scales(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+):
+    """full_task_moving: the post's entity is placed over time (its meshes and isopotentials
+    drawn in its frame move with it), the fixed box once; the commanded-force arrows are the
+    force times the scale asked for; a scale that is not a positive length is refused."""
+    import rerun as rr
+
+    from ddarm.errors import InputError
+
+    sim = loop.build(load_scenario("full_task_moving", ["duration_s=5.5"]))
+    log = loop.run(sim)
+    seen = []
+    columns = rr.Arrows3D.columns
+
+    def spy(**kw):  # type: ignore[no-untyped-def]
+        seen.append(np.asarray(kw["vectors"]))
+        return columns(**kw)
+
+    monkeypatch.setattr(rr.Arrows3D, "columns", spy)
+    rrd = write_recording(log, sim, tmp_path / "moving.rrd", force_arrow_m_per_N=0.02)
+    _verify(rrd)
+    rows = _rows(rrd)
+    assert rows["/world/obstacles/1_box"] >= 5.5 * 60  # placed at the pose rate
+    assert rows["/world/obstacles/0_box"] == 1  # fixed: placed once
+    assert any(e.startswith("/world/obstacles/1_box/K1") for e in rows)
+    from ddarm.viz.recording import _pose_ticks
+
+    f = log.arrays["force_cmd_world_N"][_pose_ticks(log)]
+    np.testing.assert_allclose(np.vstack(seen), 0.02 * f, rtol=1e-12)
+    with pytest.raises(InputError, match="m/N"):
+        write_recording(log, sim, tmp_path / "bad.rrd", force_arrow_m_per_N=0.0)
+    r = subprocess.run(
+        [sys.executable, "-m", "ddarm", "run", "press_soft", "--set", "duration_s=0.1",
+         "--out", str(tmp_path / "o"), "--force-arrow", "-1"],
+        capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert r.returncode == 2 and "--force-arrow" in r.stderr

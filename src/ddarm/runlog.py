@@ -254,6 +254,43 @@ def dominant_frequency_rad_s(t: np.ndarray, y: np.ndarray) -> float | None:
     return float(2 * np.pi * i_f / (nfft * dt))
 
 
+#: Free-space chatter: the RMS of the true tool velocity in this band [Hz], per axis, over
+#: windows of CHATTER_WINDOW_S wholly in free space; the first window starts CHATTER_START_S
+#: after the run's start, past the arm's release from rest (a step response, not chatter).
+CHATTER_BAND_HZ = (5.0, 60.0)
+CHATTER_WINDOW_S = 0.3
+CHATTER_START_S = 0.3
+
+
+def free_space_chatter(
+    t: np.ndarray, xd_world_m_s: np.ndarray, contact: np.ndarray
+) -> tuple[float, float] | None:
+    """The worst free-space chatter of a run: the largest, over axes and over every
+    CHATTER_WINDOW_S window wholly in free space, of the RMS of the tool velocity (n, 3) band-
+    passed to CHATTER_BAND_HZ (a 4th-order Butterworth run forward and back, so without phase
+    lag), in m/s, and the start of that window [s]; ``None`` when no window is free."""
+    from scipy.signal import butter, sosfiltfilt
+
+    if len(t) < 2:
+        return None
+    dt = float(t[1] - t[0])
+    fs = 1.0 / dt
+    lo, hi = CHATTER_BAND_HZ
+    n_win = round(CHATTER_WINDOW_S / dt)
+    if hi >= fs / 2 or len(t) < 4 * n_win:
+        return None
+    sos = butter(4, [lo, hi], btype="band", fs=fs, output="sos")
+    band = sosfiltfilt(sos, xd_world_m_s, axis=0)
+    worst: tuple[float, float] | None = None
+    for i in range(round(CHATTER_START_S / dt), len(t) - n_win + 1, n_win):
+        if contact[i : i + n_win].any():
+            continue
+        rms = float(np.sqrt(np.mean(band[i : i + n_win] ** 2, axis=0)).max())
+        if worst is None or rms > worst[0]:
+            worst = (rms, float(t[i]))
+    return worst
+
+
 #: Settled: |f_meas − its final value| within max(SETTLE_ABS_N, SETTLE_REL × f_ref) for good.
 SETTLE_ABS_N = 1.0
 SETTLE_REL = 0.05
@@ -385,6 +422,9 @@ def compute_metrics(
         "max_tracking_error_m": float(np.abs(a["x_ref_world_m"] - a["x_tool_world_m"]).max()),
         "segments": segments,
     }
+    chatter = free_space_chatter(t, a["xd_tool_world_m_s"], contact)
+    out["free_space_chatter_mm_s"] = None if chatter is None else 1e3 * chatter[0]
+    out["free_space_chatter_at_s"] = None if chatter is None else chatter[1]
     decays = [s.get("decays", True) for s in segments]
     out["stable"] = bool(completed and losses <= MAX_CONTACT_LOSSES and all(decays))
     if disturbances:

@@ -1,4 +1,4 @@
-"""Chapter 7: FIRAS traps, the superquadric potential does not (Figs. 7.14-7.15)."""
+"""Chapter 7: FIRAS traps, the superquadric potential does not (Figs. 7.13-7.15)."""
 
 from __future__ import annotations
 
@@ -6,8 +6,9 @@ from ddarm.reproduce import ch7
 
 
 def test_firas_traps_superquadric_reaches_the_goal():
-    """From the same start FIRAS holds the point mass in an uphill minimum and the
-    superquadric avoidance potential lets it reach the goal (see the claim's docstring)."""
+    """In Figs. 7.13-7.15's field FIRAS holds the point mass approaching normal to the face
+    in an uphill minimum, not the one from the side; the superquadric avoidance potential
+    lets both reach the goal (see the claim's docstring)."""
     c = ch7.CLAIMS["firas_trap"][1]()
     assert c.passed, c.simulated
 
@@ -18,6 +19,7 @@ def test_euclidean_distance_is_flat_sided():
 
     from ddarm.reproduce.ch7 import RECT
 
-    r, g = RECT.euclidean_distance_gradient(np.array([[1.25, 0.0], [0.0, 1.5], [1.25, 1.5]]))
+    c = np.array(RECT.centre)
+    r, g = RECT.euclidean_distance_gradient(c + np.array([[1.75, 0.0], [0.0, 1.0], [1.75, 1.0]]))
     np.testing.assert_allclose(r, [1.0, 0.5, np.hypot(1.0, 0.5)])
     np.testing.assert_allclose(g[0], [1.0, 0.0])

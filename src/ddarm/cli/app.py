@@ -4,6 +4,7 @@ human goes to stderr. Exit codes: 0 success, 1 the run failed (partial log writt
 
 from __future__ import annotations
 
+import math
 import sys
 import warnings
 from collections.abc import Callable, Iterator
@@ -139,6 +140,13 @@ def run(
             help="open the recording (native viewer, or the web viewer without a display)"
         ),
     ] = False,
+    force_arrow: Annotated[
+        float,
+        typer.Option(
+            help="length of the commanded-force arrow in the recording's 3D view, metres per "
+            "newton (0.01: 20 N is 20 cm)"
+        ),
+    ] = 0.01,
 ) -> None:
     """Run a scenario; write run.npz, summary.json and plots/ into the output folder (and a
     rerun recording with --rrd or --view)."""
@@ -147,6 +155,9 @@ def run(
     from ddarm.viz import write_run_plots
 
     try:
+        if not (math.isfinite(force_arrow) and force_arrow > 0):
+            raise InputError(f"--force-arrow must be a positive length per newton [m/N], "
+                             f"got {force_arrow}")  # fmt: skip
         if scenario_kind(scenario) == "planar":
             if controller:
                 raise InputError(
@@ -183,7 +194,7 @@ def run(
 
         rrd = rrd or out_dir / "recording.rrd"
         with err.status("writing the rerun recording …"):
-            write_recording(log, sim, rrd)
+            write_recording(log, sim, rrd, force_arrow_m_per_N=force_arrow)
         err.print(f"recording: {rrd}  (open it with: ddarm view {rrd})")
     summary = log.summary()
     if json_:

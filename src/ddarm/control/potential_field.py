@@ -13,7 +13,8 @@ from ddarm.control.gains import check_positive
 from ddarm.control.position import PositionGains, PositionLaw
 from ddarm.dynamics import ArmModel
 from ddarm.potentials.energies import WELLS, make_well
-from ddarm.potentials.spec import ObstacleSpec, build_field
+from ddarm.potentials.moving import MovingObstacle
+from ddarm.potentials.spec import ObstacleSpec, build_field, build_obstacle
 from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
 
@@ -21,7 +22,8 @@ from ddarm.sensing import Observation
 @dataclass(frozen=True)
 class PotentialFieldGains:
     """A conical (or quadratic) well (eqs. 7.8, 7.4), obstacles (the potentials' one
-    :class:`~ddarm.potentials.spec.ObstacleSpec`, also the planar arms'), and damping. The
+    :class:`~ddarm.potentials.spec.ObstacleSpec`, also the planar arms'; one with a ``motion``
+    moves, and the field follows it every tick), and damping. The
     well's centre is ``goal_world_m`` where given, else the reference position; ``well =
     "none"`` is teleoperation: the damping then tracks the reference velocity (the operator's
     command), f = D (ẋ_ref − ẋ) − ∇U_obstacles in x and y, with z held at the reference by the
@@ -72,12 +74,28 @@ class PotentialFieldController(Controller):
         g = self.gains
         self._position = PositionLaw(g.position)
 
-        self.field = build_field([o for o in g.obstacles if not o.planar])
-        self.field_xy = build_field([o for o in g.obstacles if o.planar])
+        fixed = [o for o in g.obstacles if o.motion is None]
+        self.field = build_field([o for o in fixed if not o.planar])
+        self.field_xy = build_field([o for o in fixed if o.planar])
+        # obstacles that move (§8.3): placed at the tick's time, every tick
+        self.moving = [
+            (MovingObstacle(build_obstacle(o), o.motion), 2 if o.planar else 3)
+            for o in g.obstacles
+            if o.motion is not None
+        ]
         # the well about the origin, taken at the tool's offset from the (moving) goal
         self.well = make_well(g.well, (0.0, 0.0, 0.0), g.well_k_N_per_m, g.well_s_m)
         self._damping = np.array(g.damping_Ns_per_m)
         self._goal = None if g.goal_world_m is None else np.array(g.goal_world_m)
+        # each obstacle's K at the tick before: the compiled evaluator starts from it
+        self._warm = [np.full(1, -1.0) for _ in self.field.obstacles]
+        self._warm_xy = [np.full(1, -1.0) for _ in self.field_xy.obstacles]
+        self._warm_moving = [np.full(1, -1.0) for _ in self.moving]
+
+    def reset(self) -> None:
+        super().reset()
+        for K in (*self._warm, *self._warm_xy, *self._warm_moving):
+            K[:] = -1.0
 
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
         x = obs.x_tool_world_m
@@ -87,12 +105,14 @@ class PotentialFieldController(Controller):
             f[2] = f_pos[2]  # the horizontal plane is held: z follows the reference by PD
         else:
             goal = ref.x_world_m if self._goal is None else self._goal
-            well_force = -self.well.potential_gradient_of_offset((x - goal)[None, :])[1][0]
+            well_force = -self.well.gradient_at_offset(x - goal)
             f = well_force - self._damping * obs.xd_tool_world_m_s
         if self.field.obstacles:
-            f += self.field.force(x[None, :])[0]
+            f -= self.field.obstacle_gradient_at(x, self._warm)
         if self.field_xy.obstacles:
-            f[:2] += self.field_xy.force(x[None, :2])[0]
+            f[:2] -= self.field_xy.obstacle_gradient_at(x[:2], self._warm_xy)
+        for (ob, d), K in zip(self.moving, self._warm_moving, strict=True):
+            f[:d] -= ob.gradient_at(x[:d], ref.t_s, K)
         norm = float(np.sqrt(f.dot(f)))
         if norm > self.gains.max_force_N:
             f *= self.gains.max_force_N / norm

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
@@ -79,6 +80,11 @@ class QuadraticWell:
         moves (the potential-field law's reference)."""
         return 0.5 * self.k * np.sum(dx**2, axis=1), self.k * dx
 
+    def gradient_at_offset(self, dx: np.ndarray) -> np.ndarray:
+        """∇U (d,) at one offset dx (d,) from the goal: the loop's path, as
+        :meth:`potential_gradient_of_offset`."""
+        return self.k * dx
+
 
 @dataclass(frozen=True)
 class ConicalWell:
@@ -103,6 +109,14 @@ class ConicalWell:
         safe = np.where(r > 0, r, 1.0)
         g = np.where(inner[:, None], 2 * self.k * dx, 2 * self.k * self.s * dx / safe[:, None])
         return U, g
+
+    def gradient_at_offset(self, dx: np.ndarray) -> np.ndarray:
+        """∇U (d,) at one offset dx (d,) from the goal: the loop's path, the same arithmetic
+        as :meth:`potential_gradient_of_offset` (|dx| by the inner product)."""
+        r = math.sqrt(dx @ dx)
+        if r < self.s:
+            return 2 * self.k * dx
+        return 2 * self.k * self.s * dx / (r if r > 0 else 1.0)
 
 
 ENERGIES = ("avoidance", "approach", "firas")

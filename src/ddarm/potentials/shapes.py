@@ -5,11 +5,13 @@ In a shape's own frame a point p has the pseudo-distance K defined implicitly by
     K + 1 = Φ(p, K) = [ (1/c) Σ_i w_i (|p_i| / h_i)^{2n} ]^{1/(2n)},   n = 1 / (1 − e^{−α β K}),
 
 (eqs. 7.14, 7.15): h_i(p, K) are the half-extents (constant, or the thesis' linear scaling
-functions m·t/(K + 1) + d of eqs. 7.17-7.30), w_i = (h_i / h_1)² makes the far contours
-spheres (eq. 7.13's (b/a)² factor), and c (the number of terms) puts the n-ellipse through
-the corners (eq. 7.12). K is 0 on the surface, where n → ∞ and the contour is the shape, and
-grows outward, the contours tending to spheres far away. K is found by Chandrupatla's
-bracketing method (``scipy.optimize.elementwise``, vectorized) and its gradient by implicit
+functions m·t/(K + 1) + d of eqs. 7.17-7.30), w_i = (h_i / h_ref)² makes the far contours
+spheres (eq. 7.13's (b/a)² factor, referred to the longest constant axis:
+``Shape.reference_axis``), and c (the number of terms) puts the n-ellipse through the corners
+(eq. 7.12). K is 0 on the surface, where n → ∞ and the contour is the shape, and
+grows outward, the contours tending to spheres far away. K is the first root, bracketed as
+``_solve`` says and found by Chandrupatla's method (``scipy.optimize.elementwise``,
+vectorized); this is the test oracle of the compiled evaluator. Its gradient comes by implicit
 differentiation, dK/dp = (∂Φ/∂p) / (1 − ∂Φ/∂K), every partial derivative analytic.
 """
 
@@ -18,9 +20,14 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize.elementwise import bracket_root, find_root
+from scipy.optimize.elementwise import find_root
 
 _EPS_K = 1e-9  # below this K a point is on the surface
+#: The scan for the first root where g can turn: _SCAN_POINTS points from lo_0 + 1e-3 of the
+#: bracket up to its top, in geometric steps (the compiled evaluator's too).
+_SCAN_POINTS = 12
+_SCAN_FIRST = 1e-3
+_SCAN_RATIO = (1.0 / _SCAN_FIRST) ** (1.0 / (_SCAN_POINTS - 1))
 _MIN_H = 1e-9  # half-extents are kept above this for the inside test
 
 
@@ -73,6 +80,23 @@ class Shape:
     def dim(self) -> int:
         return len(self.centre)
 
+    @property
+    def reference_axis(self) -> int:
+        """The axis whose half-extent the weights w_i = (h_i / h_ref)² refer to: the longest
+        constant one, as the thesis puts x "along its longest dimension" (§7.5.1)
+        for eq. 7.13's (b/a)². Every weight is then at most 1, and with constant half-extents
+        g(K) = Φ − 1 − K strictly decreases, so K is single-valued and continuous. Referred
+        to a shorter axis (a 3 × 3 × 15 cm box referred to its 3 cm side: a weight of 25),
+        K + 1 = Φ has three roots beside the long faces; the first root then jumps between
+        branches as a point moves, and so does the avoidance force.
+
+        Only constant half-extents qualify: a reference that scales with K and the point
+        would bend the far contours away from spheres. So a trapezoid, a pyramid and a cone
+        keep their one constant axis; with their sloped weights above 1 g can still turn,
+        which the first-root scan handles."""
+        offsets = [pr.offset if not pr.slope else -np.inf for pr in self.profiles()]
+        return int(np.argmax(offsets))
+
     # -- the pseudo-distance ----------------------------------------------------------------
     def to_local(self, points: np.ndarray) -> np.ndarray:
         pts = np.atleast_2d(np.asarray(points, dtype=float))
@@ -118,7 +142,8 @@ class Shape:
         n, dn_dK = self._exponent(K, alpha, beta)
         absq = np.abs(q)
         c = float(m) if self.corner_norm else 1.0
-        logw = 2.0 * (np.log(h) - np.log(h[:, :1]))
+        ref = self.reference_axis
+        logw = 2.0 * (np.log(h) - np.log(h[:, ref : ref + 1]))
         with np.errstate(divide="ignore"):
             logr = np.log(absq) - np.log(h)  # −inf where q_i = 0
         logT = logw + 2.0 * n[:, None] * logr - np.log(c)
@@ -140,7 +165,7 @@ class Shape:
         dlnT_dh = np.zeros((len(K), m, m))
         idx = np.arange(m)
         dlnT_dh[:, idx, idx] = (2.0 - 2.0 * n[:, None]) / h
-        dlnT_dh[:, :, 0] -= 2.0 / h[:, :1]
+        dlnT_dh[:, :, ref] -= 2.0 / h[:, ref : ref + 1]
         dlnS_dh = np.einsum("ni,nij->nj", wts, dlnT_dh)  # (N, m)
         # ∂ln T_i/∂q_i = 2n / q_i, taken as 0 where the weight is 0: that covers q_i = 0 and a
         # subnormal q_i, whose 2n / q_i overflows while its weight r_i^2n underflows to 0
@@ -186,12 +211,44 @@ class Shape:
             kk = np.maximum(k.ravel(), _EPS_K)
             return (self._phi(qq, dd, kk, alpha, beta, True)[0] - 1.0 - k.ravel()).reshape(k.shape)
 
-        # g(0) = Φ_∞ − 1 > 0 outside. With constant half-extents g falls (Φ is a power mean
-        # of order 2n and n falls with K) and is negative by K = Φ_∞; scaled half-extents can
-        # move that, so the bracket is grown from there (bracket_root), then Chandrupatla
+        # K is the first root of g(K) = Φ − 1 − K (g(0) = Φ_∞ − 1 > 0 outside): the bracket's
+        # top hi = max_i |q_i|/h_i + 1 is doubled until g(hi) < 0; below lo_0 there is no root
+        # (constant half-extents: Φ ≥ L = max_j min(1, √(w_j/c)) r_j); where g can turn (a
+        # first half-extent smaller than the rest, or half-extents that scale with K) a
+        # geometric scan up from lo_0 brackets the first sign change. The compiled evaluator
+        # (ddarm.potentials.compiled) brackets the same way, so both find the same root.
         cols = tuple(qo.T)
-        guess = np.max(np.abs(qo) / h0[out], axis=1) + 1.0
-        xl, xr = bracket_root(g, 0.5 * guess, guess, xmin=0.0, args=cols).bracket
+        h_out = h0[out]
+        hi = np.max(np.abs(qo) / h_out, axis=1) + 1.0
+        for _ in range(200):
+            grow = g(hi, *cols) >= 0.0
+            if not grow.any():
+                break
+            hi = np.where(grow, 2.0 * hi, hi)
+        profs = self.profiles()
+        sloped = any(pr.slope for pr in profs)
+        c = float(m) if self.corner_norm else 1.0
+        lo = np.zeros(len(qo))
+        if not sloped and not isinstance(self, Ellipsoid):
+            ref = self.reference_axis
+            f = np.minimum(1.0, h_out / h_out[:, ref : ref + 1] / np.sqrt(c))
+            floor = np.max(f * np.abs(qo) / h_out, axis=1)
+            lo = np.maximum(0.0, (1.0 - 1e-12) * floor - 1.0)
+        monotone = isinstance(self, Ellipsoid) or (
+            not sloped and float(np.sum((h_out[0] / h_out[0, self.reference_axis]) ** 2)) <= c
+        )
+        if not monotone:
+            lo_0, span = lo.copy(), hi - lo
+            step = span * _SCAN_FIRST
+            open_ = np.ones(len(qo), dtype=bool)  # no sign change found yet
+            for _ in range(_SCAN_POINTS):
+                x_j = np.where(step < span, lo_0 + step, hi)
+                neg = open_ & (g(x_j, *cols) < 0.0)
+                hi = np.where(neg, x_j, hi)
+                lo = np.where(open_ & ~neg, x_j, lo)
+                open_ &= ~neg
+                step = step * _SCAN_RATIO
+        xl, xr = lo, hi
         res = find_root(g, (xl, xr), args=cols, tolerances={"xatol": 1e-13, "xrtol": 1e-13})
         Ko = np.maximum(np.asarray(res.x, dtype=float), 0.0)
         _, dphi_dK, dphi_dp = self._phi(qo, dqo, np.maximum(Ko, _EPS_K), alpha, beta)

@@ -9,11 +9,13 @@ scenarios, and the one builder from specs to :class:`~ddarm.potentials.field.Obs
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Literal, get_args
 
+import numpy as np
 from pydantic import ConfigDict
 
 import ddarm.potentials.shapes as shapes
@@ -59,6 +61,58 @@ _CLASSES: dict[str, Callable[..., shapes.Shape]] = {
 
 
 @dataclass(frozen=True)
+class ObstacleMotion:
+    """How an obstacle's centre moves (thesis §8.3: the obstacle's position updated in real
+    time for the potential), in the arm's length unit and seconds. Either ``waypoints``,
+    ``[[t_s, x, y(, z)], …]`` with times rising from 0: the centre is the first waypoint's
+    until its time, linear between waypoints, the last's after it; or a constant
+    ``velocity`` [unit/s] from ``start_s`` to ``stop_s`` (None: to the end), the centre
+    being the obstacle's ``centre`` at ``start_s``."""
+
+    __pydantic_config__ = ConfigDict(extra="forbid")
+
+    waypoints: tuple[tuple[float, ...], ...] = ()
+    velocity: tuple[float, ...] | None = None
+    start_s: float = 0.0
+    stop_s: float | None = None
+
+    def __post_init__(self) -> None:
+        if bool(self.waypoints) == (self.velocity is not None):
+            raise ValueError("motion needs waypoints or a velocity (one of the two)")
+        _check_range("motion.start_s", self.start_s, 0.0, math.inf)
+        if self.stop_s is not None:
+            _check_range("motion.stop_s", self.stop_s, self.start_s, math.inf)
+        for i, w in enumerate(self.waypoints):
+            if not all(math.isfinite(v) for v in w):
+                raise ValueError(f"motion.waypoints[{i}] must be finite numbers, got {list(w)}")
+        times = [w[0] for w in self.waypoints]
+        if times and (times[0] < 0 or any(b <= a for a, b in itertools.pairwise(times))):
+            raise ValueError(f"motion.waypoints' times must rise from 0, got {times}")
+        if self.velocity is not None and not all(math.isfinite(v) for v in self.velocity):
+            raise ValueError(f"motion.velocity must be finite, got {list(self.velocity)}")
+
+    def check_dimension(self, dim: int) -> None:
+        """Every waypoint is (t, d coordinates) and the velocity has d components."""
+        for i, w in enumerate(self.waypoints):
+            if len(w) != dim + 1:
+                raise ValueError(
+                    f"motion.waypoints[{i}] needs {dim + 1} values (t_s and {dim} coordinates), "
+                    f"got {list(w)}"
+                )
+        if self.velocity is not None and len(self.velocity) != dim:
+            raise ValueError(f"motion.velocity needs {dim} values, got {list(self.velocity)}")
+
+    def centre_at(self, t_s: float, centre: Sequence[float]) -> np.ndarray:
+        """The centre (d,) at time ``t_s`` of an obstacle whose spec's centre is ``centre``."""
+        if self.velocity is not None:
+            stop = math.inf if self.stop_s is None else self.stop_s
+            moving = min(max(t_s, self.start_s), stop) - self.start_s
+            return np.asarray(centre, dtype=float) + moving * np.asarray(self.velocity)
+        w = np.asarray(self.waypoints, dtype=float)
+        return np.array([np.interp(t_s, w[:, 0], w[:, 1 + i]) for i in range(w.shape[1] - 1)])
+
+
+@dataclass(frozen=True)
 class ObstacleSpec:
     """One obstacle: a 3D shape (``box``, ``wedge``, ``pyramid``, ``cone``, ``ellipsoid``,
     eqs. 7.21-7.30) or a 2D one (``rectangle``, ``trapezoid``, ``triangle``, eqs. 7.12-7.20:
@@ -72,7 +126,9 @@ class ObstacleSpec:
     and with FIRAS' reach ``r0``; ``alpha`` is the α of eqs. 7.15 and 7.31. ``metric`` is the
     distance the energy is taken of: the superquadric pseudo-distance K or the true,
     flat-sided ``euclidean`` one (rectangles and boxes only); unset, it is the true one for
-    FIRAS on a rectangle or a box (its own, eq. 7.9) and K otherwise."""
+    FIRAS on a rectangle or a box (its own, eq. 7.9) and K otherwise. ``motion``
+    (:class:`ObstacleMotion`) moves the centre over the run; the field follows it every
+    tick."""
 
     __pydantic_config__ = ConfigDict(extra="forbid")
 
@@ -85,6 +141,7 @@ class ObstacleSpec:
     alpha: float = 7.0
     r0: float = 1.5
     metric: MetricName | None = None
+    motion: ObstacleMotion | None = None
 
     def __post_init__(self) -> None:
         if self.shape not in SHAPES:
@@ -104,6 +161,10 @@ class ObstacleSpec:
                 f"got {self.orientation}"
             )
         self._check_dimensions()
+        if isinstance(self.motion, dict):  # built from a scenario's raw table
+            object.__setattr__(self, "motion", ObstacleMotion(**self.motion))
+        if self.motion is not None:
+            self.motion.check_dimension(dim)
         _check_range("A", self.A, 0.0, 1e4)
         _check_range("alpha", self.alpha, 0.0, 100.0, open_low=True)
         _check_range("r0", self.r0, 0.0, math.inf, open_low=True)

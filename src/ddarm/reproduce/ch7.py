@@ -16,43 +16,68 @@ from typing import Any
 import numpy as np
 from scipy.optimize import bisect
 
-from ddarm.potentials import Avoidance, ConicalWell, Field, Firas, Obstacle, Rectangle
+from ddarm.potentials import (
+    Avoidance,
+    Field,
+    Firas,
+    Obstacle,
+    QuadraticWell,
+    Rectangle,
+)
+from ddarm.potentials.compiled import pseudo_distance_gradient
 from ddarm.potentials.minima import local_minima, simulate_point_mass
 from ddarm.reproduce.claims import Claim, ClaimSet, run_cached
 
 #: This chapter's claims, in order (ddarm.reproduce lists the chapter modules).
 CLAIMS = ClaimSet()
 
-RECT = Rectangle(centre=(0.0, 0.0), width=0.5, height=2.0)
-GOAL = np.array([1.5, 0.0])
-START = np.array([-2.0, 0.3])
-WELL = ConicalWell(tuple(GOAL), k=1.0, s=0.5)
+# Figs. 7.13-7.15's field, for a point mass: a 1.5 × 1 rectangle, long side across the way up
+# to the quadratic well (k = 3) above it
+RECT = Rectangle(centre=(0.0, 6.0), width=1.5, height=1.0)
+GOAL = np.array([-0.4, 8.5])
+START = np.array([0.0, 3.5])  # below the rectangle: the approach normal to its face (7.14)
+SIDE_START = np.array([-3.0, 5.0])  # Fig. 7.13's start, beside it
+WELL = QuadraticWell(tuple(GOAL), k=3.0)
 
 
 def firas_field() -> Field:
-    return Field((Obstacle(RECT, Firas(A=0.05, r0=1.5), metric="euclidean"),), (WELL,))
+    return Field((Obstacle(RECT, Firas(A=1.0, r0=1.5), metric="euclidean"),), (WELL,))
 
 
-def superquadric_field(alpha: float = 10.0) -> Field:
-    return Field((Obstacle(RECT, Avoidance(A=0.05), alpha=alpha),), (WELL,))
+def superquadric_field(alpha: float = 7.0) -> Field:
+    return Field((Obstacle(RECT, Avoidance(A=1.0), alpha=alpha),), (WELL,))
 
 
-@CLAIMS.claim("firas_trap", "7.14-7.15")
+@CLAIMS.claim("firas_trap", "7.13-7.15")
 def firas_trap() -> Claim:
-    """FIRAS (r0 = 1.5) holds a local minimum uphill of the rectangle that traps the point
-    mass; the superquadric avoidance potential, from the same start, lets it reach the goal."""
-    minima = local_minima(firas_field(), np.array([-3.0, -3.0]), np.array([3.0, 3.0]), 10)
-    uphill = [m for m in minima if m[0] < -RECT.width / 2]
-    f_run = simulate_point_mass(firas_field(), START, GOAL, damping=1.0, t_end=120.0)
-    s_run = simulate_point_mass(superquadric_field(), START, GOAL, damping=1.0, t_end=120.0)
-    ok = bool(uphill) and not f_run.reached and s_run.reached
+    """In the field of Figs. 7.13-7.15, for a point mass: FIRAS (r0 = 1.5) holds a local minimum
+    uphill of the rectangle, which traps the mass that approaches normal to the face (7.14)
+    but not the one from the side (7.13); the superquadric avoidance potential, α = 7, lets
+    both reach the goal (7.15)."""
+    face = RECT.centre[1] - RECT.height / 2  # the face towards the start
+    below = (np.array([-1.5, face - 3.0]), np.array([1.5, face - 1e-3]))
+    uphill = list(local_minima(firas_field(), *below, 8))
+    runs = {
+        (name, start_name): simulate_point_mass(field, start, GOAL, damping=1.0, t_end=120.0)
+        for name, field in (("firas", firas_field()), ("superquadric", superquadric_field()))
+        for start_name, start in (("normal", START), ("side", SIDE_START))
+    }
+    ok = (
+        bool(uphill)
+        and not runs["firas", "normal"].reached
+        and runs["firas", "side"].reached
+        and runs["superquadric", "normal"].reached
+        and runs["superquadric", "side"].reached
+    )
     return Claim(
-        "7.14-7.15",
+        "7.13-7.15",
         "FIRAS traps the arm uphill of the obstacle; the superquadric potential does not",
-        "FIRAS r0 = 1.5 settles in a local minimum (7.14); superquadric α = 7 succeeds (7.15)",
-        f"FIRAS: uphill minimum at {np.round(uphill[0], 3).tolist() if uphill else None}, stops "
-        f"{f_run.final_distance:.2f} from the goal; superquadric α = 10: reaches it "
-        f"({s_run.final_distance:.3f})",
+        "FIRAS r0 = 1.5 succeeds from the side (7.13), settles in a local minimum from below "
+        "(7.14); superquadric α = 7 succeeds (7.15)",
+        f"FIRAS: uphill minimum at {np.round(uphill[0], 3).tolist() if uphill else None}; from "
+        f"below it stops {runs['firas', 'normal'].final_distance:.2f} from the goal, from the "
+        f"side it reaches it; superquadric α = 7: from below and from the side within "
+        f"{max(runs['superquadric', k].final_distance for k in ('normal', 'side')):.3f}",
         ok,
     )
 
@@ -268,7 +293,10 @@ def teleoperation() -> Claim:
     """A scripted operator drives straight through an obstacle; the tool goes round."""
     name = "ch7_teleoperation"
     xy = _tool_xy(name)
-    k = min(float(ob.shape.pseudo_distance(xy[::3], ob.alpha).min()) for ob in _obstacles(name))
+    k = min(
+        float(pseudo_distance_gradient(ob.shape, xy[::3], ob.alpha)[0].min())
+        for ob in _obstacles(name)
+    )
     return Claim(
         "§7.7",
         "teleoperation with avoidance potentials: the tool never enters the obstacle",

@@ -453,14 +453,43 @@ def _unknown_gain_keys(cls: type, raw: Any, prefix: str) -> list[tuple[str, str]
     return out
 
 
+def _dataclass_at(cls: type, path: list[str]) -> type | None:
+    """The gains dataclass that the key path (its parent's keys, list indices as digits) of
+    an unknown key lands in, from ``cls`` down through nested dataclasses, tuples and
+    optionals (``obstacles.1.motion`` → ObstacleMotion); None where it cannot be followed."""
+    import typing
+
+    current: Any = cls
+    for part in path:
+        if part.isdigit():
+            continue
+        try:
+            hints = typing.get_type_hints(current)
+        except Exception:
+            return None
+        ann = hints.get(part)
+        todo, found = [ann], None
+        while todo and found is None:  # unwrap X | None, tuple[X, ...], …
+            a = todo.pop()
+            if isinstance(a, type) and is_dataclass(a):
+                found = a
+            else:
+                todo += list(getattr(a, "__args__", ()))
+        if found is None:
+            return None
+        current = found
+    return current if isinstance(current, type) and is_dataclass(current) else None
+
+
 def _gain_problems(
     exc: ValidationError, gains_cls: type, prefix: str = "controller.gains."
 ) -> list[tuple[str, str]]:
-    fields = sorted(getattr(gains_cls, "__dataclass_fields__", {}))
     out = []
     for key, msg in _problems(exc, None, prefix):
         if msg == "unknown key":
-            msg += f"; expected one of: {', '.join(fields)}"
+            parts = key.removeprefix(prefix).split(".")[:-1]
+            where = _dataclass_at(gains_cls, parts) or gains_cls
+            msg += f"; expected one of: {', '.join(sorted(f.name for f in fields(where)))}"
         out.append((key, msg))
     return out
 

@@ -11,6 +11,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from ddarm.potentials import Field
+from ddarm.potentials.compiled import pseudo_distance_gradient
 from ddarm.viz.plots import save_figure
 
 if TYPE_CHECKING:
@@ -37,7 +38,10 @@ def draw_obstacles(ax: plt.Axes, field: Field) -> None:
         xs = np.linspace(c[0] - span, c[0] + span, 200)
         ys = np.linspace(c[1] - span, c[1] + span, 200)
         X, Y = np.meshgrid(xs, ys)
-        inside = ob.shape.pseudo_distance(np.column_stack([X.ravel(), Y.ravel()]), ob.alpha) <= 0
+        inside = (
+            pseudo_distance_gradient(ob.shape, np.column_stack([X.ravel(), Y.ravel()]), ob.alpha)[0]
+            <= 0
+        )
         ax.contourf(X, Y, inside.reshape(X.shape).astype(float), levels=[0.5, 1.5], colors="0.35")
 
 

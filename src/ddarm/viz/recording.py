@@ -11,13 +11,15 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 import mujoco
 import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from ddarm.errors import InputError
+from ddarm.potentials.compiled import pseudo_distance_gradient
 from ddarm.runlog import IMPACT_WINDOW_S, RunLog
 
 if TYPE_CHECKING:
@@ -32,17 +34,56 @@ _RED, _BLUE, _GREY = (214, 39, 40), (31, 119, 180), (127, 127, 127)
 _AXIS_COLOURS = ((214, 39, 40), (44, 160, 44), (31, 119, 180))
 
 
-def blueprint() -> rrb.Blueprint:
-    """3D view on the left; force, position/velocity, torques and a mode strip on the right;
-    the event log under them. Side panels collapsed."""
+#: The commanded-force arrow's default length per newton [m/N]: 20 N is 20 cm.
+FORCE_ARROW_M_PER_N = 0.01
+
+
+class Framing(NamedTuple):
+    """Where the 3D view's camera stands and looks."""
+
+    eye: tuple[float, float, float]
+    target: tuple[float, float, float]
+
+
+#: the experiments' working area, seen from the front right (a run with no path to frame)
+DEFAULT_FRAMING = Framing((1.5, -1.2, 1.2), (0.45, 0.15, 0.35))
+
+
+def framing(log: RunLog) -> Framing:
+    """A camera that shows the tool's path and the obstacles together: it looks at the middle
+    of their bounding box from above and in front (mostly from above, where a path round an
+    obstacle in the horizontal plane is seen whole), far enough back for the box to fill
+    about half the view."""
+    x = log.arrays["x_tool_world_m"]
+    if not len(x):
+        return DEFAULT_FRAMING
+    pts = [x]
+    t = log.arrays["t_s"]
+    for spec in _obstacle_specs(log):
+        if spec.planar:
+            continue
+        half = max(float(v) for v in _half_sizes(spec))
+        for c in _centres(spec, t[:: max(1, len(t) // 50)]):
+            pts.append(np.array([c - half, c + half]))
+    allp = np.vstack(pts)
+    lo, hi = allp.min(axis=0), allp.max(axis=0)
+    target = 0.5 * (lo + hi)
+    extent = max(float(np.linalg.norm(hi - lo)), 0.3)
+    direction = np.array([0.35, -0.6, 1.0])
+    eye = target + 1.6 * extent * direction / np.linalg.norm(direction)
+    return Framing(tuple(eye.tolist()), tuple(target.tolist()))
+
+
+def blueprint(view: Framing = DEFAULT_FRAMING) -> rrb.Blueprint:
+    """3D view on the left (its camera ``view``); force, position/velocity, torques and a mode
+    strip on the right; the event log under them. Side panels collapsed."""
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Spatial3DView(
                 origin="/world",
                 name="arm",
-                # from the front right, above the working area of the experiments
                 eye_controls=rrb.EyeControls3D(
-                    position=(1.5, -1.2, 1.2), look_target=(0.45, 0.15, 0.35), eye_up=(0, 0, 1)
+                    position=view.eye, look_target=view.target, eye_up=(0, 0, 1)
                 ),
             ),
             rrb.Vertical(
@@ -60,17 +101,27 @@ def blueprint() -> rrb.Blueprint:
     )
 
 
-def write_recording(log: RunLog, sim: Simulation, path: Path) -> Path:
-    """Write ``log`` (complete or up to a failure) as a rerun recording at ``path``."""
+def write_recording(
+    log: RunLog,
+    sim: Simulation,
+    path: Path,
+    force_arrow_m_per_N: float = FORCE_ARROW_M_PER_N,
+) -> Path:
+    """Write ``log`` (complete or up to a failure) as a rerun recording at ``path``; the
+    commanded force is drawn at the tool as an arrow ``force_arrow_m_per_N`` metres long per
+    newton, and the 3D view is framed on the tool's path and the obstacles (:func:`framing`)."""
+    if not (np.isfinite(force_arrow_m_per_N) and force_arrow_m_per_N > 0):
+        raise InputError(f"the force arrow's scale must be a positive length per newton [m/N], "
+                         f"got {force_arrow_m_per_N}")  # fmt: skip
     path.parent.mkdir(parents=True, exist_ok=True)
     rec = rr.RecordingStream(APP_ID, recording_id=f"{log.scenario_name}-{log.scenario_hash[:12]}")
-    rec.save(path, default_blueprint=blueprint())
+    rec.save(path, default_blueprint=blueprint(framing(log)))
     try:
         _properties(rec, log)
         _gains_document(rec, log)
         _series(rec, log)
         _events(rec, log, sim)
-        _geometry(rec, log, sim)
+        _geometry(rec, log, sim, force_arrow_m_per_N)
         _obstacles(rec, log, sim)
     finally:
         rec.flush()
@@ -199,9 +250,11 @@ def _pose_ticks(log: RunLog) -> np.ndarray:
     return ticks if ticks[-1] == len(t) - 1 else np.r_[ticks, len(t) - 1]
 
 
-def _geometry(rec: rr.RecordingStream, log: RunLog, sim: Simulation) -> None:
+def _geometry(
+    rec: rr.RecordingStream, log: RunLog, sim: Simulation, force_arrow_m_per_N: float
+) -> None:
     """Every body with geoms: its geoms once (static, in the body's frame), its pose over
-    time; and the commanded force as an arrow at the tool."""
+    time; the commanded force as an arrow at the tool; the tool's whole path as a line."""
     m = sim.plant.model
     d = mujoco.MjData(m)
     qpos = log.arrays["qpos"]
@@ -231,8 +284,12 @@ def _geometry(rec: rr.RecordingStream, log: RunLog, sim: Simulation) -> None:
             ),
         )
     tool = log.arrays["x_tool_world_m"][ticks]
-    f = log.arrays["force_cmd_world_N"][ticks] * 0.005  # 200 N per metre of arrow
-    rec.log("/world/force_cmd", rr.Arrows3D(vectors=[[0, 0, 0]], colors=[_RED]), static=True)
+    f = log.arrays["force_cmd_world_N"][ticks] * force_arrow_m_per_N
+    rec.log(
+        "/world/force_cmd",
+        rr.Arrows3D(vectors=[[0, 0, 0]], colors=[_RED], radii=[0.004]),
+        static=True,
+    )
     _send(
         rec,
         "/world/force_cmd",
@@ -241,6 +298,12 @@ def _geometry(rec: rr.RecordingStream, log: RunLog, sim: Simulation) -> None:
             [1] * (i1 - i0)
         ),
     )
+    if len(tool) > 1:
+        rec.log(
+            "/world/tool_path",
+            rr.LineStrips3D([log.arrays["x_tool_world_m"]], colors=[_BLUE], radii=[0.0015]),
+            static=True,
+        )
 
 
 def _static_geom(rec: rr.RecordingStream, m: mujoco.MjModel, g: int, parent: str) -> None:
@@ -301,18 +364,52 @@ def _obstacle_specs(log: RunLog) -> list[Any]:
     return [ObstacleSpec(**o) for o in raw]
 
 
+def _half_sizes(spec: Any) -> list[float]:
+    """The obstacle's half-extents, roughly (for framing)."""
+    out: list[float] = []
+    for v in spec.dimensions.values():
+        out += [0.5 * float(a) for a in (v if isinstance(v, tuple | list) else (v,))]
+    return out or [0.05]
+
+
+def _centres(spec: Any, t: np.ndarray) -> np.ndarray:
+    """The obstacle's centre (n, d) at times ``t`` (fixed, or moved by its ``motion``)."""
+    if spec.motion is None:
+        return np.tile(np.asarray(spec.centre, dtype=float), (len(t), 1))
+    return np.array([spec.motion.centre_at(float(ti), spec.centre) for ti in t])
+
+
 def _obstacles(rec: rr.RecordingStream, log: RunLog, sim: Simulation) -> None:
+    """Each obstacle's surface and two isopotentials (K = 0.25, 0.6), drawn in the obstacle's
+    own frame under an entity placed at its centre: once for a fixed obstacle, over time (at
+    the pose rate) for a moving one, so its mesh and isopotentials move with it."""
     from ddarm.potentials.spec import build_obstacle
 
     z0 = float(log.arrays["x_tool_world_m"][0, 2]) if len(log.arrays["t_s"]) else 0.0
+    ticks = _pose_ticks(log)
+    t = log.arrays["t_s"][ticks]
     for i, spec in enumerate(_obstacle_specs(log)):
         ob = build_obstacle(spec)
         entity = f"/world/obstacles/{i}_{spec.shape}"
+        c0 = np.asarray(spec.centre, dtype=float)
+        c3 = np.r_[c0, z0] if spec.planar else c0
+        if spec.motion is None or not len(t):
+            rec.log(entity, rr.Transform3D(translation=c3), static=True)
+        else:
+            centres = _centres(spec, t)
+            if spec.planar:
+                centres = np.column_stack([centres, np.full(len(centres), z0)])
+            _send(
+                rec,
+                entity,
+                t,
+                lambda i0, i1, c=centres: rr.Transform3D.columns(translation=c[i0:i1]),
+            )
         levels = (0.0, 0.25, 0.6)
         colours = [(200, 120, 40, 255 if level == 0 else 60) for level in levels]
         if spec.planar:
             for j, (level, colour) in enumerate(zip(levels, colours, strict=True)):
-                strips = _contour_strips(ob, level, z0)
+                strips = [s_ - c3 for s_ in _contour_strips(ob, level, z0)]
                 rec.log(
                     f"{entity}/K{j}",
                     rr.LineStrips3D(strips, colors=[colour], radii=[0.002]),
@@ -324,7 +421,7 @@ def _obstacles(rec: rr.RecordingStream, log: RunLog, sim: Simulation) -> None:
         ):
             rec.log(
                 f"{entity}/K{j}",
-                rr.Mesh3D(vertex_positions=v, triangle_indices=tri, albedo_factor=colour),
+                rr.Mesh3D(vertex_positions=v - c3, triangle_indices=tri, albedo_factor=colour),
                 static=True,
             )
 
@@ -344,7 +441,7 @@ def isosurface_meshes(
     r_max = 2.5 * (1.0 + max(levels)) * max(pr.offset for pr in ob.shape.profiles())
     r = np.linspace(0.0, r_max, n_r)
     pts = c + (u[:, None, :] * r[None, :, None]).reshape(-1, 3)
-    K = ob.shape.pseudo_distance(pts, ob.alpha, ob.beta).reshape(len(u), n_r)
+    K = pseudo_distance_gradient(ob.shape, pts, ob.alpha, ob.beta)[0].reshape(len(u), n_r)
     K = np.maximum.accumulate(K, axis=1)  # monotone along each ray (guards rounding)
     tri = []
     for i in range(n_lat - 1):
@@ -368,6 +465,8 @@ def _contour_strips(ob: Any, level: float, z: float) -> list[np.ndarray]:
     xs = np.linspace(c[0] - span, c[0] + span, 121)
     ys = np.linspace(c[1] - span, c[1] + span, 121)
     X, Y = np.meshgrid(xs, ys)
-    K = ob.shape.pseudo_distance(np.column_stack([X.ravel(), Y.ravel()]), ob.alpha, ob.beta)
+    K = pseudo_distance_gradient(
+        ob.shape, np.column_stack([X.ravel(), Y.ravel()]), ob.alpha, ob.beta
+    )[0]
     lines: Any = contourpy.contour_generator(X, Y, K.reshape(X.shape)).lines(level + 1e-6)
     return [np.column_stack([ln, np.full(len(ln), z)]) for ln in lines if len(ln) > 1]
