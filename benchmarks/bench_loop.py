@@ -38,11 +38,17 @@ CASES = (
 )
 
 
-def bare_physics(sim: loop.Simulation, tau_Nm: np.ndarray) -> float:
+def bare_physics(sim: loop.Simulation, tau_Nm: np.ndarray | None = None) -> float:
     """Seconds to step ``sim``'s plant through its ticks with the torques (n, 6) of a run of
-    the loop written to the motors, as the loop writes them, and nothing else."""
+    the loop written to the motors, as the loop writes them, and nothing else; without
+    ``tau_Nm``, the press's torques held (gravity compensation minus the press: the floor's
+    baseline)."""
     m, d = sim.plant.model, sim.plant.data
     ctrl, nsub = d.ctrl, sim.substeps
+    if tau_Nm is None:
+        held = np.zeros(len(ctrl))
+        held[2] = 15.3 - 20.0
+        tau_Nm = np.tile(held, (sim.n_ticks, 1))
     t0 = time.perf_counter()
     for tau in tau_Nm:
         ctrl[:] = tau
@@ -88,6 +94,7 @@ def compare(
 def scipy_path() -> None:
     """``full_task`` with each obstacle's K and ∇K by the scipy path, as before issue 12 (the
     fields' path then, and the compiled evaluator's test oracle now)."""
+    from ddarm.control.potential_field import PotentialFieldController
     from ddarm.potentials.field import Obstacle
 
     def gradient_at(self: Obstacle, point: np.ndarray, K_warm: np.ndarray) -> np.ndarray:
@@ -98,11 +105,13 @@ def scipy_path() -> None:
 
     compiled = Obstacle.gradient_at
     Obstacle.gradient_at = gradient_at  # type: ignore[method-assign]
+    PotentialFieldController.fused = False
     try:
         print("before issue 12 (the scipy path in the loop):")
         compare("full_task", 9.0, True, None, repeats=3)
     finally:
         Obstacle.gradient_at = compiled  # type: ignore[method-assign]
+        PotentialFieldController.fused = True
 
 
 def main() -> None:

@@ -38,8 +38,10 @@ def best(fn, calls: int = CALLS, repeats: int = REPEATS) -> float:  # type: igno
 class ScipyObstacle(Obstacle):
     """The same obstacle with K and ∇K by the scipy path (the fields' before issue 12)."""
 
-    def distance_gradient(self, points, K_warm=None):  # type: ignore[no-untyped-def]
-        return self.shape.pseudo_distance_gradient(points, self.alpha, self.beta)
+    def evaluate(self, points, K_warm=None):  # type: ignore[no-untyped-def]
+        K, dK = self.shape.pseudo_distance_gradient(points, self.alpha, self.beta)
+        U, dU = self.energy(K, self.alpha)
+        return K, U, dU[:, None] * dK
 
 
 def field(n_objects: int, kind: type[Obstacle] = Obstacle) -> Field:

@@ -45,10 +45,11 @@ def _agree(shape, pts: np.ndarray, alpha: float) -> None:  # type: ignore[no-unt
         assert abs(_g(prm, q, K1[i : i + 1], alpha)[0]) < 1e-9
 
 
-@settings(max_examples=300, deadline=None)
+@settings(max_examples=300, deadline=None, derandomize=True)
 @given(shape=shapes(), alpha=st.floats(1.0, 20.0), seed=st.integers(0, 2**31))
 def test_compiled_k_and_gradient_equal_the_scipy_oracle(shape, alpha, seed):
-    """Random shapes, poses, α and points, near and far (inside too)."""
+    """Random shapes, poses, α and points, near and far (inside too). The examples are drawn
+    the same way on every run (derandomized), so that CI is reproducible."""
     rng = np.random.default_rng(seed)
     near = np.asarray(shape.centre) + rng.uniform(-1.5, 1.5, (30, shape.dim))
     far = np.asarray(shape.centre) + rng.uniform(-20, 20, (10, shape.dim))
@@ -93,6 +94,24 @@ def _roots(prm, q: np.ndarray, alpha: float, top: float) -> np.ndarray:  # type:
     """The sign changes of g on a fine grid over [0, top]: the roots of K + 1 = Φ."""
     grid = np.linspace(0.0, top, 30001)
     return grid[np.flatnonzero(np.diff(np.sign(_g(prm, q, grid, alpha))))]
+
+
+def test_a_narrow_dip_below_zero_is_found():
+    """Hypothesis found this cone point: g < 0 only on [0.0179, 0.0241], which the 12-point
+    scan stepped over (to a root at 0.436); the 24-point scan brackets it."""
+    from ddarm.potentials import Cone
+
+    cone = Cone(centre=(0.0, 0.0, 0.0), orientation=(0.703125, 0.0, 2.046875), radius=1.78125,
+                height=1.09765625, top_radius=0.0)  # fmt: skip
+    prm = parameters(cone)
+    q = np.array([-0.59814802, 0.94201099])
+    p = (np.array([q[1], 0.0, q[0]]) @ prm.R.T + prm.centre)[None, :]  # r = q[1], z = q[0]
+    assert np.allclose(_local_q(prm, p[0]), q)
+    roots = _roots(prm, q, 16.0, 0.5)
+    assert len(roots) == 3 and roots[0] < 0.02
+    K, _ = pseudo_distance_gradient(cone, p, 16.0)
+    assert abs(K[0] - roots[0]) < 1e-4
+    _agree(cone, p, 16.0)
 
 
 def test_the_first_of_several_roots_is_k():

@@ -3,6 +3,7 @@ pushed by f = −∇U(x) − D ẋ of a field of superquadric obstacles and a we
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -12,7 +13,8 @@ from ddarm.control.controller import Command, Controller, Mode, vector3
 from ddarm.control.gains import check_positive
 from ddarm.control.position import PositionGains, PositionLaw
 from ddarm.dynamics import ArmModel
-from ddarm.potentials.energies import WELLS, make_well
+from ddarm.potentials import compiled
+from ddarm.potentials.energies import WELLS, ConicalWell, make_well
 from ddarm.potentials.moving import MovingObstacle
 from ddarm.potentials.spec import ObstacleSpec, build_field, build_obstacle
 from ddarm.reference import ReferenceSample
@@ -63,6 +65,9 @@ class PotentialFieldController(Controller):
     mode = Mode.POSITION
     Gains = PotentialFieldGains
     gains: PotentialFieldGains
+    #: the tick in one compiled call where it can be (a well, superquadric metrics); False
+    #: takes the numpy path, which the compiled call reproduces term by term
+    fused = True
 
     def __init__(
         self,
@@ -91,29 +96,69 @@ class PotentialFieldController(Controller):
         self._warm = [np.full(1, -1.0) for _ in self.field.obstacles]
         self._warm_xy = [np.full(1, -1.0) for _ in self.field_xy.obstacles]
         self._warm_moving = [np.full(1, -1.0) for _ in self.moving]
+        # the tick's obstacles, flat: (obstacle, its K, the coordinates it acts on)
+        self._fixed = [
+            *zip(self.field.obstacles, self._warm, [3] * len(self._warm), strict=True),
+            *zip(self.field_xy.obstacles, self._warm_xy, [2] * len(self._warm_xy), strict=True),
+        ]
+        self._max_force2 = g.max_force_N**2
+        # the tick in one compiled call (well, damping, obstacles, limit) where every obstacle
+        # has the superquadric metric; moving ones get their centre written in each tick
+        every = [ob for ob, _, _ in self._fixed] + [m.obstacle for m, _ in self.moving]
+        self._fused = (
+            self.fused and self.well is not None and all(o.metric == "superquadric" for o in every)
+        )
+        if self._fused:
+            rows = [(o._params, o.alpha, o.beta, *o._point_args[-3:]) for o in every]
+            self._F, self._I = compiled.pack(rows)
+            self._fused_warm = np.full(len(every), -1.0)
+            self._moving_rows = [
+                (len(self._fixed) + i, mob, d) for i, (mob, d) in enumerate(self.moving)
+            ]
+            conical = isinstance(self.well, ConicalWell)
+            self._well_args = (
+                compiled.WELL_CONICAL if conical else compiled.WELL_QUADRATIC,
+                g.well_k_N_per_m,
+                g.well_s_m,
+                g.max_force_N,
+            )
 
     def reset(self) -> None:
         super().reset()
         for K in (*self._warm, *self._warm_xy, *self._warm_moving):
             K[:] = -1.0
+        if self._fused:
+            self._fused_warm[:] = -1.0
 
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
         x = obs.x_tool_world_m
         f_pos, tau = self._position(obs, ref)  # the PD force, and the wrist's torques
+        if self._fused:
+            goal = ref.x_world_m if self._goal is None else self._goal
+            for row, mob, d in self._moving_rows:
+                self._F[row, :d] = mob.centre_at(ref.t_s)
+            f = np.empty(3)
+            compiled.potential_field_force(
+                x, obs.xd_tool_world_m_s, goal, self._damping, *self._well_args,
+                self._F, self._I, self._fused_warm, f,
+            )  # fmt: skip
+            return Command(f, tau)
         if self.well is None:  # teleoperated
-            f = self._damping * (ref.xd_world_m_s - obs.xd_tool_world_m_s)
-            f[2] = f_pos[2]  # the horizontal plane is held: z follows the reference by PD
+            f = self._damping * (obs.xd_tool_world_m_s - ref.xd_world_m_s)  # −f for now
+            f[2] = -f_pos[2]  # the horizontal plane is held: z follows the reference by PD
         else:
             goal = ref.x_world_m if self._goal is None else self._goal
-            well_force = -self.well.gradient_at_offset(x - goal)
-            f = well_force - self._damping * obs.xd_tool_world_m_s
-        if self.field.obstacles:
-            f -= self.field.obstacle_gradient_at(x, self._warm)
-        if self.field_xy.obstacles:
-            f[:2] -= self.field_xy.obstacle_gradient_at(x[:2], self._warm_xy)
-        for (ob, d), K in zip(self.moving, self._warm_moving, strict=True):
-            f[:d] -= ob.gradient_at(x[:d], ref.t_s, K)
-        norm = float(np.sqrt(f.dot(f)))
-        if norm > self.gains.max_force_N:
-            f *= self.gains.max_force_N / norm
+            f = self._damping * obs.xd_tool_world_m_s  # −f, summed then negated once
+            f += self.well.gradient_at_offset(x - goal)
+        for ob, K, d in self._fixed:
+            if d == 3:
+                f += ob.gradient_at(x, K)
+            else:
+                f[:2] += ob.gradient_at(x[:2], K)
+        for (mob, d), K in zip(self.moving, self._warm_moving, strict=True):
+            f[:d] += mob.gradient_at(x[:d], ref.t_s, K)
+        np.negative(f, out=f)
+        norm2 = float(f @ f)
+        if norm2 > self._max_force2:
+            f *= self.gains.max_force_N / math.sqrt(norm2)
         return Command(f, tau)

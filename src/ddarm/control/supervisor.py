@@ -137,6 +137,8 @@ class Supervisor(Controller):
         self._tick = 0
         self._contact_t = 0.0
         self._x_contact: np.ndarray | None = None
+        self._axes_src: np.ndarray | None = None  # the force axes _held was made for
+        self._held: tuple[np.ndarray, np.ndarray] = (np.zeros(3), np.ones(3))
 
     def _switch(self, t: float, to: Mode, force: float | None) -> None:
         self.switches.append(Switch(t, self.mode.name.lower(), to.name.lower(), force))
@@ -148,6 +150,7 @@ class Supervisor(Controller):
             if force > g.up_threshold_N:
                 self._contact_t = t
                 self._x_contact = self._x_now
+                self._axes_src = None
                 self._switch(t, Mode.IMPACT if self.impact is not None else Mode.FORCE, force)
             return
         if g.bidirectional and force < g.down_threshold_N:
@@ -160,8 +163,11 @@ class Supervisor(Controller):
         if self._x_contact is None:
             return ref
         a = ref.force_axes
-        x = a * self._x_contact + (1.0 - a) * ref.x_world_m
-        return ref._replace(x_world_m=x, xd_world_m_s=(1.0 - a) * ref.xd_world_m_s)
+        if a is not self._axes_src:  # the axes rarely change: a x_c and 1 − a kept
+            self._axes_src, self._held = a, (a * self._x_contact, 1.0 - a)
+        held, free = self._held
+        x = held + free * ref.x_world_m
+        return ref._replace(x_world_m=x, xd_world_m_s=free * ref.xd_world_m_s)
 
     def _restore_contact_gains(self) -> None:
         blend_c = self._blend[1]

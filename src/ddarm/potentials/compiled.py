@@ -28,26 +28,24 @@ energy and ∇U at one point.
 
 from __future__ import annotations
 
-from typing import NamedTuple
+from typing import Any, NamedTuple
 
 import numba
 import numpy as np
 
-from ddarm.potentials.shapes import (
-    _EPS_K,
-    _MIN_H,
-    _SCAN_FIRST,
-    _SCAN_POINTS,
-    _SCAN_RATIO,
-    Cone,
-    Ellipsoid,
-    Shape,
-)
+from ddarm.potentials.shapes import _EPS_K, _MIN_H, Cone, Ellipsoid, Shape
 
 #: Newton stops when a step is below this, absolute plus relative to K (the oracle's
 #: Chandrupatla tolerances).
 _TOL = 1e-13
 _MAX_ITER = 100
+#: The scan for the first root where g can turn: _SCAN_POINTS points from lo_0 + 1e-3 of the
+#: bracket up to its top, in geometric steps of 1.35 (the oracle's too: it imports these). A dip of
+#: g below 0 narrower than a step can be missed: with 12 points (steps of 1.87) hypothesis
+#: found a cone whose g is negative on [0.0179, 0.0241] only, between two scan points.
+_SCAN_POINTS = 24
+_SCAN_FIRST = 1e-3
+_SCAN_RATIO = (1.0 / _SCAN_FIRST) ** (1.0 / (_SCAN_POINTS - 1))
 #: A warm start K_w skips the scan when [K_w (1 − span), K_w (1 + span)] brackets a root: the
 #: loop's tool moves little in a tick, so it follows the root of the tick before.
 _WARM_SPAN = 0.1
@@ -342,12 +340,16 @@ def _solve(
     if lo_0 == 0.0 and _phi_value(q, s, _EPS_K, alpha, beta, wk) - 1.0 <= 1e-12:
         return 0.0, 0
     hi = ratio + 1.0
-    for _ in range(200):  # grow the bracket's top until g < 0 there
-        if _g(q, s, hi, alpha, beta, wk) < 0.0:
-            break
-        hi *= 2.0
+    monotone = _monotone(s, wk)
+    # with constant half-extents and Σ w_i ≤ c (monotone), Φ ≤ max_i r_i = ratio, so g(hi) < 0
+    # as it stands; otherwise grow the bracket's top until g < 0 there
+    if not monotone or sloped or s.kind == KIND_ELLIPSOID:
+        for _ in range(200):
+            if _g(q, s, hi, alpha, beta, wk) < 0.0:
+                break
+            hi *= 2.0
     lo = lo_0
-    if not _monotone(s, wk):
+    if not monotone:
         # g can have several roots in [lo_0, hi] (scaled half-extents; a thin plate's
         # weights); K is the first, the first contour through q as K grows from the surface: a
         # geometric scan up from lo_0 brackets it before Newton, unless a warm start (the tick
@@ -374,6 +376,7 @@ def _solve(
     # from the warm start, else the floor where it is close (far away), else the middle
     x = K_warm if lo < K_warm < hi else (lo if lo > 0.0 else 0.5 * (lo + hi))
     iterations = 0
+    dphi_dK = 0.0
     for _ in range(_MAX_ITER):
         iterations += 1
         phi, dphi_dK = _phi(q, s, max(x, _EPS_K), alpha, beta, wk, scratch)
@@ -392,8 +395,8 @@ def _solve(
         x = xn
         if done or hi - lo <= _TOL + _TOL * abs(x):
             break
+    # ∇K from the last evaluation's partial derivatives: it was within the tolerance of K
     K = max(x, 0.0)
-    _, dphi_dK = _phi(q, s, max(K, _EPS_K), alpha, beta, wk, scratch)
     for i in range(m):
         dK_dq[i] = scratch[i] / (1.0 - dphi_dK)
     return K, iterations
@@ -606,3 +609,185 @@ def obstacle_gradient_point(
         grad_out[i] *= dU
     K_warm[0] = K_out[0]
     return U
+
+
+# -- the potential-field law's tick in one call ---------------------------------------------------
+#: Columns of :func:`pack` 's float rows: centre (3), R (3 × 3), offset (3), slope (3), then
+#: fixed_n, corner, eps_floor, alpha, beta, A, r0; and of its int rows: kind, d, m, ref,
+#: energy, along (3). Shapes of fewer dimensions or terms leave the rest 0.
+_F_CENTRE, _F_R, _F_OFFSET, _F_SLOPE, _F_SCALARS = 0, 3, 12, 15, 18
+_F_COLUMNS, _I_COLUMNS = 25, 8
+WELL_QUADRATIC, WELL_CONICAL = 0, 1
+
+
+def pack(
+    obstacles: list[tuple[ShapeParameters, float, float, int, float, float]],
+) -> tuple[np.ndarray, np.ndarray]:
+    """Float (n, 25) and int (n, 8) rows of obstacles given as (shape parameters, α, β, energy
+    kind, A, r0), for :func:`potential_field_force`."""
+    F = np.zeros((len(obstacles), _F_COLUMNS))
+    ints = np.zeros((len(obstacles), _I_COLUMNS), dtype=np.int64)
+    for o, (s, alpha, beta, energy, A, r0) in enumerate(obstacles):
+        d, m = len(s.centre), len(s.offset)
+        F[o, _F_CENTRE : _F_CENTRE + d] = s.centre
+        F[o, _F_R : _F_R + 9].reshape(3, 3)[:d, :d] = s.R
+        F[o, _F_OFFSET : _F_OFFSET + m] = s.offset
+        F[o, _F_SLOPE : _F_SLOPE + m] = s.slope
+        F[o, _F_SCALARS:] = (s.fixed_n, s.corner, s.eps_floor, alpha, beta, A, r0)
+        ints[o, :5] = (s.kind, d, m, s.ref, energy)
+        ints[o, 5 : 5 + m] = s.along
+    return F, ints
+
+
+@numba.njit(cache=True)
+def potential_field_force(
+    x: np.ndarray,
+    xd: np.ndarray,
+    goal: np.ndarray,
+    damping: np.ndarray,
+    well: int,
+    well_k: float,
+    well_s: float,
+    max_force: float,
+    F: np.ndarray,
+    ints: np.ndarray,
+    K_warm: np.ndarray,
+    f_out: np.ndarray,
+) -> None:
+    """The potential-field law's force at the tool x (3,) moving at ẋ (3,): f = −∇U_well(x −
+    goal) − D ẋ − Σ ∇U_obstacle(x), limited to ``max_force`` in norm, into ``f_out`` (3,).
+    The well is quadratic (∇U = k dx, eq. 7.4) or conical (2k dx inside s, 2ks dx/|dx|
+    outside, eq. 7.8); the obstacles come packed by :func:`pack` (a 2D one acts on x, y), each
+    warm-started from its ``K_warm`` entry, which takes its new K. The same arithmetic as
+    the law's numpy path, term by term."""
+    g = np.empty(3)  # ∇U + D ẋ, negated at the end
+    dx = np.empty(3)
+    r2 = 0.0
+    for i in range(3):
+        g[i] = damping[i] * xd[i]
+        dx[i] = x[i] - goal[i]
+        r2 += dx[i] * dx[i]
+    if well == WELL_QUADRATIC:
+        for i in range(3):
+            g[i] += well_k * dx[i]
+    else:
+        r = np.sqrt(r2)
+        scale = 2.0 * well_k if r < well_s else 2.0 * well_k * well_s / r
+        for i in range(3):
+            g[i] += scale * dx[i]
+    K_out = np.empty(1)
+    for o in range(F.shape[0]):
+        d, m = ints[o, 1], ints[o, 2]
+        R = np.empty((d, d))
+        for i in range(d):
+            for j in range(d):
+                R[i, j] = F[o, _F_R + 3 * i + j]
+        s = ShapeParameters(
+            ints[o, 0],
+            F[o, _F_CENTRE : _F_CENTRE + d].copy(),
+            R,
+            F[o, _F_OFFSET : _F_OFFSET + m].copy(),
+            F[o, _F_SLOPE : _F_SLOPE + m].copy(),
+            ints[o, 5 : 5 + m].copy(),
+            F[o, _F_SCALARS],
+            F[o, _F_SCALARS + 1],
+            F[o, _F_SCALARS + 2],
+            ints[o, 3],
+        )
+        pts = np.empty((1, d))
+        for i in range(d):
+            pts[0, i] = x[i]
+        gr = np.empty((1, d))
+        warm = np.empty(1)
+        warm[0] = K_warm[o]
+        alpha, beta = F[o, _F_SCALARS + 3], F[o, _F_SCALARS + 4]
+        _points(pts, s, alpha, beta, warm, K_out, gr, 0, 1)
+        _, dU = _energy(ints[o, 4], F[o, _F_SCALARS + 5], F[o, _F_SCALARS + 6], alpha, K_out[0])
+        for i in range(d):
+            g[i] += dU * gr[0, i]
+        K_warm[o] = K_out[0]
+    n2 = 0.0
+    for i in range(3):
+        n2 += g[i] * g[i]
+    limit = max_force / np.sqrt(n2) if n2 > max_force * max_force else 1.0
+    for i in range(3):
+        f_out[i] = -g[i] * limit
+
+
+@numba.njit(cache=True)
+def _obstacle_points(
+    points: np.ndarray,
+    s: ShapeParameters,
+    alpha: float,
+    beta: float,
+    energy: int,
+    A: float,
+    r0: float,
+    K_warm: np.ndarray,
+    K_out: np.ndarray,
+    U_out: np.ndarray,
+    G_out: np.ndarray,
+    first: int,
+    stop: int,
+) -> None:
+    """K, U and ∇U of points[first:stop]: :func:`_points`, then the energy (:func:`_energy`)."""
+    _points(points, s, alpha, beta, K_warm, K_out, G_out, first, stop)
+    for n in range(first, stop):
+        U, dU = _energy(energy, A, r0, alpha, K_out[n])
+        U_out[n] = U
+        for i in range(points.shape[1]):
+            G_out[n, i] *= dU
+
+
+@numba.njit(cache=True, parallel=True)
+def obstacle_batch(
+    points: np.ndarray,
+    kind: int,
+    centre: np.ndarray,
+    R: np.ndarray,
+    offset: np.ndarray,
+    slope: np.ndarray,
+    along: np.ndarray,
+    fixed_n: float,
+    corner: float,
+    eps_floor: float,
+    ref: int,
+    alpha: float,
+    beta: float,
+    energy: int,
+    A: float,
+    r0: float,
+    K_warm: np.ndarray,
+    K_out: np.ndarray,
+    U_out: np.ndarray,
+    G_out: np.ndarray,
+    chunks: int,
+) -> None:
+    """An obstacle's K (N,), U (N,) and ∇U (N, d) at world points (N, d) in ``chunks`` spread
+    over numba's threads (one chunk: the calling thread alone): the field's path, the energy
+    included, as :meth:`~ddarm.potentials.field.Obstacle.evaluate` gives it."""
+    s = ShapeParameters(kind, centre, R, offset, slope, along, fixed_n, corner, eps_floor, ref)
+    n = points.shape[0]
+    for c in numba.prange(chunks):
+        first = c * n // chunks
+        stop = (c + 1) * n // chunks
+        _obstacle_points(
+            points, s, alpha, beta, energy, A, r0, K_warm, K_out, U_out, G_out, first, stop
+        )
+
+
+def obstacle_evaluate(
+    args: tuple[Any, ...], points: np.ndarray, K_warm: np.ndarray | None = None
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """K, U and ∇U of an obstacle given as its compiled arguments (its shape's
+    :class:`ShapeParameters`, α, β, the energy kind, A and r0) at (N, d) points."""
+    pts = np.ascontiguousarray(np.atleast_2d(np.asarray(points, dtype=float)))
+    d = len(args[1])
+    if pts.shape[1] != d:
+        raise ValueError(f"expected points of shape (N, {d}), got {pts.shape}")
+    n = len(pts)
+    K, U, G = np.empty(n), np.empty(n), np.empty_like(pts)
+    warm = np.full(n, -1.0) if K_warm is None else np.asarray(K_warm, dtype=float)
+    chunks = max(1, min(n // _BATCH_CHUNK, 4 * numba.get_num_threads())) if n >= BATCH_MIN else 1
+    obstacle_batch(pts, *args, warm, K, U, G, chunks)  # type: ignore[call-arg]
+    return K, U, G

@@ -111,12 +111,12 @@ class ConicalWell:
         return U, g
 
     def gradient_at_offset(self, dx: np.ndarray) -> np.ndarray:
-        """∇U (d,) at one offset dx (d,) from the goal: the loop's path, the same arithmetic
-        as :meth:`potential_gradient_of_offset` (|dx| by the inner product)."""
+        """∇U (d,) at one offset dx (d,) from the goal: the loop's path, as
+        :meth:`potential_gradient_of_offset` to rounding (the scale is one multiplication)."""
         r = math.sqrt(dx @ dx)
         if r < self.s:
-            return 2 * self.k * dx
-        return 2 * self.k * self.s * dx / (r if r > 0 else 1.0)
+            return (2 * self.k) * dx
+        return (2 * self.k * self.s / r) * dx
 
 
 ENERGIES = ("avoidance", "approach", "firas")

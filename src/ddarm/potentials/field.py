@@ -69,7 +69,10 @@ class Obstacle:
     def evaluate(
         self, points: np.ndarray, K_warm: np.ndarray | None = None
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The distance K (N,), the potential U (N,) and its gradient ∇U (N, d)."""
+        """The distance K (N,), the potential U (N,) and its gradient ∇U (N, d): in one
+        compiled pass (threaded for large batches) in the superquadric metric."""
+        if self.metric == "superquadric":
+            return compiled.obstacle_evaluate(self._point_args, points, K_warm)
         K, dK = self.distance_gradient(points, K_warm)
         U, dU = self.energy(K, self.alpha)
         return K, U, dU[:, None] * dK
@@ -93,19 +96,25 @@ class Field:
         (negative: none), warm-starts each obstacle's K and is overwritten with the new K:
         the loop passes the same list every tick."""
         pts = np.atleast_2d(np.asarray(points, dtype=float))
-        U = np.zeros(len(pts))
+        U: np.ndarray | None = None
         G = np.zeros_like(pts)
         for i, ob in enumerate(self.obstacles):
             K, u, g = ob.evaluate(pts, None if warm is None else warm[i])
             if warm is not None:
                 warm[i][:] = K
-            U += u
-            G += g
+            if U is None:  # the first term's arrays are the sums' (no pass over zeros)
+                U, G = u, g
+            else:
+                U += u
+                G += g
         for well in self.wells:
             u, g = well.potential_gradient(pts)
-            U += u
-            G += g
-        return U, G
+            if U is None:
+                U, G = u, g
+            else:
+                U += u
+                G += g
+        return (np.zeros(len(pts)) if U is None else U), G
 
     def obstacle_gradient_at(self, point: np.ndarray, warm: list[np.ndarray]) -> np.ndarray:
         """Σ ∇U of the obstacles (d,) at one point (d,) (the wells left out), warm-started from

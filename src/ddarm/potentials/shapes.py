@@ -22,12 +22,9 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.optimize.elementwise import find_root
 
+# The compiled kernels (ddarm.potentials.compiled) bake these two in when they compile, and
+# numba re-compiles its cached kernels only when compiled.py changes: change them together.
 _EPS_K = 1e-9  # below this K a point is on the surface
-#: The scan for the first root where g can turn: _SCAN_POINTS points from lo_0 + 1e-3 of the
-#: bracket up to its top, in geometric steps (the compiled evaluator's too).
-_SCAN_POINTS = 12
-_SCAN_FIRST = 1e-3
-_SCAN_RATIO = (1.0 / _SCAN_FIRST) ** (1.0 / (_SCAN_POINTS - 1))
 _MIN_H = 1e-9  # half-extents are kept above this for the inside test
 
 
@@ -238,6 +235,10 @@ class Shape:
             not sloped and float(np.sum((h_out[0] / h_out[0, self.reference_axis]) ** 2)) <= c
         )
         if not monotone:
+            # the compiled evaluator's scan (its constants live there: numba's cache of its
+            # kernels is keyed on that module's source)
+            from ddarm.potentials.compiled import _SCAN_FIRST, _SCAN_POINTS, _SCAN_RATIO
+
             lo_0, span = lo.copy(), hi - lo
             step = span * _SCAN_FIRST
             open_ = np.ones(len(qo), dtype=bool)  # no sign change found yet

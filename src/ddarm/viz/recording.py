@@ -443,15 +443,22 @@ def isosurface_meshes(
     pts = c + (u[:, None, :] * r[None, :, None]).reshape(-1, 3)
     K = pseudo_distance_gradient(ob.shape, pts, ob.alpha, ob.beta)[0].reshape(len(u), n_r)
     K = np.maximum.accumulate(K, axis=1)  # monotone along each ray (guards rounding)
-    tri = []
-    for i in range(n_lat - 1):
-        for j in range(n_lon):
-            a, b = i * n_lon + j, i * n_lon + (j + 1) % n_lon
-            tri += [(a, a + n_lon, b), (b, a + n_lon, b + n_lon)]
-    tris = np.array(tri, dtype=np.uint32)
+    i, j = np.meshgrid(np.arange(n_lat - 1), np.arange(n_lon), indexing="ij")
+    a, b = (i * n_lon + j).ravel(), (i * n_lon + (j + 1) % n_lon).ravel()
+    tris = np.stack([a, a + n_lon, b, b, a + n_lon, b + n_lon], -1).reshape(-1, 3)
+    tris = tris.astype(np.uint32)
     out = []
+    rows = np.arange(len(K))
     for level in levels:
-        radius = np.array([np.interp(level + 1e-9, k, r) for k in K])
+        # np.interp(level, K_row, r) on every row at once: the first sample at or past the
+        # level, and linear interpolation from the one before (K rises along each ray)
+        x = level + 1e-9
+        hi = np.minimum(np.argmax(x <= K, axis=1), n_r - 1)
+        hi = np.where((x <= K).any(axis=1), hi, n_r - 1)
+        lo = np.maximum(hi - 1, 0)
+        k0, k1 = K[rows, lo], K[rows, hi]
+        w = np.where(k1 > k0, (x - k0) / np.where(k1 > k0, k1 - k0, 1.0), 1.0)
+        radius = np.where(K[:, 0] >= x, r[0], r[lo] + np.clip(w, 0.0, 1.0) * (r[hi] - r[lo]))
         out.append((c + radius[:, None] * u, tris))
     return out
 
