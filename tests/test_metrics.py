@@ -54,3 +54,17 @@ def test_overshoot_is_for_a_step_larger_than_the_settling_band():
     small[300:] = 10.017  # a "step" of 0.017 N, as at the end of a ramp
     rows = segment_metrics(t, f_meas, f_meas, small, [0.0, 1.0], engaged_s=t[120])
     assert rows[1]["step_N"] < 0.02 and rows[1]["overshoot"] is None
+
+
+def test_a_hold_measured_over_a_few_ticks_judges_no_response():
+    """Force control engaged 0.01 s before a hold ends (full_task_moving's first segment):
+    its error is reported, its overshoot and settling time are null."""
+    from ddarm.runlog import segment_metrics
+
+    t = np.arange(0.0, 8.0, 1 / 300)
+    ref = np.where(t < 6.0, 20.0, 25.0)
+    meas = ref + 0.5 * np.sin(40 * t)
+    first, second = segment_metrics(t, meas, meas, ref, [0.0, 6.0], engaged_s=5.99)
+    assert first["from_s"] >= 5.99 and first["rms_error_N"] > 0
+    assert first["overshoot"] is None and first["settling_time_s"] is None
+    assert second["settling_time_s"] is not None and second["overshoot"] is not None

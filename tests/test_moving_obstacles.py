@@ -27,8 +27,8 @@ def test_motion_by_waypoints_and_by_velocity():
 @pytest.mark.parametrize(
     ("motion", "message"),
     [
-        ({}, "waypoints or a velocity"),
-        ({"velocity": (0.1, 0.0, 0.0), "waypoints": ((0.0, 1.0, 1.0, 1.0),)}, "one of the two"),
+        ({}, "needs waypoints"),
+        ({"velocity": (0.1, 0.0, 0.0), "waypoints": ((0.0, 1.0, 1.0, 1.0),)}, "not both"),
         ({"waypoints": ((1.0, 0.0, 0.0, 0.0), (0.5, 0.0, 0.0, 0.0))}, "rise from 0"),
         ({"waypoints": ((0.0, 0.0, 0.0),)}, "needs 4 values"),
         ({"velocity": (0.1, 0.0)}, "velocity needs 3"),

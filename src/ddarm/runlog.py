@@ -266,9 +266,12 @@ def free_space_chatter(
     t: np.ndarray, xd_world_m_s: np.ndarray, contact: np.ndarray
 ) -> tuple[float, float] | None:
     """The worst free-space chatter of a run: the largest, over axes and over every
-    CHATTER_WINDOW_S window wholly in free space, of the RMS of the tool velocity (n, 3) band-
-    passed to CHATTER_BAND_HZ (a 4th-order Butterworth run forward and back, so without phase
-    lag), in m/s, and the start of that window [s]; ``None`` when no window is free."""
+    CHATTER_WINDOW_S window of free space, of the RMS of the tool velocity (n, 3) band-passed
+    to CHATTER_BAND_HZ, in m/s, and the start of that window [s]; ``None`` when no window is
+    free. Each stretch of free space from CHATTER_START_S on is filtered on its own (a
+    4th-order Butterworth run forward and back, so without phase lag), so that an impact's
+    ringing cannot leak back into the free space before it; its windows are laid from the
+    stretch's start."""
     from scipy.signal import butter, sosfiltfilt
 
     if len(t) < 2:
@@ -277,17 +280,21 @@ def free_space_chatter(
     fs = 1.0 / dt
     lo, hi = CHATTER_BAND_HZ
     n_win = round(CHATTER_WINDOW_S / dt)
-    if hi >= fs / 2 or len(t) < 4 * n_win:
+    if hi >= fs / 2:
         return None
     sos = butter(4, [lo, hi], btype="band", fs=fs, output="sos")
-    band = sosfiltfilt(sos, xd_world_m_s, axis=0)
+    free = ~np.asarray(contact, dtype=bool)
+    free[: round(CHATTER_START_S / dt)] = False
+    edges = np.flatnonzero(np.diff(np.r_[0, free.astype(np.int8), 0]))
     worst: tuple[float, float] | None = None
-    for i in range(round(CHATTER_START_S / dt), len(t) - n_win + 1, n_win):
-        if contact[i : i + n_win].any():
+    for first, stop in zip(edges[::2], edges[1::2], strict=True):  # each free stretch
+        if stop - first < n_win:
             continue
-        rms = float(np.sqrt(np.mean(band[i : i + n_win] ** 2, axis=0)).max())
-        if worst is None or rms > worst[0]:
-            worst = (rms, float(t[i]))
+        band = sosfiltfilt(sos, xd_world_m_s[first:stop], axis=0)
+        for i in range(0, stop - first - n_win + 1, n_win):
+            rms = float(np.sqrt(np.mean(band[i : i + n_win] ** 2, axis=0)).max())
+            if worst is None or rms > worst[0]:
+                worst = (rms, float(t[first + i]))
     return worst
 
 
@@ -298,6 +305,9 @@ SETTLE_REL = 0.05
 #: DECAY_WINDOW_S is at most DECAY_RATIO times that over its first, or below SETTLE_ABS_N.
 DECAY_WINDOW_S = 0.3
 DECAY_RATIO = 0.5
+#: A hold measured over less than this [s] (force control engaged just before its end) has
+#: its overshoot and settling time left null: a few ticks hold no response to judge.
+MIN_MEASURED_S = 0.1
 #: More contact losses than this after the first contact is "keeps losing contact".
 MAX_CONTACT_LOSSES = 2
 #: The controller mode recorded for force control (``mode`` in run.npz: 3 is force).
@@ -355,7 +365,10 @@ def segment_metrics(
             "rms_error_N": float(np.sqrt(np.mean(e**2))),
             "steady_error_N": float(e[steady].mean()),
         }
-        if hold:
+        if hold and ts[-1] - ts[0] < MIN_MEASURED_S:  # a few ticks: no response to judge
+            row["step_N"] = first_ref - prev
+            row["overshoot"] = row["settling_time_s"] = None
+        elif hold:
             step = first_ref - prev
             row["step_N"] = step
             # a step under the settling band (e.g. a hold after a ramp that reached its value)

@@ -156,8 +156,8 @@ def run(
 
     try:
         if not (math.isfinite(force_arrow) and force_arrow > 0):
-            raise InputError(f"--force-arrow must be a positive length per newton [m/N], "
-                             f"got {force_arrow}")  # fmt: skip
+            raise InputError(f"--force-arrow must be a positive, finite length per newton "
+                             f"(m/N), got {force_arrow}")  # fmt: skip
         if scenario_kind(scenario) == "planar":
             if controller:
                 raise InputError(

@@ -528,8 +528,14 @@ def pseudo_distance_gradient(
     beta: float = 1.0,
     K_warm: np.ndarray | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """K (N,) and ∇K (N, d) at world points (N, d): the compiled path of
-    :meth:`~ddarm.potentials.shapes.Shape.pseudo_distance_gradient`."""
+    """K (N,) and ∇K (N, d) in the world frame at world points (N, d): the compiled path of
+    :meth:`~ddarm.potentials.shapes.Shape.pseudo_distance_gradient` (the scipy oracle), the same
+    numbers to 1e-10 in K and 1e-8 in ∇K.
+
+    ``shape`` is a :class:`~ddarm.potentials.shapes.Shape` or its :func:`parameters`; ``alpha``
+    and ``beta`` are the α and β_n of eq. 7.15. ``K_warm`` (N,), optional, is a K per point to
+    start Newton from (the loop passes the tick before's); a negative entry means none. Batches
+    of :data:`BATCH_MIN` points or more are spread over numba's threads."""
     prm = shape if isinstance(shape, ShapeParameters) else parameters(shape)
     pts = np.ascontiguousarray(np.atleast_2d(np.asarray(points, dtype=float)))
     if pts.shape[1] != len(prm.centre):

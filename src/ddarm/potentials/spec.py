@@ -77,8 +77,10 @@ class ObstacleMotion:
     stop_s: float | None = None
 
     def __post_init__(self) -> None:
-        if bool(self.waypoints) == (self.velocity is not None):
-            raise ValueError("motion needs waypoints or a velocity (one of the two)")
+        if self.waypoints and self.velocity is not None:
+            raise ValueError("motion takes waypoints or a velocity, not both")
+        if not self.waypoints and self.velocity is None:
+            raise ValueError("motion needs waypoints = [[t_s, x, y(, z)], …] or a velocity")
         _check_range("motion.start_s", self.start_s, 0.0, math.inf)
         if self.stop_s is not None:
             _check_range("motion.stop_s", self.stop_s, self.start_s, math.inf)

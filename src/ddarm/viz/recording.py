@@ -111,8 +111,8 @@ def write_recording(
     commanded force is drawn at the tool as an arrow ``force_arrow_m_per_N`` metres long per
     newton, and the 3D view is framed on the tool's path and the obstacles (:func:`framing`)."""
     if not (np.isfinite(force_arrow_m_per_N) and force_arrow_m_per_N > 0):
-        raise InputError(f"the force arrow's scale must be a positive length per newton [m/N], "
-                         f"got {force_arrow_m_per_N}")  # fmt: skip
+        raise InputError(f"the force arrow's scale must be a positive, finite length per newton "
+                         f"(m/N), got {force_arrow_m_per_N}")  # fmt: skip
     path.parent.mkdir(parents=True, exist_ok=True)
     rec = rr.RecordingStream(APP_ID, recording_id=f"{log.scenario_name}-{log.scenario_hash[:12]}")
     rec.save(path, default_blueprint=blueprint(framing(log)))
