@@ -176,3 +176,26 @@ def test_cli_progress_bar_only_on_long_runs(tmp_path: Path):
         )  # fmt: skip
         assert json.loads(r.stdout)["sim_time_s"] == pytest.approx(duration)
         assert ("press_soft" in r.stderr and "%" in r.stderr) == shown, r.stderr[:200]
+
+
+@pytest.mark.parametrize(
+    ("name", "override", "key"),
+    [
+        ("press_soft", "start.tool_world_m=[nan, 0.1, 0.3]", "start.tool_world_m.0"),
+        ("press_soft", "duration_s=inf", "duration_s"),
+        ("press_soft", "reference.path.waypoints_world_m=[[0.4, 0.3, nan]]", "world_m.0.2"),
+        ("press_soft", "sensors.force_stiffness_N_per_m=inf", "sensors.force_stiffness_N_per_m"),
+        ("ch2_tap_test", "disturbances=[{ start_s = inf, duration_s = 0.01, force_N = [0, 0, 5] }]",
+         "disturbances.0.start_s"),
+    ],
+)  # fmt: skip
+def test_non_finite_values_are_refused_with_their_key(name, override, key):
+    """A NaN or an infinity is no value a scenario can mean: each is refused before the run,
+    naming the key (they used to pass, and end in a traceback, NaN force columns or 0 ticks)."""
+    from ddarm.errors import ScenarioError
+    from ddarm.scenario import load_scenario
+
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(name, [override])
+    text = str(err.value)
+    assert key in text and "finite" in text, text

@@ -17,7 +17,9 @@ Vec3 = tuple[float, float, float]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    # NaN and ±inf are no value a scenario can mean (a NaN waypoint, an infinite start time):
+    # refused with their key, like any out-of-range value
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class EnvironmentParams(_Strict):
