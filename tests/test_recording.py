@@ -139,7 +139,7 @@ def test_run_view_without_display_serves_the_web_viewer(tmp_path: Path):
     try:
         t0 = time.monotonic()
         assert proc.stderr is not None
-        while time.monotonic() - t0 < 120 and "web viewer: http://localhost:" not in seen:
+        while time.monotonic() - t0 < 120 and "web viewer: http://" not in seen:
             line = proc.stderr.readline()
             if not line:
                 break
@@ -151,7 +151,7 @@ def test_run_view_without_display_serves_the_web_viewer(tmp_path: Path):
             os.killpg(proc.pid, signal.SIGKILL)
         if proc.stderr is not None:
             proc.stderr.close()
-    assert "web viewer: http://localhost:9090/?url=" in seen, seen
+    assert "web viewer: http://127.0.0.1:9090/?url=" in seen, seen
     assert (tmp_path / "recording.rrd").is_file()
 
 
@@ -225,3 +225,85 @@ def test_a_moving_obstacle_moves_in_the_recording_and_the_arrow_scales(
         capture_output=True, text=True, check=False,
     )  # fmt: skip
     assert r.returncode == 2 and "--force-arrow" in r.stderr
+
+
+def _listening(port: int) -> list[str]:
+    """The local addresses (hex, as /proc/net/tcp* has them) listening on ``port``."""
+    out = []
+    for name in ("/proc/net/tcp", "/proc/net/tcp6"):
+        with open(name) as f:
+            for line in f.read().splitlines()[1:]:
+                local, state = line.split()[1], line.split()[3]
+                addr, p = local.rsplit(":", 1)
+                if int(p, 16) == port and state == "0A":  # 0A: LISTEN
+                    out.append(addr)
+    return out
+
+
+def test_the_web_viewer_listens_on_this_machine_only(tmp_path: Path):
+    """`ddarm view --web` serves the recording and its data on 127.0.0.1 alone (it listened
+    on every interface): both ports bound to the loopback address, and the printed address
+    says so."""
+    import contextlib
+    import os
+    import signal
+    import socket
+    import time
+
+    sim = loop.build(load_scenario("press_soft", ["duration_s=0.2"]))
+    rrd = write_recording(loop.run(sim), sim, tmp_path / "p.rrd")
+    with socket.socket() as s:  # a free pair of ports, as the browser test finds them
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    port = port if port < 65000 else 9500
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "ddarm", "view", str(rrd), "--web", "--port", str(port)],
+        stderr=subprocess.PIPE, stdout=subprocess.DEVNULL, text=True, start_new_session=True,
+    )  # fmt: skip
+    try:
+        t0 = time.monotonic()
+        while time.monotonic() - t0 < 60 and not (_listening(port) and _listening(port + 1)):
+            time.sleep(0.2)
+        assert _listening(port) == ["0100007F"] and _listening(port + 1) == ["0100007F"]
+        time.sleep(2.0)  # ddarm prints the address once the viewer has stayed up 1 s
+    finally:
+        with contextlib.suppress(ProcessLookupError):
+            os.killpg(proc.pid, signal.SIGTERM)
+        proc.wait(timeout=20)
+        assert proc.stderr is not None
+        text = proc.stderr.read()
+        proc.stderr.close()
+    assert f"web viewer: http://127.0.0.1:{port}/?url=" in text
+
+
+def test_the_viewer_refuses_what_it_cannot_serve(tmp_path: Path):
+    """Exit 2 with a message, and no viewer started, for: a file that is not a recording, a
+    port whose data port would be 65536, a port already taken, an address that is not one;
+    and `ddarm run --view` with a bad --port before it runs."""
+    import socket
+
+    sim = loop.build(load_scenario("press_soft", ["duration_s=0.2"]))
+    rrd = write_recording(loop.run(sim), sim, tmp_path / "p.rrd")
+    (tmp_path / "not.rrd").write_text("not a recording")
+    with socket.socket() as busy:
+        busy.bind(("127.0.0.1", 0))
+        busy.listen()
+        taken = busy.getsockname()[1]
+        for args, expected in (
+            ([str(tmp_path / "not.rrd")], "not a rerun recording"),
+            ([str(rrd), "--port", "65535"], "must be in [1, 65534]"),
+            ([str(rrd), "--port", str(taken)], f"port {taken} on 127.0.0.1 is taken"),
+            ([str(rrd), "--bind", "here"], "not an IP address"),
+        ):
+            r = subprocess.run(
+                [sys.executable, "-m", "ddarm", "view", *args, "--web"],
+                capture_output=True, text=True, timeout=60, check=False,
+            )  # fmt: skip
+            assert r.returncode == 2 and expected in r.stderr, (args, r.stderr)
+    r = subprocess.run(
+        [sys.executable, "-m", "ddarm", "run", "press_soft", "--view", "--port", "70000",
+         "--out", str(tmp_path / "o")],
+        capture_output=True, text=True, timeout=60, check=False,
+    )  # fmt: skip
+    assert r.returncode == 2 and "--port 70000" in r.stderr
+    assert not (tmp_path / "o").exists()  # refused before it ran

@@ -99,7 +99,7 @@ def test_web_viewer_draws_the_force_panel(tmp_path: Path):
     )
     try:
         _wait_for(port, 60.0)
-        url = f"http://localhost:{port}/?url=rerun%2Bhttp://localhost:{port + 1}/proxy"
+        url = f"http://127.0.0.1:{port}/?url=rerun%2Bhttp://127.0.0.1:{port + 1}/proxy"
         with sync_playwright() as p:
             browser = p.chromium.launch(executable_path=chromium, headless=True, args=CHROMIUM_ARGS)
             page = browser.new_page(viewport={"width": WIDTH, "height": HEIGHT})

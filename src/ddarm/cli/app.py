@@ -10,7 +10,7 @@ import warnings
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import TYPE_CHECKING, Annotated
+from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.console import Console
@@ -147,6 +147,15 @@ def run(
             "newton (0.01: 20 N is 20 cm)"
         ),
     ] = 0.01,
+    require_stable: Annotated[
+        bool,
+        typer.Option(
+            help="exit 3 when the run completes but its metrics say stable = false (for CI)"
+        ),
+    ] = False,
+    port: Annotated[
+        int, typer.Option(help="with --view: web viewer port (the data port is the next one)")
+    ] = 9090,
 ) -> None:
     """Run a scenario; write run.npz, summary.json and plots/ into the output folder (and a
     rerun recording with --rrd or --view)."""
@@ -155,6 +164,10 @@ def run(
     from ddarm.viz import write_run_plots
 
     try:
+        if view and not 1 <= port <= 65534:
+            raise InputError(
+                f"--port {port}: must be in [1, 65534] (the data port is the next one)"
+            )
         if not (math.isfinite(force_arrow) and force_arrow > 0):
             raise InputError(f"--force-arrow must be a positive, finite length per newton "
                              f"(m/N), got {force_arrow}")  # fmt: skip
@@ -202,9 +215,43 @@ def run(
     else:
         _print_summary(summary, paths["summary"].parent)
     if view and rrd is not None:
-        _open_viewer(rrd, web=not _has_display(), port=9090)
+        try:
+            _open_viewer(rrd, web=not _has_display(), port=port)
+        except InputError as exc:
+            raise _fail(exc) from None
     if log.error is not None:
         raise _fail(log.error)
+    if require_stable and not log.metrics.get("stable", False):
+        raise _unstable(summary["scenario"], log.metrics)
+
+
+#: The exit code of a run that completed but is not stable, under --require-stable.
+EXIT_UNSTABLE = 3
+
+
+def _why_unstable(m: dict[str, Any]) -> str:
+    """The metrics that made ``stable`` false (README: the three conditions)."""
+    from ddarm.runlog import MAX_CONTACT_LOSSES
+
+    why = []
+    if m.get("contact_losses", 0) > MAX_CONTACT_LOSSES:
+        why.append(f"{m['contact_losses']} contact losses (at most {MAX_CONTACT_LOSSES})")
+    held = [s for s in m.get("segments", []) if s.get("decays") is False]
+    if held:
+        at = ", ".join(f"{s['start_s']:g} s" for s in held)
+        why.append(f"the force oscillation does not decay in the hold from {at}")
+    return "; ".join(why) or "the run did not complete"
+
+
+def _unstable(name: str, m: dict[str, Any]) -> typer.Exit:
+    err.print(
+        f"[bold red]unstable:[/] {name} completed but is not stable: {_why_unstable(m)} "
+        f"(exit {EXIT_UNSTABLE}, --require-stable)",
+        highlight=False,
+        markup=True,
+        soft_wrap=True,
+    )
+    return typer.Exit(EXIT_UNSTABLE)
 
 
 def _run_keeping_ticks(sim: Simulation, progress: Callable[[int, int], None] | None) -> RunLog:
@@ -232,21 +279,67 @@ def _rerun_binary() -> str | None:
     return str(exe) if exe.is_file() else None
 
 
-def _open_viewer(path: Path, web: bool, port: int) -> None:
-    """The bundled rerun viewer on ``path``: native, or a web viewer served on localhost
-    (its address printed) until interrupted."""
+#: A rerun recording's first bytes (its stream header).
+RRD_MAGIC = b"RRF2"
+#: How long the viewer is given to fail at start (a port taken meanwhile) before its address
+#: is printed [s].
+VIEWER_START_S = 1.0
+
+
+def _check_viewer(path: Path, web: bool, port: int, bind: str) -> None:
+    """Refuse, as bad input, what would make the viewer fail or serve something else: a file
+    that is not a rerun recording, a bind address that is not an IP address, a web port
+    whose data port (the next one) is out of range, or either port already taken there."""
+    import ipaddress
+    import socket
+
+    if not path.is_file():
+        raise InputError(f"{path}: no such recording")
+    with path.open("rb") as f:
+        if f.read(len(RRD_MAGIC)) != RRD_MAGIC:
+            raise InputError(f"{path}: not a rerun recording (write one with ddarm run --rrd)")
+    if not web:
+        return
+    try:
+        family = socket.AF_INET6 if ipaddress.ip_address(bind).version == 6 else socket.AF_INET
+    except ValueError:
+        raise InputError(f"--bind {bind}: not an IP address (127.0.0.1, ::1, 0.0.0.0, …)") from None
+    if not 1 <= port <= 65534:
+        raise InputError(f"--port {port}: must be in [1, 65534] (the data port is the next one)")
+    for p in (port, port + 1):
+        with socket.socket(family, socket.SOCK_STREAM) as sock:
+            try:
+                sock.bind((bind, p))
+            except OSError as exc:
+                raise InputError(
+                    f"port {p} on {bind} is taken ({exc.strerror}): choose another with --port"
+                ) from None
+
+
+def _open_viewer(path: Path, web: bool, port: int, bind: str = "127.0.0.1") -> None:
+    """The bundled rerun viewer on ``path``: native, or a web viewer served on ``bind`` (its
+    address printed) until interrupted."""
     import shutil
     import signal
     import subprocess
+    import time
 
+    _check_viewer(path, web, port, bind)
     exe = _rerun_binary() or shutil.which("rerun") or str(Path(sys.executable).parent / "rerun")
     if not web:
         subprocess.run([exe, str(path)], check=False)
         return
     grpc = port + 1
-    url = f"http://localhost:{port}/?url=rerun%2Bhttp://localhost:{grpc}/proxy"
+    host = bind if bind not in ("0.0.0.0", "::") else "localhost"
+    host = f"[{host}]" if ":" in host else host
+    url = f"http://{host}:{port}/?url=rerun%2Bhttp://{host}:{grpc}/proxy"
     cmd = [exe, str(path), "--serve-web", "--web-viewer-port", str(port), "--port", str(grpc)]
-    proc = subprocess.Popen(cmd)
+    proc = subprocess.Popen([*cmd, "--bind", bind])
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < VIEWER_START_S and proc.poll() is None:
+        time.sleep(0.05)
+    if proc.poll() is not None:
+        raise InputError(f"the web viewer did not start on {bind}:{port} (exit {proc.returncode})")
 
     def stop(signum: int, _frame: object) -> None:  # the viewer goes when ddarm is stopped
         proc.terminate()
@@ -275,12 +368,18 @@ def view(
     port: Annotated[
         int, typer.Option(help="web viewer port (the data port is the next one)")
     ] = 9090,
+    bind: Annotated[
+        str,
+        typer.Option(help="address the web viewer listens on (0.0.0.0: every interface)"),
+    ] = "127.0.0.1",
 ) -> None:
     """Open a recording in the rerun viewer; without a display, or with --web, serve the web
-    viewer on localhost and print its address."""
-    if not recording.is_file():
-        raise _fail(InputError(f"{recording}: no such recording"))
-    _open_viewer(recording, web=web or not _has_display(), port=port)
+    viewer on this machine only (127.0.0.1, unless --bind says otherwise) and print its
+    address."""
+    try:
+        _open_viewer(recording, web=web or not _has_display(), port=port, bind=bind)
+    except InputError as exc:
+        raise _fail(exc) from None
 
 
 def _run_planar(scenario: str, sets: list[str], out: Path | None, json_: bool, plots: bool) -> None:
@@ -341,6 +440,9 @@ def sweep(
         typer.Option(help="panel figure, one panel per grid point (default out/sweep_<name>.png)"),
     ] = None,
     figures: Annotated[bool, typer.Option(help="write the panel figure")] = True,
+    require_stable: Annotated[
+        bool, typer.Option(help="exit 3 when any point completes with stable = false")
+    ] = False,
 ) -> None:
     """Run a scenario over a grid of overrides in parallel; one row of metrics per point, and
     a figure with one panel per point (measured against reference force, as Fig. 6.1)."""
@@ -396,10 +498,25 @@ def sweep(
         title = f"sweep of {name}" + (f" under {controller}" if controller else "")
         panel_figure(panels, title, path)
         err.print(f"figure: {path}")
+    unstable = [r for r in rows if not r.get("stable", False)]
     if json_:
         sys.stdout.write(dumps(rows) + "\n")
-        return
+    else:
+        _sweep_table(scenario, [k for k, _ in grids], rows)
     keys = [k for k, _ in grids]
+    where = "; ".join(", ".join(f"{k.rsplit('.', 1)[-1]} = {r[k]}" for k in keys) for r in unstable)
+    err.print(
+        f"{len(unstable)} of {len(rows)} points unstable (stable = false)"
+        + (f": {where}" if unstable else ""),
+        highlight=False,
+        markup=False,
+        soft_wrap=True,
+    )
+    if require_stable and unstable:
+        raise typer.Exit(EXIT_UNSTABLE)
+
+
+def _sweep_table(scenario: str, keys: list[str], rows: list[dict[str, Any]]) -> None:
     shown = [*keys, "stable", "contact_losses", "peak_force_meas_N", "dominant_freq_rad_s"]
     table = Table(title=f"sweep of {scenario}")
     for k in shown:
