@@ -199,3 +199,28 @@ def test_non_finite_values_are_refused_with_their_key(name, override, key):
         load_scenario(name, [override])
     text = str(err.value)
     assert key in text and "finite" in text, text
+
+
+@pytest.mark.parametrize(
+    ("override", "key", "expected"),
+    [
+        ('duration_s="3"', "duration_s", "valid number"),
+        ('plant.ideal="yes"', "plant.ideal", "valid boolean"),
+        ('sensors.resolver_bits="16"', "sensors.resolver_bits", "valid integer"),
+        ("loop.rate_hz=1e-6", "loop.rate_hz", "greater than or equal to 1"),
+        ("sensors.force_stiffness_N_per_m=1e-300", "force_stiffness_N_per_m", "greater than"),
+        ("duration_s=1e-9", "(top level)", "no control tick"),
+        ('name="../../../x"', "name", "must be an identifier"),
+    ],
+)
+def test_strict_types_physical_bounds_ticks_and_names(override, key, expected):
+    """TOML has types, so a string for a number or a boolean is refused, not coerced (it
+    was); a stiffness or rate has a physical lower bound; a run has at least one tick; a
+    name is an identifier, so out/<name> stays in out/. `--set duration_s=3` still works."""
+    from ddarm.errors import ScenarioError
+    from ddarm.scenario import load_scenario
+
+    with pytest.raises(ScenarioError) as err:
+        load_scenario("press_soft", [override])
+    assert key in str(err.value) and expected in str(err.value), str(err.value)
+    assert load_scenario("press_soft", ["duration_s=3"]).scenario.duration_s == 3.0

@@ -128,10 +128,20 @@ def available_controllers() -> dict[str, Path]:
 
 def _read_toml(path: Path) -> dict[str, Any]:
     try:
-        with path.open("rb") as fh:
-            return tomllib.load(fh)
+        data = path.read_bytes()
+    except OSError as exc:
+        raise ScenarioError(str(path), [("(file)", f"cannot be read: {exc.strerror}")]) from None
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        what = "a binary file" if b"\0" in data[:1024] else "not UTF-8 text"
+        raise ScenarioError(
+            str(path), [("(file)", f"{what} (byte {exc.start}): a scenario is a TOML text file")]
+        ) from None
+    try:
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError(str(path), [("(file)", f"not valid TOML: {exc}")]) from exc
+        raise ScenarioError(str(path), [("(file)", f"not valid TOML: {exc}")]) from None
 
 
 def resolve_path(name_or_path: str | os.PathLike[str], kind: str) -> Path:
@@ -424,6 +434,9 @@ def _validated_gains(law: LawRef, gains_raw: dict[str, Any], source: str, prefix
     unknown = _unknown_gain_keys(cls, gains_raw, prefix)
     if unknown:  # every law's gains refuse unknown keys, whether or not its Gains says so
         raise ScenarioError(source, unknown)
+    wrong = _wrong_gain_types(cls, gains_raw, prefix)
+    if wrong:  # TOML has types: "3" for a number is refused, not coerced (as the schema's)
+        raise ScenarioError(source, wrong)
     try:
         return TypeAdapter(cls).validate_python(gains_raw)
     except ValidationError as exc:
@@ -450,6 +463,57 @@ def _unknown_gain_keys(cls: type, raw: Any, prefix: str) -> list[tuple[str, str]
             out.append((f"{prefix}.{key}", f"unknown key; expected one of: {', '.join(names)}"))
         elif isinstance(hints.get(key), type):
             out += _unknown_gain_keys(hints[key], value, f"{prefix}.{key}")
+    return out
+
+
+def _type_problem(hint: Any, value: Any) -> str | None:
+    """What is wrong with ``value`` for a field typed ``hint``, where TOML's own types say
+    so: a string or a boolean for a number, a non-boolean for a boolean (None: nothing, or a
+    type this check leaves to pydantic)."""
+    import types
+    import typing
+
+    origin = typing.get_origin(hint)
+    if origin in (typing.Union, types.UnionType):
+        options = [a for a in typing.get_args(hint) if a is not type(None)]
+        if value is None or len(options) != 1:
+            return None
+        return _type_problem(options[0], value)
+    if hint is bool:
+        return None if isinstance(value, bool) else f"expected true or false, got {value!r}"
+    if hint in (int, float):
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            return f"expected a number, got {value!r}"
+        if hint is int and not isinstance(value, int):
+            return f"expected an integer, got {value!r}"
+        return None
+    if origin is tuple and isinstance(value, list | tuple):
+        args = [a for a in typing.get_args(hint) if a is not Ellipsis]
+        for i, item in enumerate(value):
+            problem = _type_problem(args[min(i, len(args) - 1)], item) if args else None
+            if problem:
+                return f"item {i}: {problem}"
+    return None
+
+
+def _wrong_gain_types(cls: type, raw: Any, prefix: str) -> list[tuple[str, str]]:
+    """Gain values of the wrong TOML type for the gains dataclass ``cls`` (and its nested
+    gains dataclasses), as (key path, message)."""
+    import typing
+
+    if not (is_dataclass(cls) and isinstance(raw, dict)):
+        return []
+    try:
+        hints = typing.get_type_hints(cls)
+    except Exception:
+        return []
+    out: list[tuple[str, str]] = []
+    for key, value in raw.items():
+        hint = hints.get(key)
+        if isinstance(hint, type) and is_dataclass(hint):
+            out += _wrong_gain_types(hint, value, f"{prefix}.{key}")
+        elif hint is not None and (problem := _type_problem(hint, value)):
+            out.append((f"{prefix}.{key}", problem))
     return out
 
 

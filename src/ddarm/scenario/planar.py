@@ -24,12 +24,13 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationIn
 
 from ddarm.errors import ScenarioError
 from ddarm.potentials.spec import SHAPES_2D, ObstacleSpec
+from ddarm.scenario.schema import Scenario
 
 _ARM_LINKS = {"planar2": 2, "planar3": 3}
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
 
 
 class WellConfig(_Strict):
@@ -58,6 +59,11 @@ class PlanarScenario(_Strict):
     well: WellConfig = WellConfig()
     obstacles: tuple[ObstacleSpec, ...] = ()
     approach: ApproachConfig = ApproachConfig()
+
+    @field_validator("name")
+    @classmethod
+    def _identifier(cls, v: str) -> str:
+        return Scenario._identifier(v)
 
     @field_validator("start_joints_rad")
     @classmethod

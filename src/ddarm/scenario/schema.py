@@ -6,26 +6,40 @@ file and key path (see :mod:`ddarm.scenario.load`).
 
 from __future__ import annotations
 
-from typing import Any, Literal
+import re
+from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_validator
+from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, field_validator, model_validator
 
 from ddarm.plant.environments import NONE
 from ddarm.reference import DIRECTIONS
 
-Vec3 = tuple[float, float, float]
+
+def _array(value: Any) -> Any:
+    """A TOML array for a tuple field (strict validation takes tuples only)."""
+    return tuple(value) if isinstance(value, list) else value
+
+
+Vec3 = Annotated[tuple[float, float, float], BeforeValidator(_array)]
+
+
+#: A scenario's name: letters, digits, "_", "-" and "." from a letter or digit, at most 100
+#: characters (no "/", no "..", nothing absolute).
+NAME_PATTERN = r"^[A-Za-z0-9][A-Za-z0-9_.-]{0,99}$"
 
 
 class _Strict(BaseModel):
     # NaN and ±inf are no value a scenario can mean (a NaN waypoint, an infinite start time):
-    # refused with their key, like any out-of-range value
-    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+    # refused with their key, like any out-of-range value. Types are strict: TOML has types,
+    # so "3" for a number or "yes" for a boolean is refused, not coerced (an integer is a
+    # number; arrays are taken for tuples)
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=True)
 
 
 class EnvironmentParams(_Strict):
     """Overrides of the environment's mount; unset keeps the MJCF file's value."""
 
-    stiffness_N_per_m: float | None = Field(None, gt=0, le=1e8)
+    stiffness_N_per_m: float | None = Field(None, ge=1.0, le=1e8)  # N/m: softer is no surface
     damping_Ns_per_m: float | None = Field(None, ge=0, le=1e5)
     mass_kg: float | None = Field(None, gt=0, le=100)
 
@@ -49,7 +63,7 @@ class PlantConfig(_Strict):
     ideal: bool = False
     imperfections: Imperfections = Imperfections()
     #: physics step [s]; unset: the environment file's recommended step (1/3000 s in free space)
-    timestep_s: float | None = Field(None, gt=0, le=0.002)
+    timestep_s: float | None = Field(None, ge=1e-6, le=0.002)  # s: a microsecond at least
     integrator: Literal["implicitfast", "implicit", "Euler", "RK4"] = "implicitfast"
 
     @field_validator("environment")
@@ -74,13 +88,15 @@ class SensorConfig(_Strict):
     ``force_stiffness_N_per_m`` and ``tool_mass_kg`` then have no effect)."""
 
     model: Literal["dd_arm", "ideal"] = "dd_arm"
-    force_rate_hz: float = Field(400.0, gt=0, le=10000)
+    force_rate_hz: float = Field(400.0, ge=1.0, le=10000)
     force_noise_N: float = Field(0.1, ge=0, le=100)
     force_phase_s: float | None = Field(None, ge=0)
-    force_stiffness_N_per_m: float | None = Field(None, gt=0)
+    force_stiffness_N_per_m: float | None = Field(None, ge=100.0, le=1e9)  # it holds the tool
     tool_mass_kg: float | None = Field(None, ge=0, le=10)
     resolver_bits: int = Field(16, ge=4, le=32)
-    velocity_cycles: tuple[int, int, int, int, int, int] = (5, 5, 5, 3, 3, 3)
+    velocity_cycles: Annotated[tuple[int, int, int, int, int, int], BeforeValidator(_array)] = (
+        5, 5, 5, 3, 3, 3,
+    )  # fmt: skip
 
     @field_validator("velocity_cycles")
     @classmethod
@@ -100,7 +116,7 @@ class SensorConfig(_Strict):
 
 
 class LoopConfig(_Strict):
-    rate_hz: float = Field(300.0, gt=0, le=3000)
+    rate_hz: float = Field(300.0, ge=1.0, le=3000)
 
 
 class StartConfig(_Strict):
@@ -195,7 +211,7 @@ class FigureSpec(_Strict):
 
 class Scenario(_Strict):
     kind: Literal["arm"] = "arm"  # "planar" files are read by ddarm.scenario.planar
-    name: str
+    name: str  # an identifier (NAME_PATTERN): the default output folder out/<name> stays in out/
     description: str = ""
     duration_s: float = Field(gt=0, le=600)
     seed: int = Field(0, ge=0)
@@ -207,6 +223,27 @@ class Scenario(_Strict):
     reference: ReferenceConfig = ReferenceConfig()
     disturbances: list[Disturbance] = []
     figure: FigureSpec | None = None
+
+    @field_validator("name")
+    @classmethod
+    def _identifier(cls, v: str) -> str:
+        if not re.fullmatch(NAME_PATTERN, v):
+            shown = v if len(v) <= 60 else v[:57] + "..."
+            raise ValueError(
+                "must be an identifier: letters, digits, '_', '-' and '.', from a letter or "
+                f"digit, at most 100 characters (it names the output folder out/<name>); got "
+                f"{shown!r}"
+            )
+        return v
+
+    @model_validator(mode="after")
+    def _ticks(self) -> Scenario:
+        if round(self.duration_s * self.loop.rate_hz) < 1:
+            raise ValueError(
+                "duration_s and loop.rate_hz give no control tick: a run needs duration_s >= "
+                f"1 / loop.rate_hz; got {self.duration_s:g} s at {self.loop.rate_hz:g} Hz"
+            )
+        return self
 
     @model_validator(mode="after")
     def _substeps(self) -> Scenario:
