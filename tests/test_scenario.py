@@ -37,7 +37,7 @@ def test_every_shipped_scenario_validates(name):
         ('plant.enviroment="soft"', "plant.enviroment", "unknown key; expected one of"),
         ('duration_s="long"', "duration_s", "valid number"),
         ("duration_s=-1", "duration_s", "greater than 0"),
-        ("controller.gains.kv_Ns_per_m=-3", "controller.gains", "kv_Ns_per_m must be in [0, 1000]"),
+        ("controller.gains.kv_Ns_per_m=-3", "controller.gains.kv_Ns_per_m", "must be in [0, 1000]"),
         ("controller.gains.kq=1", "controller.gains.kq", "expected one of: k_ff, kv_Ns_per_m"),
         ('plant.environment="glass"', "plant.environment", "expected one of none, soft"),
         ("sensors.velocity_cycles=[5,5,5,3,3,0]", "sensors.velocity_cycles", "[1, 100]"),

@@ -548,12 +548,21 @@ def _dataclass_at(cls: type, path: list[str]) -> type | None:
 def _gain_problems(
     exc: ValidationError, gains_cls: type, prefix: str = "controller.gains."
 ) -> list[tuple[str, str]]:
+    import re
+
     out = []
     for key, msg in _problems(exc, None, prefix):
         if msg == "unknown key":
             parts = key.removeprefix(prefix).split(".")[:-1]
             where = _dataclass_at(gains_cls, parts) or gains_cls
             msg += f"; expected one of: {', '.join(sorted(f.name for f in fields(where)))}"
+        else:  # "kv_Ns_per_m must be in …" from a gains check: the field into the key path
+            parts = key.removeprefix(prefix).split(".") if key != prefix.rstrip(".") else []
+            where = _dataclass_at(gains_cls, [p for p in parts if p]) or gains_cls
+            named = re.match(r"([A-Za-z_]\w*)((?:\.\w+)*) (must|needs|is|has) ", msg)
+            if named and named.group(1) in {f.name for f in fields(where)}:
+                key = f"{key}.{named.group(1)}{named.group(2)}"
+                msg = msg[len(named.group(1) + named.group(2)) + 1 :]
         out.append((key, msg))
     return out
 
