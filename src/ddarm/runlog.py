@@ -538,9 +538,20 @@ class RunLog:
         }
 
     def save(self, out_dir: str | os.PathLike[str]) -> dict[str, Path]:
-        """Write ``run.npz`` and ``summary.json`` into ``out_dir``; return their paths."""
-        out = Path(out_dir)
-        out.mkdir(parents=True, exist_ok=True)
+        """Write ``run.npz`` and ``summary.json`` as the folder ``out_dir``, whole or not at
+        all (:mod:`ddarm.outputs`: what was there is replaced in one step); return their
+        paths."""
+        from ddarm.outputs import output_folder
+
+        final = Path(out_dir)
+        with output_folder(final) as staged:
+            self.write_into(staged)
+        return {"npz": final / "run.npz", "summary": final / "summary.json"}
+
+    def write_into(self, folder: str | os.PathLike[str]) -> dict[str, Path]:
+        """Write ``run.npz`` and ``summary.json`` into an existing ``folder`` as they are (the
+        command line's staging folder); return their paths."""
+        out = Path(folder)
         npz = out / "run.npz"
         np.savez_compressed(npz, **self.arrays)  # type: ignore[arg-type]
         js = out / "summary.json"

@@ -17,6 +17,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
+from ddarm import outputs
 from ddarm.errors import DdarmError, InputError, RunInterruptedError
 from ddarm.jsonsafe import dumps
 from ddarm.runlog import RunLog
@@ -185,6 +186,12 @@ def run(
     except DdarmError as exc:
         raise _fail(exc) from None
     out_dir = out or Path("out") / resolved.scenario.name
+    try:  # where the outputs go must be writable before anything runs
+        if rrd is not None and rrd.is_dir():
+            raise InputError(f"--rrd {rrd}: is a folder (a recording file goes there)")
+        staged = outputs.stage(out_dir)
+    except InputError as exc:
+        raise _fail(exc) from None
     show = resolved.scenario.duration_s > PROGRESS_MIN_DURATION_S and err.is_terminal
     if show:
         with Progress(
@@ -199,21 +206,40 @@ def run(
             log = _run_keeping_ticks(sim, lambda k, n: bar.update(task, completed=k))
     else:
         log = _run_keeping_ticks(sim, None)
-    paths = log.save(out_dir)
-    if plots and log.arrays["t_s"].size > 1:
-        write_run_plots(log, out_dir / "plots")
-    if rrd is not None or view:
-        from ddarm.viz.recording import write_recording
+    try:  # everything into the staging folder, then in place at once (ddarm.outputs)
+        log.write_into(staged)
+        if plots and log.arrays["t_s"].size > 1:
+            write_run_plots(log, staged / "plots")
+        if rrd is not None or view:
+            from ddarm.viz.recording import write_recording
 
-        rrd = rrd or out_dir / "recording.rrd"
-        with err.status("writing the rerun recording …"):
-            write_recording(log, sim, rrd, force_arrow_m_per_N=force_arrow)
+            rrd = rrd or out_dir / "recording.rrd"
+            inside = rrd.resolve().parent == out_dir.resolve()
+            with err.status("writing the rerun recording …"):
+                if inside:
+                    write_recording(log, sim, staged / rrd.name, force_arrow_m_per_N=force_arrow)
+                else:
+                    outputs.replace_file(
+                        rrd, lambda tmp: write_recording(log, sim, tmp, force_arrow)
+                    )
+        outputs.commit(staged, out_dir)
+    except OSError as exc:
+        import shutil
+
+        shutil.rmtree(staged, ignore_errors=True)
+        raise _fail(outputs.OutputError(out_dir, exc)) from None
+    except DdarmError as exc:
+        import shutil
+
+        shutil.rmtree(staged, ignore_errors=True)
+        raise _fail(exc) from None
+    if rrd is not None:
         err.print(f"recording: {rrd}  (open it with: ddarm view {rrd})")
     summary = log.summary()
     if json_:
         sys.stdout.write(dumps(summary) + "\n")
     else:
-        _print_summary(summary, paths["summary"].parent)
+        _print_summary(summary, out_dir)
     if view and rrd is not None:
         try:
             _open_viewer(rrd, web=not _has_display(), port=port)

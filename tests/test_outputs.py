@@ -1,0 +1,140 @@
+"""Atomic, consistent outputs (issue 13): a run's folder is put in place whole, so a
+``kill -9`` at any instant leaves the previous complete result or the new one, never a mix;
+no file of an older run survives; a full disk exits 1 with one line and keeps the previous
+result; a bad ``--out`` or ``--rrd`` exits 2 before anything runs."""
+
+from __future__ import annotations
+
+import json
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ddarm.runlog import ARRAYS
+
+RUN = [sys.executable, "-m", "ddarm", "run", "press_soft", "--set", "duration_s=0.3"]
+FILES = {"run.npz", "summary.json", "plots/force.png", "plots/position.png", "plots/velocity.png"}
+PNG = b"\x89PNG\r\n\x1a\n"
+
+
+def _run(out: Path, seed: int, *extra: str) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(
+        [*RUN, "--set", f"seed={seed}", "--out", str(out), *extra],
+        capture_output=True, text=True, timeout=300, check=False,
+    )  # fmt: skip
+
+
+def _files(folder: Path) -> set[str]:
+    return {str(p.relative_to(folder)) for p in folder.rglob("*") if p.is_file()}
+
+
+def _complete_result(folder: Path, reference: dict[int, np.ndarray]) -> int:
+    """The seed of the complete result in ``folder``, after checking it is one: exactly the
+    expected files, the summary readable, the npz holding every array, its force trace that
+    of the summary's seed (not another run's), the PNGs whole."""
+    assert _files(folder) == FILES, _files(folder)
+    summary = json.loads((folder / "summary.json").read_text())
+    assert summary["status"] == "ok"
+    with np.load(folder / "run.npz") as z:
+        assert set(z.files) == set(ARRAYS)
+        seed = summary["seed"]
+        assert np.array_equal(z["force_meas_N"], reference[seed]), "a mix of two runs"
+    for png in ("force", "position", "velocity"):
+        data = (folder / "plots" / f"{png}.png").read_bytes()
+        assert data.startswith(PNG) and len(data) > 1000
+    return int(seed)
+
+
+def test_a_kill_at_any_moment_leaves_a_whole_result(tmp_path: Path):
+    """20 runs into one folder, each killed (SIGKILL) at a random moment over the run and its
+    save, alternating seeds: after each, the folder holds a complete result, the previous one
+    or the new one, never a mix, a truncated file or an empty PNG."""
+    reference = {}
+    for seed in (1, 2):
+        r = _run(tmp_path / f"ref{seed}", seed)
+        assert r.returncode == 0, r.stderr
+        with np.load(tmp_path / f"ref{seed}" / "run.npz") as z:
+            reference[seed] = z["force_meas_N"].copy()
+    assert not np.array_equal(reference[1], reference[2])
+    out = tmp_path / "out"
+    assert _run(out, 1).returncode == 0
+    t0 = time.monotonic()
+    _run(tmp_path / "timing", 2)
+    span = time.monotonic() - t0
+    rng = random.Random(13)
+    seen = {"previous": 0, "new": 0}
+    before = 1
+    for _ in range(20):
+        seed = 2 if before == 1 else 1
+        proc = subprocess.Popen(
+            [*RUN, "--set", f"seed={seed}", "--out", str(out)],
+            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+        )  # fmt: skip
+        time.sleep(rng.uniform(0.6, 1.1) * span)
+        os.kill(proc.pid, signal.SIGKILL)
+        proc.wait()
+        now = _complete_result(out, reference)
+        assert now in (before, seed)
+        seen["previous" if now == before else "new"] += 1
+        before = now
+    assert seen["previous"] > 0 and seen["new"] > 0, seen  # killed before and after the swap
+    leftovers = [p for p in tmp_path.iterdir() if ".partial-" in p.name]
+    _run(out, before)  # the next write there sweeps a killed run's staging folder
+    assert not [p for p in tmp_path.iterdir() if ".partial-" in p.name], leftovers
+
+
+def test_a_rerun_leaves_no_stale_file(tmp_path: Path):
+    out = tmp_path / "o"
+    assert _run(out, 1, "--rrd", str(out / "rec.rrd")).returncode == 0
+    assert (out / "rec.rrd").is_file() and (out / "plots").is_dir()
+    assert _run(out, 1, "--no-plots").returncode == 0
+    assert _files(out) == {"run.npz", "summary.json"}
+
+
+def test_a_full_disk_exits_1_in_one_line_and_keeps_the_previous_result(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+):
+    from typer.testing import CliRunner
+
+    from ddarm.cli.app import app
+
+    out = tmp_path / "o"
+    assert _run(out, 1).returncode == 0
+    previous = (out / "summary.json").read_text()
+
+    def full(*_a: object, **_k: object) -> None:
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(np, "savez_compressed", full)
+    r = CliRunner().invoke(app, ["run", "press_soft", "--set", "duration_s=0.3", "--out", str(out)])
+    assert r.exit_code == 1
+    assert "cannot write the outputs to" in r.output and "No space left on device" in r.output
+    assert "Traceback" not in r.output
+    assert (out / "summary.json").read_text() == previous  # untouched
+    assert not [p for p in tmp_path.iterdir() if ".partial-" in p.name]
+
+
+@pytest.mark.parametrize(
+    ("args", "expected"),
+    [
+        (["--out", "/proc/no/such"], "cannot write there"),
+        (["--out", "FILE"], "exists and is not a folder"),
+        (["--rrd", "DIR"], "is a folder"),
+    ],
+)
+def test_a_bad_destination_exits_2_before_running(tmp_path: Path, args, expected):
+    (tmp_path / "FILE").write_text("x")
+    (tmp_path / "DIR").mkdir()
+    args = [str(tmp_path / a) if a in ("FILE", "DIR") else a for a in args]
+    if "--out" not in args:
+        args += ["--out", str(tmp_path / "o")]
+    r = subprocess.run([*RUN, *args], capture_output=True, text=True, timeout=120, check=False)
+    assert r.returncode == 2 and expected in r.stderr, r.stderr
+    assert "Traceback" not in r.stderr
