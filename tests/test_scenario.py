@@ -224,3 +224,34 @@ def test_strict_types_physical_bounds_ticks_and_names(override, key, expected):
         load_scenario("press_soft", [override])
     assert key in str(err.value) and expected in str(err.value), str(err.value)
     assert load_scenario("press_soft", ["duration_s=3"]).scenario.duration_s == 3.0
+
+
+def test_a_run_too_long_for_memory_is_refused_before_it_starts(monkeypatch):
+    """The 600 s cap is gone: the log's size is known before the run (its ticks and the
+    model), and a run whose log would not fit in the memory allowed is bad input, saying so."""
+    from ddarm import loop
+    from ddarm.errors import ScenarioError
+    from ddarm.scenario import load_scenario
+
+    rs = load_scenario("press_soft", ["duration_s=3600"])  # an hour: no fixed cap any more
+    need = loop.log_bytes(3600 * 300, 10, 10)
+    assert need == 3 * 1_080_000 * (8 * 20 + 498)
+    monkeypatch.setattr(loop, "memory_budget_bytes", lambda: need - 1)
+    with pytest.raises(ScenarioError) as err:
+        loop.Simulation(rs)
+    text = str(err.value)
+    assert "duration_s" in text and "GiB in memory" in text and "lower loop.rate_hz" in text
+    monkeypatch.setattr(loop, "memory_budget_bytes", lambda: need)
+    assert loop.Simulation(rs).n_ticks == 1_080_000
+
+
+def test_the_log_size_estimate_covers_the_arrays():
+    """The estimate's per-tick columns are what run.npz's arrays take (measured)."""
+    from ddarm import loop
+    from ddarm.scenario import load_scenario
+
+    sim = loop.build(load_scenario("press_soft", ["duration_s=0.5"]))
+    log = loop.run(sim)
+    per_tick = sum(a.nbytes for a in log.arrays.values()) / len(log.arrays["t_s"])
+    m = sim.plant.model
+    assert abs(per_tick - loop.log_bytes(1, m.nq, m.nv) / loop.LOG_PEAK_FACTOR) < 16

@@ -53,6 +53,46 @@ def _bad(cmd: object) -> str:
 Tick = Callable[[int, Observation, Command | None], Observation | None]
 
 
+#: A run's log in memory, per tick [bytes]: its columns (8 (nq + nv) + 498 bytes a tick in
+#: run.npz's arrays, measured) held about three times at the peak (the recorder and sensor
+#: columns during the run, the log's arrays, the compressed npz being written).
+LOG_PEAK_FACTOR = 3
+LOG_FIXED_BYTES_PER_TICK = 498
+#: The share of the machine's memory a run's log may take.
+LOG_MEMORY_SHARE = 0.25
+
+
+def memory_budget_bytes() -> int:
+    """The memory a run's log may take: LOG_MEMORY_SHARE of the machine's physical memory."""
+    try:
+        total = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+    except (ValueError, OSError, AttributeError):
+        total = 8 * 2**30
+    return int(LOG_MEMORY_SHARE * total)
+
+
+def log_bytes(n_ticks: int, nq: int, nv: int) -> int:
+    """The peak memory of a run's log of ``n_ticks`` (see LOG_PEAK_FACTOR)."""
+    return LOG_PEAK_FACTOR * n_ticks * (8 * (nq + nv) + LOG_FIXED_BYTES_PER_TICK)
+
+
+def check_memory(n_ticks: int, nq: int, nv: int, source: str) -> None:
+    """Refuse, before it starts, a run whose log would not fit in memory (it replaces the
+    old fixed cap of 600 s): the size is known from the ticks and the model."""
+    need, budget = log_bytes(n_ticks, nq, nv), memory_budget_bytes()
+    if need > budget:
+        raise ScenarioError(
+            source,
+            [(
+                "duration_s",
+                f"the run's log would take about {need / 2**30:.2f} GiB in memory ({n_ticks} "
+                f"ticks at {log_bytes(1, nq, nv)} bytes a tick), more than the "
+                f"{budget / 2**30:.2f} GiB allowed ({LOG_MEMORY_SHARE:.0%} of this machine's "
+                "memory): shorten duration_s or lower loop.rate_hz",
+            )],
+        )  # fmt: skip
+
+
 class Simulation:
     """One run of a resolved scenario, steppable.
 
@@ -102,6 +142,7 @@ class Simulation:
         self.period_s = 1.0 / sc.loop.rate_hz
         self.substeps = round(self.period_s / resolved.timestep_s)
         self.n_ticks = round(sc.duration_s / self.period_s)
+        check_memory(self.n_ticks, self.plant.model.nq, self.plant.model.nv, resolved.source)
         self.references = self._references()
         self.disturbance_ticks = self._disturbances()
         self._sensor_factory = sensors or SENSOR_MODELS[sc.sensors.model]

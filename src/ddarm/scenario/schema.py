@@ -213,7 +213,9 @@ class Scenario(_Strict):
     kind: Literal["arm"] = "arm"  # "planar" files are read by ddarm.scenario.planar
     name: str  # an identifier (NAME_PATTERN): the default output folder out/<name> stays in out/
     description: str = ""
-    duration_s: float = Field(gt=0, le=600)
+    # no fixed cap: a run whose log would not fit in memory is refused before it starts
+    # (ddarm.loop.check_memory); 1e6 s (11.6 days) bounds only what a float can sensibly mean
+    duration_s: float = Field(gt=0, le=1e6)
     seed: int = Field(0, ge=0)
     plant: PlantConfig = PlantConfig()
     sensors: SensorConfig = SensorConfig()
