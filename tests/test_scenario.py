@@ -255,3 +255,24 @@ def test_the_log_size_estimate_covers_the_arrays():
     per_tick = sum(a.nbytes for a in log.arrays.values()) / len(log.arrays["t_s"])
     m = sim.plant.model
     assert abs(per_tick - loop.log_bytes(1, m.nq, m.nv) / loop.LOG_PEAK_FACTOR) < 16
+
+
+def test_a_bad_gain_is_blamed_on_where_it_was_set(tmp_path):
+    """A bad gain the scenario (or --set) gives is the scenario's error; one that comes from
+    the preset's [gains], not overridden, names the preset too."""
+    from ddarm.errors import ScenarioError
+    from ddarm.paths import find
+    from ddarm.scenario import load_scenario
+
+    with pytest.raises(ScenarioError) as err:
+        load_scenario("ch6_fig6_2_integral", ["controller.gains.kv_Ns_per_m=5000"])
+    assert "preset" not in err.value.file and "controller.gains.kv_Ns_per_m" in str(err.value)
+    (tmp_path / "stiff.toml").write_text(
+        'law = "integral"\n[gains]\nk_fi = 15.0\nkv_Ns_per_m = 5000.0\n'
+    )
+    text = find("scenario", "ch6_fig6_2_integral").read_text()
+    (tmp_path / "s.toml").write_text(text.replace('preset = "integral"', 'preset = "stiff.toml"'))
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(str(tmp_path / "s.toml"))
+    assert "the base gains from controller preset" in err.value.file, err.value.file
+    assert "controller.gains.kv_Ns_per_m" in str(err.value)

@@ -285,10 +285,16 @@ def validate_scenario(
     else:
         preset = _preset(c.preset, source, "controller.preset", base_dir)
         ref, base, preset_name = preset.law, preset.gains, preset.name
-    where = source
-    if base:  # a bad value may come from the preset's [gains]: name it too
-        where = f"{source} (the base gains from controller preset {preset_name!r})"
-    gains = _validated_gains(ref, _deep_merge(base, c.gains), where, "controller.gains")
+    try:
+        gains = _validated_gains(ref, _deep_merge(base, c.gains), source, "controller.gains")
+    except ScenarioError as exc:  # a bad value the scenario did not set came from the preset
+        keys = [
+            k.removeprefix("controller.gains").lstrip(".").split(".")[0] for k, _ in exc.problems
+        ]
+        if base and any(k and k not in c.gains for k in keys):
+            where = f"{source} (the base gains from controller preset {preset_name!r})"
+            raise ScenarioError(where, exc.problems) from None
+        raise
     gains = resolve_phases(gains, source, "controller.gains", base_dir)
     return ResolvedScenario(scenario, source, ref, gains, preset_name)
 
