@@ -21,7 +21,7 @@ A shape is described to the kernels by :func:`parameters`: its half-extent profi
 (offset, slope, the coordinate they scale with), whether it is a cone (coordinates (z, r)) or
 an ellipsoid (its own Φ), its fixed exponent if any, the corner normalisation, the apex floor
 of sloped profiles and the weights' reference axis. The inner functions share one work array
-per point (no allocation per evaluation); :func:`pseudo_distance_gradient_batch` spreads
+per point (no allocation per evaluation); the batch kernels spread
 large batches over numba's threads; :func:`obstacle_gradient_point` is the loop's call: K, the
 energy and ∇U at one point.
 """
@@ -454,37 +454,8 @@ def _points(
     return total
 
 
-@numba.njit(cache=True)
-def pseudo_distance_gradient_kernel(
-    points: np.ndarray,
-    kind: int,
-    centre: np.ndarray,
-    R: np.ndarray,
-    offset: np.ndarray,
-    slope: np.ndarray,
-    along: np.ndarray,
-    fixed_n: float,
-    corner: float,
-    eps_floor: float,
-    ref: int,
-    alpha: float,
-    beta: float,
-    K_warm: np.ndarray,
-    K_out: np.ndarray,
-    grad_out: np.ndarray,
-) -> int:
-    """K (N,) and ∇K (N, d) in the world frame at world points (N, d), warm-started from
-    ``K_warm`` (N,) (negative: none); returns the Newton iterations used in all.
-
-    The shape comes as the fields of :class:`ShapeParameters` in order (call it with
-    ``points, *params, ...``): flat arguments dispatch faster than a named tuple, which the
-    kernel builds once for the inner functions."""
-    s = ShapeParameters(kind, centre, R, offset, slope, along, fixed_n, corner, eps_floor, ref)
-    return _points(points, s, alpha, beta, K_warm, K_out, grad_out, 0, points.shape[0])
-
-
 @numba.njit(cache=True, parallel=True)
-def pseudo_distance_gradient_batch(
+def pseudo_distance_gradient_kernel(
     points: np.ndarray,
     kind: int,
     centre: np.ndarray,
@@ -503,8 +474,13 @@ def pseudo_distance_gradient_batch(
     grad_out: np.ndarray,
     chunks: int,
 ) -> int:
-    """:func:`pseudo_distance_gradient_kernel` over large batches (grids), in chunks spread
-    over numba's threads; the same arithmetic point by point, so the same K and ∇K."""
+    """K (N,) and ∇K (N, d) in the world frame at world points (N, d), warm-started from
+    ``K_warm`` (N,) (negative: none), in ``chunks`` spread over numba's threads (one chunk:
+    the calling thread alone, :func:`_chunks` picks); returns the Newton iterations used.
+
+    The shape comes as the fields of :class:`ShapeParameters` in order (call it with
+    ``points, *params, ...``): flat arguments dispatch faster than a named tuple, which the
+    kernel builds once for the inner functions."""
     s = ShapeParameters(kind, centre, R, offset, slope, along, fixed_n, corner, eps_floor, ref)
     n = points.shape[0]
     total = 0
@@ -517,8 +493,16 @@ def pseudo_distance_gradient_batch(
 
 #: Points a thread takes at least, in a batch: below this the threads cost more than they save.
 _BATCH_CHUNK = 2048
-#: From this many points :func:`pseudo_distance_gradient` takes the threaded batch kernel.
+#: From this many points the kernels spread a batch over numba's threads.
 BATCH_MIN = 4 * _BATCH_CHUNK
+
+
+def _chunks(n: int) -> int:
+    """How many chunks a batch of ``n`` points is cut into: 1 (the calling thread) below
+    BATCH_MIN, else up to four a thread of at least _BATCH_CHUNK points each."""
+    if n < BATCH_MIN:
+        return 1
+    return max(1, min(n // _BATCH_CHUNK, 4 * numba.get_num_threads()))
 
 
 def pseudo_distance_gradient(
@@ -544,11 +528,7 @@ def pseudo_distance_gradient(
     K = np.empty(n)
     grad = np.empty_like(pts)
     warm = np.full(n, -1.0) if K_warm is None else np.asarray(K_warm, dtype=float)
-    if n >= BATCH_MIN:
-        chunks = max(1, min(n // _BATCH_CHUNK, 4 * numba.get_num_threads()))
-        pseudo_distance_gradient_batch(pts, *prm, float(alpha), float(beta), warm, K, grad, chunks)
-    else:
-        pseudo_distance_gradient_kernel(pts, *prm, float(alpha), float(beta), warm, K, grad)
+    pseudo_distance_gradient_kernel(pts, *prm, float(alpha), float(beta), warm, K, grad, _chunks(n))
     return K, grad
 
 
@@ -794,6 +774,5 @@ def obstacle_evaluate(
     n = len(pts)
     K, U, G = np.empty(n), np.empty(n), np.empty_like(pts)
     warm = np.full(n, -1.0) if K_warm is None else np.asarray(K_warm, dtype=float)
-    chunks = max(1, min(n // _BATCH_CHUNK, 4 * numba.get_num_threads())) if n >= BATCH_MIN else 1
-    obstacle_batch(pts, *args, warm, K, U, G, chunks)  # type: ignore[call-arg]
+    obstacle_batch(pts, *args, warm, K, U, G, _chunks(n))  # type: ignore[call-arg]
     return K, U, G

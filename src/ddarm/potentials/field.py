@@ -116,14 +116,6 @@ class Field:
                 G += g
         return (np.zeros(len(pts)) if U is None else U), G
 
-    def obstacle_gradient_at(self, point: np.ndarray, warm: list[np.ndarray]) -> np.ndarray:
-        """Σ ∇U of the obstacles (d,) at one point (d,) (the wells left out), warm-started from
-        ``warm`` (one (1,) K per obstacle, overwritten): the loop's path."""
-        G = np.zeros(len(point))
-        for ob, K in zip(self.obstacles, warm, strict=True):
-            G += ob.gradient_at(point, K)
-        return G
-
     def potential(self, points: np.ndarray) -> np.ndarray:
         """U at (N, d) points."""
         return self.potential_gradient(points)[0]
