@@ -5,6 +5,7 @@ the same builder; the spec validates its own fields."""
 from __future__ import annotations
 
 import ast
+import math
 import typing
 from pathlib import Path
 
@@ -165,3 +166,87 @@ def test_planar_scenario_refuses_a_3d_obstacle():
     }
     with pytest.raises(ValidationError, match="obstacles are 2D"):
         PlanarScenario.model_validate(raw)
+
+
+_VALID_DIMENSIONS = {
+    "rectangle": {"width": 0.2, "height": 0.1},
+    "trapezoid": {"width": 0.2, "height_left": 0.1, "height_right": 0.05},
+    "triangle": {"width": 0.2, "height_left": 0.1},
+    "box": {"width": 0.2, "height": 0.1, "depth": 0.3},
+    "wedge": {"width": 0.2, "height_left": 0.1, "height_right": 0.0, "depth": 0.3},
+    "pyramid": {"width": 0.2, "base": 0.1},
+    "cone": {"radius": 0.1, "height": 0.2},
+    "ellipsoid": {"semi_axes": [0.1, 0.2, 0.3]},
+}
+
+
+def _spec(shape, dimensions):
+    centre = [0.0, 0.0] if shape in spec.SHAPES_2D else [0.0, 0.0, 0.0]
+    raw = {"shape": shape, "centre": centre, "dimensions": dimensions}
+    return TypeAdapter(ObstacleSpec).validate_python(raw)
+
+
+def test_every_shape_has_a_member_of_the_dimensions_union():
+    """The union has one member per shape, told apart by its ``shape`` tag, and the table of
+    keys is read from the members."""
+    members = typing.get_args(typing.get_args(spec.Dimensions)[0])
+    assert sorted(m.__name__.removesuffix("Dimensions").lower() for m in members) == sorted(
+        spec.SHAPES
+    )
+    assert set(_VALID_DIMENSIONS) == set(spec.SHAPES)
+    for shape, dims in _VALID_DIMENSIONS.items():
+        required, _ = spec.DIMENSIONS[shape]
+        assert set(required) <= set(dims), shape
+
+
+@pytest.mark.parametrize("shape", sorted(_VALID_DIMENSIONS))
+def test_dimensions_are_stored_as_their_members_values(shape):
+    """Valid dimensions come back as floats (integers taken), optional ones filled in."""
+    o = _spec(shape, _VALID_DIMENSIONS[shape])
+    required, optional = spec.DIMENSIONS[shape]
+    assert set(o.dimensions) == {*required, *optional}
+    flat = [v for d in o.dimensions.values() for v in (d if isinstance(d, tuple) else (d,))]
+    assert all(type(v) is float for v in flat)
+    assert spec.build_obstacle(o).shape is not None
+
+
+_WRONG = [
+    ("a string", "0.1", "must be a valid number"),
+    ("a boolean", True, "must be a valid number"),
+    ("NaN", math.nan, "must be a finite number"),
+    ("infinity", math.inf, "must be a finite number"),
+    ("a negative", -0.1, "must be greater than"),
+    ("a table", {"x": 1}, "must be a valid number"),
+]
+
+
+@pytest.mark.parametrize(("what", "value", "words"), _WRONG, ids=[w[0] for w in _WRONG])
+@pytest.mark.parametrize("shape", sorted(_VALID_DIMENSIONS))
+def test_each_dimension_is_validated_by_its_shapes_member(shape, what, value, words):
+    """Every key of every shape refuses a wrong value, naming the key and what it must be."""
+    for key in _VALID_DIMENSIONS[shape]:
+        wrong = [value, 0.1, 0.1] if key == "semi_axes" else value
+        with pytest.raises(ValidationError, match=rf"dimensions\.{key}(\.0)? {words}"):
+            _spec(shape, {**_VALID_DIMENSIONS[shape], key: wrong})
+
+
+@pytest.mark.parametrize("shape", sorted(_VALID_DIMENSIONS))
+def test_dimensions_missing_or_unknown_keys_are_named(shape):
+    dims = _VALID_DIMENSIONS[shape]
+    first = next(iter(dims))
+    with pytest.raises(ValidationError, match=f"missing {first}"):
+        _spec(shape, {k: v for k, v in dims.items() if k != first})
+    with pytest.raises(ValidationError, match="unknown colour"):
+        _spec(shape, {**dims, "colour": 0.1})
+
+
+@pytest.mark.parametrize("axes", [[0.1, 0.2], [0.1, 0.2, 0.3, 0.4]])
+def test_an_ellipsoid_needs_three_semi_axes(axes):
+    with pytest.raises(ValidationError, match=r"semi_axes needs 3 values"):
+        _spec("ellipsoid", {"semi_axes": axes})
+
+
+def test_an_apex_may_be_zero_but_a_base_may_not():
+    assert _spec("wedge", _VALID_DIMENSIONS["wedge"]).dimensions["height_right"] == 0.0
+    with pytest.raises(ValidationError, match=r"height_left must be greater than 0,"):
+        _spec("wedge", {**_VALID_DIMENSIONS["wedge"], "height_left": 0.0})

@@ -9,14 +9,16 @@ scenarios, and the one builder from specs to :class:`~ddarm.potentials.field.Obs
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import Literal, get_args
+from typing import Annotated, Any, Literal, get_args
 
 import numpy as np
-from pydantic import ConfigDict
+import pydantic
+from pydantic import BeforeValidator, ConfigDict, TypeAdapter, ValidationError
 
 import ddarm.potentials.shapes as shapes
 from ddarm.potentials.energies import ENERGIES, make_energy
@@ -33,19 +35,140 @@ SHAPES_2D = ("rectangle", "trapezoid", "triangle")
 SHAPES_3D = tuple(s for s in SHAPES if s not in SHAPES_2D)
 METRICS: tuple[str, ...] = get_args(MetricName)
 
-#: each shape's dimensions, the keywords of its class in :mod:`ddarm.potentials.shapes`:
-#: (required, optional); a triangle is a trapezoid whose right height is zero
-DIMENSIONS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
-    "rectangle": (("width", "height"), ()),
-    "trapezoid": (("width", "height_left", "height_right"), ()),
-    "triangle": (("width", "height_left"), ()),
-    "box": (("width", "height", "depth"), ()),
-    "wedge": (("width", "height_left", "height_right", "depth"), ()),
-    "pyramid": (("width", "base"), ("top",)),
-    "cone": (("radius", "height"), ("top_radius",)),
-    "ellipsoid": (("semi_axes",), ()),
+
+def _required(f: dataclasses.Field[Any]) -> bool:
+    return f.default is dataclasses.MISSING
+
+
+_DIMENSIONS_CONFIG = ConfigDict(extra="forbid", frozen=True)
+#: a half-extent or full extent of a shape [the arm's length unit]: finite and positive
+Extent = Annotated[float, pydantic.Field(gt=0.0, allow_inf_nan=False, strict=True)]
+#: an extent that may be zero: an apex (a wedge's or trapezoid's far side, a pyramid's top)
+ApexExtent = Annotated[float, pydantic.Field(ge=0.0, allow_inf_nan=False, strict=True)]
+
+
+def _array(value: object) -> object:
+    """A TOML array for a tuple field (strict validation takes tuples only)."""
+    return tuple(value) if isinstance(value, list) else value
+
+
+@dataclass(frozen=True)
+class RectangleDimensions:
+    """A rectangle's full width (x) and height (y), eq. 7.12."""
+
+    __pydantic_config__ = _DIMENSIONS_CONFIG
+    shape: Literal["rectangle"]
+    width: Extent
+    height: Extent
+
+
+@dataclass(frozen=True)
+class TrapezoidDimensions:
+    """A trapezoid's width (x) and its heights at its left and right ends (y), eq. 7.16."""
+
+    __pydantic_config__ = _DIMENSIONS_CONFIG
+    shape: Literal["trapezoid"]
+    width: Extent
+    height_left: Extent
+    height_right: ApexExtent
+
+
+@dataclass(frozen=True)
+class TriangleDimensions:
+    """A triangle: a trapezoid whose right height is zero, eq. 7.19."""
+
+    __pydantic_config__ = _DIMENSIONS_CONFIG
+    shape: Literal["triangle"]
+    width: Extent
+    height_left: Extent
+
+
+@dataclass(frozen=True)
+class BoxDimensions:
+    """A box's width (x), height (y) and depth (z), eq. 7.21."""
+
+    __pydantic_config__ = _DIMENSIONS_CONFIG
+    shape: Literal["box"]
+    width: Extent
+    height: Extent
+    depth: Extent
+
+
+@dataclass(frozen=True)
+class WedgeDimensions:
+    """A wedge: a trapezoid extruded over ``depth`` (z), eq. 7.23."""
+
+    __pydantic_config__ = _DIMENSIONS_CONFIG
+    shape: Literal["wedge"]
+    width: Extent
+    height_left: Extent
+    height_right: ApexExtent
+    depth: Extent
+
+
+@dataclass(frozen=True)
+class PyramidDimensions:
+    """A square pyramid of ``width`` (z, its height), ``base`` side and ``top`` side, eq. 7.25."""
+
+    __pydantic_config__ = _DIMENSIONS_CONFIG
+    shape: Literal["pyramid"]
+    width: Extent
+    base: Extent
+    top: ApexExtent = 0.0
+
+
+@dataclass(frozen=True)
+class ConeDimensions:
+    """A cone of base ``radius``, ``height`` and apex radius ``top_radius``, eq. 7.27."""
+
+    __pydantic_config__ = _DIMENSIONS_CONFIG
+    shape: Literal["cone"]
+    radius: Extent
+    height: Extent
+    top_radius: ApexExtent = 0.0
+
+
+@dataclass(frozen=True)
+class EllipsoidDimensions:
+    """An ellipsoid's three semi-axes (x, y, z), eq. 7.29."""
+
+    __pydantic_config__ = _DIMENSIONS_CONFIG
+    shape: Literal["ellipsoid"]
+    semi_axes: Annotated[tuple[Extent, Extent, Extent], BeforeValidator(_array)]
+
+
+#: the dimensions of every shape, one member per shape, told apart by ``shape``
+Dimensions = Annotated[
+    RectangleDimensions
+    | TrapezoidDimensions
+    | TriangleDimensions
+    | BoxDimensions
+    | WedgeDimensions
+    | PyramidDimensions
+    | ConeDimensions
+    | EllipsoidDimensions,
+    pydantic.Field(discriminator="shape"),
+]
+_DIMENSIONS_ADAPTER: TypeAdapter[Any] = TypeAdapter(Dimensions)
+_MEMBERS: dict[str, type] = {
+    "rectangle": RectangleDimensions,
+    "trapezoid": TrapezoidDimensions,
+    "triangle": TriangleDimensions,
+    "box": BoxDimensions,
+    "wedge": WedgeDimensions,
+    "pyramid": PyramidDimensions,
+    "cone": ConeDimensions,
+    "ellipsoid": EllipsoidDimensions,
 }
-_APEX = ("height_right", "top", "top_radius")  # dimensions that may be zero: an apex
+#: each shape's dimensions, the keywords of its class in :mod:`ddarm.potentials.shapes`:
+#: (required, optional), read from the union's members
+DIMENSIONS: dict[str, tuple[tuple[str, ...], tuple[str, ...]]] = {
+    name: (
+        tuple(f.name for f in dataclasses.fields(c) if f.name != "shape" and _required(f)),
+        tuple(f.name for f in dataclasses.fields(c) if not _required(f)),
+    )
+    for name, c in _MEMBERS.items()
+}
 _EUCLIDEAN = ("rectangle", "box")  # constant half-extents: the shapes with a true distance
 
 _CLASSES: dict[str, Callable[..., shapes.Shape]] = {
@@ -136,7 +259,7 @@ class ObstacleSpec:
 
     shape: ShapeName
     centre: tuple[float, ...]
-    dimensions: dict[str, float | tuple[float, float, float]]
+    dimensions: dict[str, Any]  # validated per shape as a member of Dimensions
     orientation: tuple[float, float, float] = (0.0, 0.0, 0.0)
     energy: EnergyName = "avoidance"
     A: float = 0.1
@@ -177,6 +300,11 @@ class ObstacleSpec:
             )
 
     def _check_dimensions(self) -> None:
+        """``dimensions`` validated as the shape's member of :data:`Dimensions` (each key
+        present, known, a finite number in its range), and stored as that member's values
+        (optional ones filled in)."""
+        if not isinstance(self.dimensions, dict):
+            raise ValueError(f"dimensions must be a table, got {self.dimensions!r}")
         required, optional = DIMENSIONS[self.shape]
         missing = [k for k in required if k not in self.dimensions]
         unknown = sorted(set(self.dimensions) - {*required, *optional})
@@ -188,17 +316,13 @@ class ObstacleSpec:
                 f"dimensions of a {self.shape} are {allowed}: {'; '.join(wrong)} "
                 f"(got {', '.join(self.dimensions) or 'none'})"
             )
-        for key, value in self.dimensions.items():
-            if key == "semi_axes":
-                axes = tuple(value) if isinstance(value, tuple | list) else (value,)
-                if len(axes) != 3:
-                    raise ValueError(f"dimensions.semi_axes needs 3 values, got {value}")
-                for a in axes:
-                    _check_range("dimensions.semi_axes", a, 0.0, math.inf, open_low=True)
-            elif isinstance(value, tuple | list):
-                raise ValueError(f"dimensions.{key} must be a number, got {value}")
-            else:
-                _check_range(f"dimensions.{key}", value, 0.0, math.inf, open_low=key not in _APEX)
+        try:
+            member = _DIMENSIONS_ADAPTER.validate_python({**self.dimensions, "shape": self.shape})
+        except ValidationError as e:
+            raise ValueError("; ".join(_dimension_problem(err) for err in e.errors())) from None
+        values = dataclasses.asdict(member)
+        del values["shape"]
+        object.__setattr__(self, "dimensions", values)
 
     @property
     def planar(self) -> bool:
@@ -213,6 +337,18 @@ class ObstacleSpec:
         return (
             "euclidean" if self.energy == "firas" and self.shape in _EUCLIDEAN else "superquadric"
         )
+
+
+def _dimension_problem(err: Any) -> str:
+    """One of the union's errors as "dimensions.KEY must …, got VALUE"."""
+    loc = [str(p) for p in err["loc"][1:]]  # the first is the member's tag, the shape
+    if err["type"] in ("missing", "too_long") and len(loc) >= 1 and loc[0] == "semi_axes":
+        return f"dimensions.semi_axes needs 3 values, got {list(err['input'])}"
+    msg = str(err["msg"])
+    msg = msg.replace("Input should be", "must be").replace("Input should", "must")
+    if not msg.startswith("must"):
+        msg = f"is wrong: {msg[:1].lower()}{msg[1:]}"
+    return f"dimensions.{'.'.join(loc)} {msg}, got {err['input']!r}"
 
 
 def _check_range(name: str, value: float, lo: float, hi: float, open_low: bool = False) -> None:
