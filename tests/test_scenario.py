@@ -276,3 +276,54 @@ def test_a_bad_gain_is_blamed_on_where_it_was_set(tmp_path):
         load_scenario(str(tmp_path / "s.toml"))
     assert "the base gains from controller preset" in err.value.file, err.value.file
     assert "controller.gains.kv_Ns_per_m" in str(err.value)
+
+
+@pytest.mark.parametrize(
+    ("key", "value"),
+    [
+        ("controller.preset", "../../etc/passwd"),
+        ("controller.preset", "missing.toml"),
+        ("plant.model", "sub/missing.xml"),
+        ("plant.environment", "../missing.xml"),
+    ],
+)
+def test_files_named_in_a_scenario_resolve_beside_it_never_in_the_current_folder(
+    tmp_path, monkeypatch, key, value
+):
+    """A path in a scenario is relative to the scenario's folder: a file of that name in the
+    current folder is not taken, and the error names the scenario and the key."""
+    from ddarm.paths import find
+    from ddarm.scenario import load_scenario
+
+    scenario_dir = tmp_path / "scenarios"
+    scenario_dir.mkdir()
+    here = tmp_path / "cwd" / "deeper"
+    here.mkdir(parents=True)
+    decoy = here / value  # the file exists relative to the current folder
+    decoy.parent.mkdir(parents=True, exist_ok=True)
+    decoy.write_text('law = "integral"\n' if value.endswith(".toml") or "passwd" in value else "")
+    text = find("scenario", "press_soft").read_text()
+    (scenario_dir / "s.toml").write_text(text)
+    monkeypatch.chdir(here)
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(str(scenario_dir / "s.toml"), [f"{key}={value!r}".replace("'", '"')])
+    assert err.value.file.startswith(str(scenario_dir / "s.toml"))
+    assert [k for k, _ in err.value.problems] == [key]
+    assert "relative to the scenario's folder" in str(err.value)
+
+
+def test_a_bad_preset_file_is_the_scenarios_error_at_its_key(tmp_path):
+    """A preset file the scenario names that is itself malformed: the scenario and its key
+    are named, and the preset's own key after them."""
+    from ddarm.scenario import load_scenario
+
+    (tmp_path / "mine.toml").write_text('law = "integral"\ncolour = 1\n')
+    (tmp_path / "s.toml").write_text(
+        'name = "s"\nduration_s = 0.1\n[controller]\npreset = "mine.toml"\n'
+    )
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(str(tmp_path / "s.toml"))
+    assert err.value.file == str(tmp_path / "s.toml")
+    ((key, msg),) = err.value.problems
+    assert key == "controller.preset"
+    assert "mine.toml: colour: unknown key" in msg

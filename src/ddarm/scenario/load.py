@@ -265,7 +265,7 @@ def validate_scenario(
 ) -> ResolvedScenario:
     """Validate a scenario dict and resolve its controller; relative law files resolve against
     ``base_dir`` (the scenario file's folder)."""
-    raw = _files_from(raw, base_dir)
+    raw = _files_from(raw, base_dir, source)
     try:
         scenario = Scenario.model_validate(raw)
     except ValidationError as exc:
@@ -299,20 +299,35 @@ def validate_scenario(
     return ResolvedScenario(scenario, source, ref, gains, preset_name)
 
 
-def _files_from(raw: dict[str, Any], base_dir: Path | None) -> dict[str, Any]:
-    """``plant.model`` and ``plant.environment`` given as relative ``.xml`` paths resolve
-    against the scenario's folder (made absolute), as a law file does."""
+def _looks_like_a_path(value: str, suffix: str) -> bool:
+    return value.endswith(suffix) or "/" in value or "\\" in value
+
+
+def _beside(value: str, base_dir: Path, suffix: str, source: str, key: str) -> str:
+    """A file named in a scenario as a path: absolute, or relative to the scenario's folder
+    (never to the current one); a missing file is the scenario's error at ``key``."""
+    p = Path(value) if Path(value).is_absolute() else base_dir / value
+    if not p.is_file():
+        where = (
+            "" if Path(value).is_absolute() else f" (relative to the scenario's folder {base_dir})"
+        )
+        raise ScenarioError(source, [(key, f"no such {suffix} file {value!r}{where}")])
+    return str(p.resolve())
+
+
+def _files_from(raw: dict[str, Any], base_dir: Path | None, source: str) -> dict[str, Any]:
+    """``plant.model`` and ``plant.environment`` given as ``.xml`` paths resolve against the
+    scenario's folder (made absolute), as a law file does; names resolve on the search
+    path."""
     plant = raw.get("plant")
     if base_dir is None or not isinstance(plant, dict):
         return raw
     out = None
     for key in ("model", "environment"):
         value = plant.get(key)
-        if isinstance(value, str) and value.endswith(".xml") and not Path(value).is_absolute():
-            candidate = base_dir / value
-            if candidate.is_file():
-                out = out or {**raw, "plant": dict(plant)}
-                out["plant"][key] = str(candidate.resolve())
+        if isinstance(value, str) and _looks_like_a_path(value, ".xml"):
+            out = out or {**raw, "plant": dict(plant)}
+            out["plant"][key] = _beside(value, base_dir, ".xml", source, f"plant.{key}")
     return out or raw
 
 
@@ -388,18 +403,19 @@ def resolve_law_class(law: type[Controller]) -> tuple[LawRef, Any]:
 
 
 def _preset(name: str, source: str, key: str, base_dir: Path | None = None) -> ControllerPreset:
-    relative = Path(name)
-    if (
-        base_dir is not None
-        and name.endswith(".toml")
-        and not relative.is_absolute()
-        and (base_dir / relative).is_file()
-    ):  # a preset file relative to the scenario's folder
-        name = str(base_dir / relative)
+    """The controller preset a scenario names at ``key``: a ``.toml`` path relative to the
+    scenario's folder, or a name on the search path. Every error is the scenario's, at
+    ``key``, a bad preset file's own problems included."""
+    if base_dir is not None and _looks_like_a_path(name, ".toml"):
+        name = _beside(name, base_dir, ".toml", source, key)
     try:
         return load_controller_preset(name)
     except UnknownNameError as exc:
         raise ScenarioError(source, [(key, str(exc))]) from None
+    except ScenarioError as exc:
+        raise ScenarioError(
+            source, [(key, f"controller file {exc.file}: {k}: {m}") for k, m in exc.problems]
+        ) from None
 
 
 def resolve_phases(
