@@ -26,6 +26,7 @@ from ddarm.errors import (
     RunInterruptedError,
     ScenarioError,
 )
+from ddarm.faults import PlantFaults
 from ddarm.plant import EnvironmentSpec, Plant, compose_model
 from ddarm.plant.environments import environment_provenance
 from ddarm.reference import DIRECTIONS, ForceProfile, PositionPath, References, ReferenceSchedule
@@ -130,8 +131,16 @@ class Simulation:
         )
         self.plant = Plant(model)
         self.environment = environment_provenance(sc.plant.environment)
+        faults = sc.faults
+        try:
+            self.plant_faults = PlantFaults(faults, self.plant) if faults.any else None
+        except ValueError as exc:
+            raise ScenarioError(resolved.source, [("faults", str(exc))]) from None
+        tool_mass_error = 0.0 if ideal else imp.model_tool_mass_error_kg
         self.arm = ArmModel(
-            sc.plant.model, tool_mass_error_kg=0.0 if ideal else imp.model_tool_mass_error_kg
+            sc.plant.model,
+            tool_mass_error_kg=tool_mass_error + faults.model_tool_mass_error_kg,
+            inertia_scale=1.0 + faults.model_inertia_error,
         )
         try:
             self.q0 = self.arm.inverse_kinematics(
@@ -227,9 +236,11 @@ class Simulation:
     def sensor_setup(self) -> SensorSetup:
         """What a sensor factory is given for this run."""
         sc = self.resolved.scenario
+        force = sc.reference.force
         return SensorSetup(
             self.arm, self.plant.model, self.plant.layout, self.period_s, sc.sensors, sc.seed,
-            sc.duration_s,
+            sc.duration_s, sc.faults if sc.faults.any else None,
+            DIRECTIONS[force.direction] if force is not None else (0.0, 0.0, -1.0),
         )  # fmt: skip
 
     # -- the run ------------------------------------------------------------------------------
@@ -244,6 +255,8 @@ class Simulation:
         if reseed:  # new sensors: their noise (and phase) drawn from the seed
             self.sensors = self._sensor_factory(self.sensor_setup())
         plant = self.plant
+        if self.plant_faults is not None:
+            self.plant_faults.reset()
         plant.set_arm(self.q0)
         plant.clamp_count = 0
         lay = plant.layout
@@ -322,6 +335,11 @@ class Simulation:
             plant.check_stable,
         )
         external = self
+        faulty = (
+            self.plant_faults.before_step
+            if self.plant_faults and self.plant_faults.active
+            else None
+        )
 
         law = ctrl.law
 
@@ -351,6 +369,8 @@ class Simulation:
                 cmd.tau_joint_Nm, cmd.force_world_N, kin.gravity_Nm, kin.J_tool_world, k, rec_tau,
                 rec_f,
             )  # fmt: skip
+            if faulty is not None:
+                faulty(t)
             if k in switches:
                 for body, f in switches[k]:
                     push(body, f)
@@ -404,14 +424,25 @@ class Simulation:
         self._k += 1
         return self._obs
 
-    def run(self, progress: Callable[[int, int], None] | None = None) -> RunLog:
+    def run(
+        self,
+        progress: Callable[[int, int], None] | None = None,
+        on_chunk: Callable[[int, int], None] | None = None,
+        chunk_ticks: int = 0,
+    ) -> RunLog:
         """Run to the end, or to the tick where it fails, and return the log (a failed run's
         log holds every tick up to the failure and carries the error in ``RunLog.error``).
         Ctrl-C (``KeyboardInterrupt``) stops the run and is raised on; :meth:`log` then holds
-        the ticks done, with a :class:`~ddarm.errors.RunInterruptedError`."""
+        the ticks done, with a :class:`~ddarm.errors.RunInterruptedError`.
+
+        ``progress(k, n)`` is called about a hundred times; ``on_chunk(k0, k1)`` each time
+        ``chunk_ticks`` more ticks are done (a checkpoint: :mod:`ddarm.checkpoint`)."""
         self._ensure_started()
         n = self.n_ticks
         every = max(1, n // 100)
+        if on_chunk is not None and chunk_ticks < 1:
+            raise ValueError(f"chunk_ticks must be at least 1 with on_chunk, got {chunk_ticks}")
+        chunk = chunk_ticks if on_chunk is not None else n + 1
         tick, obs = self._tick, self._obs
         wall0 = time.perf_counter()
         try:
@@ -420,6 +451,10 @@ class Simulation:
                 self._k = k + 1
                 if progress is not None and k % every == 0:
                     progress(k, n)
+                if (k + 1) % chunk == 0:
+                    self.wall_time_s += time.perf_counter() - wall0  # writing is not run time
+                    on_chunk(k + 1 - chunk, k + 1)  # type: ignore[misc]  # set with chunk
+                    wall0 = time.perf_counter()
         except RunFailedError as exc:
             self.error = exc
         except KeyboardInterrupt:  # Ctrl-C: stop, keep the ticks done, and pass it on
@@ -431,6 +466,11 @@ class Simulation:
         if progress is not None:
             progress(self._recorder.filled, n)
         return self.log()
+
+    def columns(self, k0: int = 0, k1: int | None = None) -> dict[str, np.ndarray]:
+        """The log's columns of ticks ``k0`` to ``k1`` (default: those done), copies."""
+        self._ensure_started()
+        return self._recorder.columns(self.context(), self._refs, k0, k1)
 
     def log(self) -> RunLog:
         """The run so far as a :class:`~ddarm.runlog.RunLog`."""

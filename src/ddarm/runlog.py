@@ -126,86 +126,100 @@ class Recorder:
         """Ticks recorded so far: the mode is appended last in a tick's record."""
         return len(self.mode)
 
-    def finish(
-        self, ctx: RunContext, refs: ReferenceSchedule, wall_s: float, error: RunFailedError | None
-    ) -> RunLog:
-        """The log of the ticks recorded so far."""
-        n, r = self.filled, self.readings
+    def columns(
+        self, ctx: RunContext, refs: ReferenceSchedule, k0: int = 0, k1: int | None = None
+    ) -> dict[str, np.ndarray]:
+        """The log's columns (:data:`COLUMNS`) of ticks ``k0`` to ``k1`` (default: the ticks
+        recorded so far), copies: a whole log's or a checkpoint chunk's."""
+        k1 = self.filled if k1 is None else min(k1, self.filled)
+        r, w = self.readings, slice(k0, k1)
         lay = ctx.layout
-        m = ctx.model
-        qpos = self.qpos[:n].copy()
-        qvel = self.qvel[:n].copy()
-        x_true, xd_true, R_true = _true_tool_motion(m, lay, qpos, qvel)
+        qpos = self.qpos[w].copy()
+        qvel = self.qvel[w].copy()
+        x_true, xd_true, R_true = _true_tool_motion(ctx.model, lay, qpos, qvel)
         # What a perfect sensor reads: k_s × deflection in the true tool frame, weight-compensated
         k_s = ctx.force_stiffness_N_per_m
         f_true = np.einsum("nij,nj->ni", R_true, -k_s * qpos[:, lay.sensor_qpos])
         f_true += ctx.weight_compensation_N
         dirs = refs.direction_world
-        arrays = {
-            "t_s": np.arange(n) * ctx.period_s,
+        return {
+            "t_s": np.arange(k0, k1) * ctx.period_s,
             "q": qpos[:, lay.arm_qpos],
             "qd": qvel[:, lay.arm_dof],
             "qpos": qpos,
             "qvel": qvel,
-            "q_meas": r.q[:n].copy(),
-            "qd_meas": r.qd[:n].copy(),
+            "q_meas": r.q[w].copy(),
+            "qd_meas": r.qd[w].copy(),
             "sensor_deflection_m": qpos[:, lay.sensor_qpos],
-            "force_meas_world_N": r.f_world_N[:n].copy(),
+            "force_meas_world_N": r.f_world_N[w].copy(),
             "force_true_world_N": f_true,
-            "force_meas_N": r.f_world_N[:n] @ dirs,
+            "force_meas_N": r.f_world_N[w] @ dirs,
             "force_true_N": f_true @ dirs,
-            "force_ref_N": refs.force_N[:n].copy(),
-            "force_age_s": r.force_age_s[:n].copy(),
-            "force_cmd_world_N": self.force_cmd_world_N[:n].copy(),
-            "tau_Nm": self.tau_Nm[:n].copy(),
+            "force_ref_N": refs.force_N[w].copy(),
+            "force_age_s": r.force_age_s[w].copy(),
+            "force_cmd_world_N": self.force_cmd_world_N[w].copy(),
+            "tau_Nm": self.tau_Nm[w].copy(),
             "x_tool_world_m": x_true,
             "xd_tool_world_m_s": xd_true,
-            "x_tool_meas_world_m": r.x_tool_world_m[:n].copy(),
-            "xd_tool_meas_world_m_s": r.xd_tool_world_m_s[:n].copy(),
-            "x_ref_world_m": refs.x_world_m[:n].copy(),
-            "mode": np.array(self.mode[:n], dtype=np.int8),
-            "in_contact": np.array(self.contacts[:n]) > 0,
+            "x_tool_meas_world_m": r.x_tool_world_m[w].copy(),
+            "xd_tool_meas_world_m_s": r.xd_tool_world_m_s[w].copy(),
+            "x_ref_world_m": refs.x_world_m[w].copy(),
+            "mode": np.array(self.mode[w], dtype=np.int8),
+            "in_contact": np.array(self.contacts[w], dtype=np.int64) > 0,
         }
-        for a in arrays.values():
-            a.flags.writeable = False
-        sim_time = n * ctx.period_s
-        resolved = ctx.resolved
-        sc = resolved.scenario
-        seg_starts = [x.start_s for x in sc.reference.force.segments] if sc.reference.force else []
-        metrics = compute_metrics(arrays, sc.disturbances, seg_starts, error is None)
-        metrics["torque_clamp_ticks"] = ctx.torque_clamp_ticks
-        switches = [
-            {"t_s": w.t_s, "from": w.from_mode, "to": w.to_mode, "force_N": w.force_N}
-            for w in ctx.switches
-        ]
-        scenario = resolved.as_dict()
-        if ctx.sensor_model != sc.sensors.model:  # a user's sensor factory ran
-            scenario["sensors"]["model"] = ctx.sensor_model
-        if ctx.external_ticks:  # an outside agent commanded: it, not the scenario's law, ran
-            scenario["controller"] = {
-                "preset": None,
-                "law": "outside agent",
-                "spec": None,
-                "class": None,
-                "source_sha256": None,
-                "external_ticks": ctx.external_ticks,
-                "gains": {},
-            }
-        return RunLog(
-            arrays=arrays,
-            metrics=metrics,
-            sim_time_s=sim_time,
-            wall_time_s=wall_s,
-            error=error,
-            scenario=scenario,
-            scenario_name=sc.name,
-            scenario_source=resolved.source,
-            scenario_hash=canonical_hash(scenario),
-            seed=sc.seed,
-            switches=switches,
-            sensor_model=ctx.sensor_model,
-            environment=ctx.environment,
-        )
+
+    def finish(
+        self, ctx: RunContext, refs: ReferenceSchedule, wall_s: float, error: RunFailedError | None
+    ) -> RunLog:
+        """The log of the ticks recorded so far."""
+        return log_of(self.columns(ctx, refs), ctx, wall_s, error)
+
+
+def log_of(
+    arrays: dict[str, np.ndarray], ctx: RunContext, wall_s: float, error: RunFailedError | None
+) -> RunLog:
+    """The :class:`RunLog` of a run's columns (from tick 0): its metrics and identity."""
+    n = len(arrays["t_s"])
+    for a in arrays.values():
+        a.flags.writeable = False
+    sim_time = n * ctx.period_s
+    resolved = ctx.resolved
+    sc = resolved.scenario
+    seg_starts = [x.start_s for x in sc.reference.force.segments] if sc.reference.force else []
+    metrics = compute_metrics(arrays, sc.disturbances, seg_starts, error is None)
+    metrics["torque_clamp_ticks"] = ctx.torque_clamp_ticks
+    switches = [
+        {"t_s": w.t_s, "from": w.from_mode, "to": w.to_mode, "force_N": w.force_N}
+        for w in ctx.switches
+    ]
+    scenario = resolved.as_dict()
+    if ctx.sensor_model != sc.sensors.model:  # a user's sensor factory ran
+        scenario["sensors"]["model"] = ctx.sensor_model
+    if ctx.external_ticks:  # an outside agent commanded: it, not the scenario's law, ran
+        scenario["controller"] = {
+            "preset": None,
+            "law": "outside agent",
+            "spec": None,
+            "class": None,
+            "source_sha256": None,
+            "external_ticks": ctx.external_ticks,
+            "gains": {},
+        }
+    return RunLog(
+        arrays=arrays,
+        metrics=metrics,
+        sim_time_s=sim_time,
+        wall_time_s=wall_s,
+        error=error,
+        scenario=scenario,
+        scenario_name=sc.name,
+        scenario_source=resolved.source,
+        scenario_hash=canonical_hash(scenario),
+        seed=sc.seed,
+        switches=switches,
+        sensor_model=ctx.sensor_model,
+        environment=ctx.environment,
+    )
 
 
 def _true_tool_motion(
@@ -433,8 +447,12 @@ def compute_metrics(
         "contact_losses": losses,
         "dominant_freq_rad_s": dominant_frequency_rad_s(t[after], err[after]),
         "max_tracking_error_m": float(np.abs(a["x_ref_world_m"] - a["x_tool_world_m"]).max()),
+        "force_rms_error_true_N": None,
         "segments": segments,
     }
+    if engaged is not None:  # the true force's tracking error while force control is engaged
+        held = t >= engaged
+        out["force_rms_error_true_N"] = float(np.sqrt(np.mean(err[held] ** 2)))
     chatter = free_space_chatter(t, a["xd_tool_world_m_s"], contact)
     out["free_space_chatter_mm_s"] = None if chatter is None else 1e3 * chatter[0]
     out["free_space_chatter_at_s"] = None if chatter is None else chatter[1]

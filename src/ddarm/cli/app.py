@@ -4,7 +4,10 @@ human goes to stderr. Exit codes: 0 success, 1 the run failed (partial log writt
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import shutil
 import sys
 import warnings
 from collections.abc import Callable, Iterator
@@ -17,7 +20,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from ddarm import outputs
+from ddarm import checkpoint, outputs
 from ddarm.errors import DdarmError, InputError, RunInterruptedError
 from ddarm.jsonsafe import dumps
 from ddarm.runlog import RunLog
@@ -157,18 +160,27 @@ def run(
     port: Annotated[
         int, typer.Option(help="with --view: web viewer port (the data port is the next one)")
     ] = 9090,
+    checkpoint_s: Annotated[
+        float,
+        typer.Option(
+            help="a run longer than this [s simulated] writes its columns (and recording) in "
+            "chunks of it to OUT.checkpoint/ as it goes; a killed run loses at most the last "
+            "chunk (ddarm recover); 0: no checkpoints"
+        ),
+    ] = 10.0,
 ) -> None:
     """Run a scenario; write run.npz, summary.json and plots/ into the output folder (and a
     rerun recording with --rrd or --view)."""
     from ddarm import loop
     from ddarm.scenario import load_scenario, scenario_kind
-    from ddarm.viz import write_run_plots
 
     try:
         if view and not 1 <= port <= 65534:
             raise InputError(
                 f"--port {port}: must be in [1, 65534] (the data port is the next one)"
             )
+        if not (math.isfinite(checkpoint_s) and checkpoint_s >= 0):
+            raise InputError(f"--checkpoint-s must be a finite time >= 0 [s], got {checkpoint_s}")
         if not (math.isfinite(force_arrow) and force_arrow > 0):
             raise InputError(f"--force-arrow must be a positive, finite length per newton "
                              f"(m/N), got {force_arrow}")  # fmt: skip
@@ -186,12 +198,28 @@ def run(
     except DdarmError as exc:
         raise _fail(exc) from None
     out_dir = out or Path("out") / resolved.scenario.name
+    if rrd is None and view:
+        rrd = out_dir / "recording.rrd"
+    inv = checkpoint.Invocation(
+        scenario, tuple(sets), os.getcwd(), str(out_dir), None if rrd is None else str(rrd),
+        force_arrow, plots,
+    )  # fmt: skip
+    chunk_ticks = round(checkpoint_s * resolved.scenario.loop.rate_hz)
+    cp = None
     try:  # where the outputs go must be writable before anything runs
         if rrd is not None and rrd.is_dir():
             raise InputError(f"--rrd {rrd}: is a folder (a recording file goes there)")
         staged = outputs.stage(out_dir)
+        if chunk_ticks >= 1 and sim.n_ticks > chunk_ticks:
+            cp = checkpoint.Checkpointer(checkpoint.folder_for(out_dir), sim, chunk_ticks, inv)
+            try:
+                cp.start()
+            except InputError:
+                shutil.rmtree(staged, ignore_errors=True)
+                raise
     except InputError as exc:
         raise _fail(exc) from None
+    on_chunk = cp.chunk if cp is not None else None
     show = resolved.scenario.duration_s > PROGRESS_MIN_DURATION_S and err.is_terminal
     if show:
         with Progress(
@@ -203,36 +231,30 @@ def run(
             transient=True,
         ) as bar:
             task = bar.add_task("run", total=sim.n_ticks)
-            log = _run_keeping_ticks(sim, lambda k, n: bar.update(task, completed=k))
+            log = _run_keeping_ticks(
+                sim, lambda k, n: bar.update(task, completed=k), on_chunk, chunk_ticks
+            )
     else:
-        log = _run_keeping_ticks(sim, None)
+        log = _run_keeping_ticks(sim, None, on_chunk, chunk_ticks)
     try:  # everything into the staging folder, then in place at once (ddarm.outputs)
-        log.write_into(staged)
-        if plots and log.arrays["t_s"].size > 1:
-            write_run_plots(log, staged / "plots")
-        if rrd is not None or view:
-            from ddarm.viz.recording import write_recording
+        with err.status("writing the outputs …") if rrd is not None else contextlib.nullcontext():
+            checkpoint.write_outputs(log, sim, staged, out_dir, inv)
+            outside = checkpoint.outside_recording(inv, out_dir)
+            if outside is not None:
+                from ddarm.viz.recording import write_recording
 
-            rrd = rrd or out_dir / "recording.rrd"
-            inside = rrd.resolve().parent == out_dir.resolve()
-            with err.status("writing the rerun recording …"):
-                if inside:
-                    write_recording(log, sim, staged / rrd.name, force_arrow_m_per_N=force_arrow)
-                else:
-                    outputs.replace_file(
-                        rrd, lambda tmp: write_recording(log, sim, tmp, force_arrow)
-                    )
+                outputs.replace_file(
+                    outside, lambda tmp: write_recording(log, sim, tmp, force_arrow)
+                )
         outputs.commit(staged, out_dir)
     except OSError as exc:
-        import shutil
-
         shutil.rmtree(staged, ignore_errors=True)
         raise _fail(outputs.OutputError(out_dir, exc)) from None
     except DdarmError as exc:
-        import shutil
-
         shutil.rmtree(staged, ignore_errors=True)
         raise _fail(exc) from None
+    if cp is not None:
+        cp.discard()
     if rrd is not None:
         err.print(f"recording: {rrd}  (open it with: ddarm view {rrd})")
     summary = log.summary()
@@ -280,10 +302,15 @@ def _unstable(name: str, m: dict[str, Any]) -> typer.Exit:
     return typer.Exit(EXIT_UNSTABLE)
 
 
-def _run_keeping_ticks(sim: Simulation, progress: Callable[[int, int], None] | None) -> RunLog:
-    """``sim.run(progress)``; on Ctrl-C the log of the ticks done (its error says where)."""
+def _run_keeping_ticks(
+    sim: Simulation,
+    progress: Callable[[int, int], None] | None,
+    on_chunk: Callable[[int, int], None] | None = None,
+    chunk_ticks: int = 0,
+) -> RunLog:
+    """``sim.run(progress, …)``; on Ctrl-C the log of the ticks done (its error says where)."""
     try:
-        return sim.run(progress)
+        return sim.run(progress, on_chunk, chunk_ticks)
     except KeyboardInterrupt:
         return sim.log()
 
@@ -312,6 +339,19 @@ RRD_MAGIC = b"RRF2"
 VIEWER_START_S = 1.0
 
 
+def _recordings(path: Path) -> list[Path]:
+    """The recording files ``path`` stands for: itself, or a checkpoint folder's chunks (the
+    viewer merges them: they share the run's recording id)."""
+    if path.is_dir() and (path / "meta.json").is_file():
+        files = checkpoint.recordings_of([path])
+        if not files:
+            raise InputError(f"{path}: this checkpoint holds no recording chunk (run with --rrd)")
+        return files
+    if not path.is_file():
+        raise InputError(f"{path}: no such recording")
+    return [path]
+
+
 def _check_viewer(path: Path, web: bool, port: int, bind: str) -> None:
     """Refuse, as bad input, what would make the viewer fail or serve something else: a file
     that is not a rerun recording, a bind address that is not an IP address, a web port
@@ -319,11 +359,10 @@ def _check_viewer(path: Path, web: bool, port: int, bind: str) -> None:
     import ipaddress
     import socket
 
-    if not path.is_file():
-        raise InputError(f"{path}: no such recording")
-    with path.open("rb") as f:
-        if f.read(len(RRD_MAGIC)) != RRD_MAGIC:
-            raise InputError(f"{path}: not a rerun recording (write one with ddarm run --rrd)")
+    for file in _recordings(path):
+        with file.open("rb") as f:
+            if f.read(len(RRD_MAGIC)) != RRD_MAGIC:
+                raise InputError(f"{file}: not a rerun recording (write one with ddarm run --rrd)")
     if not web:
         return
     try:
@@ -352,14 +391,15 @@ def _open_viewer(path: Path, web: bool, port: int, bind: str = "127.0.0.1") -> N
 
     _check_viewer(path, web, port, bind)
     exe = _rerun_binary() or shutil.which("rerun") or str(Path(sys.executable).parent / "rerun")
+    files = [str(f) for f in _recordings(path)]
     if not web:
-        subprocess.run([exe, str(path)], check=False)
+        subprocess.run([exe, *files], check=False)
         return
     grpc = port + 1
     host = bind if bind not in ("0.0.0.0", "::") else "localhost"
     host = f"[{host}]" if ":" in host else host
     url = f"http://{host}:{port}/?url=rerun%2Bhttp://{host}:{grpc}/proxy"
-    cmd = [exe, str(path), "--serve-web", "--web-viewer-port", str(port), "--port", str(grpc)]
+    cmd = [exe, *files, "--serve-web", "--web-viewer-port", str(port), "--port", str(grpc)]
     proc = subprocess.Popen([*cmd, "--bind", bind])
     t0 = time.monotonic()
     while time.monotonic() - t0 < VIEWER_START_S and proc.poll() is None:
@@ -387,7 +427,10 @@ def _open_viewer(path: Path, web: bool, port: int, bind: str = "127.0.0.1") -> N
 
 @app.command()
 def view(
-    recording: Annotated[Path, typer.Argument(help="a .rrd recording (ddarm run --rrd)")],
+    recording: Annotated[
+        Path,
+        typer.Argument(help="a .rrd recording (ddarm run --rrd), or a killed run's OUT.checkpoint"),
+    ],
     web: Annotated[
         bool, typer.Option(help="serve the web viewer on localhost instead of a native window")
     ] = False,
@@ -406,6 +449,34 @@ def view(
         _open_viewer(recording, web=web or not _has_display(), port=port, bind=bind)
     except InputError as exc:
         raise _fail(exc) from None
+
+
+@app.command()
+def recover(
+    folder: Annotated[
+        Path, typer.Argument(help="a killed run's checkpoint folder (OUT.checkpoint)")
+    ],
+    out: Annotated[Path | None, typer.Option(help="output folder (default: the run's own)")] = None,
+    json_: Annotated[
+        bool, typer.Option("--json", help="print the summary as JSON on stdout")
+    ] = False,
+) -> None:
+    """Turn a killed run's checkpoint into its output folder: run.npz, summary.json (status
+    failed, the error saying how many ticks survived), plots and recording, from the chunks
+    that were written whole. The scenario is resolved again as the run was invoked."""
+    try:
+        with _ddarm_warnings():
+            log, final = checkpoint.recover(folder, out)
+    except OSError as exc:
+        raise _fail(outputs.OutputError(out or folder, exc)) from None
+    except DdarmError as exc:
+        raise _fail(exc) from None
+    summary = log.summary()
+    if json_:
+        sys.stdout.write(dumps(summary) + "\n")
+    else:
+        _print_summary(summary, final)
+    err.print(f"recovered: {log.error}")
 
 
 def _run_planar(scenario: str, sets: list[str], out: Path | None, json_: bool, plots: bool) -> None:
@@ -444,6 +515,73 @@ def _print_summary(summary: dict, out_dir: Path) -> None:
         t.add_row(k, f"{v:.4g}" if isinstance(v, float) else str(v))
     err.print(t)
     err.print(f"outputs in {out_dir}/ (run.npz, summary.json, plots/)")
+
+
+@app.command()
+def robustness(
+    scenarios: Annotated[
+        list[str],
+        typer.Argument(help="scenario files or names: one column each (their laws compared)"),
+    ],
+    set_: Annotated[
+        list[str] | None, typer.Option("--set", help="override KEY=VALUE for every run")
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option(help="folder for robustness.json and robustness.png (default out/robustness)"),
+    ] = None,
+    workers: Annotated[
+        int | None, typer.Option(help="worker processes (default: all cores)")
+    ] = None,
+    json_: Annotated[bool, typer.Option("--json", help="print the rows as a JSON list")] = False,
+) -> None:
+    """Run each scenario without faults and under every fault of the suite (force dropout,
+    latency, bias, drift, noise, calibration, resolvers, torque ripple and saturation, model
+    inertia and tool mass, environment stiffening), each at a moderate and a severe value;
+    print and plot which leave its controller stable, and its true-force tracking error."""
+    from ddarm import robustness as rb
+
+    if workers is not None and workers < 1:
+        raise _fail(InputError(f"--workers {workers}: must be at least 1"))
+    out_dir = out or Path("out") / "robustness"
+    try:
+        staged = outputs.stage(out_dir)
+    except InputError as exc:
+        raise _fail(exc) from None
+    try:
+        with Progress(
+            TextColumn("[bold]robustness"),
+            BarColumn(),
+            TextColumn("{task.completed}/{task.total}"),
+            TimeRemainingColumn(),
+            console=err,
+            transient=True,
+            disable=not err.is_terminal,
+        ) as bar:
+            task = bar.add_task("robustness", total=len(scenarios) * (1 + 2 * len(rb.SUITE)))
+            with _ddarm_warnings():
+                rows = rb.run(
+                    scenarios, set_ or [], workers, lambda k, _n: bar.update(task, completed=k)
+                )
+        (staged / "robustness.json").write_text(dumps(rows, indent=2) + "\n")
+        rb.plot(rows, staged / "robustness.png")
+        outputs.commit(staged, out_dir)
+    except OSError as exc:
+        shutil.rmtree(staged, ignore_errors=True)
+        raise _fail(outputs.OutputError(out_dir, exc)) from None
+    except DdarmError as exc:
+        shutil.rmtree(staged, ignore_errors=True)
+        raise _fail(exc) from None
+    except BaseException:
+        shutil.rmtree(staged, ignore_errors=True)
+        raise
+    if json_:
+        sys.stdout.write(dumps(rows) + "\n")
+        return
+    err.print(rb.table(rows))
+    for line in rb.summary_line(rows):
+        err.print(line, highlight=False)
+    err.print(f"outputs in {out_dir}/ (robustness.json, robustness.png)")
 
 
 @app.command()

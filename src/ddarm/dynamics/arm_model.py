@@ -35,12 +35,20 @@ class ArmModel:
     """Pinocchio model of the six-joint arm with a rigid tool.
 
     ``tool_mass_error_kg`` adds a point mass at the tool (positive: the model believes the
-    tool heavier than it is), one of the modelling errors of the default plant.
+    tool heavier than it is), one of the modelling errors of the default plant;
+    ``inertia_scale`` scales every link's mass and inertia and every rotor's inertia (the
+    model-mismatch fault).
     """
 
     TOOL_FRAME = "tool_tip"
 
-    def __init__(self, model_name: str = "ddarm2", *, tool_mass_error_kg: float = 0.0) -> None:
+    def __init__(
+        self,
+        model_name: str = "ddarm2",
+        *,
+        tool_mass_error_kg: float = 0.0,
+        inertia_scale: float = 1.0,
+    ) -> None:
         path = paths.find("model", model_name)
         self.path = Path(path)
         try:
@@ -59,6 +67,15 @@ class ArmModel:
         if self.model.nq != 6:
             raise ModelFileError(str(path), f"expected 6 arm joints, got {self.model.nq}")
         self.tool_frame_id = self.model.getFrameId(self.TOOL_FRAME)
+        if not 0 < inertia_scale < np.inf:
+            raise ValueError(f"inertia_scale must be > 0, got {inertia_scale}")
+        if inertia_scale != 1.0:  # a model-mismatch fault: every link's and rotor's inertia
+            for i in range(1, self.model.njoints):
+                body = self.model.inertias[i]
+                self.model.inertias[i] = pin.Inertia(
+                    body.mass * inertia_scale, body.lever.copy(), body.inertia * inertia_scale
+                )
+            self.model.armature = self.model.armature * inertia_scale
         if tool_mass_error_kg != 0.0:
             tool = self.model.frames[self.model.getFrameId("tool")]
             extra = pin.Inertia(tool_mass_error_kg, np.zeros(3), np.zeros((3, 3)))

@@ -209,6 +209,56 @@ class FigureSpec(_Strict):
     labels: list[str] = []  # panel labels, e.g. "a" … "h"
 
 
+class FaultConfig(_Strict):
+    """Faults injected into a run (``[faults]``, :mod:`ddarm.faults`); every default is no
+    fault, and a sweep can vary each key (``--grid faults.force_dropout_p=0:0.5:6``).
+
+    The force sensor's faults need ``sensors.model = "dd_arm"`` (the ideal sensors have no
+    samples to drop or delay). Bias and drift act along the force reference's direction (−z
+    without one): a positive bias reads more force into the environment than there is.
+    """
+
+    #: probability that a force sample is lost (the last sample is held; its age grows)
+    force_dropout_p: float = Field(0.0, ge=0, le=0.99)
+    #: extra latency of the force reading: a sample taken at t is seen from t + latency [ms]
+    force_latency_ms: float = Field(0.0, ge=0, le=1000)
+    force_bias_N: float = Field(0.0, ge=-100, le=100)
+    force_drift_N_per_s: float = Field(0.0, ge=-100, le=100)
+    #: the force noise's standard deviation is sensors.force_noise_N times this
+    force_noise_scale: float = Field(1.0, ge=0, le=1000)
+    #: the sensor's calibration: it reads this times the force it carries
+    force_calibration: float = Field(1.0, ge=0.1, le=10)
+    #: coarser (or finer) resolvers: replaces sensors.resolver_bits
+    resolver_bits: int | None = Field(None, ge=4, le=32)
+    #: each motor delivers τ (1 + ripple · sin(2π θ / period)), θ its joint coordinate
+    torque_ripple: float = Field(0.0, ge=0, le=1)
+    torque_ripple_period_rad: float = Field(0.2618, gt=0, le=6.2832)  # 24 cycles a turn
+    torque_ripple_period_m: float = Field(0.005, gt=0, le=1)  # on a prismatic joint
+    #: the motors saturate at this fraction of their limits
+    torque_limit_scale: float = Field(1.0, ge=0.01, le=1)
+    #: the controller's model: link masses and inertias times (1 + this)
+    model_inertia_error: float = Field(0.0, ge=-0.9, le=10)
+    #: the controller's model: this much tool mass added to plant.imperfections'
+    model_tool_mass_error_kg: float = Field(0.0, ge=-0.5, le=5)
+    #: the environment's stiffness k(t) = k0 (1 + drift (t − start)) after start (at least 1 N/m)
+    environment_stiffness_drift_per_s: float = Field(0.0, ge=-1, le=100)
+    environment_drift_start_s: float = Field(0.0, ge=0)
+
+    def force_faults(self) -> list[str]:
+        """The keys of force-sensor faults that are set (not at their no-fault value)."""
+        none = FaultConfig()
+        keys = (
+            "force_dropout_p", "force_latency_ms", "force_bias_N", "force_drift_N_per_s",
+            "force_noise_scale", "force_calibration", "resolver_bits",
+        )  # fmt: skip
+        return [k for k in keys if getattr(self, k) != getattr(none, k)]
+
+    @property
+    def any(self) -> bool:
+        """Some fault is set."""
+        return self != FaultConfig()
+
+
 class Scenario(_Strict):
     kind: Literal["arm"] = "arm"  # "planar" files are read by ddarm.scenario.planar
     name: str  # an identifier (NAME_PATTERN): the default output folder out/<name> stays in out/
@@ -224,6 +274,7 @@ class Scenario(_Strict):
     controller: ControllerConfig = ControllerConfig()
     reference: ReferenceConfig = ReferenceConfig()
     disturbances: list[Disturbance] = []
+    faults: FaultConfig = FaultConfig()
     figure: FigureSpec | None = None
 
     @field_validator("name")
@@ -244,6 +295,16 @@ class Scenario(_Strict):
             raise ValueError(
                 "duration_s and loop.rate_hz give no control tick: a run needs duration_s >= "
                 f"1 / loop.rate_hz; got {self.duration_s:g} s at {self.loop.rate_hz:g} Hz"
+            )
+        return self
+
+    @model_validator(mode="after")
+    def _faults_need_their_sensor(self) -> Scenario:
+        wrong = self.faults.force_faults()
+        if wrong and self.sensors.model != "dd_arm":
+            raise ValueError(
+                f"faults {', '.join(wrong)} act on the DD Arm's sensors: they need "
+                f'sensors.model = "dd_arm", got {self.sensors.model!r}'
             )
         return self
 

@@ -3,6 +3,7 @@ asynchronously to the control loop with sample-and-hold, with Gaussian noise."""
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 
 import numba
@@ -34,7 +35,16 @@ class ForceSensorParams:
     noise_N: float = 0.1
     tool_mass_kg: float = 0.1
 
+    #: faults (ddarm.faults): the reading is ``calibration`` times the force; a sample taken
+    #: at t is seen from t + ``latency_s``
+    calibration: float = 1.0
+    latency_s: float = 0.0
+
     def __post_init__(self) -> None:
+        if not 0 < self.calibration < np.inf:
+            raise ValueError(f"calibration must be > 0, got {self.calibration}")
+        if not 0 <= self.latency_s < np.inf:
+            raise ValueError(f"latency_s must be >= 0, got {self.latency_s}")
         if self.stiffness_N_per_m <= 0:
             raise ValueError(f"stiffness_N_per_m must be > 0, got {self.stiffness_N_per_m}")
         if self.rate_hz <= 0:
@@ -55,20 +65,40 @@ class ForceSensor:
     :class:`~ddarm.sensing.suite.SensorSuite`).
     """
 
-    def __init__(self, params: ForceSensorParams, noise: np.ndarray) -> None:
+    def __init__(
+        self, params: ForceSensorParams, noise: np.ndarray, dropped: np.ndarray | None = None
+    ) -> None:
         self.params = params
         self.period_s = 1.0 / params.rate_hz
         self._noise = noise  # (n_samples, 3) [N], drawn once from the run's generator
         self._last = len(noise) - 1
-        self._neg_k = -params.stiffness_N_per_m
+        self._neg_k = -params.stiffness_N_per_m * params.calibration
         self._n = 0
         self.held_N = np.zeros(3)  # (3,) [N] tool frame, the held sample (updated in place)
         self.held_time_s = 0.0
+        #: a dropout fault: sample n is lost where dropped[n] (the last one is held)
+        self._dropped = dropped
+        #: a latency fault: samples taken, (time, reading), not yet seen
+        self._pending: deque[tuple[float, np.ndarray]] = deque()
+        self.delayed = params.latency_s > 0
 
     def reset(self, deflection_m: np.ndarray, t_s: float = 0.0) -> None:
-        """Take the sample that is held at the start of the run."""
+        """Take the sample that is held at the start of the run (never dropped nor delayed:
+        the controller starts from a reading)."""
         self._n = 0
-        self.sample(deflection_m, t_s)
+        self._pending.clear()
+        hold_sample(deflection_m, self._neg_k, self._noise[0], self.held_N)
+        self.held_time_s = t_s
+        self._n = 1
+
+    def release(self, t_s: float) -> None:
+        """With a latency: hold the newest sample taken at or before ``t_s`` − latency (the
+        loop calls this before each tick's reading)."""
+        pending, seen = self._pending, t_s - self.params.latency_s + 1e-12
+        while pending and pending[0][0] <= seen:
+            ts, value = pending.popleft()
+            self.held_N[:] = value
+            self.held_time_s = ts
 
     def last_sample_times(self, t0_s: np.ndarray, t1_s: np.ndarray) -> np.ndarray:
         """Times of the last sample in each interval (t0, t1], NaN where none falls."""
@@ -95,8 +125,15 @@ class ForceSensor:
         """Take a sample from the deflection (3,) [m] of the sensor slides: ``held_N`` is
         overwritten in place (the loop's compiled tick reads it from there)."""
         n = self._n
-        hold_sample(
-            deflection_m, self._neg_k, self._noise[n if n < self._last else self._last], self.held_N
-        )
-        self.held_time_s = t_s
         self._n = n + 1
+        dropped = self._dropped
+        if dropped is not None and dropped[n if n < self._last else self._last]:
+            return  # lost: the last sample stays held
+        noise = self._noise[n if n < self._last else self._last]
+        if self.delayed:
+            value = np.empty(3)
+            hold_sample(deflection_m, self._neg_k, noise, value)
+            self._pending.append((t_s, value))
+            return
+        hold_sample(deflection_m, self._neg_k, noise, self.held_N)
+        self.held_time_s = t_s

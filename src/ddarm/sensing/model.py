@@ -27,7 +27,7 @@ if TYPE_CHECKING:
 class SensorSetup:
     """What a sensor factory may use: the controller's model of the arm, the compiled plant
     model and its layout (indices of the arm joints, the sensor slides and the tool), the loop
-    period, the scenario's ``[sensors]`` table, the run's seed and duration."""
+    period, the scenario's ``[sensors]`` table, the run's seed and duration, and its faults."""
 
     arm: ArmModel
     model: mujoco.MjModel
@@ -36,6 +36,10 @@ class SensorSetup:
     config: Any  # ddarm.scenario.schema.SensorConfig
     seed: int
     duration_s: float
+    #: the scenario's ``[faults]`` (ddarm.scenario.schema.FaultConfig; None: no fault) and
+    #: the world direction its force bias and drift act along
+    faults: Any = None
+    fault_direction_world: tuple[float, float, float] = (0.0, 0.0, -1.0)
 
 
 class SensorModel(Protocol):

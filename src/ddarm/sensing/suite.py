@@ -45,6 +45,9 @@ class SensorSuite:
         self.weight_compensation_N = force.params.tool_mass_kg * np.asarray(gravity_world_m_s2)
         self._deflection = np.zeros(3)
         self._bound: tuple[Any, ...] = ()
+        #: a bias and drift fault on the world-frame reading: (direction (3,), bias [N],
+        #: drift [N/s]), or None
+        self.force_offset: tuple[np.ndarray, float, float] | None = None
         #: Reuse Pinocchio's values on a tick whose readings equal the last tick's (the same
         #: bits either way; False calls Pinocchio every tick, for benchmarks and tests).
         self.reuse_unchanged = True
@@ -95,6 +98,8 @@ class SensorSuite:
         ) = self._bound
         changed = resolvers(k)
         velocity(k)
+        if force.delayed:
+            force.release(t_s)
         q, qd = q_all[k], qd_all[k]
         if changed or not k or not self.reuse_unchanged:
             J, g, H = evaluate(q)
@@ -103,6 +108,9 @@ class SensorSuite:
             J, H = self._model_at_reading
             g = g_all[k - 1]
         read_tool(H, J, qd, force.held_N, weight, g, k, x_all, xd_all, f_all, g_all)
+        if self.force_offset is not None:
+            direction, bias, drift = self.force_offset
+            f_all[k] += (bias + drift * t_s) * direction
         x = x_all[k]
         age = age_all[k] = t_s - force.held_time_s
         return Observation(
@@ -120,10 +128,16 @@ class SensorSuite:
         self.force.sample(self._deflection, t_s)
 
 
+#: The dropout fault's random stream: apart from the noise's, so that a run without it is
+#: the same, bit for bit, as before faults existed.
+DROPOUT_STREAM = 0xD509
+
+
 def dd_arm_force_sensor(setup: SensorSetup) -> ForceSensor:
     """The force sensor of a run: the sample's phase (when the scenario leaves it unset) and
-    its noise are drawn from the run's seed."""
-    s, lay = setup.config, setup.layout
+    its noise are drawn from the run's seed; the faults' (:mod:`ddarm.faults`) noise scale,
+    calibration, latency and dropout (its losses drawn from the seed too) applied."""
+    s, lay, faults = setup.config, setup.layout, setup.faults
     rng = np.random.default_rng(np.random.SeedSequence(setup.seed))
     phase = (
         s.force_phase_s
@@ -131,24 +145,39 @@ def dd_arm_force_sensor(setup: SensorSetup) -> ForceSensor:
         else float(rng.uniform(0, 1 / s.force_rate_hz))
     )
     n_samples = int(np.ceil(setup.duration_s * s.force_rate_hz)) + 2
-    noise = rng.normal(0.0, s.force_noise_N, size=(n_samples, 3))
+    noise_N = s.force_noise_N * (faults.force_noise_scale if faults is not None else 1.0)
+    noise = rng.normal(0.0, noise_N, size=(n_samples, 3))
+    dropped = None
+    if faults is not None and faults.force_dropout_p > 0:
+        lost = np.random.default_rng([setup.seed, DROPOUT_STREAM])
+        dropped = lost.random(n_samples) < faults.force_dropout_p
     params = ForceSensorParams(
         stiffness_N_per_m=s.force_stiffness_N_per_m or lay.sensor_stiffness_N_per_m,
         rate_hz=s.force_rate_hz,
         phase_s=phase,
-        noise_N=s.force_noise_N,
+        noise_N=noise_N,
         tool_mass_kg=lay.tool_mass_kg if s.tool_mass_kg is None else s.tool_mass_kg,
+        calibration=faults.force_calibration if faults is not None else 1.0,
+        latency_s=faults.force_latency_ms * 1e-3 if faults is not None else 0.0,
     )
-    return ForceSensor(params, noise)
+    return ForceSensor(params, noise, dropped)
 
 
 def dd_arm_sensors(setup: SensorSetup) -> SensorSuite:
-    """The sensors the real controller had (§6.7), with the scenario's ``[sensors]``."""
-    s = setup.config
-    return SensorSuite(
+    """The sensors the real controller had (§6.7), with the scenario's ``[sensors]`` and
+    its faults."""
+    s, faults = setup.config, setup.faults
+    bits = s.resolver_bits
+    if faults is not None and faults.resolver_bits is not None:
+        bits = faults.resolver_bits
+    suite = SensorSuite(
         setup.arm,
-        Resolvers(slide_spans(setup.model, setup.layout), s.resolver_bits),
+        Resolvers(slide_spans(setup.model, setup.layout), bits),
         AveragedVelocity(s.velocity_cycles, setup.period_s),
         dd_arm_force_sensor(setup),
         setup.model.opt.gravity.copy(),
     )
+    if faults is not None and (faults.force_bias_N or faults.force_drift_N_per_s):
+        direction = np.asarray(setup.fault_direction_world, dtype=float)
+        suite.force_offset = (direction, faults.force_bias_N, faults.force_drift_N_per_s)
+    return suite
