@@ -162,3 +162,30 @@ def test_recover_refuses_a_scenario_that_changed_and_a_folder_that_is_no_checkpo
     assert checkpoint.read(folder).ticks == 300  # kept
     r = CliRunner().invoke(app, ["recover", str(tmp_path)])
     assert r.exit_code == 2 and "not a checkpoint folder" in r.output
+
+
+def test_a_stale_checkpoint_blocks_every_run_and_recover_never_replaces_a_newer_result(
+    tmp_path, monkeypatch
+):
+    """While a killed run's checkpoint is there, no run writes into its folder, checkpointing
+    or not (a later recovery would replace it); and a result newer than the checkpoint, one
+    written with the API, is never replaced by a recovery: recover into another folder."""
+    monkeypatch.chdir(tmp_path)
+    sim = loop.build(load_scenario("press_soft", ["duration_s=1.0"]))
+    folder = tmp_path / "out" / "press_soft.checkpoint"
+    inv = checkpoint.Invocation("press_soft", ("duration_s=1.0",), str(tmp_path), "out/press_soft")
+    cp = checkpoint.Checkpointer(folder, sim, 150, inv)
+    cp.start()
+    log = sim.run(on_chunk=cp.chunk, chunk_ticks=150)
+    runner = CliRunner()
+    for extra in ([], ["--checkpoint-s", "0"]):
+        r = runner.invoke(app, ["run", "press_soft", "--set", "duration_s=0.2", *extra])
+        assert r.exit_code == 2 and "ddarm recover" in r.output, r.output
+    time.sleep(0.05)
+    log.save(tmp_path / "out" / "press_soft")  # a newer, complete result
+    r = runner.invoke(app, ["recover", str(folder)])
+    assert r.exit_code == 2 and "newer than the checkpoint" in r.output
+    assert RunLog.load(tmp_path / "out" / "press_soft").ok
+    r = runner.invoke(app, ["recover", str(folder), "--out", str(tmp_path / "elsewhere")])
+    assert r.exit_code == 0, r.output
+    assert RunLog.load(tmp_path / "elsewhere").arrays["t_s"].size == 300

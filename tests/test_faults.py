@@ -218,7 +218,7 @@ def test_faulted_runs_are_deterministic_per_seed():
 
 
 def test_force_faults_need_the_dd_arm_sensors_and_fault_keys_are_checked():
-    with pytest.raises(ScenarioError, match=r"need sensors\.model"):
+    with pytest.raises(ScenarioError, match=r"faults: force_bias_N: .*need sensors\.model"):
         load_scenario("press_soft", ["sensors.model=ideal", "faults.force_bias_N=1"])
     with pytest.raises(ScenarioError, match=r"faults\.force_dropout_p"):
         load_scenario("press_soft", ["faults.force_dropout_p=1.5"])
@@ -267,3 +267,7 @@ def test_robustness_runs_the_suite_and_writes_its_table_and_plot(tmp_path, monke
     assert png.startswith(b"\x89PNG") and len(png) > 10_000
     bad = CliRunner().invoke(app, ["robustness", "ch6_fig6_2_integral", "--workers", "0"])
     assert bad.exit_code == 2
+    bad = CliRunner().invoke(
+        app, ["robustness", "ch6_fig6_2_integral", "--set", "faults.force_bias_N=1"]
+    )  # the baseline would not be fault-free
+    assert bad.exit_code == 2 and "sets the faults itself" in bad.output

@@ -100,18 +100,8 @@ class Checkpointer:
 
     def start(self) -> None:
         """Create the folder and write ``meta.json``. A folder left by a killed run is not
-        overwritten: :class:`InputError` says to recover or remove it (nothing is lost)."""
-        if self.folder.exists():
-            pid = _writer(self.folder)
-            if pid is not None and pid != os.getpid() and outputs._alive(pid):
-                raise InputError(
-                    f"{self.folder}: a run in progress (process {pid}) is writing there; "
-                    "choose another output folder with --out"
-                )
-            raise InputError(
-                f"{self.folder}: holds the checkpoint of an earlier run that did not finish; "
-                f"recover it (ddarm recover {self.folder}) or remove it"
-            )
+        overwritten (:func:`refuse_stale`)."""
+        _refuse(self.folder)
         try:
             self.folder.mkdir(parents=True)
         except OSError as exc:
@@ -161,6 +151,28 @@ class Checkpointer:
     def discard(self) -> None:
         """Remove the folder (the run's outputs are in place)."""
         shutil.rmtree(self.folder, ignore_errors=True)
+
+
+def refuse_stale(out_dir: Path) -> None:
+    """:class:`InputError` where ``out_dir``'s checkpoint folder exists: a killed run's chunks
+    (recover or remove them first) or a run in progress. Any run into ``out_dir`` checks this,
+    with checkpoints or without, so that a later recovery cannot replace a newer result."""
+    _refuse(folder_for(out_dir))
+
+
+def _refuse(folder: Path) -> None:
+    if not folder.exists():
+        return
+    pid = _writer(folder)
+    if pid is not None and pid != os.getpid() and outputs._alive(pid):
+        raise InputError(
+            f"{folder}: a run in progress (process {pid}) is writing there; choose another "
+            "output folder with --out"
+        )
+    raise InputError(
+        f"{folder}: holds the checkpoint of an earlier run that did not finish; recover it "
+        f"(ddarm recover {folder}) or remove it (rm -r {folder})"
+    )
 
 
 def _writer(folder: Path) -> int | None:
@@ -250,10 +262,19 @@ def recover(folder: str | os.PathLike[str], out_dir: Path | None = None) -> tupl
 
     cp = read(folder)
     if cp.ticks == 0:
-        raise InputError(f"{cp.folder}: no whole chunk was written before the run stopped")
+        raise InputError(
+            f"{cp.folder}: no whole chunk was written before the run stopped: nothing to "
+            f"recover; remove it (rm -r {cp.folder})"
+        )
     inv = cp.invocation
-    with contextlib.chdir(inv.cwd):
-        resolved = load_scenario(inv.scenario, list(inv.sets))
+    try:
+        with contextlib.chdir(inv.cwd):
+            resolved = load_scenario(inv.scenario, list(inv.sets))
+    except (InputError, OSError) as exc:
+        raise InputError(
+            f"{cp.folder}: cannot resolve the run's scenario again ({inv.scenario!r} with "
+            f"{list(inv.sets)} in {inv.cwd}): {exc}"
+        ) from None
     if resolved.hash() != cp.meta["scenario_hash"]:
         raise InputError(
             f"{cp.folder}: the scenario {inv.scenario!r} changed since the run (its hash "
@@ -268,6 +289,12 @@ def recover(folder: str | os.PathLike[str], out_dir: Path | None = None) -> tupl
     error = KilledRunError(cp.ticks, int(cp.meta["n_ticks"]), cp.ticks * sim.period_s)
     log = log_of(dict(cp.arrays), ctx, float(cp.last["wall_time_s"]), error)
     final = Path(out_dir) if out_dir is not None else Path(inv.cwd) / inv.out_dir
+    summary = final / "summary.json"
+    if summary.is_file() and summary.stat().st_mtime > (cp.folder / "meta.json").stat().st_mtime:
+        raise InputError(
+            f"{final}: holds a run newer than the checkpoint's; recover into another folder "
+            f"(ddarm recover {cp.folder} --out OTHER)"
+        )
     with outputs.output_folder(final) as staged:
         write_outputs(log, sim, staged, final, inv)
     cp_rrd = outside_recording(inv, final)

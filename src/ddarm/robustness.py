@@ -184,6 +184,10 @@ def summary_line(rows: Sequence[dict[str, Any]]) -> list[str]:
     return out
 
 
+def _errors(per: Sequence[dict[str, Any]]) -> list[float]:
+    return [r["force_rms_error_true_N"] or 0.0 for r in per]
+
+
 def plot(rows: Sequence[dict[str, Any]], path: Path) -> Path:
     """Horizontal bars of the true-force RMS error, a group per fault level and a bar per
     scenario; an unstable or failed run is hatched and marked."""
@@ -221,10 +225,12 @@ def plot(rows: Sequence[dict[str, Any]], path: Path) -> Path:
     ax.set_yticks(y, [label for label, _ in groups])
     ax.set_ylim(n - 0.5, -0.5)  # the suite's order, top down
     ax.set_xscale("symlog", linthresh=0.1)
+    top = max((max(v for _, per in groups for v in _errors(per)), 1.0))
+    ax.set_xlim(0, max(1.0, top) * 4)  # room for the "unstable" marks
     ax.set_xlabel("true-force RMS error once force control is engaged [N] (hatched: unstable)")
     ax.set_title("Robustness to faults")
     ax.grid(axis="x", alpha=0.3)
-    ax.legend(loc="lower right", fontsize=8)
+    ax.legend(loc="upper right", fontsize=8, framealpha=0.9)  # the baseline row is short
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

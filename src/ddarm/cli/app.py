@@ -1,6 +1,7 @@
 """``ddarm``: run scenarios and list what ships. JSON on stdout with ``--json``; everything
 human goes to stderr. Exit codes: 0 success, 1 the run failed (partial log written),
-2 bad input."""
+2 bad input, 3 a completed run that is not stable (with --require-stable), 130 interrupted
+(Ctrl-C; the ticks done are written)."""
 
 from __future__ import annotations
 
@@ -163,7 +164,8 @@ def run(
     checkpoint_s: Annotated[
         float,
         typer.Option(
-            help="a run longer than this [s simulated] writes its columns (and recording) in "
+            help="a run longer than this (seconds of simulated time) writes its columns (and "
+            "recording) in "
             "chunks of it to OUT.checkpoint/ as it goes; a killed run loses at most the last "
             "chunk (ddarm recover); 0: no checkpoints"
         ),
@@ -180,7 +182,9 @@ def run(
                 f"--port {port}: must be in [1, 65534] (the data port is the next one)"
             )
         if not (math.isfinite(checkpoint_s) and checkpoint_s >= 0):
-            raise InputError(f"--checkpoint-s must be a finite time >= 0 [s], got {checkpoint_s}")
+            raise InputError(
+                f"--checkpoint-s must be a finite number of seconds >= 0, got {checkpoint_s}"
+            )
         if not (math.isfinite(force_arrow) and force_arrow > 0):
             raise InputError(f"--force-arrow must be a positive, finite length per newton "
                              f"(m/N), got {force_arrow}")  # fmt: skip
@@ -209,6 +213,7 @@ def run(
     try:  # where the outputs go must be writable before anything runs
         if rrd is not None and rrd.is_dir():
             raise InputError(f"--rrd {rrd}: is a folder (a recording file goes there)")
+        checkpoint.refuse_stale(out_dir)  # a killed run's chunks are never overwritten
         staged = outputs.stage(out_dir)
         if chunk_ticks >= 1 and sim.n_ticks > chunk_ticks:
             cp = checkpoint.Checkpointer(checkpoint.folder_for(out_dir), sim, chunk_ticks, inv)
@@ -502,7 +507,16 @@ def _run_planar(scenario: str, sets: list[str], out: Path | None, json_: bool, p
     for k, v in summary.items():
         t.add_row(k, f"{v:.4g}" if isinstance(v, float) else str(v))
     err.print(t)
-    err.print(f"outputs in {out_dir}/ (run.npz, summary.json, plots/)")
+    err.print(_written(out_dir))
+
+
+def _written(out_dir: Path) -> str:
+    """What a run's output folder holds, for the closing line."""
+    names = ["run.npz", "summary.json"]
+    if (out_dir / "plots").is_dir():
+        names.append("plots/")
+    names += sorted(p.name for p in out_dir.glob("*.rrd"))
+    return f"outputs in {out_dir}/ ({', '.join(names)})"
 
 
 def _print_summary(summary: dict, out_dir: Path) -> None:
@@ -514,7 +528,7 @@ def _print_summary(summary: dict, out_dir: Path) -> None:
     for k, v in summary["metrics"].items():
         t.add_row(k, f"{v:.4g}" if isinstance(v, float) else str(v))
     err.print(t)
-    err.print(f"outputs in {out_dir}/ (run.npz, summary.json, plots/)")
+    err.print(_written(out_dir))
 
 
 @app.command()
@@ -543,6 +557,14 @@ def robustness(
 
     if workers is not None and workers < 1:
         raise _fail(InputError(f"--workers {workers}: must be at least 1"))
+    faulted = [x for x in set_ or [] if x.strip().startswith("faults")]
+    if faulted:
+        raise _fail(
+            InputError(
+                f"--set {faulted[0]}: robustness sets the faults itself (one at a time, against "
+                "a baseline without any); vary a fault with ddarm sweep --grid faults.KEY=…"
+            )
+        )
     out_dir = out or Path("out") / "robustness"
     try:
         staged = outputs.stage(out_dir)

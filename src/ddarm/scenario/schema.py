@@ -9,7 +9,15 @@ from __future__ import annotations
 import re
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, BeforeValidator, ConfigDict, Field, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    BeforeValidator,
+    ConfigDict,
+    Field,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 
 from ddarm.plant.environments import NONE
 from ddarm.reference import DIRECTIONS
@@ -298,15 +306,17 @@ class Scenario(_Strict):
             )
         return self
 
-    @model_validator(mode="after")
-    def _faults_need_their_sensor(self) -> Scenario:
-        wrong = self.faults.force_faults()
-        if wrong and self.sensors.model != "dd_arm":
+    @field_validator("faults")
+    @classmethod
+    def _faults_need_their_sensor(cls, v: FaultConfig, info: ValidationInfo) -> FaultConfig:
+        wrong = v.force_faults()
+        sensors = info.data.get("sensors")  # declared before faults: validated already
+        if wrong and sensors is not None and sensors.model != "dd_arm":
             raise ValueError(
-                f"faults {', '.join(wrong)} act on the DD Arm's sensors: they need "
-                f'sensors.model = "dd_arm", got {self.sensors.model!r}'
+                f"{', '.join(wrong)}: the force sensor's and resolvers' faults need "
+                f'sensors.model = "dd_arm", got {sensors.model!r}'
             )
-        return self
+        return v
 
     @model_validator(mode="after")
     def _substeps(self) -> Scenario:
