@@ -3,14 +3,22 @@
 from __future__ import annotations
 
 import itertools
+import json
 import os
 from collections.abc import Callable
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
+from pathlib import Path
 from typing import Any
 
 import numpy as np
 
-from ddarm.errors import ScenarioError
+from ddarm.errors import InputError, ScenarioError
+from ddarm.jsonsafe import dumps
+
+#: The most values one grid may have, and the most points a sweep may have.
+MAX_COUNT = 10_000
+MAX_POINTS = 1_000_000
 
 
 def parse_grid(text: str) -> tuple[str, list[Any]]:
@@ -19,22 +27,32 @@ def parse_grid(text: str) -> tuple[str, list[Any]]:
     if "=" not in text:
         raise ScenarioError("--grid", [(text, "expected KEY=START:STOP:COUNT or KEY=V1,V2,...")])
     key, spec = (x.strip() for x in text.split("=", 1))
-    try:
-        if ":" in spec:
-            start, stop, count = spec.split(":")
-            n = int(count)
-            if n < 1:
-                raise ValueError("COUNT must be >= 1")
-            values: list[Any] = [
-                round(float(v), 12) for v in np.linspace(float(start), float(stop), n)
-            ]
-        else:
-            values = [_number(v) for v in spec.split(",") if v.strip()]
-    except ValueError as exc:
-        raise ScenarioError(
-            "--grid", [(key or text, f"expected START:STOP:COUNT or V1,V2,...: {exc}")]
-        ) from None
-    if not key or not values:
+    if not key or not spec:
+        raise ScenarioError("--grid", [(text, "expected KEY=START:STOP:COUNT or KEY=V1,V2,...")])
+    if ":" in spec:
+        parts = spec.split(":")
+        if len(parts) != 3:
+            raise ScenarioError(
+                "--grid", [(key, f"expected START:STOP:COUNT (three numbers), got {spec!r}")]
+            )
+        start, stop, count = (p.strip() for p in parts)
+        try:
+            lo, hi = float(start), float(stop)
+        except ValueError:
+            raise ScenarioError(
+                "--grid", [(key, f"START and STOP must be numbers, got {start!r} and {stop!r}")]
+            ) from None
+        if not (np.isfinite(lo) and np.isfinite(hi)):
+            raise ScenarioError("--grid", [(key, f"START and STOP must be finite, got {spec!r}")])
+        if not count.isdigit() or not 1 <= int(count) <= MAX_COUNT:
+            raise ScenarioError(
+                "--grid",
+                [(key, f"COUNT must be a whole number in [1, {MAX_COUNT}], got {count!r}")],
+            )
+        values: list[Any] = [round(float(v), 12) for v in np.linspace(lo, hi, int(count))]
+    else:
+        values = [_number(v) for v in spec.split(",") if v.strip()]
+    if not values:
         raise ScenarioError("--grid", [(text, "expected KEY=START:STOP:COUNT or KEY=V1,V2,...")])
     return key, values
 
@@ -53,8 +71,16 @@ def _number(v: str) -> Any:
 
 
 def grid_points(grids: list[tuple[str, list[Any]]]) -> list[dict[str, Any]]:
-    """The Cartesian product of the grids, one dict of key → value per point."""
+    """The Cartesian product of the grids, one dict of key → value per point (at most
+    :data:`MAX_POINTS`)."""
     keys = [k for k, _ in grids]
+    if len(set(keys)) != len(keys):
+        raise ScenarioError("--grid", [(k, "given twice") for k in keys if keys.count(k) > 1][:1])
+    n = int(np.prod([len(v) for _, v in grids])) if grids else 0
+    if n > MAX_POINTS:
+        raise ScenarioError(
+            "--grid", [(", ".join(keys), f"{n} points: at most {MAX_POINTS} in one sweep")]
+        )
     return [
         dict(zip(keys, combo, strict=True)) for combo in itertools.product(*(v for _, v in grids))
     ]
@@ -97,6 +123,84 @@ def run_point(
     return row
 
 
+#: A point whose worker process dies is retried once, alone in a fresh worker; a second death
+#: marks it failed.
+ATTEMPTS = 2
+
+
+class Results:
+    """A sweep's results file, JSON Lines: one row per finished point, appended and flushed to
+    disk as it finishes, so that a killed sweep keeps every row it finished (a row cut by the
+    kill is the last line, and is ignored when the file is read). Each row carries its
+    point's ``scenario_hash``: ``--resume`` takes a row only for the identical run."""
+
+    def __init__(self, path: Path) -> None:
+        self.path = Path(path)
+        self._fh: Any = None
+
+    def read(self) -> list[dict[str, Any]]:
+        """The whole rows of the file (none if there is no file)."""
+        if not self.path.is_file():
+            return []
+        rows = []
+        with open(self.path, encoding="utf-8", errors="replace") as fh:
+            for line in fh:
+                try:
+                    row = json.loads(line)
+                except ValueError:
+                    continue  # a row cut by a kill
+                if isinstance(row, dict) and "scenario_hash" in row:
+                    rows.append(row)
+        return rows
+
+    def open(self, fresh: bool) -> None:
+        """Start the file (``fresh``) or append to it."""
+        try:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            if not fresh and self.path.is_file():
+                with open(self.path, "rb+") as fh:  # a row cut by a kill: end it
+                    fh.seek(0, os.SEEK_END)
+                    if fh.tell():
+                        fh.seek(-1, os.SEEK_END)
+                        if fh.read(1) != b"\n":
+                            fh.write(b"\n")
+            # kept open across appends, closed by close()
+            self._fh = open(self.path, "w" if fresh else "a", encoding="utf-8")  # noqa: SIM115
+        except OSError as exc:
+            raise InputError(
+                f"{self.path}: cannot write the results there ({exc.strerror})"
+            ) from None
+
+    def append(self, row: dict[str, Any]) -> None:
+        fh = self._fh
+        fh.write(dumps({k: v for k, v in row.items() if k != "_trace"}) + "\n")
+        fh.flush()
+        os.fsync(fh.fileno())
+
+    def close(self) -> None:
+        if self._fh is not None:
+            self._fh.close()
+            self._fh = None
+
+
+def _key(point: dict[str, Any], scenario_hash: str) -> str:
+    return dumps({"point": point, "scenario_hash": scenario_hash}, sort_keys=True)
+
+
+def _failed(point: dict[str, Any], scenario_hash: str, why: str) -> dict[str, Any]:
+    return {**point, "status": "failed", "error": why, "scenario_hash": scenario_hash,
+            "stable": False}  # fmt: skip
+
+
+def check_workers(workers: int | None) -> int:
+    """``workers`` as a count: None is every core; fewer than 1 is bad input."""
+    if workers is None:
+        return os.cpu_count() or 1
+    if isinstance(workers, bool) or not isinstance(workers, int) or workers < 1:
+        raise InputError(f"--workers {workers}: must be a whole number of processes, at least 1")
+    return workers
+
+
 def sweep(
     scenario: str,
     grids: list[tuple[str, list[Any]]],
@@ -104,32 +208,95 @@ def sweep(
     workers: int | None = None,
     progress: Callable[[int, int], None] | None = None,
     traces: bool = False,
+    results: Path | None = None,
+    resume: bool = False,
+    fresh: bool = False,
 ) -> list[dict[str, Any]]:
     """Run every grid point of ``scenario``; rows come back in grid order.
 
     Every point is validated before any runs, so a bad value fails fast with exit code 2.
+    With ``results``, each finished row is appended to that JSON Lines file at once
+    (:class:`Results`); ``resume`` takes the rows already there for identical points and
+    runs the others. An existing file that does not hold this sweep's every point (an
+    unfinished or another sweep) is kept unless ``resume`` or ``fresh`` says what to do. A
+    point whose worker dies (killed, crashed) is retried once alone; a second death marks
+    it failed, and every other row is kept.
     """
     from ddarm.scenario import load_scenario
 
     overrides = overrides or []
+    n_workers = check_workers(workers)
     points = grid_points(grids)
-    for p in points:
-        load_scenario(scenario, [*overrides, *(_override(k, v) for k, v in p.items())])
-    workers = workers or os.cpu_count() or 1
+    hashes = [
+        load_scenario(scenario, [*overrides, *(_override(k, v) for k, v in p.items())]).hash()
+        for p in points
+    ]
     rows: list[dict[str, Any] | None] = [None] * len(points)
-    if workers == 1 or len(points) == 1:
-        for i, p in enumerate(points):
-            rows[i] = run_point(scenario, overrides, p, traces)
-            if progress:
-                progress(i + 1, len(points))
-    else:
-        with ProcessPoolExecutor(max_workers=min(workers, len(points))) as pool:
-            futures = {
-                pool.submit(run_point, scenario, overrides, p, traces): i
-                for i, p in enumerate(points)
-            }
-            for done, fut in enumerate(as_completed(futures), 1):
-                rows[futures[fut]] = fut.result()
-                if progress:
-                    progress(done, len(points))
+    store = Results(results) if results is not None else None
+    if store is not None:
+        keys = [k for k, _ in grids]
+        old = {_key({k: r.get(k) for k in keys}, r["scenario_hash"]): r for r in store.read()}
+        wanted = [_key(p, h) for p, h in zip(points, hashes, strict=True)]
+        if resume:  # the rows of identical points, as they were
+            rows = [old.get(w) for w in wanted]
+        elif old and not fresh and not set(wanted) <= set(old):
+            raise InputError(
+                f"{store.path}: holds {len(old)} rows of an unfinished or another sweep; "
+                "continue it with --resume, or start again with --fresh"
+            )
+        store.open(fresh=not resume)
+    done = sum(r is not None for r in rows)
+    if progress and done:
+        progress(done, len(points))
+
+    def record(i: int, row: dict[str, Any]) -> None:
+        nonlocal done
+        row = {**row, "scenario_hash": hashes[i]}
+        rows[i] = row
+        if store is not None:
+            store.append(row)
+        done += 1
+        if progress:
+            progress(done, len(points))
+
+    todo = [i for i, r in enumerate(rows) if r is None]
+    try:
+        if n_workers == 1 or len(todo) <= 1:
+            for i in todo:
+                record(i, run_point(scenario, overrides, points[i], traces))
+        else:
+            died = _run_pool(scenario, overrides, points, todo, traces, n_workers, record)
+            for i in died:  # alone in a fresh worker: a second death is this point's own
+                again = _run_pool(scenario, overrides, points, [i], traces, 1, record)
+                if again:
+                    record(i, _failed(points[i], hashes[i], "its worker process died twice "
+                                      "(killed, or crashed outside Python)"))  # fmt: skip
+    finally:
+        if store is not None:
+            store.close()
     return [r for r in rows if r is not None]
+
+
+def _run_pool(
+    scenario: str,
+    overrides: list[str],
+    points: list[dict[str, Any]],
+    todo: list[int],
+    traces: bool,
+    workers: int,
+    record: Callable[[int, dict[str, Any]], None],
+) -> list[int]:
+    """Run the points ``todo`` in a pool of ``workers`` processes, recording each row as it
+    finishes; return the points whose worker died before they finished."""
+    died: list[int] = []
+    with ProcessPoolExecutor(max_workers=min(workers, len(todo))) as pool:
+        futures = {pool.submit(run_point, scenario, overrides, points[i], traces): i for i in todo}
+        for fut in as_completed(futures):
+            i = futures[fut]
+            try:
+                row = fut.result()
+            except BrokenProcessPool:
+                died.append(i)
+                continue
+            record(i, row)
+    return sorted(died)

@@ -629,13 +629,34 @@ def sweep(
     require_stable: Annotated[
         bool, typer.Option(help="exit 3 when any point completes with stable = false")
     ] = False,
+    results: Annotated[
+        Path | None,
+        typer.Option(
+            help="JSON Lines file each finished point's row is appended to at once "
+            "(default out/sweep_<name>.jsonl)"
+        ),
+    ] = None,
+    resume: Annotated[
+        bool,
+        typer.Option(help="take the rows already in the results file; run only the rest"),
+    ] = False,
+    fresh: Annotated[
+        bool,
+        typer.Option(help="start the results file again, even if it holds an unfinished sweep"),
+    ] = False,
 ) -> None:
-    """Run a scenario over a grid of overrides in parallel; one row of metrics per point, and
+    """Run a scenario over a grid of overrides in parallel; one row of metrics per point,
+    appended to the results file as each finishes (a killed sweep keeps them: --resume), and
     a figure with one panel per point (measured against reference force, as Fig. 6.1)."""
-    from ddarm.sweep import parse_grid
+    from ddarm.sweep import check_workers, parse_grid
     from ddarm.sweep import sweep as run_sweep
 
+    name = Path(scenario).stem
+    results = results or Path("out") / f"sweep_{name}.jsonl"
     try:
+        if resume and fresh:
+            raise InputError("--resume and --fresh: choose one")
+        check_workers(workers)
         grids = [parse_grid(g) for g in grid]
         with Progress(
             TextColumn("[bold]sweep"),
@@ -662,16 +683,19 @@ def sweep(
                 workers,
                 lambda k, _n: bar.update(task, completed=k),
                 traces=figures,
+                results=results,
+                resume=resume,
+                fresh=fresh,
             )
     except DdarmError as exc:
         raise _fail(exc) from None
+    err.print(f"results: {results}", highlight=False)
     traces = [r.pop("_trace", None) for r in rows]
-    if figures:
+    if figures and any(tr is not None for tr in traces):
         from types import SimpleNamespace
 
         from ddarm.viz.figures import panel_figure
 
-        name = Path(scenario).stem
         path = figure or Path("out") / f"sweep_{name}.png"
         keys = [k for k, _ in grids]
         panels = [
@@ -680,6 +704,7 @@ def sweep(
                 SimpleNamespace(arrays=tr),
             )
             for r, tr in zip(rows, traces, strict=True)
+            if tr is not None  # a resumed or failed point has no traces here
         ]
         title = f"sweep of {name}" + (f" under {controller}" if controller else "")
         panel_figure(panels, title, path)
@@ -698,6 +723,15 @@ def sweep(
         markup=False,
         soft_wrap=True,
     )
+    failed = [r for r in rows if r.get("status") != "ok"]
+    if failed:
+        where = "; ".join(
+            ", ".join(f"{k.rsplit('.', 1)[-1]} = {r[k]}" for k in keys)
+            + (f" ({r['error']})" if r.get("error") else "")
+            for r in failed
+        )
+        err.print(f"{len(failed)} of {len(rows)} points failed: {where}", highlight=False,
+                  markup=False, soft_wrap=True)  # fmt: skip
     if require_stable and unstable:
         raise typer.Exit(EXIT_UNSTABLE)
 
