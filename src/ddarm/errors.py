@@ -99,6 +99,11 @@ class ControllerFailedError(RunFailedError):
         super().__init__(f"the controller {law!r} failed at t = {sim_time_s:.4f} s: {problem}")
 
 
+class IdentificationError(RunFailedError):
+    """An identification that found nothing it can stand by (no ring in the window, a
+    growing one, a non-physical mass): exit code 1, never a made-up number."""
+
+
 class RunInterruptedError(RunFailedError):
     """The run was interrupted (Ctrl-C); the ticks done so far are kept."""
 

@@ -249,23 +249,13 @@ def _true_tool_motion(
 
 
 def dominant_frequency_rad_s(t: np.ndarray, y: np.ndarray) -> float | None:
-    """Frequency of the largest spectral peak of ``y`` (mean removed), by a zero-padded FFT
-    refined with parabolic interpolation; ``None`` when there are too few samples."""
-    if len(y) < 16:
-        return None
-    dt = float(t[1] - t[0])
-    y = (y - y.mean()) * np.hanning(len(y))
-    nfft = 8 * int(2 ** np.ceil(np.log2(len(y))))
-    spec = np.abs(np.fft.rfft(y, nfft))
-    spec[0] = 0.0
-    i = int(np.argmax(spec))
-    if 0 < i < len(spec) - 1:
-        a, b, c = spec[i - 1], spec[i], spec[i + 1]
-        denom = a - 2 * b + c
-        i_f = i + (0.5 * (a - c) / denom if denom != 0 else 0.0)
-    else:
-        i_f = float(i)
-    return float(2 * np.pi * i_f / (nfft * dt))
+    """The frequency of the ring in ``y``: a damped sinusoid fitted from its largest
+    excursion on (:func:`ddarm.ringdown.fit_ring`, the estimator ``ddarm identify`` uses);
+    ``None`` where no ring explains the signal, never the DC bin."""
+    from ddarm.ringdown import fit_ring
+
+    ring = fit_ring(t, y)
+    return None if ring is None else ring.omega_rad_s
 
 
 #: Free-space chatter: the RMS of the true tool velocity in this band [Hz], per axis, over

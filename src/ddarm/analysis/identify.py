@@ -7,9 +7,11 @@ from dataclasses import asdict, dataclass
 from typing import Any
 
 import numpy as np
-from scipy import signal, stats
+from scipy import signal
 
-from ddarm.runlog import RunLog, dominant_frequency_rad_s
+from ddarm.errors import IdentificationError
+from ddarm.ringdown import MIN_CYCLES, MIN_EXPLAINED, fit_ring
+from ddarm.runlog import RunLog
 
 #: The thesis' values read off its tap test (§2.7.4).
 THESIS_TAP = {
@@ -28,12 +30,13 @@ class TapIdentification:
     """What §2.7.4 reads off a tap test, with the thesis' values for comparison."""
 
     omega_rad_s: float  # oscillation frequency
-    sigma_per_s: float  # slope of ln|peaks| (negative: decay), eq. 2.59
+    sigma_per_s: float  # decay rate of the fitted ring (negative: decay), eq. 2.59
     K_prime_N_per_m: float  # f_m = −K' x − C' ẋ (eq. 2.72), least squares
     C_prime_Ns_per_m: float  # in this sign convention (README): negative, |C'| ≈ thesis' C'
     k_quasi_static_N_per_m: float  # Δf/Δx of the 20 N push (Fig. 2.20's k_e)
     mass_total_kg: float  # m_A + m_B = k_e / ω² (eq. 2.53)
     c3_Ns_per_m: float  # c3 = −2 (m_A + m_B) σ − c1 (eqs. 2.59, 2.41)
+    c1_Ns_per_m: float  # the arm's damping used: the law's K_v
     peaks_t_s: np.ndarray
     peaks_N: np.ndarray
     window: tuple[np.ndarray, np.ndarray, np.ndarray]  # (Δx, ẋ, Δf) of the analysis window
@@ -47,11 +50,17 @@ class TapIdentification:
 
 
 def identify_tap(
-    log: RunLog, c1_Ns_per_m: float = 10.0, window_s: float = 0.8
+    log: RunLog, c1_Ns_per_m: float | None = None, window_s: float = 0.8
 ) -> TapIdentification:
     """Identify the tap test in ``log`` from what the controller measured: the force along the
     reference direction, and the arm's position x_A and velocity against it from the
     resolvers through the rigid model (eq. 6.11 velocity), as the thesis' MezP.
+
+    ω and σ come from a damped sinusoid fitted to the post-tap force (:func:`ddarm.ringdown.
+    fit_ring`; the spectrum is only its starting value). ``c1_Ns_per_m`` is the arm's damping
+    K_v: by default the scenario's law's ``kv_Ns_per_m`` (10 for a law without one). A window
+    with no ring the fit can stand by, a ring that grows, or a non-physical mass raise
+    :class:`~ddarm.errors.IdentificationError` (exit 1).
 
     Signs: Δf is the change of the force the tool applies, x points away from the surface.
     Then Δf = −K' x − C' ẋ gives K' > 0 and C' < 0: at the oscillation the sensor spring
@@ -65,6 +74,7 @@ def identify_tap(
     dist = log.scenario.get("disturbances") or []
     if not dist:
         raise ValueError("the run has no disturbance (tap) to identify")
+    c1 = law_damping_Ns_per_m(log) if c1_Ns_per_m is None else c1_Ns_per_m
     t_tap = max(d["start_s"] + d["duration_s"] for d in dist)
     direction = _direction(log)
     t = a["t_s"]
@@ -73,37 +83,67 @@ def identify_tap(
     xd = a["xd_tool_meas_world_m_s"] @ -direction
     before = (t > t_tap - 0.3) & (t < t_tap - 0.02)
     w = (t >= t_tap + 0.02) & (t < t_tap + 0.02 + window_s)
+    if np.count_nonzero(w) < 32 or not before.any():
+        raise IdentificationError(
+            f"{log.scenario_name}: the run ends too soon after the tap at {t_tap:g} s to "
+            f"identify it (a {window_s:g} s window after it is needed)"
+        )
     f_ss, x_ss = f[before].mean(), x[before].mean()
     df, dx, dxd = f[w] - f_ss, x[w] - x_ss, xd[w]
     tw = t[w]
-    # frequency: the largest spectral peak; decay: the slope of ln|peaks| (Fig. 2.23), the
-    # peaks of |Δf| taken at least 0.7 of a half period apart
-    omega = dominant_frequency_rad_s(tw, df)
-    if omega is None:
-        raise ValueError("the tap window is too short to identify")
+    ring = fit_ring(tw, df)
+    if ring is None:
+        raise IdentificationError(
+            f"{log.scenario_name}: no ring in the {window_s:g} s after the tap that a damped "
+            f"sinusoid explains (at least {MIN_CYCLES:g} cycles, {MIN_EXPLAINED:.0%} of the "
+            "variance): nothing to identify"
+        )
+    omega, sigma = ring.omega_rad_s, ring.sigma_per_s
+    if sigma >= 0:
+        raise IdentificationError(
+            f"{log.scenario_name}: the ring after the tap grows (σ = {sigma:.3g} 1/s): the loop "
+            "is unstable, not a plant to identify"
+        )
+    # the peaks of |Δf| (Fig. 2.23), at least 0.7 of a half period apart, above the noise
     dt = float(t[1] - t[0])
     idx, _ = signal.find_peaks(np.abs(df), distance=max(1, int(0.7 * np.pi / omega / dt)))
-    idx = idx[np.abs(df[idx]) > 0.05 * np.abs(df).max()]
-    fit = stats.linregress(tw[idx], np.log(np.abs(df[idx])))
+    floor = max(0.05 * np.abs(df).max(), 5.0 * ring.residual_rms)
+    idx = idx[np.abs(df[idx]) > floor]
     # hysteresis skews by least squares: Δf = −K' Δx − C' ẋ (eq. 2.72)
     A = np.column_stack([-dx, -dxd])
     (K_prime, C_prime), *_ = np.linalg.lstsq(A, df, rcond=None)
     # quasi-static stiffness of the push: unloaded contact at t = 0 to the steady 20 N
     k_e = float((f_ss - f[0]) / (x[0] - x_ss)) if x[0] != x_ss else float("nan")
     m_total = k_e / omega**2
-    c3 = -2.0 * m_total * float(fit.slope) - c1_Ns_per_m
+    if not (np.isfinite(m_total) and 0 < m_total < 1e3):
+        raise IdentificationError(
+            f"{log.scenario_name}: the push's stiffness k_e = {k_e:.4g} N/m and ω = "
+            f"{omega:.4g} rad/s give m_A + m_B = {m_total:.4g} kg, which no arm has"
+        )
+    c3 = -2.0 * m_total * sigma - c1
     return TapIdentification(
         omega_rad_s=omega,
-        sigma_per_s=float(fit.slope),
+        sigma_per_s=sigma,
         K_prime_N_per_m=float(K_prime),
         C_prime_Ns_per_m=float(C_prime),
         k_quasi_static_N_per_m=k_e,
         mass_total_kg=float(m_total),
         c3_Ns_per_m=float(c3),
+        c1_Ns_per_m=float(c1),
         peaks_t_s=tw[idx],
         peaks_N=df[idx],
         window=(dx, dxd, df),
     )
+
+
+def law_damping_Ns_per_m(log: RunLog) -> float:
+    """The K_v of the law that ran (its ``kv_Ns_per_m``; a supervisor's contact phase's), 10
+    where it has none (the thesis' tap test)."""
+    gains = log.scenario.get("controller", {}).get("gains") or {}
+    kv = gains.get("kv_Ns_per_m")
+    if kv is None and isinstance(gains.get("contact"), dict):
+        kv = (gains["contact"].get("gains") or {}).get("kv_Ns_per_m")
+    return float(kv) if isinstance(kv, int | float) else 10.0
 
 
 def _direction(log: RunLog) -> np.ndarray:

@@ -872,13 +872,20 @@ def identify(
     ],
     out: Annotated[Path | None, typer.Option(help="write the hysteresis figures here")] = None,
     json_: Annotated[bool, typer.Option("--json", help="print the result as JSON")] = False,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option("--set", help="override KEY=VALUE of a scenario (not of a saved run)"),
+    ] = None,
 ) -> None:
-    """Identify a tap test (§2.7.4): ω, σ, K', C', m_A + m_B and c3 beside the thesis'."""
+    """Identify a tap test (§2.7.4): ω, σ, K', C', m_A + m_B and c3 beside the thesis'. ω and
+    σ come from a damped sinusoid fitted to the ring after the tap; c1 is the law's K_v. No
+    ring to stand by exits 1 with the reason."""
     from ddarm.analysis.identify import THESIS_TAP, identify_tap
     from ddarm.viz.analysis_plots import hysteresis_figures
 
     try:
-        log = _load_run_or_scenario(run)
+        with _ddarm_warnings():
+            log = _load_run_or_scenario(run, set_)
         ident = identify_tap(log)
     except DdarmError as exc:
         raise _fail(exc) from None
@@ -899,17 +906,19 @@ def identify(
     err.print(t)
 
 
-def _load_run_or_scenario(run: str) -> RunLog:
+def _load_run_or_scenario(run: str, sets: list[str] | None = None) -> RunLog:
     """A RunLog from a saved run (its folder, or run.npz beside summary.json), or by running
-    a scenario."""
+    a scenario (with ``sets``, its overrides)."""
     from ddarm import loop
     from ddarm.scenario import load_scenario
 
     p = Path(run)
     folder = p if p.is_dir() else p.parent
     if (folder / "run.npz").is_file() and (folder / "summary.json").is_file():
+        if sets:
+            raise InputError(f"--set: {run} is a saved run; overrides apply to a scenario")
         return RunLog.load(folder)
-    return loop.run(loop.build(load_scenario(run)))
+    return loop.run(loop.build(load_scenario(run, sets or [])))
 
 
 @app.command("list")
