@@ -107,14 +107,16 @@ def _best(t: np.ndarray, y: np.ndarray, start: int, stop: int, omega0: float,
     return out
 
 
-def fit_ring(t: np.ndarray, y: np.ndarray) -> Ring | None:
+def fit_ring(t: np.ndarray, y: np.ndarray, from_excursion: bool = True) -> Ring | None:
     """The damped sinusoid that best explains ``y`` from its largest excursion on (see the
-    module), or ``None`` where no ring does."""
+    module), or ``None`` where no ring does. ``from_excursion=False`` fits from the first
+    sample instead, over at most :data:`WINDOW_CYCLES` cycles: a ring that may grow (a
+    hold's growth rate), whose largest excursion is its end."""
     t, y = np.asarray(t, dtype=float), np.asarray(y, dtype=float)
     if len(y) < 32 or not np.all(np.isfinite(y)):
         return None
     dt = float(t[1] - t[0])
-    start = int(np.argmax(np.abs(y - np.median(y))))
+    start = int(np.argmax(np.abs(y - np.median(y)))) if from_excursion else 0
     end = len(y)
     omega0 = spectral_peak_rad_s(t[start:], y[start:])
     if omega0 is None or end - start < 32:
@@ -131,11 +133,12 @@ def fit_ring(t: np.ndarray, y: np.ndarray) -> Ring | None:
     _, p = _best(t, y, start, stop, omega0, (-0.01 * omega0, -0.05 * omega0, -0.2 * omega0))
     # the ring proper: one period past the excursion (the impulse that started it leaves a
     # fast transient there, which biases σ), over a window of its own decay
-    period = round(2 * np.pi / abs(float(p[3])) / dt)
-    if end - (start + period) >= 32:
-        start += period
-    stop = window(abs(float(p[3])), float(p[2]))
-    _, p = _best(t, y, start, stop, abs(float(p[3])), (float(p[2]),))
+    if from_excursion:
+        period = round(2 * np.pi / abs(float(p[3])) / dt)
+        if end - (start + period) >= 32:
+            start += period
+        stop = window(abs(float(p[3])), float(p[2]))
+        _, p = _best(t, y, start, stop, abs(float(p[3])), (float(p[2]),))
     a, b, sigma, omega, c = (float(v) for v in p)
     tau, yw = t[start:stop] - t[start], y[start:stop]
     resid = _model(p, tau) - yw

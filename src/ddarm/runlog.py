@@ -258,6 +258,28 @@ def dominant_frequency_rad_s(t: np.ndarray, y: np.ndarray) -> float | None:
     return None if ring is None else ring.omega_rad_s
 
 
+#: The growth rate is fitted from this long after its hold starts [s] (past the step's
+#: first swing).
+GROWTH_SKIP_S = 0.1
+
+
+def growth_rate_per_s(
+    t: np.ndarray, err: np.ndarray, segments: list[dict[str, Any]]
+) -> float | None:
+    """The growth rate σ [1/s] of the ring in the true force error over the last hold (from
+    GROWTH_SKIP_S after it starts to its end; positive: growing), fitted from the hold's
+    start (:func:`ddarm.ringdown.fit_ring`); ``None`` without a hold or a ring in it."""
+    from ddarm.ringdown import fit_ring
+
+    holds = [s for s in segments if s.get("kind") == "hold"]
+    if not holds:
+        return None
+    last = holds[-1]
+    w = (t >= last["from_s"] + GROWTH_SKIP_S) & (t <= last["end_s"])
+    ring = fit_ring(t[w], err[w], from_excursion=False)
+    return None if ring is None else ring.sigma_per_s
+
+
 #: Free-space chatter: the RMS of the true tool velocity in this band [Hz], per axis, over
 #: windows of CHATTER_WINDOW_S wholly in free space; the first window starts CHATTER_START_S
 #: after the run's start, past the arm's release from rest (a step response, not chatter).
@@ -438,11 +460,13 @@ def compute_metrics(
         "dominant_freq_rad_s": dominant_frequency_rad_s(t[after], err[after]),
         "max_tracking_error_m": float(np.abs(a["x_ref_world_m"] - a["x_tool_world_m"]).max()),
         "force_rms_error_true_N": None,
+        "force_growth_rate_per_s": None,
         "segments": segments,
     }
     if engaged is not None:  # the true force's tracking error while force control is engaged
         held = t >= engaged
         out["force_rms_error_true_N"] = float(np.sqrt(np.mean(err[held] ** 2)))
+    out["force_growth_rate_per_s"] = growth_rate_per_s(t, err, segments)
     chatter = free_space_chatter(t, a["xd_tool_world_m_s"], contact)
     out["free_space_chatter_mm_s"] = None if chatter is None else 1e3 * chatter[0]
     out["free_space_chatter_at_s"] = None if chatter is None else chatter[1]

@@ -606,6 +606,83 @@ def robustness(
     err.print(f"outputs in {out_dir}/ (robustness.json, robustness.png)")
 
 
+@app.command("map")
+def map_(
+    scenario: Annotated[str, typer.Argument(help="scenario file or name")],
+    x: Annotated[str, typer.Option("--x", help="KEY=START:STOP:COUNT (or V1,V2,...) across")],
+    y: Annotated[str, typer.Option("--y", help="KEY=START:STOP:COUNT (or V1,V2,...) up")],
+    metric: Annotated[
+        str, typer.Option(help="what the map shows: stable, growth_rate or rms_error")
+    ] = "growth_rate",
+    set_: Annotated[list[str] | None, typer.Option("--set", help="override KEY=VALUE")] = None,
+    workers: Annotated[
+        int | None, typer.Option(help="worker processes (default: all cores)")
+    ] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option(help="folder for map.png, map.csv, map.jsonl (default out/map_<name>)"),
+    ] = None,
+    resume: Annotated[
+        bool, typer.Option(help="take the points already in map.jsonl; run only the rest")
+    ] = False,
+    fresh: Annotated[bool, typer.Option(help="start map.jsonl again")] = False,
+    json_: Annotated[bool, typer.Option("--json", help="print the rows as a JSON list")] = False,
+) -> None:
+    """Simulate a scenario over a grid of two keys and draw a metric as a heat map (map.png,
+    with the points in map.csv and map.jsonl). Where x is the law's gain and y a plant
+    parameter (the surface's stiffness, damping or mass, or K_v), the continuous model's
+    stability limit is drawn over it."""
+    from ddarm import stability_map as sm
+    from ddarm.sweep import check_workers, parse_grid
+
+    name = Path(scenario).stem
+    out_dir = out or Path("out") / f"map_{name}"
+    try:
+        if metric not in sm.METRICS:
+            raise InputError(f"--metric {metric}: expected one of {', '.join(sm.METRICS)}")
+        if resume and fresh:
+            raise InputError("--resume and --fresh: choose one")
+        check_workers(workers)
+        gx, gy = parse_grid(x), parse_grid(y)
+        sets = list(set_ or [])
+        with _ddarm_warnings():
+            from ddarm.scenario import load_scenario
+
+            load_scenario(scenario, sets)
+        out_dir.mkdir(parents=True, exist_ok=True)
+        with Progress(
+            TextColumn("[bold]map"),
+            BarColumn(),
+            TextColumn("{task.completed}/{task.total}"),
+            TimeRemainingColumn(),
+            console=err,
+            transient=True,
+            disable=not err.is_terminal,
+        ) as bar:
+            task = bar.add_task("map", total=len(gx[1]) * len(gy[1]))
+            m = sm.run_map(
+                scenario, gx, gy, sets, workers, out_dir / "map.jsonl", resume, fresh,
+                lambda k, _n: bar.update(task, completed=k),
+            )  # fmt: skip
+        boundary = sm.continuous_boundary(scenario, gx[0], gy[0], gy[1], sets)
+        for r in m.rows:
+            r.pop("_trace", None)
+        outputs.replace_file(out_dir / "map.csv", lambda p: sm.write_table(m, p))
+        outputs.replace_file(out_dir / "map.png", lambda p: sm.plot(m, metric, p, boundary))
+    except OSError as exc:
+        raise _fail(outputs.OutputError(out_dir, exc)) from None
+    except DdarmError as exc:
+        raise _fail(exc) from None
+    if json_:
+        sys.stdout.write(dumps(m.rows) + "\n")
+        return
+    unstable = sum(not r.get("stable") for r in m.rows)
+    err.print(f"{unstable} of {len(m.rows)} points unstable", highlight=False)
+    if boundary is None:
+        err.print("no continuous boundary: x is not the law's gain or y not a plant parameter")
+    err.print(f"outputs in {out_dir}/ (map.png, map.csv, map.jsonl)", highlight=False)
+
+
 @app.command()
 def sweep(
     scenario: Annotated[str, typer.Argument(help="scenario file or name")],

@@ -3,6 +3,11 @@ impact analysis of chapter 5, each against the thesis' stated value."""
 
 from __future__ import annotations
 
+from functools import lru_cache
+from typing import Any
+
+import numpy as np
+
 from ddarm.analysis import MODIFIED_2_7_5 as M
 from ddarm.analysis.identify import identify_tap
 from ddarm.analysis.impact import fourth_order_closest_approach, second_order_double_root
@@ -86,6 +91,83 @@ def low_pass_margins() -> Claim:
         48.0,
         LawParams(filter_a_rad_s=20.0),
         "gain margin ≈ 1854 at ≈ 48 rad/s",
+    )
+
+
+#: The maps of the soft surface: a 20 N hold, the law's gain across, k3 up.
+MAP_HOLD = ("duration_s=2.5", "reference.force.segments=[{start_s=0.0, force_N=20.0}]")
+MAP_K3 = ("plant.environment_params.stiffness_N_per_m", [5000.0, 13000.0, 25000.0, 40000.0])
+MAPS = {
+    "proportional": ("ch6_fig6_1_proportional", ("controller.gains.k_fp", 0.2, 1.0, 9)),
+    "integral": ("ch6_fig6_2_integral", ("controller.gains.k_fi", 10.0, 50.0, 9)),
+}
+
+
+@lru_cache(maxsize=2)
+def soft_map(law: str) -> tuple[Any, tuple[np.ndarray, np.ndarray]]:
+    """The simulated map of ``law``'s gain against k3 (growth rate and stable flag per point)
+    and the continuous model's limit at each k3 (:mod:`ddarm.stability_map`)."""
+    from ddarm.stability_map import continuous_boundary, run_map
+
+    scenario, (key, lo, hi, n) = MAPS[law]
+    x = (key, [round(float(v), 12) for v in np.linspace(lo, hi, n)])
+    m = run_map(scenario, x, (MAP_K3[0], list(MAP_K3[1])), MAP_HOLD)
+    boundary = continuous_boundary(scenario, key, MAP_K3[0], MAP_K3[1], MAP_HOLD)
+    assert boundary is not None
+    return m, boundary
+
+
+def first_unstable(m: Any, k3: float) -> float | None:
+    """The smallest gain of the map's row at ``k3`` that is unstable (None: none is)."""
+    row = sorted((r[m.x_key], bool(r["stable"])) for r in m.rows if r[m.y_key] == k3)
+    return next((g for g, ok in row if not ok), None)
+
+
+def _map_table(m: Any, boundary: tuple[np.ndarray, np.ndarray]) -> tuple[list[str], dict]:
+    text, limits = [], {}
+    for k3, cont in zip(*boundary, strict=True):
+        sim = first_unstable(m, float(k3))
+        limits[float(k3)] = (sim, float(cont))
+        shown = "none" if sim is None else f"{sim:g}"
+        text.append(f"k3 {k3:g}: {shown} (model {cont:.3g})")
+    return text, limits
+
+
+@CLAIMS.claim("p_map", "3.4")
+def p_map() -> Claim:
+    """P on the soft surface over K_fp 0.2-1.0 and k3 5000-40 000 (a 20 N hold, 2.5 s): at
+    every k3 with a continuous limit (eq. 2.32 has none at 5000), the first simulated gain
+    that goes unstable lies below it. The sampled loop (ZOH, the force sample's age, the
+    5-cycle velocity) costs P stability that the continuous model does not see; the thesis
+    saw the same on the arm (unstable at ≈ 1 against the model's 1.2)."""
+    m, boundary = soft_map("proportional")
+    text, limits = _map_table(m, boundary)
+    ok = all(
+        sim is not None and sim < cont for sim, cont in limits.values() if np.isfinite(cont)
+    ) and all(np.isfinite(c) or s is None for s, c in limits.values())
+    return Claim(
+        "3.4",
+        "P over K_fp × k3: the sampled loop goes unstable below the continuous limit",
+        "model limit 1.2 on the soft surface; the arm unstable at ≈ 1",
+        "first unstable K_fp per k3: " + "; ".join(text),
+        ok,
+    )
+
+
+@CLAIMS.claim("i_map", "3.9")
+def i_map() -> Claim:
+    """I on the soft surface over K_fi 10-50 and k3 5000-40 000 (a 20 N hold, 2.5 s): the
+    continuous limit is conservative, as the thesis found (the arm unstable only in the upper
+    thirties against the model's 28): every simulated point below it is stable, at every k3."""
+    m, boundary = soft_map("integral")
+    text, limits = _map_table(m, boundary)
+    ok = all(sim is None or sim >= cont for sim, cont in limits.values())
+    return Claim(
+        "3.9",
+        "I over K_fi × k3: stable wherever the continuous model says so",
+        "model limit ≈ 28 on the soft surface; the arm unstable in the upper thirties",
+        "first unstable K_fi per k3: " + "; ".join(text),
+        ok,
     )
 
 
