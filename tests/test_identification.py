@@ -131,12 +131,12 @@ def test_a_tap_with_no_ring_exits_1_with_the_reason(tmp_path, monkeypatch):
     """A tap on an arm so heavily damped that nothing rings: no number, exit 1."""
     sets = ["controller.gains.kv_Ns_per_m=900", "plant.environment_params.damping_Ns_per_m=3000"]
     log = loop.run(loop.build(load_scenario("ch2_tap_test", sets)))
-    with pytest.raises(IdentificationError, match="no ring"):
+    with pytest.raises(IdentificationError, match="no decaying ring"):
         identify_tap(log)
     monkeypatch.chdir(tmp_path)
     args = ["identify", "ch2_tap_test", *(a for s in sets for a in ("--set", s))]
     r = CliRunner().invoke(app, args)
-    assert r.exit_code == 1 and "no ring" in r.output
+    assert r.exit_code == 1 and "no decaying ring" in r.output
 
 
 def test_summary_frequencies_use_the_ring_and_never_the_dc_bin():

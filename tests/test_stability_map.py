@@ -42,7 +42,8 @@ def test_a_map_writes_its_heat_map_table_and_rows(tmp_path, monkeypatch):
     by = {(float(t["controller.gains.k_fp"]), float(t[K3])): t for t in table}
     assert float(by[(0.2, 13000.0)]["force_growth_rate_per_s"]) < 0
     assert by[(0.9, 40000.0)]["stable"] == "False"
-    assert len((out / "map.jsonl").read_text().splitlines()) == 6
+    (rows_file,) = out.glob("map-*.jsonl")  # named by the map's digest
+    assert len(rows_file.read_text().splitlines()) == 6
 
 
 def test_the_continuous_boundary_is_the_models_limit_at_each_k3():
@@ -67,6 +68,11 @@ def test_the_continuous_boundary_is_the_models_limit_at_each_k3():
         (["--x", "seed=1,2", "--y", "seed=3,4"], "two keys"),
         (["--workers", "0"], "--workers 0"),
         (["--resume", "--fresh"], "choose one"),
+        (["--x", "controller.gains.k_fp=0.2,0.2", "--y", f"{K3}=13000"], "given twice"),
+        (
+            ["--x", "controller.gains.k_fp=0.2,0.5", "--y", "plant.environment=soft,steel_z"],
+            "axes are numbers",
+        ),
     ],
 )
 def test_bad_map_input_exits_2(tmp_path, monkeypatch, args, words):

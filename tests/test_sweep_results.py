@@ -134,6 +134,25 @@ def test_a_killed_worker_is_retried_once_then_its_point_is_failed(tmp_path, monk
     assert by[1.0]["status"] == "ok"  # retried alone, it ran
     assert by[2.0]["status"] == "failed" and "died twice" in by[2.0]["error"]
     assert len(Results(path).read()) == 4
+    again = sweep(SCENARIO, grid, sets, workers=2, results=path, resume=True)
+    resumed = {r["controller.gains.k_fp"]: bool(r.get("resumed")) for r in again}
+    assert resumed == {0.25: True, 1.0: True, 2.0: False, 0.5: True}  # a dead worker's: rerun
+
+
+def test_a_results_file_of_another_sweep_or_no_results_file_is_never_overwritten(tmp_path):
+    """Without --fresh a results file is replaced only by the same sweep: one holding other
+    points (a bigger sweep, say) or no rows at all (some other file) is refused."""
+    path = tmp_path / "r.jsonl"
+    sweep(SCENARIO, GRID, SETS, workers=1, results=path)
+    with pytest.raises(InputError, match="another or an unfinished sweep"):
+        sweep(SCENARIO, [(GRID[0][0], [0.0, 0.25])], SETS, workers=1, results=path)
+    assert len(Results(path).read()) == 4
+    sweep(SCENARIO, GRID, SETS, workers=1, results=path)  # the same sweep: replaced
+    other = tmp_path / "notes.txt"
+    other.write_text("my notes\n")
+    with pytest.raises(InputError, match="no sweep rows"):
+        sweep(SCENARIO, GRID, SETS, workers=1, results=other)
+    assert other.read_text() == "my notes\n"
 
 
 @pytest.mark.parametrize("workers", [0, -1, True])
@@ -154,6 +173,9 @@ def test_workers_must_be_at_least_one(workers):
         ("k=1:nan:3", "must be finite"),
         ("k=1:2", "three numbers"),
         ("k=", "expected KEY"),
+        ("k=1:2:1", "COUNT 1 takes START alone"),
+        ("k=1:2:\u00b2", "COUNT must be a whole number"),
+        ("k=1,nan", "must be finite"),
     ],
 )
 def test_grid_counts_and_bounds_are_validated(text, words):

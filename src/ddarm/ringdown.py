@@ -8,8 +8,9 @@ to a low-frequency bin, and which reported the DC bin of a signal with no ring a
 
 :func:`fit_ring` fits a window that starts at the signal's largest excursion (a ring decays
 from there) and lasts a few of its decay times; it returns ``None`` where no ring explains the
-signal: fewer than :data:`MIN_CYCLES` cycles in the window, a frequency at Nyquist, or a fit
-that explains less than :data:`MIN_EXPLAINED` of the variance.
+signal: fewer than :data:`MIN_CYCLES` cycles in the window, a frequency at Nyquist, a fit
+that explains less than :data:`MIN_EXPLAINED` of the variance, or (fitted from the largest
+excursion) one that grows.
 """
 
 from __future__ import annotations
@@ -84,9 +85,8 @@ def _model(p: np.ndarray, tau: np.ndarray) -> np.ndarray:
 def _fit(tau: np.ndarray, y: np.ndarray, omega0: float, sigma0: float) -> np.ndarray:
     c0 = float(np.median(y[len(y) // 2 :]))
     # the linear parameters at the starting ω, σ by least squares, then all five together
-    basis = np.column_stack(
-        [np.exp(sigma0 * tau) * np.cos(omega0 * tau), np.exp(sigma0 * tau) * np.sin(omega0 * tau)]
-    )
+    grow = np.exp(np.clip(sigma0 * tau, -700.0, 50.0))
+    basis = np.column_stack([grow * np.cos(omega0 * tau), grow * np.sin(omega0 * tau)])
     (a0, b0), *_ = np.linalg.lstsq(basis, y - c0, rcond=None)
     p0 = np.array([a0, b0, sigma0, omega0, c0])
     res = least_squares(lambda p: _model(p, tau) - y, p0, method="lm", x_scale="jac")
@@ -108,6 +108,16 @@ def _best(t: np.ndarray, y: np.ndarray, start: int, stop: int, omega0: float,
 
 
 def fit_ring(t: np.ndarray, y: np.ndarray, from_excursion: bool = True) -> Ring | None:
+    """:func:`_fit_ring`; a fit that breaks down numerically (a singular basis, an ω of 0)
+    is no ring either."""
+    try:
+        with np.errstate(all="ignore"):
+            return _fit_ring(t, y, from_excursion)
+    except (np.linalg.LinAlgError, ValueError, ZeroDivisionError, FloatingPointError):
+        return None
+
+
+def _fit_ring(t: np.ndarray, y: np.ndarray, from_excursion: bool = True) -> Ring | None:
     """The damped sinusoid that best explains ``y`` from its largest excursion on (see the
     module), or ``None`` where no ring does. ``from_excursion=False`` fits from the first
     sample instead, over at most :data:`WINDOW_CYCLES` cycles: a ring that may grow (a
@@ -130,7 +140,12 @@ def fit_ring(t: np.ndarray, y: np.ndarray, from_excursion: bool = True) -> Ring 
         return min(end, start + max(cycles, 32))
 
     stop = window(omega0, None)
-    _, p = _best(t, y, start, stop, omega0, (-0.01 * omega0, -0.05 * omega0, -0.2 * omega0))
+    starts: tuple[float, ...] = (-0.01 * omega0, -0.05 * omega0, -0.2 * omega0)
+    if not from_excursion:  # a hold's ring may grow
+        starts = (*starts, 0.01 * omega0)
+    _, p = _best(t, y, start, stop, omega0, starts)
+    if not abs(float(p[3])) > 1e-9:
+        return None
     # the ring proper: one period past the excursion (the impulse that started it leaves a
     # fast transient there, which biases σ), over a window of its own decay
     if from_excursion:
@@ -145,6 +160,8 @@ def fit_ring(t: np.ndarray, y: np.ndarray, from_excursion: bool = True) -> Ring 
     var = float(np.var(yw))
     explained = 1.0 - float(np.mean(resid**2)) / var if var > 0 else 0.0
     omega = abs(omega)
+    if from_excursion and sigma > 0:
+        return None  # fitted from its largest excursion, a ring cannot grow: noise was fitted
     if (
         not np.isfinite(omega)
         or omega * float(tau[-1]) / (2 * np.pi) < MIN_CYCLES

@@ -266,16 +266,17 @@ GROWTH_SKIP_S = 0.1
 def growth_rate_per_s(
     t: np.ndarray, err: np.ndarray, segments: list[dict[str, Any]]
 ) -> float | None:
-    """The growth rate σ [1/s] of the ring in the true force error over the last hold (from
-    GROWTH_SKIP_S after it starts to its end; positive: growing), fitted from the hold's
-    start (:func:`ddarm.ringdown.fit_ring`); ``None`` without a hold or a ring in it."""
+    """The growth rate σ [1/s] of the ring in the true force error over the last hold
+    (positive: growing): a damped sinusoid fitted from GROWTH_SKIP_S after the hold's start
+    (not from its largest excursion: a growing ring's is its end) to the hold's end
+    (:func:`ddarm.ringdown.fit_ring`); ``None`` without a hold or a ring in it."""
     from ddarm.ringdown import fit_ring
 
     holds = [s for s in segments if s.get("kind") == "hold"]
     if not holds:
         return None
     last = holds[-1]
-    w = (t >= last["from_s"] + GROWTH_SKIP_S) & (t <= last["end_s"])
+    w = (t >= last["from_s"] + GROWTH_SKIP_S) & (t < last["end_s"])  # [start, end)
     ring = fit_ring(t[w], err[w], from_excursion=False)
     return None if ring is None else ring.sigma_per_s
 

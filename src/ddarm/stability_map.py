@@ -4,7 +4,7 @@ with the continuous model's stability boundary (eq. 2.32 with the law of eqs. 3.
 over it where the two keys are the law's gain and a parameter of that model.
 
 The points run through :func:`ddarm.sweep.sweep`, so a map loses nothing either: its rows go to
-``map.jsonl`` as they finish, and ``--resume`` completes a killed map.
+``map-<digest>.jsonl`` as they finish, and ``--resume`` completes a killed map.
 """
 
 from __future__ import annotations
@@ -18,18 +18,13 @@ from typing import Any
 import numpy as np
 
 from ddarm.errors import InputError
-from ddarm.sweep import sweep
+from ddarm.sweep import _override, sweep
 
-#: The metrics a map draws: name → (the row's key, its label, its unit).
+#: The metrics a map draws: name → (the row's key, its label with its unit).
 METRICS: dict[str, tuple[str, str]] = {
     "stable": ("stable", "stable (1) or not (0)"),
     "growth_rate": ("force_growth_rate_per_s", "growth rate of the hold's ring σ [1/s]"),
     "rms_error": ("force_rms_error_true_N", "true-force RMS error [N]"),
-}
-#: The scenario key of each law's gain (the x of a boundary).
-GAIN_KEYS = {
-    "proportional": "controller.gains.k_fp",
-    "integral": "controller.gains.k_fi",
 }
 #: Plant keys the continuous model follows (the y of a boundary).
 PLANT_KEYS = (
@@ -58,6 +53,8 @@ class StabilityMap:
         xi = {v: i for i, v in enumerate(self.x_values)}
         yi = {v: i for i, v in enumerate(self.y_values)}
         for r in self.rows:
+            if r.get("status") != "ok":
+                continue  # a failed point has no metric: left out (NaN), marked apart
             v = r.get(key)
             if metric == "stable":
                 v = 1.0 if v else 0.0
@@ -80,6 +77,13 @@ def run_map(
     """Simulate every (x, y) point of ``scenario`` (:func:`ddarm.sweep.sweep`)."""
     if x[0] == y[0]:
         raise InputError(f"--x and --y are both {x[0]}: a map needs two keys")
+    for flag, (key, values) in (("--x", x), ("--y", y)):
+        if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in values):
+            raise InputError(f"{flag} {key}: a map's axes are numbers, got {values}")
+        if len(set(values)) != len(values):
+            raise InputError(f"{flag} {key}: a value is given twice ({values})")
+    x = (x[0], sorted(x[1]))
+    y = (y[0], sorted(y[1]))
     rows = sweep(
         scenario, [y, x], list(sets), workers, progress, results=results, resume=resume,
         fresh=fresh,
@@ -93,18 +97,20 @@ def continuous_boundary(
     """The continuous model's stability-limit gain at each y (eq. 2.32's plant from the
     scenario, the law of ch. 3): (y, limit), or ``None`` where the keys are not the law's gain
     and one of :data:`PLANT_KEYS`."""
+    from ddarm.analysis.analyze import SCENARIO_GAIN_KEYS
     from ddarm.analysis.laws import stability_limit_gain
     from ddarm.analysis.presets import params_from_scenario
     from ddarm.scenario import load_scenario
 
     law = load_scenario(scenario, list(sets)).law.provenance()["law"]
-    if GAIN_KEYS.get(law) != x_key or y_key not in PLANT_KEYS:
+    if SCENARIO_GAIN_KEYS.get(law) != x_key or y_key not in PLANT_KEYS:
         return None
     ys = np.asarray(sorted(set(float(v) for v in y_values)))
     limits = []
     for v in ys:
-        p = params_from_scenario(scenario, [*sets, f"{y_key}={v}"])
-        limits.append(stability_limit_gain(law, p.tf_fourth_order()) or np.nan)
+        p = params_from_scenario(scenario, [*sets, _override(y_key, float(v))])
+        g = stability_limit_gain(law, p.tf_fourth_order())  # 0.0: unstable at every gain
+        limits.append(np.nan if g is None else g)
     return ys, np.asarray(limits, dtype=float)
 
 
@@ -137,7 +143,8 @@ def plot(
     z = m.grid(metric)
     xs, ys = np.asarray(m.x_values, float), np.asarray(m.y_values, float)
     fig, ax = plt.subplots(figsize=(7.5, 5.2))
-    ax.set_facecolor("0.8")  # a point without the metric (no ring fitted: it bounced, failed)
+    ax.set_facecolor("0.8")  # a point without the metric: no ring fitted (decayed to noise,
+    # or bounced: the cross says which), or a failed run
     if metric == "growth_rate":
         lim = float(np.nanmax(np.abs(z))) if np.isfinite(z).any() else 1.0
         mesh = ax.pcolormesh(xs, ys, z, shading="nearest", cmap="RdBu_r", vmin=-lim, vmax=lim)
@@ -149,6 +156,10 @@ def plot(
     stable = m.grid("stable")
     yy, xx = np.nonzero(stable == 0)
     ax.scatter(xs[xx], ys[yy], marker="x", color="black", s=18, label="unstable (run)")
+    failed = [(r[m.x_key], r[m.y_key]) for r in m.rows if r.get("status") != "ok"]
+    if failed:
+        fx, fy = zip(*failed, strict=True)
+        ax.scatter(fx, fy, marker="s", facecolor="none", edgecolor="red", s=30, label="failed run")
     if boundary is not None:
         ax.plot(
             boundary[1], boundary[0], "k--", lw=1.6, label="continuous model's limit (eq. 2.32)"
@@ -160,7 +171,7 @@ def plot(
     ax.set_xlabel(m.x_key)
     ax.set_ylabel(m.y_key)
     ax.set_title(
-        f"{m.scenario}: {metric}" + ("  (grey: no ring to fit)" if metric != "stable" else "")
+        f"{m.scenario}: {metric}" + ("  (grey: no ring to fit)" if metric == "growth_rate" else "")
     )
     ax.legend(loc="upper right", fontsize=8, framealpha=0.9)
     fig.tight_layout()

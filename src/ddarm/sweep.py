@@ -6,7 +6,7 @@ import itertools
 import json
 import os
 from collections.abc import Callable
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from pathlib import Path
 from typing import Any
@@ -44,14 +44,21 @@ def parse_grid(text: str) -> tuple[str, list[Any]]:
             ) from None
         if not (np.isfinite(lo) and np.isfinite(hi)):
             raise ScenarioError("--grid", [(key, f"START and STOP must be finite, got {spec!r}")])
-        if not count.isdigit() or not 1 <= int(count) <= MAX_COUNT:
+        if not (count.isascii() and count.isdigit()) or not 1 <= int(count) <= MAX_COUNT:
             raise ScenarioError(
                 "--grid",
                 [(key, f"COUNT must be a whole number in [1, {MAX_COUNT}], got {count!r}")],
             )
+        if int(count) == 1 and lo != hi:
+            raise ScenarioError(
+                "--grid", [(key, f"COUNT 1 takes START alone: START = STOP, got {spec!r}")]
+            )
         values: list[Any] = [round(float(v), 12) for v in np.linspace(lo, hi, int(count))]
     else:
         values = [_number(v) for v in spec.split(",") if v.strip()]
+        bad = [v for v in values if isinstance(v, float) and not np.isfinite(v)]
+        if bad:
+            raise ScenarioError("--grid", [(key, f"values must be finite, got {bad[0]}")])
     if not values:
         raise ScenarioError("--grid", [(text, "expected KEY=START:STOP:COUNT or KEY=V1,V2,...")])
     return key, values
@@ -76,7 +83,9 @@ def grid_points(grids: list[tuple[str, list[Any]]]) -> list[dict[str, Any]]:
     keys = [k for k, _ in grids]
     if len(set(keys)) != len(keys):
         raise ScenarioError("--grid", [(k, "given twice") for k in keys if keys.count(k) > 1][:1])
-    n = int(np.prod([len(v) for _, v in grids])) if grids else 0
+    if not grids:
+        return []
+    n = int(np.prod([len(v) for _, v in grids]))
     if n > MAX_POINTS:
         raise ScenarioError(
             "--grid", [(", ".join(keys), f"{n} points: at most {MAX_POINTS} in one sweep")]
@@ -192,6 +201,19 @@ def _failed(point: dict[str, Any], scenario_hash: str, why: str) -> dict[str, An
             "stable": False}  # fmt: skip
 
 
+def results_name(prefix: str, scenario: str, grids: list[tuple[str, list[Any]]],
+                 overrides: list[str]) -> str:  # fmt: skip
+    """A results file's default name, ``<prefix>-<8 hex>.jsonl``: the digest of the sweep
+    (scenario, grids, overrides), so that two different sweeps never share a file and the
+    same sweep finds its own again (``--resume``)."""
+    import hashlib
+
+    digest = hashlib.sha256(
+        dumps({"scenario": scenario, "grids": grids, "overrides": overrides}).encode()
+    ).hexdigest()[:8]
+    return f"{prefix}-{digest}.jsonl"
+
+
 def check_workers(workers: int | None) -> int:
     """``workers`` as a count: None is every core; fewer than 1 is bad input."""
     if workers is None:
@@ -235,14 +257,25 @@ def sweep(
     store = Results(results) if results is not None else None
     if store is not None:
         keys = [k for k, _ in grids]
-        old = {_key({k: r.get(k) for k in keys}, r["scenario_hash"]): r for r in store.read()}
+        found = store.read()
+        old = {_key({k: r.get(k) for k in keys}, r["scenario_hash"]): r for r in found}
         wanted = [_key(p, h) for p, h in zip(points, hashes, strict=True)]
-        if resume:  # the rows of identical points, as they were
-            rows = [old.get(w) for w in wanted]
-        elif old and not fresh and not set(wanted) <= set(old):
+        if resume:  # the rows of identical points, as they were; a dead worker's run again
+            rows = [_kept(old.get(w)) for w in wanted]
+        elif (
+            not fresh
+            and store.path.is_file()
+            and store.path.stat().st_size
+            and (not found or set(old) != set(wanted))
+        ):
+            what = (
+                f"{len(found)} rows of another or an unfinished sweep"
+                if found
+                else ("no sweep rows (not a results file?)")
+            )
             raise InputError(
-                f"{store.path}: holds {len(old)} rows of an unfinished or another sweep; "
-                "continue it with --resume, or start again with --fresh"
+                f"{store.path}: holds {what}; continue it with --resume, start it again "
+                "with --fresh, or write elsewhere with --results"
             )
         store.open(fresh=not resume)
     done = sum(r is not None for r in rows)
@@ -259,22 +292,43 @@ def sweep(
         if progress:
             progress(done, len(points))
 
+    def fail(i: int, why: str, kind: str) -> None:
+        record(i, {**_failed(points[i], hashes[i], why), "error_kind": kind})
+
     todo = [i for i, r in enumerate(rows) if r is None]
     try:
-        if n_workers == 1 or len(todo) <= 1:
+        if n_workers == 1:  # in this process (a point that kills it kills the sweep)
             for i in todo:
-                record(i, run_point(scenario, overrides, points[i], traces))
+                try:
+                    row = run_point(scenario, overrides, points[i], traces)
+                except Exception as exc:  # a bug in a user's law, say: kept
+                    fail(i, f"{type(exc).__name__}: {exc}", "raised")
+                    continue
+                record(i, row)
         else:
-            died = _run_pool(scenario, overrides, points, todo, traces, n_workers, record)
-            for i in died:  # alone in a fresh worker: a second death is this point's own
-                again = _run_pool(scenario, overrides, points, [i], traces, 1, record)
-                if again:
-                    record(i, _failed(points[i], hashes[i], "its worker process died twice "
-                                      "(killed, or crashed outside Python)"))  # fmt: skip
+            while todo:  # a parallel pass; the points a dead worker took, each alone
+                died, todo = _run_pool(scenario, overrides, points, todo, traces, n_workers,
+                                       record, fail)  # fmt: skip
+                for i in died:
+                    again, _ = _run_pool(scenario, overrides, points, [i], traces, 1, record, fail)
+                    if again:
+                        fail(i, "its worker process died twice (killed, or crashed outside "
+                             "Python)", WORKER_DIED)  # fmt: skip
     finally:
         if store is not None:
             store.close()
     return [r for r in rows if r is not None]
+
+
+#: The error_kind of a point whose worker process died twice: --resume runs it again.
+WORKER_DIED = "worker_died"
+
+
+def _kept(row: dict[str, Any] | None) -> dict[str, Any] | None:
+    """A resumed row, or None to run its point again (its worker died: that may pass)."""
+    if row is None or row.get("error_kind") == WORKER_DIED:
+        return None
+    return {**row, "resumed": True}  # in memory only: the file holds it as it was
 
 
 def _run_pool(
@@ -285,18 +339,44 @@ def _run_pool(
     traces: bool,
     workers: int,
     record: Callable[[int, dict[str, Any]], None],
-) -> list[int]:
-    """Run the points ``todo`` in a pool of ``workers`` processes, recording each row as it
-    finishes; return the points whose worker died before they finished."""
+    fail: Callable[[int, str, str], None],
+) -> tuple[list[int], list[int]]:
+    """Run the points ``todo`` in a pool of ``workers`` processes, at most ``workers`` in
+    flight (so that a dead worker takes only the points in flight with it), recording each
+    row as it finishes. Returns (the points in flight when a worker died, those not started:
+    both to run again)."""
     died: list[int] = []
+    queue = list(todo)
     with ProcessPoolExecutor(max_workers=min(workers, len(todo))) as pool:
-        futures = {pool.submit(run_point, scenario, overrides, points[i], traces): i for i in todo}
-        for fut in as_completed(futures):
-            i = futures[fut]
-            try:
-                row = fut.result()
-            except BrokenProcessPool:
-                died.append(i)
-                continue
-            record(i, row)
-    return sorted(died)
+        flight: dict[Any, int] = {}
+
+        def submit() -> bool:
+            while queue and len(flight) < workers:
+                i = queue.pop(0)
+                try:
+                    flight[pool.submit(run_point, scenario, overrides, points[i], traces)] = i
+                except BrokenProcessPool:
+                    queue.insert(0, i)
+                    return False
+            return True
+
+        alive = submit()
+        while flight:
+            finished, _ = wait(list(flight), return_when=FIRST_COMPLETED)
+            for fut in finished:
+                i = flight.pop(fut)
+                try:
+                    row = fut.result()
+                except BrokenProcessPool:
+                    died.append(i)
+                    alive = False
+                    continue
+                except Exception as exc:  # a point's own error: kept as a row
+                    fail(i, f"{type(exc).__name__}: {exc}", "raised")
+                    continue
+                record(i, row)
+            if alive:
+                alive = submit()
+        if not alive:
+            pool.shutdown(wait=True, cancel_futures=True)
+    return sorted(died), queue

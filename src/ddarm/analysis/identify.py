@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from scipy import signal
 
-from ddarm.errors import IdentificationError
+from ddarm.errors import IdentificationError, InputError
 from ddarm.ringdown import MIN_CYCLES, MIN_EXPLAINED, fit_ring
 from ddarm.runlog import RunLog
 
@@ -70,10 +70,15 @@ def identify_tap(
 
     The analysis window starts 20 ms after the last disturbance ends and lasts ``window_s``.
     """
+    if log.error is not None:
+        raise IdentificationError(
+            f"{log.scenario_name}: the run failed ({log.error}); a tap test to identify must "
+            "complete"
+        )
     a = log.arrays
     dist = log.scenario.get("disturbances") or []
     if not dist:
-        raise ValueError("the run has no disturbance (tap) to identify")
+        raise InputError(f"{log.scenario_name}: the run has no disturbance (tap) to identify")
     c1 = law_damping_Ns_per_m(log) if c1_Ns_per_m is None else c1_Ns_per_m
     t_tap = max(d["start_s"] + d["duration_s"] for d in dist)
     direction = _direction(log)
@@ -94,9 +99,9 @@ def identify_tap(
     ring = fit_ring(tw, df)
     if ring is None:
         raise IdentificationError(
-            f"{log.scenario_name}: no ring in the {window_s:g} s after the tap that a damped "
-            f"sinusoid explains (at least {MIN_CYCLES:g} cycles, {MIN_EXPLAINED:.0%} of the "
-            "variance): nothing to identify"
+            f"{log.scenario_name}: no decaying ring in the {window_s:g} s after the tap that a "
+            f"damped sinusoid explains (at least {MIN_CYCLES:g} cycles, {MIN_EXPLAINED:.0%} of "
+            "the variance): nothing to identify (a loop too damped to ring, or an unstable one)"
         )
     omega, sigma = ring.omega_rad_s, ring.sigma_per_s
     if sigma >= 0:

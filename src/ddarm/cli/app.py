@@ -620,20 +620,20 @@ def map_(
     ] = None,
     out: Annotated[
         Path | None,
-        typer.Option(help="folder for map.png, map.csv, map.jsonl (default out/map_<name>)"),
+        typer.Option(help="folder for map.png, map.csv and its rows (default out/map_<name>)"),
     ] = None,
     resume: Annotated[
-        bool, typer.Option(help="take the points already in map.jsonl; run only the rest")
+        bool, typer.Option(help="take the points already in its rows file; run only the rest")
     ] = False,
-    fresh: Annotated[bool, typer.Option(help="start map.jsonl again")] = False,
+    fresh: Annotated[bool, typer.Option(help="start its rows file again")] = False,
     json_: Annotated[bool, typer.Option("--json", help="print the rows as a JSON list")] = False,
 ) -> None:
     """Simulate a scenario over a grid of two keys and draw a metric as a heat map (map.png,
-    with the points in map.csv and map.jsonl). Where x is the law's gain and y a plant
+    with the points in map.csv and map-<digest>.jsonl). Where x is the law's gain and y a plant
     parameter (the surface's stiffness, damping or mass, or K_v), the continuous model's
     stability limit is drawn over it."""
     from ddarm import stability_map as sm
-    from ddarm.sweep import check_workers, parse_grid
+    from ddarm.sweep import check_workers, parse_grid, results_name
 
     name = Path(scenario).stem
     out_dir = out or Path("out") / f"map_{name}"
@@ -660,8 +660,9 @@ def map_(
             disable=not err.is_terminal,
         ) as bar:
             task = bar.add_task("map", total=len(gx[1]) * len(gy[1]))
+            store = out_dir / results_name("map", scenario, [gy, gx], sets)
             m = sm.run_map(
-                scenario, gx, gy, sets, workers, out_dir / "map.jsonl", resume, fresh,
+                scenario, gx, gy, sets, workers, store, resume, fresh,
                 lambda k, _n: bar.update(task, completed=k),
             )  # fmt: skip
         boundary = sm.continuous_boundary(scenario, gx[0], gy[0], gy[1], sets)
@@ -680,7 +681,7 @@ def map_(
     err.print(f"{unstable} of {len(m.rows)} points unstable", highlight=False)
     if boundary is None:
         err.print("no continuous boundary: x is not the law's gain or y not a plant parameter")
-    err.print(f"outputs in {out_dir}/ (map.png, map.csv, map.jsonl)", highlight=False)
+    err.print(f"outputs in {out_dir}/ (map.png, map.csv, {store.name})", highlight=False)
 
 
 @app.command()
@@ -725,16 +726,17 @@ def sweep(
     """Run a scenario over a grid of overrides in parallel; one row of metrics per point,
     appended to the results file as each finishes (a killed sweep keeps them: --resume), and
     a figure with one panel per point (measured against reference force, as Fig. 6.1)."""
-    from ddarm.sweep import check_workers, parse_grid
+    from ddarm.sweep import check_workers, parse_grid, results_name
     from ddarm.sweep import sweep as run_sweep
 
     name = Path(scenario).stem
-    results = results or Path("out") / f"sweep_{name}.jsonl"
     try:
         if resume and fresh:
             raise InputError("--resume and --fresh: choose one")
         check_workers(workers)
         grids = [parse_grid(g) for g in grid]
+        sets = [*(controller_override(controller) if controller else []), *(set_ or [])]
+        results = results or Path("out") / results_name(f"sweep_{name}", scenario, grids, sets)
         with Progress(
             TextColumn("[bold]sweep"),
             BarColumn(),
@@ -748,7 +750,6 @@ def sweep(
             for _, values in grids:
                 n *= len(values)
             task = bar.add_task("sweep", total=n)
-            sets = [*(controller_override(controller) if controller else []), *(set_ or [])]
             with _ddarm_warnings():
                 from ddarm.scenario import load_scenario
 
@@ -766,7 +767,11 @@ def sweep(
             )
     except DdarmError as exc:
         raise _fail(exc) from None
-    err.print(f"results: {results}", highlight=False)
+    resumed = sum(bool(r.get("resumed")) for r in rows)
+    err.print(
+        f"results: {results}" + (f" ({resumed} of {len(rows)} points resumed)" if resume else ""),
+        highlight=False,
+    )
     traces = [r.pop("_trace", None) for r in rows]
     if figures and any(tr is not None for tr in traces):
         from types import SimpleNamespace
@@ -966,8 +971,6 @@ def identify(
         ident = identify_tap(log)
     except DdarmError as exc:
         raise _fail(exc) from None
-    except ValueError as exc:
-        raise _fail(InputError(f"{run}: {exc}")) from None
     if out is not None:
         dx, dxd, df = ident.window
         hysteresis_figures(dx, dxd, df, ident.K_prime_N_per_m, ident.C_prime_Ns_per_m, out)

@@ -119,8 +119,20 @@ def soft_map(law: str) -> tuple[Any, tuple[np.ndarray, np.ndarray]]:
 
 def first_unstable(m: Any, k3: float) -> float | None:
     """The smallest gain of the map's row at ``k3`` that is unstable (None: none is)."""
-    row = sorted((r[m.x_key], bool(r["stable"])) for r in m.rows if r[m.y_key] == k3)
+    row = sorted(
+        (r[m.x_key], bool(r["stable"]))
+        for r in m.rows
+        if r[m.y_key] == k3 and r.get("status") == "ok"
+    )
     return next((g for g, ok in row if not ok), None)
+
+
+def _stable_below(m: Any, k3: float, gain: float) -> bool:
+    """Some completed point of the row at ``k3`` below ``gain`` is stable."""
+    return any(
+        r[m.y_key] == k3 and r[m.x_key] < gain and r.get("status") == "ok" and r["stable"]
+        for r in m.rows
+    )
 
 
 def _map_table(m: Any, boundary: tuple[np.ndarray, np.ndarray]) -> tuple[list[str], dict]:
@@ -137,14 +149,20 @@ def _map_table(m: Any, boundary: tuple[np.ndarray, np.ndarray]) -> tuple[list[st
 def p_map() -> Claim:
     """P on the soft surface over K_fp 0.2-1.0 and k3 5000-40 000 (a 20 N hold, 2.5 s): at
     every k3 with a continuous limit (eq. 2.32 has none at 5000), the first simulated gain
-    that goes unstable lies below it. The sampled loop (ZOH, the force sample's age, the
+    that goes unstable lies below it, with a stable gain below that; where the model has no
+    limit, no simulated point is unstable either. The sampled loop (ZOH, the force sample's age, the
     5-cycle velocity) costs P stability that the continuous model does not see; the thesis
     saw the same on the arm (unstable at ≈ 1 against the model's 1.2)."""
     m, boundary = soft_map("proportional")
     text, limits = _map_table(m, boundary)
-    ok = all(
-        sim is not None and sim < cont for sim, cont in limits.values() if np.isfinite(cont)
-    ) and all(np.isfinite(c) or s is None for s, c in limits.values())
+    finite = {k: v for k, v in limits.items() if np.isfinite(v[1])}
+    ok = (
+        bool(finite)
+        # where the model has a limit, the run goes unstable below it, from a stable start
+        and all(s is not None and s < c and _stable_below(m, k, s) for k, (s, c) in finite.items())
+        # where it has none (stable at every gain), so is the run
+        and all(s is None for s, c in limits.values() if not np.isfinite(c))
+    )
     return Claim(
         "3.4",
         "P over K_fp × k3: the sampled loop goes unstable below the continuous limit",
@@ -158,10 +176,13 @@ def p_map() -> Claim:
 def i_map() -> Claim:
     """I on the soft surface over K_fi 10-50 and k3 5000-40 000 (a 20 N hold, 2.5 s): the
     continuous limit is conservative, as the thesis found (the arm unstable only in the upper
-    thirties against the model's 28): every simulated point below it is stable, at every k3."""
+    thirties against the model's 28): every simulated point below it is stable, at every k3,
+    and the map does reach instability (at three of its four k3)."""
     m, boundary = soft_map("integral")
     text, limits = _map_table(m, boundary)
-    ok = all(sim is None or sim >= cont for sim, cont in limits.values())
+    ok = all(sim is None or sim >= cont for sim, cont in limits.values()) and any(
+        sim is not None for sim, _ in limits.values()
+    )  # and the map reaches instability somewhere: the claim is not vacuous
     return Claim(
         "3.9",
         "I over K_fi × k3: stable wherever the continuous model says so",
