@@ -114,6 +114,27 @@ def continuous_boundary(
     return ys, np.asarray(limits, dtype=float)
 
 
+def sampled_boundary(
+    scenario: str, x_key: str, y_key: str, y_values: Sequence[float], sets: Sequence[str] = ()
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The sampled-data loop model's stability-limit gain at each y
+    (:mod:`ddarm.analysis.sampled`): (y, limit), or ``None`` where the keys are not the law's
+    gain (P or I) and one of :data:`PLANT_KEYS`."""
+    from ddarm.analysis.analyze import SCENARIO_GAIN_KEYS
+    from ddarm.analysis.sampled import LAW_GAINS, sampled_loop
+    from ddarm.scenario import load_scenario
+
+    law = load_scenario(scenario, list(sets)).law.provenance()["law"]
+    if law not in LAW_GAINS or SCENARIO_GAIN_KEYS.get(law) != x_key or y_key not in PLANT_KEYS:
+        return None
+    ys = np.asarray(sorted(set(float(v) for v in y_values)))
+    limits = []
+    for v in ys:
+        g = sampled_loop(scenario, [*sets, _override(y_key, float(v))]).stability_limit_gain(law)
+        limits.append(np.nan if g is None else g)
+    return ys, np.asarray(limits, dtype=float)
+
+
 def write_table(m: StabilityMap, path: Path) -> Path:
     """The map's points as CSV: x, y, status and every metric a map can draw."""
     with open(path, "w", newline="") as fh:

@@ -14,7 +14,17 @@ NAMES = [n for n, (fig, _) in ch2_3_5.CLAIMS.items() if fig.startswith("3")]
 
 def test_chapter_claims_registered():
     """The chapter's claims are all registered."""
-    assert set(NAMES) == set(["p_margins", "i_margins", "low_pass_margins", "p_map", "i_map"])
+    assert set(NAMES) == set(
+        [
+            "p_margins",
+            "i_margins",
+            "low_pass_margins",
+            "p_map",
+            "i_map",
+            "p_sampled_limit",
+            "i_sampled_limit",
+        ]
+    )
 
 
 @pytest.mark.parametrize("name", NAMES)

@@ -75,6 +75,7 @@ def analyze(
     linearize: bool = False,
     simulate: bool = False,
     out: Path | None = None,
+    discrete: bool = False,
 ) -> dict[str, Any]:
     """The analysis of ``law`` on ``plant`` as one JSON-ready dict (keys in the README)."""
     if law not in LAW_GAINS:
@@ -114,6 +115,13 @@ def analyze(
         result["linearization"] = _linearize(plant, scen_sets, params)
     if simulate:
         result["simulated"] = _simulate(plant, law, grid, scen_sets)
+    if discrete:
+        if plant_sets:
+            raise ScenarioError(
+                "--discrete",
+                [(k, "the sampled-data model takes scenario keys") for k in plant_sets],
+            )
+        result["discrete"] = _discrete(plant, law, grid, scen_sets)
     if out is not None:
         result["figures"] = [str(p) for p in _figures(result, law, G, lp, grid, out)]
     return result
@@ -160,6 +168,38 @@ def _simulate(plant: str, law: str, grid: np.ndarray, scen_sets: list[str]) -> d
         "gains": [float(g) for g in grid],
         "stable": stable,
         "first_unstable_gain": limit,
+    }
+
+
+def _discrete(plant: str, law: str, grid: np.ndarray, scen_sets: list[str]) -> dict[str, Any]:
+    """The sampled-data loop model's limit and poles (:mod:`ddarm.analysis.sampled`)."""
+    from ddarm.analysis.sampled import LAW_GAINS as SAMPLED_LAWS
+    from ddarm.analysis.sampled import sampled_loop
+
+    if plant in PRESETS:
+        raise ScenarioError("--discrete", [("--plant", "needs a scenario, e.g. ch2_tap_test")])
+    if law not in SAMPLED_LAWS:
+        raise ScenarioError("--discrete", [("--law", f"expected one of {', '.join(SAMPLED_LAWS)}")])
+    model = sampled_loop(plant, scen_sets)
+    poles = []
+    for g in grid:
+        z, s = model.poles(law, float(g))
+        order = np.argsort(-np.abs(z))
+        poles.append(
+            {
+                "gain": float(g),
+                "z": [[float(v.real), float(v.imag)] for v in z[order]],
+                "s": [[float(v.real), float(v.imag)] for v in s[order]],
+                "spectral_radius": float(np.max(np.abs(z)) ** len(model.sample_offsets_s)),
+            }
+        )
+    return {
+        "stability_limit_gain": model.stability_limit_gain(law),
+        "period_s": model.period_s,
+        "sample_offsets_s": list(model.sample_offsets_s),
+        "velocity_cycles": model.velocity_cycles,
+        "torque_scale": model.torque_scale,
+        "poles": poles,
     }
 
 

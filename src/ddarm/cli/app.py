@@ -666,10 +666,13 @@ def map_(
                 lambda k, _n: bar.update(task, completed=k),
             )  # fmt: skip
         boundary = sm.continuous_boundary(scenario, gx[0], gy[0], gy[1], sets)
+        sampled = sm.sampled_boundary(scenario, gx[0], gy[0], gy[1], sets)
         for r in m.rows:
             r.pop("_trace", None)
         outputs.replace_file(out_dir / "map.csv", lambda p: sm.write_table(m, p))
-        outputs.replace_file(out_dir / "map.png", lambda p: sm.plot(m, metric, p, boundary))
+        outputs.replace_file(
+            out_dir / "map.png", lambda p: sm.plot(m, metric, p, boundary, sampled)
+        )
     except OSError as exc:
         raise _fail(outputs.OutputError(out_dir, exc)) from None
     except DdarmError as exc:
@@ -902,6 +905,13 @@ def analyze(
         bool, typer.Option(help="also linearize the MuJoCo plant (scenario)")
     ] = False,
     simulate: Annotated[bool, typer.Option(help="also sweep the scenario over --gains")] = False,
+    discrete: Annotated[
+        bool,
+        typer.Option(
+            help="also the sampled-data loop model of the scenario (P, I): its stability limit "
+            "and poles in z and s"
+        ),
+    ] = False,
     out: Annotated[Path | None, typer.Option(help="write root locus and Bode figures here")] = None,
     json_: Annotated[bool, typer.Option("--json", help="print the result as JSON")] = False,
 ) -> None:
@@ -913,7 +923,9 @@ def analyze(
 
     try:
         grid = np.array(parse_grid(f"gain={gains}")[1], dtype=float) if gains else None
-        result = run_analysis(plant, law, gain, grid, set_ or [], linearize, simulate, out)
+        result = run_analysis(
+            plant, law, gain, grid, set_ or [], linearize, simulate, out, discrete
+        )
     except DdarmError as exc:
         raise _fail(exc) from None
     if json_:
@@ -933,6 +945,14 @@ def analyze(
     for row in result["poles"]:
         poles = ", ".join(f"{re:.4g}{im:+.4g}j" for re, im in row["poles"])
         t.add_row(f"poles at {row['gain']:g}", poles)
+    if "discrete" in result:
+        d = result["discrete"]
+        lim = d["stability_limit_gain"]
+        t.add_row("sampled-data limit", "none" if lim is None else f"{lim:.5g}")
+        for row in d["poles"]:
+            slow = sorted(row["s"], key=lambda p: -p[0])[:4]
+            shown = ", ".join(f"{re:.4g}{im:+.4g}j" for re, im in slow)
+            t.add_row(f"sampled-data s at {row['gain']:g}", shown)
     if "linearization" in result:
         lin = result["linearization"]
         t.add_row(

@@ -192,6 +192,74 @@ def i_map() -> Claim:
     )
 
 
+#: The simulated limits: two gains bracketing (or, where the loop bounces above them, just
+#: below) the zero of the hold's growth rate, on the soft surface and on a k3 = 40 000 one.
+SAMPLED_CASES = {
+    "proportional": ("ch6_fig6_1_proportional", {13000.0: (0.53, 0.54), 40000.0: (0.23, 0.26)}),
+    "integral": ("ch6_fig6_2_integral", {13000.0: (29.0, 31.0), 40000.0: (62.0, 64.0)}),
+}
+
+
+def simulated_limit(law: str, k3: float) -> float:
+    """Where the simulated hold's growth rate crosses zero: the zero of the line through
+    its values at the case's two gains (``force_growth_rate_per_s``, linear in the gain
+    near the crossing)."""
+    from ddarm.analysis.analyze import SCENARIO_GAIN_KEYS
+
+    scenario, cases = SAMPLED_CASES[law]
+    g0, g1 = cases[k3]
+    key = SCENARIO_GAIN_KEYS[law]
+    s0, s1 = (
+        run_cached(scenario, *MAP_HOLD, f"{MAP_K3[0]}={k3}", f"{key}={g}").metrics[
+            "force_growth_rate_per_s"
+        ]
+        for g in (g0, g1)
+    )
+    return g0 - s0 * (g1 - g0) / (s1 - s0)
+
+
+def _sampled_claim(law: str, figure: str, thesis: str) -> Claim:
+    from ddarm.analysis.presets import params_from_scenario
+    from ddarm.analysis.sampled import sampled_loop
+
+    scenario, cases = SAMPLED_CASES[law]
+    parts, ok = [], True
+    for k3 in cases:
+        sets = [*MAP_HOLD, f"{MAP_K3[0]}={k3}"]
+        sampled = sampled_loop(scenario, sets).stability_limit_gain(law)
+        sim = simulated_limit(law, k3)
+        cont = stability_limit_gain(law, params_from_scenario(scenario, sets).tf_fourth_order())
+        if sampled is None:
+            ok = False
+            parts.append(f"k3 {k3:g}: sampled-data none, simulated {sim:.4g}")
+            continue
+        ok = ok and abs(sampled - sim) <= 0.05 * sim
+        parts.append(
+            f"k3 {k3:g}: sampled-data {sampled:.4g}, simulated {sim:.4g} "
+            f"({(sampled - sim) / sim:+.1%}), continuous {cont or float('nan'):.4g}"
+        )
+    return Claim(figure, f"{law}: the sampled-data limit predicts the simulated one within 5 %",
+                 thesis, "; ".join(parts), ok)  # fmt: skip
+
+
+@CLAIMS.claim("p_sampled_limit", "3.4")
+def p_sampled_limit() -> Claim:
+    """P on the soft surface and on k3 = 40 000: the sampled-data loop model's limit
+    (:mod:`ddarm.analysis.sampled`) within 5 % of the simulated limit, where the 20 N hold's
+    growth rate crosses zero; the continuous limit (eq. 2.32) printed beside, about twice as
+    high."""
+    return _sampled_claim("proportional", "3.4", "model limit 1.2; the arm unstable at ≈ 1")
+
+
+@CLAIMS.claim("i_sampled_limit", "3.9")
+def i_sampled_limit() -> Claim:
+    """I on the soft surface and on k3 = 40 000: the sampled-data limit within 5 % of the
+    simulated one; the continuous limit beside it (lower: it is conservative for I)."""
+    return _sampled_claim(
+        "integral", "3.9", "model limit ≈ 28; the arm unstable in the upper thirties"
+    )
+
+
 @CLAIMS.claim("impact_double_root", "5.3-5.4")
 def impact_double_root() -> Claim:
     """Eq. 5.4 solved exactly on the second-order model (m_r = m_A, m_e = m_B, §2.7.5, K_v = 10):

@@ -59,15 +59,17 @@ def analysis_figures(target: str, out_dir: Path) -> list[Path]:
             dx, dxd, df, r.K_prime_N_per_m, r.C_prime_Ns_per_m, out_dir / "fig2_24_25_hysteresis"
         )
     if t in ("all", "ch3"):
-        from ddarm.reproduce.ch2_3_5 import soft_map
+        from ddarm.reproduce.ch2_3_5 import MAP_HOLD, soft_map
         from ddarm.stability_map import plot as plot_map
+        from ddarm.stability_map import sampled_boundary
 
         for law in ("proportional", "integral"):
             m, boundary = soft_map(law)
             gain = m.x_key.rsplit(".", 1)[-1]
             path = out_dir / f"map_{law}_{gain}_k3.png"
             out_dir.mkdir(parents=True, exist_ok=True)
-            paths.append(plot_map(m, "growth_rate", path, boundary))
+            sampled = sampled_boundary(m.scenario, m.x_key, m.y_key, m.y_values, MAP_HOLD)
+            paths.append(plot_map(m, "growth_rate", path, boundary, sampled))
         for law, folder, sets in (
             ("proportional", "fig3_2_4_proportional", []),
             ("integral", "fig3_7_9_integral", []),

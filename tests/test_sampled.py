@@ -1,0 +1,82 @@
+"""The sampled-data loop model of a scenario (issue 14, part 1): the fourth-order plant under
+the loop's zero-order hold, its force sensor's sample schedule, the velocity window, the
+torque scale and the law's own integrator; stability from the monodromy's spectral radius.
+The limits against the simulated arm are the ch3 claims (tests/reproductions)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from typer.testing import CliRunner
+
+from ddarm import loop
+from ddarm.analysis.sampled import sampled_loop
+from ddarm.cli.app import app
+from ddarm.scenario import load_scenario
+
+HOLD = ["duration_s=2.5", "reference.force.segments=[{start_s=0.0, force_N=20.0}]"]
+
+
+def test_the_model_takes_the_loops_own_schedule_and_integrator():
+    """Its sample offsets are the loop's schedule (3 ticks for 4 samples at 300 / 400 Hz) and
+    its integrator the controller's filter, not restatements."""
+    m = sampled_loop("ch6_fig6_2_integral")
+    sim = loop.build(load_scenario("ch6_fig6_2_integral"))
+    steps, _ = sim.sensors.force_schedule(3, sim.period_s, sim.plant.dt_s)
+    assert m.sample_offsets_s == tuple(j * sim.plant.dt_s for j in steps)
+    f = sim.controller.core._integrator
+    assert m.integrator_b == tuple(f.b) and m.integrator_a == tuple(f.a)
+    assert m.integrator_b == (0.0, pytest.approx(1 / 300)) and m.integrator_a == (1.0, -1.0)
+    assert m.velocity_cycles == 5 and m.torque_scale == 0.97
+
+
+def test_the_tap_ring_is_predicted():
+    """The tap test's loop (open-loop force, K_v = 10: P at K_fp = 0): its slowest pair
+    within 1 % in ω and 3 % in σ of the simulated ring (91.1 rad/s, −10.47 1/s, measured on
+    the noise-free true force in tests/test_identification.py's way)."""
+    from test_identification import _truth
+
+    log = loop.run(loop.build(load_scenario("ch2_tap_test")))
+    omega, sigma = _truth(log, 1.01)
+    _, s = sampled_loop("ch2_tap_test").poles("proportional", 0.0)
+    ring = s[np.argmax(s.real * (s.imag > 0) - 1e9 * (s.imag <= 0))]
+    assert ring.imag == pytest.approx(omega, rel=0.01)
+    assert ring.real == pytest.approx(sigma, rel=0.03)
+
+
+def test_a_poles_growth_rate_is_the_simulated_holds():
+    """At K_fp = 0.5 on the soft surface the model's least-damped pair decays at the rate the
+    simulated 20 N hold does (−0.51 against −0.58 1/s)."""
+    _, s = sampled_loop("ch6_fig6_1_proportional", HOLD).poles("proportional", 0.5)
+    sets = [*HOLD, "controller.gains.k_fp=0.5"]
+    log = loop.run(loop.build(load_scenario("ch6_fig6_1_proportional", sets)))
+    assert float(s.real.max()) == pytest.approx(log.metrics["force_growth_rate_per_s"], abs=0.15)
+
+
+def test_slower_sampling_costs_stability_and_ticks_without_a_sample_are_held():
+    """At 150 Hz every other tick has no sample (the held one stays): the limit falls."""
+    fast = sampled_loop("ch6_fig6_1_proportional")
+    slow = sampled_loop("ch6_fig6_1_proportional", ["sensors.force_rate_hz=150"])
+    assert None in slow.sample_offsets_s
+    assert slow.stability_limit_gain("proportional") < fast.stability_limit_gain("proportional")
+
+
+def test_analyze_discrete_adds_the_limit_and_poles(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)
+    r = CliRunner().invoke(
+        app,
+        ["analyze", "--law", "proportional", "--plant", "ch6_fig6_1_proportional",
+         "--gains", "0.25:0.75:3", "--discrete", "--json"],
+    )  # fmt: skip
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)["discrete"]
+    assert d["stability_limit_gain"] == pytest.approx(0.532, abs=0.002)
+    radius = [p["spectral_radius"] for p in d["poles"]]
+    assert radius[0] < 1 < radius[-1]  # stable at 0.25, unstable at 0.75
+    assert all(len(p["z"]) == len(p["s"]) for p in d["poles"])
+    bad = CliRunner().invoke(app, ["analyze", "--law", "pd", "--plant", "press_soft", "--discrete"])
+    assert bad.exit_code == 2
+    bad = CliRunner().invoke(app, ["analyze", "--law", "proportional", "--discrete"])
+    assert bad.exit_code == 2  # a thesis preset is no scenario
