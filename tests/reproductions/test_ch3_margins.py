@@ -23,6 +23,7 @@ def test_chapter_claims_registered():
             "i_map",
             "p_sampled_limit",
             "i_sampled_limit",
+            "p_delay_budget",
         ]
     )
 

@@ -47,6 +47,23 @@ class SampledLoop:
     kv_Ns_per_m: float
     integrator_b: tuple[float, ...]
     integrator_a: tuple[float, ...]
+    #: K_v on the true velocity instead of the n-cycle one (the delay budget's steps)
+    exact_velocity: bool = False
+
+    def budget(self, law: str) -> list[tuple[str, float | None]]:
+        """The delay budget: the limit with the ZOH alone (a fresh sample at each tick, the
+        true velocity, no torque deficit), then with the force sample's actual ages, then
+        with the n-cycle velocity, then with the torque scale (the whole model)."""
+        from dataclasses import replace
+
+        steps = [
+            ("ZOH alone", replace(self, sample_offsets_s=(self.period_s,) * len(
+                self.sample_offsets_s), exact_velocity=True, torque_scale=1.0)),
+            ("+ the force sample's age", replace(self, exact_velocity=True, torque_scale=1.0)),
+            (f"+ the {self.velocity_cycles}-cycle velocity", replace(self, torque_scale=1.0)),
+            (f"+ the torque scale {self.torque_scale:g}", self),
+        ]  # fmt: skip
+        return [(name, m.stability_limit_gain(law)) for name, m in steps]
 
     def _continuous(self) -> tuple[np.ndarray, np.ndarray]:
         p = self.plant
@@ -85,8 +102,11 @@ class SampledLoop:
             F[ii] = gain
         else:
             raise KeyError(law)
-        F[0] -= self.kv_Ns_per_m / (n * T)
-        F[ip + n - 1] += self.kv_Ns_per_m / (n * T)
+        if self.exact_velocity:  # the true v_A (for the delay budget)
+            F[1] -= self.kv_Ns_per_m
+        else:
+            F[0] -= self.kv_Ns_per_m / (n * T)
+            F[ip + n - 1] += self.kv_Ns_per_m / (n * T)
         F *= self.torque_scale
         Phi, Gam = self._hold(T)
         A = np.zeros((size, size))

@@ -3,6 +3,7 @@ impact analysis of chapter 5, each against the thesis' stated value."""
 
 from __future__ import annotations
 
+import itertools
 from functools import lru_cache
 from typing import Any
 
@@ -257,6 +258,40 @@ def i_sampled_limit() -> Claim:
     simulated one; the continuous limit beside it (lower: it is conservative for I)."""
     return _sampled_claim(
         "integral", "3.9", "model limit ≈ 28; the arm unstable in the upper thirties"
+    )
+
+
+@CLAIMS.claim("p_delay_budget", "3.4")
+def p_delay_budget() -> Claim:
+    """P on the soft surface: what each part of the sampled loop costs the stability limit,
+    from the continuous model's (eq. 2.32) through the ZOH alone, the force sample's age and
+    the 5-cycle velocity to the whole sampled-data model (with the torque scale, which raises
+    it by 1/0.97). Each delay lowers the limit; the whole model's is its limit."""
+    from ddarm.analysis.presets import params_from_scenario
+    from ddarm.analysis.sampled import sampled_loop
+
+    scenario = SAMPLED_CASES["proportional"][0]
+    model = sampled_loop(scenario, list(MAP_HOLD))
+    cont = stability_limit_gain(
+        "proportional", params_from_scenario(scenario, list(MAP_HOLD)).tf_fourth_order()
+    )
+    steps = [("continuous", cont), *model.budget("proportional")]
+    values = [v for _, v in steps]
+    ok = (
+        all(v is not None for v in values)
+        and all(a > b for a, b in itertools.pairwise(values[:4]))  # type: ignore[operator]
+        and abs((values[-1] or 0) - (model.stability_limit_gain("proportional") or 0)) < 1e-9
+    )
+    shown = "; ".join(
+        f"{name} {v:.3f}" + ("" if i == 0 else f" ({v - values[i - 1]:+.3f})")  # type: ignore[operator]
+        for i, (name, v) in enumerate(steps)
+    )
+    return Claim(
+        "3.4",
+        "P on soft: the delay budget of the stability limit",
+        "the arm unstable at ≈ 1, the model's limit 1.2 (the loop's delays unmodelled)",
+        shown,
+        ok,
     )
 
 
