@@ -164,7 +164,7 @@ def _refuse(folder: Path) -> None:
     if not folder.exists():
         return
     pid = _writer(folder)
-    if pid is not None and pid != os.getpid() and outputs._alive(pid):
+    if pid is not None and pid != os.getpid() and outputs.process_alive(pid):
         raise InputError(
             f"{folder}: a run in progress (process {pid}) is writing there; choose another "
             "output folder with --out"

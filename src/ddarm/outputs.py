@@ -67,11 +67,13 @@ def _sweep_stale(final: Path) -> None:
         for p in final.parent.iterdir():
             if p.name.startswith(prefix) and p.is_dir():
                 pid = p.name[len(prefix) :].split("-", 1)[0]
-                if not (pid.isdigit() and _alive(int(pid))):
+                if not (pid.isdigit() and process_alive(int(pid))):
                     shutil.rmtree(p, ignore_errors=True)
 
 
-def _alive(pid: int) -> bool:
+def process_alive(pid: int) -> bool:
+    """A process ``pid`` runs (this one included): the owner of a staging or checkpoint
+    folder."""
     if pid == os.getpid():
         return True
     try:

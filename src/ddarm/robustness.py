@@ -9,14 +9,12 @@ tracking error of every scenario under every fault, unstable runs marked.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Sequence
-from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from ddarm.sweep import run_point
+from ddarm.sweep import check_workers, run_jobs, run_point
 
 
 @dataclass(frozen=True)
@@ -122,21 +120,24 @@ def run(
             load_scenario(sc, [*overrides, *extra])
             jobs.append((sc, p))
     rows: list[dict[str, Any] | None] = [None] * len(jobs)
-    workers = max(1, min(workers or os.cpu_count() or 1, len(jobs)))
-    if workers == 1:
-        for i, (sc, p) in enumerate(jobs):
-            rows[i] = _run(sc, list(overrides), p)
-            if progress:
-                progress(i + 1, len(jobs))
-    else:
-        with ProcessPoolExecutor(max_workers=workers) as pool:
-            futures = {
-                pool.submit(_run, sc, list(overrides), p): i for i, (sc, p) in enumerate(jobs)
-            }
-            for done, fut in enumerate(as_completed(futures), 1):
-                rows[futures[fut]] = fut.result()
-                if progress:
-                    progress(done, len(jobs))
+    done = 0
+
+    def record(i: int, row: dict[str, Any]) -> None:
+        nonlocal done
+        rows[i] = row
+        done += 1
+        if progress:
+            progress(done, len(jobs))
+
+    def fail(i: int, why: str, kind: str) -> None:
+        sc, p = jobs[i]
+        keep = dict.fromkeys(METRICS, None)
+        record(i, {**p, "scenario": sc, "status": "failed", "law": None, **keep,
+                   "stable": False, "error": why, "error_kind": kind})  # fmt: skip
+
+    n_workers = max(1, min(check_workers(workers), len(jobs)))
+    run_jobs({i: (_run, (sc, list(overrides), p)) for i, (sc, p) in enumerate(jobs)},
+             n_workers, record, fail)  # fmt: skip
     return [r for r in rows if r is not None]
 
 

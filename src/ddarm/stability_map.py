@@ -97,21 +97,15 @@ def continuous_boundary(
     """The continuous model's stability-limit gain at each y (eq. 2.32's plant from the
     scenario, the law of ch. 3): (y, limit), or ``None`` where the keys are not the law's gain
     and one of :data:`PLANT_KEYS`."""
-    from ddarm.analysis.analyze import SCENARIO_GAIN_KEYS
     from ddarm.analysis.laws import stability_limit_gain
     from ddarm.analysis.presets import params_from_scenario
-    from ddarm.scenario import load_scenario
 
-    law = load_scenario(scenario, list(sets)).law.provenance()["law"]
-    if SCENARIO_GAIN_KEYS.get(law) != x_key or y_key not in PLANT_KEYS:
-        return None
-    ys = np.asarray(sorted(set(float(v) for v in y_values)))
-    limits = []
-    for v in ys:
-        p = params_from_scenario(scenario, [*sets, _override(y_key, float(v))])
-        g = stability_limit_gain(law, p.tf_fourth_order())  # 0.0: unstable at every gain
-        limits.append(np.nan if g is None else g)
-    return ys, np.asarray(limits, dtype=float)
+    def limit(law: str, overrides: list[str]) -> float | None:
+        return stability_limit_gain(
+            law, params_from_scenario(scenario, overrides).tf_fourth_order()
+        )
+
+    return _boundary(scenario, x_key, y_key, y_values, sets, None, limit)
 
 
 def sampled_boundary(
@@ -120,19 +114,37 @@ def sampled_boundary(
     """The sampled-data loop model's stability-limit gain at each y
     (:mod:`ddarm.analysis.sampled`): (y, limit), or ``None`` where the keys are not the law's
     gain (P or I) and one of :data:`PLANT_KEYS`."""
-    from ddarm.analysis.analyze import SCENARIO_GAIN_KEYS
     from ddarm.analysis.sampled import LAW_GAINS, sampled_loop
+
+    def limit(law: str, overrides: list[str]) -> float | None:
+        return sampled_loop(scenario, overrides).stability_limit_gain(law)
+
+    return _boundary(scenario, x_key, y_key, y_values, sets, LAW_GAINS, limit)
+
+
+def _boundary(
+    scenario: str,
+    x_key: str,
+    y_key: str,
+    y_values: Sequence[float],
+    sets: Sequence[str],
+    laws: Any,
+    limit: Callable[[str, list[str]], float | None],
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """``limit(law, overrides)`` at each distinct y (NaN where there is none), for a map whose
+    x is the scenario's law's gain (a law among ``laws``, None: any) and y a plant key."""
+    from ddarm.analysis.analyze import SCENARIO_GAIN_KEYS
     from ddarm.scenario import load_scenario
 
     law = load_scenario(scenario, list(sets)).law.provenance()["law"]
-    if law not in LAW_GAINS or SCENARIO_GAIN_KEYS.get(law) != x_key or y_key not in PLANT_KEYS:
+    if laws is not None and law not in laws:
+        return None
+    if SCENARIO_GAIN_KEYS.get(law) != x_key or y_key not in PLANT_KEYS:
         return None
     ys = np.asarray(sorted(set(float(v) for v in y_values)))
-    limits = []
-    for v in ys:
-        g = sampled_loop(scenario, [*sets, _override(y_key, float(v))]).stability_limit_gain(law)
-        limits.append(np.nan if g is None else g)
-    return ys, np.asarray(limits, dtype=float)
+    values = [limit(law, [*sets, _override(y_key, float(v))]) for v in ys]
+    # a limit of 0.0 (unstable at every gain) is a limit; None (stable at every gain) is NaN
+    return ys, np.asarray([np.nan if g is None else g for g in values], dtype=float)
 
 
 def write_table(m: StabilityMap, path: Path) -> Path:

@@ -297,23 +297,8 @@ def sweep(
 
     todo = [i for i, r in enumerate(rows) if r is None]
     try:
-        if n_workers == 1:  # in this process (a point that kills it kills the sweep)
-            for i in todo:
-                try:
-                    row = run_point(scenario, overrides, points[i], traces)
-                except Exception as exc:  # a bug in a user's law, say: kept
-                    fail(i, f"{type(exc).__name__}: {exc}", "raised")
-                    continue
-                record(i, row)
-        else:
-            while todo:  # a parallel pass; the points a dead worker took, each alone
-                died, todo = _run_pool(scenario, overrides, points, todo, traces, n_workers,
-                                       record, fail)  # fmt: skip
-                for i in died:
-                    again, _ = _run_pool(scenario, overrides, points, [i], traces, 1, record, fail)
-                    if again:
-                        fail(i, "its worker process died twice (killed, or crashed outside "
-                             "Python)", WORKER_DIED)  # fmt: skip
+        jobs = {i: (run_point, (scenario, overrides, points[i], traces)) for i in todo}
+        run_jobs(jobs, n_workers, record, fail)
     finally:
         if store is not None:
             store.close()
@@ -331,19 +316,50 @@ def _kept(row: dict[str, Any] | None) -> dict[str, Any] | None:
     return {**row, "resumed": True}  # in memory only: the file holds it as it was
 
 
+#: A job: a function of a worker process and its arguments.
+Job = tuple[Callable[..., dict[str, Any]], tuple[Any, ...]]
+
+
+def run_jobs(
+    jobs: dict[int, Job],
+    workers: int,
+    record: Callable[[int, dict[str, Any]], None],
+    fail: Callable[[int, str, str], None],
+) -> None:
+    """Run the ``jobs`` (index → job), recording each row as it finishes, in ``workers``
+    processes (1: in this one, where a job that kills it kills the caller). A job that raises
+    is ``fail``-ed ("raised"); one whose worker dies is retried once alone in a fresh worker,
+    so that the blame is exact, and a second death fails it (:data:`WORKER_DIED`). The
+    sweeps, maps and robustness suites all run through here."""
+    if workers == 1:
+        for i, (fn, args) in jobs.items():
+            try:
+                row = fn(*args)
+            except Exception as exc:  # a bug in a user's law, say: kept
+                fail(i, f"{type(exc).__name__}: {exc}", "raised")
+                continue
+            record(i, row)
+        return
+    todo = list(jobs)
+    while todo:  # a parallel pass; the jobs a dead worker took, each alone
+        died, todo = _run_pool(jobs, todo, workers, record, fail)
+        for i in died:
+            again, _ = _run_pool(jobs, [i], 1, record, fail)
+            if again:
+                fail(i, "its worker process died twice (killed, or crashed outside Python)",
+                     WORKER_DIED)  # fmt: skip
+
+
 def _run_pool(
-    scenario: str,
-    overrides: list[str],
-    points: list[dict[str, Any]],
+    jobs: dict[int, Job],
     todo: list[int],
-    traces: bool,
     workers: int,
     record: Callable[[int, dict[str, Any]], None],
     fail: Callable[[int, str, str], None],
 ) -> tuple[list[int], list[int]]:
-    """Run the points ``todo`` in a pool of ``workers`` processes, at most ``workers`` in
-    flight (so that a dead worker takes only the points in flight with it), recording each
-    row as it finishes. Returns (the points in flight when a worker died, those not started:
+    """Run the jobs ``todo`` in a pool of ``workers`` processes, at most ``workers`` in
+    flight (so that a dead worker takes only the jobs in flight with it), recording each
+    row as it finishes. Returns (the jobs in flight when a worker died, those not started:
     both to run again)."""
     died: list[int] = []
     queue = list(todo)
@@ -353,8 +369,9 @@ def _run_pool(
         def submit() -> bool:
             while queue and len(flight) < workers:
                 i = queue.pop(0)
+                fn, args = jobs[i]
                 try:
-                    flight[pool.submit(run_point, scenario, overrides, points[i], traces)] = i
+                    flight[pool.submit(fn, *args)] = i
                 except BrokenProcessPool:
                     queue.insert(0, i)
                     return False
@@ -371,7 +388,7 @@ def _run_pool(
                     died.append(i)
                     alive = False
                     continue
-                except Exception as exc:  # a point's own error: kept as a row
+                except Exception as exc:  # a job's own error: kept as a row
                     fail(i, f"{type(exc).__name__}: {exc}", "raised")
                     continue
                 record(i, row)

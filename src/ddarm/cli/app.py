@@ -531,6 +531,23 @@ def _print_summary(summary: dict, out_dir: Path) -> None:
     err.print(_written(out_dir))
 
 
+@contextmanager
+def _counting(label: str, total: int) -> Iterator[Callable[[int, int], None]]:
+    """A bar counting points done of ``total`` with an ETA, on a terminal's stderr (sweep,
+    map, robustness); yields the ``progress(done, n)`` callback their runners take."""
+    with Progress(
+        TextColumn(f"[bold]{label}"),
+        BarColumn(),
+        TextColumn("{task.completed}/{task.total}"),
+        TimeRemainingColumn(),
+        console=err,
+        transient=True,
+        disable=not err.is_terminal,
+    ) as bar:
+        task = bar.add_task(label, total=total)
+        yield lambda k, _n: bar.update(task, completed=k)
+
+
 @app.command()
 def robustness(
     scenarios: Annotated[
@@ -554,9 +571,12 @@ def robustness(
     inertia and tool mass, environment stiffening), each at a moderate and a severe value;
     print and plot which leave its controller stable, and its true-force tracking error."""
     from ddarm import robustness as rb
+    from ddarm.sweep import check_workers
 
-    if workers is not None and workers < 1:
-        raise _fail(InputError(f"--workers {workers}: must be at least 1"))
+    try:
+        check_workers(workers)
+    except InputError as exc:
+        raise _fail(exc) from None
     faulted = [x for x in set_ or [] if x.strip().startswith("faults")]
     if faulted:
         raise _fail(
@@ -571,20 +591,9 @@ def robustness(
     except InputError as exc:
         raise _fail(exc) from None
     try:
-        with Progress(
-            TextColumn("[bold]robustness"),
-            BarColumn(),
-            TextColumn("{task.completed}/{task.total}"),
-            TimeRemainingColumn(),
-            console=err,
-            transient=True,
-            disable=not err.is_terminal,
-        ) as bar:
-            task = bar.add_task("robustness", total=len(scenarios) * (1 + 2 * len(rb.SUITE)))
-            with _ddarm_warnings():
-                rows = rb.run(
-                    scenarios, set_ or [], workers, lambda k, _n: bar.update(task, completed=k)
-                )
+        total = len(scenarios) * (1 + 2 * len(rb.SUITE))
+        with _counting("robustness", total) as progress, _ddarm_warnings():
+            rows = rb.run(scenarios, set_ or [], workers, progress)
         (staged / "robustness.json").write_text(dumps(rows, indent=2) + "\n")
         rb.plot(rows, staged / "robustness.png")
         outputs.commit(staged, out_dir)
@@ -650,21 +659,9 @@ def map_(
 
             load_scenario(scenario, sets)
         out_dir.mkdir(parents=True, exist_ok=True)
-        with Progress(
-            TextColumn("[bold]map"),
-            BarColumn(),
-            TextColumn("{task.completed}/{task.total}"),
-            TimeRemainingColumn(),
-            console=err,
-            transient=True,
-            disable=not err.is_terminal,
-        ) as bar:
-            task = bar.add_task("map", total=len(gx[1]) * len(gy[1]))
-            store = out_dir / results_name("map", scenario, [gy, gx], sets)
-            m = sm.run_map(
-                scenario, gx, gy, sets, workers, store, resume, fresh,
-                lambda k, _n: bar.update(task, completed=k),
-            )  # fmt: skip
+        store = out_dir / results_name("map", scenario, [gy, gx], sets)
+        with _counting("map", len(gx[1]) * len(gy[1])) as progress:
+            m = sm.run_map(scenario, gx, gy, sets, workers, store, resume, fresh, progress)
         boundary = sm.continuous_boundary(scenario, gx[0], gy[0], gy[1], sets)
         sampled = sm.sampled_boundary(scenario, gx[0], gy[0], gy[1], sets)
         for r in m.rows:
@@ -740,19 +737,10 @@ def sweep(
         grids = [parse_grid(g) for g in grid]
         sets = [*(controller_override(controller) if controller else []), *(set_ or [])]
         results = results or Path("out") / results_name(f"sweep_{name}", scenario, grids, sets)
-        with Progress(
-            TextColumn("[bold]sweep"),
-            BarColumn(),
-            TextColumn("{task.completed}/{task.total}"),
-            TimeRemainingColumn(),
-            console=err,
-            transient=True,
-            disable=not err.is_terminal,
-        ) as bar:
-            n = 1
-            for _, values in grids:
-                n *= len(values)
-            task = bar.add_task("sweep", total=n)
+        n = 1
+        for _, values in grids:
+            n *= len(values)
+        with _counting("sweep", n) as progress:
             with _ddarm_warnings():
                 from ddarm.scenario import load_scenario
 
@@ -762,7 +750,7 @@ def sweep(
                 grids,
                 sets,
                 workers,
-                lambda k, _n: bar.update(task, completed=k),
+                progress,
                 traces=figures,
                 results=results,
                 resume=resume,

@@ -80,6 +80,9 @@ class SensorSuite:
             self.weight_compensation_N,
             (c.x_tool_world_m, c.xd_tool_world_m_s, c.f_world_N, c.gravity_Nm),
             c.force_age_s,
+            # the faults' per-tick work, None without them (looked up once, here)
+            self.force.release if self.force.delayed else None,
+            self.force_offset,
         )
         return c
 
@@ -95,11 +98,13 @@ class SensorSuite:
             weight,
             (x_all, xd_all, f_all, g_all),
             age_all,
+            release,
+            offset,
         ) = self._bound
         changed = resolvers(k)
         velocity(k)
-        if force.delayed:
-            force.release(t_s)
+        if release is not None:
+            release(t_s)
         q, qd = q_all[k], qd_all[k]
         if changed or not k or not self.reuse_unchanged:
             J, g, H = evaluate(q)
@@ -108,8 +113,8 @@ class SensorSuite:
             J, H = self._model_at_reading
             g = g_all[k - 1]
         read_tool(H, J, qd, force.held_N, weight, g, k, x_all, xd_all, f_all, g_all)
-        if self.force_offset is not None:
-            direction, bias, drift = self.force_offset
+        if offset is not None:
+            direction, bias, drift = offset
             f_all[k] += (bias + drift * t_s) * direction
         x = x_all[k]
         age = age_all[k] = t_s - force.held_time_s
