@@ -32,6 +32,34 @@ def test_the_model_takes_the_loops_own_schedule_and_integrator():
     assert m.velocity_cycles == 5 and m.torque_scale == 0.97
 
 
+@pytest.mark.parametrize(
+    ("scenario", "law", "gain"),
+    [("ch6_fig6_1_proportional", "proportional", 0.5), ("ch6_fig6_2_integral", "integral", 15.0)],
+)
+def test_the_models_law_is_its_controllers_tick_for_tick(scenario, law, gain):
+    """The model's law (read off the controller's compiled kernel) against the controller's
+    own force law, run on 200 ticks of random force samples and velocities from rest: the
+    same commands to 1e-12 relative. And the model's velocity gain is the sensors' 1 / (n T)."""
+    m = sampled_loop(scenario)
+    sim = loop.build(load_scenario(scenario))
+    core = sim.controller.core
+    assert (core.k_fp, core.k_fi) == ((gain, 0.0) if law == "proportional" else (0.0, gain))
+    d = m.law(law, gain)
+    rng = np.random.default_rng(7)
+    h, v = rng.normal(0, 20, 200), rng.normal(0, 0.05, 200)
+    core.reset()
+    z = np.zeros(len(d.out))
+    for k in range(200):
+        f_m, xd = np.array([h[k], 0.0, 0.0]), np.array([v[k], 0.0, 0.0])
+        theirs = core(np.zeros(3), f_m, xd)[0]
+        ours = d.meas * h[k] + d.vel * v[k] + d.out @ z
+        z = d.state @ z + d.inp * h[k]
+        assert ours == pytest.approx(theirs, rel=1e-12, abs=1e-12)
+    assert d.vel == -core.kv
+    assert m.velocity_gain_per_s == pytest.approx(1 / (5 * sim.period_s), rel=1e-15)
+    assert m.velocity_gain_per_s == sim.sensors.velocity.inv_span_s[2]
+
+
 def test_the_tap_ring_is_predicted():
     """The tap test's loop (open-loop force, K_v = 10: P at K_fp = 0): its slowest pair
     within 1 % in ω and 3 % in σ of the simulated ring (91.1 rad/s, −10.47 1/s, measured on

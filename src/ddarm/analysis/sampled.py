@@ -7,9 +7,11 @@ plant of eq. 2.32 along the force axis, driven by the controller as the simulate
   (:meth:`ddarm.sensing.SensorModel.force_schedule`, the sensor's rate and phase), held until
   the next one: the per-tick sample ages and their periodic pattern (3 ticks for 4 samples at
   300 / 400 Hz);
-- the n-cycle velocity (x_k − x_{k−n}) / (n T) of the arm's axis;
-- the law's integrator as the controller's own discrete filter (its (b, a), the ZOH of 1/s:
-  T/(z − 1)), not a restatement.
+- the n-cycle velocity (x_k − x_{k−n}) / (n T) of the arm's axis, at the sensors' own gain;
+- the law's tick read off its controller's compiled kernel (:func:`probe_law` runs
+  :func:`ddarm.control.hybrid.explicit_force` on unit inputs): K_fp, K_v and the integrator as
+  the controller's own discrete filter (its (b, a), the ZOH of 1/s: T/(z − 1)), not a
+  restatement.
 
 The state per tick is the plant's (x_A, v_A, x_B, v_B), the held sample, the n past
 positions and the integrator. Each tick's transition is exact (matrix exponentials, split at
@@ -33,6 +35,53 @@ LAW_GAINS = {"proportional": "k_fp", "integral": "k_fi"}
 
 
 @dataclass(frozen=True)
+class DiscreteLaw:
+    """One tick of an explicit force law along one axis, as the linear map its controller's
+    compiled kernel computes (:func:`ddarm.control.hybrid.explicit_force`, probed, not
+    restated): the command ``F = meas h + vel v + out · z`` from the held force sample h, the
+    velocity estimate v and the integrator filter's state z, which steps as
+    ``z' = state z + inp h``."""
+
+    meas: float
+    vel: float
+    out: np.ndarray  # (r,)
+    state: np.ndarray  # (r, r)
+    inp: np.ndarray  # (r,)
+
+
+def probe_law(
+    k_fp: float, k_fi: float, kv_Ns_per_m: float, b: tuple[float, ...], a: tuple[float, ...]
+) -> DiscreteLaw:
+    """The :class:`DiscreteLaw` of the controller's kernel at these gains and integrator
+    filter (b, a): the kernel is run on unit inputs (the law is linear in them), so the model
+    discretizes the law exactly as the controller does. Without K_fi the kernel never steps
+    its integrator, which then has no state in the loop (r = 0)."""
+    from ddarm.control.hybrid import explicit_force
+
+    bb, aa = np.asarray(b, dtype=float), np.asarray(a, dtype=float)
+    r = max(len(aa) - 1, 1)
+
+    def run(f_m: float, xd: float, z0: np.ndarray) -> tuple[float, np.ndarray]:
+        z = np.zeros((r, 3))
+        z[:, 0] = z0
+        f_out = np.empty(3)
+        zero = np.zeros(3)
+        explicit_force(0.0, k_fp, k_fi, kv_Ns_per_m, zero, np.array([f_m, 0.0, 0.0]),
+                       np.array([xd, 0.0, 0.0]), bb, aa, z, np.zeros(3), np.inf, f_out)  # fmt: skip
+        return float(f_out[0]), z[:, 0].copy()
+
+    none = np.zeros(r)
+    meas, inp = run(1.0, 0.0, none)
+    vel, _ = run(0.0, 1.0, none)
+    if k_fi == 0.0:
+        return DiscreteLaw(meas, vel, np.zeros(0), np.zeros((0, 0)), np.zeros(0))
+    cols = [run(0.0, 0.0, np.eye(r)[j]) for j in range(r)]
+    return DiscreteLaw(
+        meas, vel, np.array([c for c, _ in cols]), np.column_stack([z for _, z in cols]), inp
+    )
+
+
+@dataclass(frozen=True)
 class SampledLoop:
     """The loop's fixed parts: the plant (its own joint damping ``c1_plant``, not K_v), the
     loop period, the sample offsets within each tick of the pattern (None: no sample), the
@@ -47,6 +96,8 @@ class SampledLoop:
     kv_Ns_per_m: float
     integrator_b: tuple[float, ...]
     integrator_a: tuple[float, ...]
+    #: the velocity estimate's gain on x_k − x_{k−n}: the sensors' own 1 / (n T) [1/s]
+    velocity_gain_per_s: float
     #: K_v on the true velocity instead of the n-cycle one (the delay budget's steps)
     exact_velocity: bool = False
 
@@ -86,27 +137,33 @@ class SampledLoop:
         E = expm(M)
         return E[:4, :4], E[:4, 4]
 
+    def law(self, law: str, gain: float) -> DiscreteLaw:
+        """The law's tick at ``gain`` (K_fp for P, K_fi for I, the other 0), from its
+        controller's kernel (:func:`probe_law`)."""
+        if law not in LAW_GAINS:
+            raise KeyError(law)
+        k_fp, k_fi = (gain, 0.0) if law == "proportional" else (0.0, gain)
+        return probe_law(k_fp, k_fi, self.kv_Ns_per_m, self.integrator_b, self.integrator_a)
+
     def tick_matrix(self, law: str, gain: float, offset_s: float | None) -> np.ndarray:
         """One tick's transition of the augmented state [x_A, v_A, x_B, v_B, h, x_A(k−1) …
-        x_A(k−n), I], for ``law`` at ``gain``, with the sample at ``offset_s`` into it."""
+        x_A(k−n), z], for ``law`` at ``gain``, with the sample at ``offset_s`` into it."""
+        d = self.law(law, gain)
         n, T = self.velocity_cycles, self.period_s
-        size = 4 + 1 + n + 1
-        ih, ip, ii = 4, 5, 5 + n
+        r = len(d.out)
+        size = 4 + 1 + n + r
+        ih, ip, iz = 4, 5, 5 + n
         k2 = self.plant.k2
         C = np.array([k2, 0.0, -k2, 0.0])  # the sensor reads k2 (x_A − x_B)
-        # the command: F = τ_s (−K_fp h − K_v (x_A − x_A(k−n)) / (n T) + K_fi I)
+        # the command F = τ_s (meas h + vel v + out · z), v the sensors' n-cycle velocity
         F = np.zeros(size)
-        if law == "proportional":
-            F[ih] = -gain
-        elif law == "integral":
-            F[ii] = gain
-        else:
-            raise KeyError(law)
+        F[ih] = d.meas
+        F[iz:] = d.out
         if self.exact_velocity:  # the true v_A (for the delay budget)
-            F[1] -= self.kv_Ns_per_m
+            F[1] += d.vel
         else:
-            F[0] -= self.kv_Ns_per_m / (n * T)
-            F[ip + n - 1] += self.kv_Ns_per_m / (n * T)
+            F[0] += d.vel * self.velocity_gain_per_s
+            F[ip + n - 1] -= d.vel * self.velocity_gain_per_s
         F *= self.torque_scale
         Phi, Gam = self._hold(T)
         A = np.zeros((size, size))
@@ -121,17 +178,8 @@ class SampledLoop:
         A[ip, 0] = 1.0  # x_A(k) becomes the newest past position
         for j in range(1, n):
             A[ip + j, ip + j - 1] = 1.0
-        # the integrator of the error −h, as the controller's filter: y = b0 u + z,
-        # z' = (b1 − a1 b0) u − a1 z (its transposed direct form II, first order)
-        b0, b1 = self.integrator_b
-        a1 = self.integrator_a[1]
-        if law == "integral":
-            # I_k is the filter's output y_k = b0 u_k + z_k; with b0 = 0 (the ZOH of 1/s)
-            # it is its state, and I_{k+1} = −a1 I_k + (b1 − a1 b0) u_k with u_k = −h_k
-            if b0 != 0.0:
-                raise ValueError("the integrator must have no direct term (b0 = 0)")
-            A[ii, ii] = -a1
-            A[ii, ih] = -(b1 - a1 * b0)
+        A[iz:, iz:] = d.state  # the integrator steps on this tick's held sample
+        A[iz:, ih] = d.inp
         return A
 
     def monodromy(self, law: str, gain: float) -> np.ndarray:
@@ -202,15 +250,19 @@ def sampled_loop(scenario: str, overrides: list[str] | None = None) -> SampledLo
     z_joint = lay.arm_dof.start + 2 if isinstance(lay.arm_dof, slice) else 2
     kv = getattr(rs.gains, "kv_Ns_per_m", 10.0)
     core = getattr(sim.controller, "core", None)  # an explicit force law's: its own filter
+    n = int(sc.sensors.velocity_cycles[2])
+    # the sensors' own 1 / (n T) per joint (joint 3 is z); a model without a window: 1 / (n T)
+    inv_span = getattr(getattr(sim.sensors, "velocity", None), "inv_span_s", None)
     integrator = getattr(core, "_integrator", None) or DiscreteFilter([1.0], [1.0, 0.0], T)
     return SampledLoop(
         plant=params,
         c1_plant_Ns_per_m=float(m.dof_damping[z_joint]),
         period_s=T,
         sample_offsets_s=offsets,
-        velocity_cycles=int(sc.sensors.velocity_cycles[2]),
+        velocity_cycles=n,
         torque_scale=1.0 if sc.plant.ideal else sc.plant.imperfections.torque_scale,
         kv_Ns_per_m=float(kv),
         integrator_b=tuple(float(v) for v in integrator.b),
         integrator_a=tuple(float(v) for v in integrator.a),
+        velocity_gain_per_s=float(inv_span[2]) if inv_span is not None else 1.0 / (n * T),
     )
