@@ -34,7 +34,7 @@ test-prerequisites:
 	@.ci/test-prerequisites
 
 bench: $(STAMP)
-	cd benchmarks && ../$(BIN)/python bench_loop.py && ../$(BIN)/python bench_floor.py && ../$(BIN)/python bench_potentials.py && ../$(BIN)/python bench_recording.py
+	cd benchmarks && ../$(BIN)/python bench_loop.py && ../$(BIN)/python bench_floor.py && ../$(BIN)/python bench_potentials.py && ../$(BIN)/python bench_recording.py && ../$(BIN)/python bench_sweep.py
 
 convergence: $(STAMP)
 	$(BIN)/python -m ddarm.analysis.convergence

@@ -104,6 +104,11 @@ class IdentificationError(RunFailedError):
     growing one, a non-physical mass): exit code 1, never a made-up number."""
 
 
+class ClusterError(RunFailedError):
+    """A cluster backend that cannot be reached, or whose workers cannot run this ddarm
+    (exit code 1)."""
+
+
 class RunInterruptedError(RunFailedError):
     """The run was interrupted (Ctrl-C); the ticks done so far are kept."""
 

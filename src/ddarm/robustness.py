@@ -12,9 +12,12 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from ddarm.sweep import check_workers, run_jobs, run_point
+from ddarm.sweep import Backend, check_workers, run_jobs, run_point
+
+if TYPE_CHECKING:
+    from ddarm.scenario import ResolvedScenario
 
 
 @dataclass(frozen=True)
@@ -91,9 +94,9 @@ METRICS = (
 )  # fmt: skip
 
 
-def _run(scenario: str, overrides: list[str], point: dict[str, Any]) -> dict[str, Any]:
+def _run(resolved: ResolvedScenario, scenario: str, point: dict[str, Any]) -> dict[str, Any]:
     grid = {} if point["key"] is None else {point["key"]: point["value"]}
-    row = run_point(scenario, overrides, grid)
+    row = run_point(resolved, grid)
     out = {k: v for k, v in point.items()}
     out.update(scenario=scenario, status=row["status"], law=row["law"])
     out.update({k: row.get(k) for k in METRICS})
@@ -107,17 +110,22 @@ def run(
     overrides: Sequence[str] = (),
     workers: int | None = None,
     progress: Callable[[int, int], None] | None = None,
+    backend: Backend | None = None,
 ) -> list[dict[str, Any]]:
-    """Run the suite for each scenario; rows in order (scenario, then :func:`points`). Every
+    """Run the suite for each scenario (on the ``backend``: local processes by default);
+    rows in order (scenario, then :func:`points`). Every
     scenario is validated with every fault before any runs (bad input fails fast)."""
     from ddarm.scenario import load_scenario
 
+    if backend is not None:
+        backend.check()
     jobs: list[tuple[str, dict[str, Any]]] = []
+    resolved: list[ResolvedScenario] = []
     for sc in scenarios:
         duration = load_scenario(sc, list(overrides)).scenario.duration_s
         for p in points(duration):
             extra = [] if p["key"] is None else [f"{p['key']}={p['value']}"]
-            load_scenario(sc, [*overrides, *extra])
+            resolved.append(load_scenario(sc, [*overrides, *extra]))
             jobs.append((sc, p))
     rows: list[dict[str, Any] | None] = [None] * len(jobs)
     done = 0
@@ -135,9 +143,12 @@ def run(
         record(i, {**p, "scenario": sc, "status": "failed", "law": None, **keep,
                    "stable": False, "error": why, "error_kind": kind})  # fmt: skip
 
-    n_workers = max(1, min(check_workers(workers), len(jobs)))
-    run_jobs({i: (_run, (sc, list(overrides), p)) for i, (sc, p) in enumerate(jobs)},
-             n_workers, record, fail)  # fmt: skip
+    on_cluster = backend is not None and backend.kind != "local"
+    n_workers: int | None = None  # a cluster's default: its own CPUs
+    if workers is not None or not on_cluster:
+        n_workers = max(1, min(check_workers(workers), len(jobs)))
+    run_jobs({i: (_run, (resolved[i], sc, p)) for i, (sc, p) in enumerate(jobs)},
+             n_workers, record, fail, backend)  # fmt: skip
     return [r for r in rows if r is not None]
 
 

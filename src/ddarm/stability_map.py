@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from ddarm.errors import InputError
-from ddarm.sweep import _override, sweep
+from ddarm.sweep import Backend, _override, sweep
 
 #: The metrics a map draws: name → (the row's key, its label with its unit).
 METRICS: dict[str, tuple[str, str]] = {
@@ -73,8 +73,10 @@ def run_map(
     resume: bool = False,
     fresh: bool = False,
     progress: Callable[[int, int], None] | None = None,
+    backend: Backend | None = None,
 ) -> StabilityMap:
-    """Simulate every (x, y) point of ``scenario`` (:func:`ddarm.sweep.sweep`)."""
+    """Simulate every (x, y) point of ``scenario`` (:func:`ddarm.sweep.sweep`, on its
+    ``backend``)."""
     if x[0] == y[0]:
         raise InputError(f"--x and --y are both {x[0]}: a map needs two keys")
     for flag, (key, values) in (("--x", x), ("--y", y)):
@@ -86,7 +88,7 @@ def run_map(
     y = (y[0], sorted(y[1]))
     rows = sweep(
         scenario, [y, x], list(sets), workers, progress, results=results, resume=resume,
-        fresh=fresh,
+        fresh=fresh, backend=backend,
     )  # fmt: skip
     return StabilityMap(scenario, x[0], list(x[1]), y[0], list(y[1]), rows)
 

@@ -8,13 +8,17 @@ import os
 from collections.abc import Callable
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from ddarm.errors import InputError, ScenarioError
 from ddarm.jsonsafe import dumps
+
+if TYPE_CHECKING:
+    from ddarm.scenario import ResolvedScenario
 
 #: The most values one grid may have, and the most points a sweep may have.
 MAX_COUNT = 10_000
@@ -117,19 +121,26 @@ TRACE_KEYS = ("t_s", "force_ref_N", "force_meas_N", "mode")
 
 
 def run_point(
-    scenario: str, overrides: list[str], point: dict[str, Any], traces: bool = False
+    resolved: ResolvedScenario, point: dict[str, Any], traces: bool = False
 ) -> dict[str, Any]:
-    """Run one grid point (in a worker process) and return its row; with ``traces`` the row
-    also holds the force traces under ``"_trace"`` (for the sweep's panel figure)."""
+    """Run one grid point, its scenario already resolved with the point's values (in a worker
+    process, or on a cluster node: what travels is the resolved scenario, its law by its spec)
+    and return its row; with ``traces`` the row also holds the force traces under
+    ``"_trace"`` (for the sweep's panel figure)."""
     from ddarm import loop
-    from ddarm.scenario import load_scenario
 
-    rs = load_scenario(scenario, [*overrides, *(_override(k, v) for k, v in point.items())])
-    log = loop.run(loop.build(rs))
+    log = loop.run(loop.build(resolved))
     row = _row(point, log.summary())
     if traces:
         row["_trace"] = {k: log.arrays[k] for k in TRACE_KEYS}
     return row
+
+
+def resolve_point(scenario: str, overrides: list[str], point: dict[str, Any]) -> ResolvedScenario:
+    """``scenario`` with ``overrides`` and then the point's values."""
+    from ddarm.scenario import load_scenario
+
+    return load_scenario(scenario, [*overrides, *(_override(k, v) for k, v in point.items())])
 
 
 #: A point whose worker process dies is retried once, alone in a fresh worker; a second death
@@ -233,8 +244,10 @@ def sweep(
     results: Path | None = None,
     resume: bool = False,
     fresh: bool = False,
+    backend: Backend | None = None,
 ) -> list[dict[str, Any]]:
-    """Run every grid point of ``scenario``; rows come back in grid order.
+    """Run every grid point of ``scenario``; rows come back in grid order, from
+    ``workers`` local processes or the ``backend`` (:class:`Backend`: a Ray cluster).
 
     Every point is validated before any runs, so a bad value fails fast with exit code 2.
     With ``results``, each finished row is appended to that JSON Lines file at once
@@ -244,15 +257,14 @@ def sweep(
     point whose worker dies (killed, crashed) is retried once alone; a second death marks
     it failed, and every other row is kept.
     """
-    from ddarm.scenario import load_scenario
-
     overrides = overrides or []
-    n_workers = check_workers(workers)
+    if workers is not None or backend is None or backend.kind == "local":
+        workers = check_workers(workers)  # a cluster's default: its own CPUs
     points = grid_points(grids)
-    hashes = [
-        load_scenario(scenario, [*overrides, *(_override(k, v) for k, v in p.items())]).hash()
-        for p in points
-    ]
+    resolved = [resolve_point(scenario, overrides, p) for p in points]
+    hashes = [r.hash() for r in resolved]
+    if backend is not None:
+        backend.check()
     rows: list[dict[str, Any] | None] = [None] * len(points)
     store = Results(results) if results is not None else None
     if store is not None:
@@ -297,8 +309,8 @@ def sweep(
 
     todo = [i for i, r in enumerate(rows) if r is None]
     try:
-        jobs = {i: (run_point, (scenario, overrides, points[i], traces)) for i in todo}
-        run_jobs(jobs, n_workers, record, fail)
+        jobs = {i: (run_point, (resolved[i], points[i], traces)) for i in todo}
+        run_jobs(jobs, workers, record, fail, backend)
     finally:
         if store is not None:
             store.close()
@@ -320,17 +332,54 @@ def _kept(row: dict[str, Any] | None) -> dict[str, Any] | None:
 Job = tuple[Callable[..., dict[str, Any]], tuple[Any, ...]]
 
 
+@dataclass(frozen=True)
+class Backend:
+    """Where the points run: ``local`` worker processes (the default) or the ``ray``
+    cluster at ``address`` (``HOST:PORT``; None: the one ``RAY_ADDRESS`` names, or a local
+    one), see :mod:`ddarm.cluster`."""
+
+    kind: str = "local"
+    address: str | None = None
+
+    def __post_init__(self) -> None:
+        if self.kind not in BACKENDS:
+            raise InputError(f"--backend {self.kind}: expected one of {', '.join(BACKENDS)}")
+        if self.address is not None and self.kind != "ray":
+            raise InputError(f"--address {self.address}: only a ray backend has an address")
+
+    def check(self) -> None:
+        """Refuse, before anything runs or is written, a cluster that cannot be used: Ray not
+        installed, a malformed address or one where nothing answers."""
+        if self.kind == "ray":
+            from ddarm import cluster
+
+            cluster.check(self.address)
+
+
+#: The backends a sweep, map or robustness suite can run on.
+BACKENDS = ("local", "ray")
+
+
 def run_jobs(
     jobs: dict[int, Job],
-    workers: int,
+    workers: int | None,
     record: Callable[[int, dict[str, Any]], None],
     fail: Callable[[int, str, str], None],
+    backend: Backend | None = None,
 ) -> None:
     """Run the ``jobs`` (index → job), recording each row as it finishes, in ``workers``
-    processes (1: in this one, where a job that kills it kills the caller). A job that raises
+    processes (1: in this one, where a job that kills it kills the caller; None: one per
+    core), or as tasks on the ``backend``'s cluster (at most ``workers`` in flight there;
+    None: twice its CPUs). A job that raises
     is ``fail``-ed ("raised"); one whose worker dies is retried once alone in a fresh worker,
     so that the blame is exact, and a second death fails it (:data:`WORKER_DIED`). The
     sweeps, maps and robustness suites all run through here."""
+    if backend is not None and backend.kind == "ray":
+        from ddarm import cluster
+
+        cluster.run_jobs(jobs, workers, record, fail, backend.address, WORKER_DIED)
+        return
+    workers = check_workers(workers)
     if workers == 1:
         for i, (fn, args) in jobs.items():
             try:

@@ -28,6 +28,7 @@ from ddarm.runlog import RunLog
 
 if TYPE_CHECKING:
     from ddarm.loop import Simulation
+    from ddarm.sweep import Backend
 
 app = typer.Typer(add_completion=True, help=__doc__)
 err = Console(stderr=True)
@@ -548,6 +549,28 @@ def _counting(label: str, total: int) -> Iterator[Callable[[int, int], None]]:
         yield lambda k, _n: bar.update(task, completed=k)
 
 
+#: Where a sweep, map or robustness suite runs (see ddarm.cluster).
+BackendOption = Annotated[
+    str,
+    typer.Option(
+        help="local (worker processes, the default) or ray (tasks on a Ray cluster: "
+        "pip install 'ddarm[cluster]')"
+    ),
+]
+AddressOption = Annotated[
+    str | None,
+    typer.Option(
+        help="the Ray cluster's HOST:PORT (default: RAY_ADDRESS, else a local Ray instance)"
+    ),
+]
+
+
+def _backend(kind: str, address: str | None) -> Backend:
+    from ddarm.sweep import Backend
+
+    return Backend(kind, address)
+
+
 @app.command()
 def robustness(
     scenarios: Annotated[
@@ -565,6 +588,8 @@ def robustness(
         int | None, typer.Option(help="worker processes (default: all cores)")
     ] = None,
     json_: Annotated[bool, typer.Option("--json", help="print the rows as a JSON list")] = False,
+    backend: BackendOption = "local",
+    address: AddressOption = None,
 ) -> None:
     """Run each scenario without faults and under every fault of the suite (force dropout,
     latency, bias, drift, noise, calibration, resolvers, torque ripple and saturation, model
@@ -575,6 +600,7 @@ def robustness(
 
     try:
         check_workers(workers)
+        on = _backend(backend, address)
     except InputError as exc:
         raise _fail(exc) from None
     faulted = [x for x in set_ or [] if x.strip().startswith("faults")]
@@ -593,7 +619,7 @@ def robustness(
     try:
         total = len(scenarios) * (1 + 2 * len(rb.SUITE))
         with _counting("robustness", total) as progress, _ddarm_warnings():
-            rows = rb.run(scenarios, set_ or [], workers, progress)
+            rows = rb.run(scenarios, set_ or [], workers, progress, on)
         (staged / "robustness.json").write_text(dumps(rows, indent=2) + "\n")
         rb.plot(rows, staged / "robustness.png")
         outputs.commit(staged, out_dir)
@@ -636,6 +662,8 @@ def map_(
     ] = False,
     fresh: Annotated[bool, typer.Option(help="start its rows file again")] = False,
     json_: Annotated[bool, typer.Option("--json", help="print the rows as a JSON list")] = False,
+    backend: BackendOption = "local",
+    address: AddressOption = None,
 ) -> None:
     """Simulate a scenario over a grid of two keys and draw a metric as a heat map (map.png,
     with the points in map.csv and map-<digest>.jsonl). Where x is the law's gain and y a plant
@@ -652,6 +680,7 @@ def map_(
         if resume and fresh:
             raise InputError("--resume and --fresh: choose one")
         check_workers(workers)
+        on = _backend(backend, address)
         gx, gy = parse_grid(x), parse_grid(y)
         sets = list(set_ or [])
         with _ddarm_warnings():
@@ -661,7 +690,7 @@ def map_(
         out_dir.mkdir(parents=True, exist_ok=True)
         store = out_dir / results_name("map", scenario, [gy, gx], sets)
         with _counting("map", len(gx[1]) * len(gy[1])) as progress:
-            m = sm.run_map(scenario, gx, gy, sets, workers, store, resume, fresh, progress)
+            m = sm.run_map(scenario, gx, gy, sets, workers, store, resume, fresh, progress, on)
         boundary = sm.continuous_boundary(scenario, gx[0], gy[0], gy[1], sets)
         sampled = sm.sampled_boundary(scenario, gx[0], gy[0], gy[1], sets)
         for r in m.rows:
@@ -722,6 +751,8 @@ def sweep(
         bool,
         typer.Option(help="start the results file again, even if it holds an unfinished sweep"),
     ] = False,
+    backend: BackendOption = "local",
+    address: AddressOption = None,
 ) -> None:
     """Run a scenario over a grid of overrides in parallel; one row of metrics per point,
     appended to the results file as each finishes (a killed sweep keeps them: --resume), and
@@ -734,6 +765,7 @@ def sweep(
         if resume and fresh:
             raise InputError("--resume and --fresh: choose one")
         check_workers(workers)
+        on = _backend(backend, address)
         grids = [parse_grid(g) for g in grid]
         sets = [*(controller_override(controller) if controller else []), *(set_ or [])]
         results = results or Path("out") / results_name(f"sweep_{name}", scenario, grids, sets)
@@ -755,6 +787,7 @@ def sweep(
                 results=results,
                 resume=resume,
                 fresh=fresh,
+                backend=on,
             )
     except DdarmError as exc:
         raise _fail(exc) from None

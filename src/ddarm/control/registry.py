@@ -87,6 +87,11 @@ class LawRef:
     def name(self) -> str:
         return self.cls.law
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        # by its spec, not its class: another process (a sweep worker, a cluster node) finds
+        # the law again, and refuses a law file that is not the one this process ran
+        return (_found_again, (self.spec, self.source_sha256))
+
     def provenance(self) -> dict[str, Any]:
         """What ``summary.json``, the scenario hash and the recording say of the law."""
         return {
@@ -95,6 +100,18 @@ class LawRef:
             "class": f"{self.cls.__module__}.{self.cls.__qualname__}",
             "source_sha256": self.source_sha256,
         }
+
+
+def _found_again(spec: str, source_sha256: str | None) -> LawRef:
+    """The law ``spec`` names, in this process, checked to be the code the sender ran."""
+    ref = resolve_law(spec)
+    if source_sha256 is not None and ref.source_sha256 != source_sha256:
+        raise LawError(
+            f"law {spec!r}: its source here ({ref.source_file}, SHA-256 "
+            f"{str(ref.source_sha256)[:12]}…) is not the one the sweep was started with "
+            f"({source_sha256[:12]}…): install or copy the same law on every worker"
+        )
+    return ref
 
 
 def _sha256(path: str | None) -> str | None:

@@ -27,6 +27,17 @@ class Phase:
     spec: str
     preset: str
 
+    def __reduce__(self) -> tuple[Any, ...]:
+        # the law travels by its spec (a cluster worker finds it again), and is found before
+        # its gains are unpickled, so that a law file's gains class is there to be found
+        from ddarm.control.registry import ref_of
+
+        return (_phase, (ref_of(self.law, self.spec), self.gains, self.spec, self.preset))
+
+
+def _phase(ref: Any, gains: Any, spec: str, preset: str) -> Phase:
+    return Phase(ref.cls, gains, spec, preset)
+
 
 @dataclass(frozen=True)
 class SupervisorGains:

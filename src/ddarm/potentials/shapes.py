@@ -20,7 +20,6 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.optimize.elementwise import find_root
 
 # The compiled kernels (ddarm.potentials.compiled) bake these two in when they compile, and
 # numba re-compiles its cached kernels only when compiled.py changes: change them together.
@@ -250,6 +249,9 @@ class Shape:
                 open_ &= ~neg
                 step = step * _SCAN_RATIO
         xl, xr = lo, hi
+        # imported here: scipy.optimize costs every process that imports ddarm 0.4 s
+        from scipy.optimize.elementwise import find_root
+
         res = find_root(g, (xl, xr), args=cols, tolerances={"xatol": 1e-13, "xrtol": 1e-13})
         Ko = np.maximum(np.asarray(res.x, dtype=float), 0.0)
         _, dphi_dK, dphi_dp = self._phi(qo, dqo, np.maximum(Ko, _EPS_K), alpha, beta)

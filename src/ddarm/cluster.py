@@ -1,0 +1,231 @@
+"""Sweeps, maps and robustness suites on a Ray cluster (``--backend ray``, the optional extra
+``ddarm[cluster]``).
+
+The same jobs as the local process pool (:func:`ddarm.sweep.run_jobs`) run as Ray tasks, one
+CPU each. What travels to a worker is each point's resolved scenario (every override already
+applied, its gains validated) and its law *by its spec*: a shipped law by name, a package's
+by ``module:Class``, a law file by its absolute path, checked on arrival against the SHA-256
+of the source the sweep was started with. So every node needs the same ddarm (checked before
+any point runs), the packages a law imports, and a law file or model file at the same path
+(a shared file system, or a copy).
+
+A task whose worker process dies is retried once by Ray (``max_retries=1``); a second death
+is a failed row (``error_kind: worker_died``), and a task that raises is a failed row too,
+as on the local pool. The rows come back to this process, which writes the results file: a
+cluster run loses nothing either.
+"""
+
+from __future__ import annotations
+
+import logging
+import sys
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from typing import Any
+
+from ddarm.errors import ClusterError, InputError
+
+#: How long the first task may wait for a worker before the cluster is called unusable [s].
+PREFLIGHT_TIMEOUT_S = 300.0
+
+
+def _ray() -> Any:
+    try:
+        import ray
+    except ImportError:
+        raise InputError(
+            "--backend ray: Ray is not installed; install the extra: pip install 'ddarm[cluster]'"
+        ) from None
+    return ray
+
+
+def check(address: str | None) -> None:
+    """Refuse at once a cluster that cannot be used: Ray not installed (exit 2), a malformed
+    ``address`` (exit 2) or one where nothing answers (exit 1)."""
+    ray = _ray()
+    if address is not None and not ray.is_initialized():
+        _reachable(address)
+
+
+@contextmanager
+def connected(address: str | None) -> Iterator[Any]:
+    """The ``ray`` module, connected to the cluster at ``address`` (None: the one
+    ``RAY_ADDRESS`` names, else a local one), and disconnected after, unless the caller had
+    connected already."""
+    ray = _ray()
+    if ray.is_initialized():
+        yield ray
+        return
+    if address is not None:
+        _reachable(address)
+    try:
+        ray.init(
+            address=address,
+            logging_level=logging.WARNING,
+            log_to_driver=False,
+            include_dashboard=False,
+        )
+    except Exception as exc:  # ConnectionError, an authentication failure, a bad address
+        where = address or "RAY_ADDRESS or a local cluster"
+        raise ClusterError(f"cannot connect to the Ray cluster at {where}: {exc}") from None
+    try:
+        yield ray
+    finally:
+        ray.shutdown()
+
+
+#: How long a cluster's address may take to answer a connection [s].
+CONNECT_TIMEOUT_S = 10.0
+
+
+def _reachable(address: str) -> None:
+    """Refuse an address that is not ``HOST:PORT`` (exit 2) or where nothing listens (exit
+    1), at once: Ray itself would retry it for minutes."""
+    import socket
+
+    if address.startswith("ray://"):
+        return  # a Ray Client address: Ray reports its own failure
+    host, _, port = address.rpartition(":")
+    if not host or not (port.isascii() and port.isdigit()) or not 0 < int(port) < 65536:
+        raise InputError(f"--address {address}: expected HOST:PORT (the cluster head's GCS port)")
+    try:
+        with socket.create_connection((host.strip("[]"), int(port)), timeout=CONNECT_TIMEOUT_S):
+            pass
+    except OSError as exc:
+        raise ClusterError(
+            f"--address {address}: no Ray cluster answers there ({exc.strerror or exc}); "
+            "start one with `ray start --head`, or give its head's address"
+        ) from None
+
+
+def _versions() -> tuple[str, str]:
+    import ddarm
+
+    return ddarm.__version__, ".".join(map(str, sys.version_info[:2]))
+
+
+def _preflight(ray: Any, asked: Any) -> None:
+    """Refuse a cluster whose workers cannot run this ddarm (``asked``: the task that asked a
+    worker its versions), before any row is taken."""
+    here = _versions()
+    try:
+        there = ray.get(asked, timeout=PREFLIGHT_TIMEOUT_S)
+    except ray.exceptions.GetTimeoutError:
+        raise ClusterError(
+            f"no worker of the Ray cluster took a task in {PREFLIGHT_TIMEOUT_S:.0f} s "
+            f"(its resources: {ray.cluster_resources()})"
+        ) from None
+    except ray.exceptions.RayError as exc:
+        raise ClusterError(f"the Ray cluster's workers cannot run ddarm: {exc}") from None
+    if tuple(there) != here:
+        raise ClusterError(
+            f"the Ray cluster's workers run ddarm {there[0]} on Python {there[1]}, this process "
+            f"ddarm {here[0]} on Python {here[1]}: install the same on every node"
+        )
+
+
+def _call(fn: Callable[..., dict[str, Any]], *args: Any) -> dict[str, Any]:
+    return fn(*args)
+
+
+def run_jobs(
+    jobs: dict[int, tuple[Callable[..., dict[str, Any]], tuple[Any, ...]]],
+    workers: int | None,
+    record: Callable[[int, dict[str, Any]], None],
+    fail: Callable[[int, str, str], None],
+    address: str | None,
+    died: str,
+) -> None:
+    """Run the ``jobs`` as tasks on the cluster, at most ``workers`` in flight (None: twice
+    its CPUs), recording each row in this process as its task finishes; a job whose worker
+    died twice is ``fail``-ed with the kind ``died`` (see :func:`ddarm.sweep.run_jobs`)."""
+    if not jobs:
+        return
+    with connected(address) as ray:
+        asked = ray.remote(num_cpus=1, max_retries=1)(_versions).remote()
+        task = ray.remote(num_cpus=1, max_retries=1, retry_exceptions=False)(_call)
+        cap = workers or max(2, 2 * int(ray.cluster_resources().get("CPU", 1)))
+        queue = list(jobs)
+        flight: dict[Any, int] = {}
+        checked = False
+        try:
+            while queue or flight:
+                while queue and len(flight) < cap:
+                    i = queue.pop(0)
+                    fn, args = jobs[i]
+                    flight[task.remote(fn, *args)] = i
+                if not checked:  # the first points start meanwhile: the workers warm up
+                    _preflight(ray, asked)
+                    checked = True
+                ready, _ = ray.wait(list(flight), num_returns=1)
+                for ref in ready:
+                    i = flight.pop(ref)
+                    try:
+                        row = ray.get(ref)
+                    except ray.exceptions.RayTaskError as exc:  # the job's own error
+                        cause = exc.cause if isinstance(exc.cause, BaseException) else exc
+                        fail(i, f"{type(cause).__name__}: {cause}", "raised")
+                    except ray.exceptions.RayError as exc:  # its worker or node died, twice
+                        fail(i, f"its Ray worker died twice ({type(exc).__name__})", died)
+                    else:
+                        record(i, row)
+        finally:
+            for ref in flight:  # interrupted: nothing left running on the cluster
+                ray.cancel(ref, force=True)
+
+
+@contextmanager
+def local_head(num_cpus: int = 2, timeout_s: float = 180.0) -> Iterator[str]:
+    """A throwaway Ray cluster on this machine, its head's ``HOST:PORT``: ``ray start --head
+    --block --node-ip-address 127.0.0.1`` with ``num_cpus``, a fresh authentication token set
+    in this process's ``RAY_AUTH_TOKEN`` while it lasts (Ray starts clusters with token
+    authentication on). Stopped after, with every process it started and no other Ray's: what
+    the tests and ``benchmarks/bench_sweep.py`` run on."""
+    import os
+    import secrets
+    import signal
+    import socket
+    import subprocess
+    import tempfile
+    import time
+    from pathlib import Path
+
+    ray_cli = Path(sys.executable).parent / "ray"
+    with socket.socket() as sock:
+        sock.bind(("127.0.0.1", 0))
+        port = int(sock.getsockname()[1])
+    token = secrets.token_hex(16)
+    old = os.environ.get("RAY_AUTH_TOKEN")
+    os.environ["RAY_AUTH_TOKEN"] = token
+    cmd = [str(ray_cli), "start", "--head", "--block", "--node-ip-address", "127.0.0.1",
+           "--port", str(port), f"--num-cpus={num_cpus}", "--include-dashboard=false",
+           "--disable-usage-stats"]  # fmt: skip
+    # what the head prints, read for its start; closed and removed in the finally below
+    log = tempfile.NamedTemporaryFile(prefix="ddarm-ray-", suffix=".log", delete=False)  # noqa: SIM115
+    head = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    address = f"127.0.0.1:{port}"
+    try:
+        deadline = time.monotonic() + timeout_s
+        said = ""
+        while "Ray runtime started" not in said:  # its head and raylet are up
+            said = Path(log.name).read_text(errors="replace")
+            if head.poll() is not None:
+                raise ClusterError(f"`ray start --head` exited {head.returncode}: {said[-2000:]}")
+            if time.monotonic() > deadline:
+                raise ClusterError(f"the local Ray head did not start in {timeout_s:.0f} s")
+            time.sleep(0.2)
+        yield address
+    finally:
+        if head.poll() is None:
+            head.send_signal(signal.SIGTERM)  # ray start --block stops what it started
+            try:
+                head.wait(timeout=60)
+            except subprocess.TimeoutExpired:
+                os.killpg(head.pid, signal.SIGKILL)
+                head.wait()
+        log.close()
+        Path(log.name).unlink(missing_ok=True)
+        if old is None:
+            os.environ.pop("RAY_AUTH_TOKEN", None)
+        else:
+            os.environ["RAY_AUTH_TOKEN"] = old
