@@ -15,6 +15,8 @@ from typer.testing import CliRunner
 
 from ddarm import loop
 from ddarm.analysis.identify import identify_tap
+from ddarm.analysis.presets import params_from_scenario
+from ddarm.analysis.sampled import sampled_loop
 from ddarm.cli.app import app
 from ddarm.errors import IdentificationError
 from ddarm.ringdown import fit_ring, spectral_peak_rad_s
@@ -89,8 +91,10 @@ MATRIX = list(itertools.product((5000.0, 13000.0, 40000.0, 100000.0), (10.0, 20.
 def test_the_identification_matrix(k3, kv, m_surface):
     """Over k3 5000-100 000 N/m, K_v 10 and 20, surface 0.04 and 0.1 kg: ω within 2 % of the
     simulated ring and σ within 10 %; the push's stiffness within 10 % of the series
-    stiffness k2 k3 / (k2 + k3); c1 is the law's K_v. m_A + m_B, uncorrected, is reported
-    (the sampled-data correction is part 1's)."""
+    stiffness k2 k3 / (k2 + k3); c1 is the law's K_v. m_A + m_B: eq. 2.53's uncorrected
+    k_e / ω² is 7-20 % low (the loop's sampling stiffens the ring, and at stiff surfaces the
+    two-mass ring is not k_e / (m_A + m_B)); corrected by the sampled-data loop it is within
+    10 % of the plant's (most of what is left is k_e's own error, which it inherits)."""
     c3 = 26.3 * math.sqrt(k3 / 13000.0)
     sets = [
         f"plant.environment_params.stiffness_N_per_m={k3}",
@@ -99,14 +103,21 @@ def test_the_identification_matrix(k3, kv, m_surface):
         f"controller.gains.kv_Ns_per_m={kv}",
     ]
     log = loop.run(loop.build(load_scenario("ch2_tap_test", sets)))
-    ident = identify_tap(log)
+    ident = identify_tap(log, loop_model=sampled_loop("ch2_tap_test", sets))
     omega, sigma = _truth(log, 1.01)
     assert ident.omega_rad_s == pytest.approx(omega, rel=0.02)
     assert ident.sigma_per_s == pytest.approx(sigma, rel=0.10)
     series = K2 * k3 / (K2 + k3)
     assert ident.k_quasi_static_N_per_m == pytest.approx(series, rel=0.10)
     assert ident.c1_Ns_per_m == kv
-    assert 0.5 < ident.mass_total_kg < 3.0
+    plant = params_from_scenario("ch2_tap_test", sets)
+    total = plant.mA + plant.mB
+    assert ident.mass_total_kg == pytest.approx(ident.k_quasi_static_N_per_m / ident.omega_rad_s**2)
+    assert ident.mass_total_kg < 0.95 * total  # uncorrected: low, as the issue found
+    assert ident.mass_total_corrected_kg == pytest.approx(total, rel=0.10)
+    assert ident.mass_correction == pytest.approx(
+        ident.mass_total_corrected_kg / ident.mass_total_kg
+    )
 
 
 def test_a_stiff_damped_surface_is_identified_where_the_spectrum_failed():
@@ -125,6 +136,8 @@ def test_a_stiff_damped_surface_is_identified_where_the_spectrum_failed():
     assert d["omega_rad_s"] == pytest.approx(156.6, rel=0.01)
     assert -25 < d["sigma_per_s"] < -15
     assert 1.0 < d["mass_total_kg"] < 2.0
+    assert d["mass_total_corrected_kg"] == pytest.approx(1.60, rel=0.10)  # the plant's m_A + m_B
+    assert d["mass_correction"] > 1.0
 
 
 def test_a_tap_with_no_ring_exits_1_with_the_reason(tmp_path, monkeypatch):

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 from scipy import signal
 
+from ddarm.analysis.sampled import SampledLoop
 from ddarm.errors import IdentificationError, InputError
 from ddarm.ringdown import MIN_CYCLES, MIN_EXPLAINED, fit_ring
 from ddarm.runlog import RunLog
@@ -34,12 +35,16 @@ class TapIdentification:
     K_prime_N_per_m: float  # f_m = −K' x − C' ẋ (eq. 2.72), least squares
     C_prime_Ns_per_m: float  # in this sign convention (README): negative, |C'| ≈ thesis' C'
     k_quasi_static_N_per_m: float  # Δf/Δx of the 20 N push (Fig. 2.20's k_e)
-    mass_total_kg: float  # m_A + m_B = k_e / ω² (eq. 2.53)
+    mass_total_kg: float  # m_A + m_B = k_e / ω² (eq. 2.53), uncorrected
     c3_Ns_per_m: float  # c3 = −2 (m_A + m_B) σ − c1 (eqs. 2.59, 2.41)
     c1_Ns_per_m: float  # the arm's damping used: the law's K_v
     peaks_t_s: np.ndarray
     peaks_N: np.ndarray
     window: tuple[np.ndarray, np.ndarray, np.ndarray]  # (Δx, ẋ, Δf) of the analysis window
+    #: m_A + m_B at which the sampled-data loop rings at ω (:func:`corrected_mass`), and its
+    #: ratio to the uncorrected value; None without the loop's model (a saved run)
+    mass_total_corrected_kg: float | None = None
+    mass_correction: float | None = None
 
     def as_dict(self) -> dict[str, Any]:
         d = {k: v for k, v in asdict(self).items() if k != "window"}
@@ -50,7 +55,10 @@ class TapIdentification:
 
 
 def identify_tap(
-    log: RunLog, c1_Ns_per_m: float | None = None, window_s: float = 0.8
+    log: RunLog,
+    c1_Ns_per_m: float | None = None,
+    window_s: float = 0.8,
+    loop_model: SampledLoop | None = None,
 ) -> TapIdentification:
     """Identify the tap test in ``log`` from what the controller measured: the force along the
     reference direction, and the arm's position x_A and velocity against it from the
@@ -69,6 +77,8 @@ def identify_tap(
     share a sign; its magnitude is what compares.
 
     The analysis window starts 20 ms after the last disturbance ends and lasts ``window_s``.
+    With ``loop_model``, the run's sampled-data loop (:func:`ddarm.analysis.sampled.
+    sampled_loop`), m_A + m_B is also corrected for the loop's sampling (:func:`corrected_mass`).
     """
     if log.error is not None:
         raise IdentificationError(
@@ -126,6 +136,7 @@ def identify_tap(
             f"{omega:.4g} rad/s give m_A + m_B = {m_total:.4g} kg, which no arm has"
         )
     c3 = -2.0 * m_total * sigma - c1
+    corrected = None if loop_model is None else corrected_mass(loop_model, omega, k_e, m_total)
     return TapIdentification(
         omega_rad_s=omega,
         sigma_per_s=sigma,
@@ -138,7 +149,53 @@ def identify_tap(
         peaks_t_s=tw[idx],
         peaks_N=df[idx],
         window=(dx, dxd, df),
+        mass_total_corrected_kg=corrected,
+        mass_correction=None if corrected is None else corrected / float(m_total),
     )
+
+
+def ring_of(model: SampledLoop, law: str = "proportional", gain: float = 0.0) -> complex:
+    """The loop's ring: its least-damped oscillatory pole s [1/s] (a tap test's law: the
+    open-loop force law, K_fp = 0, its K_v)."""
+    _, s = model.poles(law, gain)
+    s = s[s.imag > 1.0]
+    if not len(s):
+        return complex("nan")
+    return complex(s[np.argmax(s.real)])
+
+
+def corrected_mass(
+    model: SampledLoop, omega_rad_s: float, k_e_N_per_m: float, m_uncorrected_kg: float
+) -> float | None:
+    """m_A + m_B corrected for the loop's sampling: the total mass at which the sampled-data
+    loop (the ZOH, the force sample's age, the n-cycle velocity K_v acts on) rings at the
+    measured ω, instead of eq. 2.53's k_e / ω² (a continuous two-mass spring).
+
+    The loop's plant takes what was measured and what the sensor is: the environment's k3
+    from the push's k_e in series with the sensor's known k2 (1/k3 = 1/k_e − 1/k2), the
+    masses in the model's ratio m_A : m_B scaled to the total sought, its dampings. None if
+    k_e is not below k2 or no mass within a factor of 2 of the uncorrected one rings at ω."""
+    from dataclasses import replace
+
+    from scipy.optimize import brentq
+
+    p = model.plant
+    if not 0.0 < k_e_N_per_m < p.k2:
+        return None
+    k3 = 1.0 / (1.0 / k_e_N_per_m - 1.0 / p.k2)
+    share = p.mA / (p.mA + p.mB)
+
+    def excess(total: float) -> float:
+        plant = replace(p, k3=k3, mA=share * total, mB=(1.0 - share) * total)
+        return abs(ring_of(replace(model, plant=plant)).imag) - omega_rad_s
+
+    lo, hi = m_uncorrected_kg / 2.0, m_uncorrected_kg * 2.0
+    try:
+        if not excess(lo) > 0.0 > excess(hi):  # the ring slows as the mass grows
+            return None
+        return float(brentq(excess, lo, hi, xtol=1e-9))
+    except ValueError:  # a ring lost on the way (nan)
+        return None
 
 
 def law_damping_Ns_per_m(log: RunLog) -> float:

@@ -1009,7 +1009,12 @@ def identify(
     try:
         with _ddarm_warnings():
             log = _load_run_or_scenario(run, set_)
-        ident = identify_tap(log)
+        model = None
+        if not _is_saved_run(run):  # a scenario: its sampled-data loop corrects the mass
+            from ddarm.analysis.sampled import sampled_loop
+
+            model = sampled_loop(run, set_ or [])
+        ident = identify_tap(log, loop_model=model)
     except DdarmError as exc:
         raise _fail(exc) from None
     if out is not None:
@@ -1024,7 +1029,19 @@ def identify(
         t.add_column(col)
     for k, v in THESIS_TAP.items():
         t.add_row(k, f"{d[k]:.4g}", f"{v:.4g}")
+    if d["mass_total_corrected_kg"] is not None:
+        t.add_row(
+            "mass_total_corrected_kg",
+            f"{d['mass_total_corrected_kg']:.4g} (×{d['mass_correction']:.4g})",
+            "",
+        )
     err.print(t)
+
+
+def _is_saved_run(run: str) -> bool:
+    p = Path(run)
+    folder = p if p.is_dir() else p.parent
+    return (folder / "run.npz").is_file() and (folder / "summary.json").is_file()
 
 
 def _load_run_or_scenario(run: str, sets: list[str] | None = None) -> RunLog:
@@ -1035,7 +1052,7 @@ def _load_run_or_scenario(run: str, sets: list[str] | None = None) -> RunLog:
 
     p = Path(run)
     folder = p if p.is_dir() else p.parent
-    if (folder / "run.npz").is_file() and (folder / "summary.json").is_file():
+    if _is_saved_run(run):
         if sets:
             raise InputError(f"--set: {run} is a saved run; overrides apply to a scenario")
         return RunLog.load(folder)
