@@ -108,3 +108,31 @@ def test_analyze_discrete_adds_the_limit_and_poles(tmp_path, monkeypatch):
     assert bad.exit_code == 2
     bad = CliRunner().invoke(app, ["analyze", "--law", "proportional", "--discrete"])
     assert bad.exit_code == 2  # a thesis preset is no scenario
+
+
+def test_prediction_draws_continuous_sampled_and_simulated_limits_side_by_side(tmp_path):
+    """analyze --discrete --simulate: the simulated limit is the hold's growth rate's zero
+    crossing (not the first unstable flag), within 5 % of the sampled-data limit, both far
+    below the continuous one; prediction.png draws all three."""
+    r = CliRunner().invoke(
+        app,
+        ["analyze", "--law", "proportional", "--plant", "ch6_fig6_1_proportional",
+         "--gains", "0.45:0.6:4", "--discrete", "--simulate", "--out", str(tmp_path), "--json",
+         *(x for s in HOLD for x in ("--set", s))],
+    )  # fmt: skip
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)
+    sim, sampled = d["simulated"], d["discrete"]["stability_limit_gain"]
+    assert len(sim["growth_rate_per_s"]) == 4
+    assert sim["growth_rate_zero_gain"] == pytest.approx(sampled, rel=0.05)
+    assert 0.45 < sim["growth_rate_zero_gain"] < 0.6 < d["stability_limit_gain"]
+    assert (tmp_path / "prediction.png").stat().st_size > 10_000
+
+
+def test_the_simulated_limit_is_the_growth_rates_zero_crossing():
+    from ddarm.analysis.analyze import growth_rate_zero
+
+    assert growth_rate_zero([0.5, 0.4, 0.6], [-1.0, -2.0, 1.0]) == pytest.approx(0.55)
+    assert growth_rate_zero([0.4, 0.5, 0.6], [-2.0, None, 1.0]) == pytest.approx(0.4 + 0.2 * 2 / 3)
+    assert growth_rate_zero([0.4, 0.5], [-2.0, -1.0]) is None  # no crossing: no limit
+    assert growth_rate_zero([0.4, 0.5], [None, None]) is None

@@ -3,6 +3,7 @@ MuJoCo linearization and the simulated stability limit, for a plant and a law.""
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 from typing import Any
 
@@ -123,7 +124,7 @@ def analyze(
             )
         result["discrete"] = _discrete(plant, law, grid, scen_sets)
     if out is not None:
-        result["figures"] = [str(p) for p in _figures(result, law, G, lp, grid, out)]
+        result["figures"] = [str(p) for p in _figures(result, law, G, lp, grid, out, scen_sets)]
     return result
 
 
@@ -163,12 +164,26 @@ def _simulate(plant: str, law: str, grid: np.ndarray, scen_sets: list[str]) -> d
     rows = sweep(plant, [(key, [float(g) for g in grid])], scen_sets)
     stable = [bool(r["stable"]) for r in rows]
     limit = next((float(g) for g, s in zip(grid, stable, strict=True) if not s), None)
+    growth = [r.get("force_growth_rate_per_s") for r in rows]
     return {
         "key": key,
         "gains": [float(g) for g in grid],
         "stable": stable,
         "first_unstable_gain": limit,
+        "growth_rate_per_s": growth,
+        "growth_rate_zero_gain": growth_rate_zero(list(grid), growth),
     }
+
+
+def growth_rate_zero(gains: list[float], growth: list[float | None]) -> float | None:
+    """The simulated limit: where the hold's fitted growth rate crosses zero, interpolated
+    linearly between the two gains that bracket its first crossing (None: no bracket among
+    the gains whose ring could be fitted)."""
+    pts = sorted((float(g), float(r)) for g, r in zip(gains, growth, strict=True) if r is not None)
+    for (g0, r0), (g1, r1) in itertools.pairwise(pts):
+        if r0 < 0.0 <= r1:
+            return g0 - r0 * (g1 - g0) / (r1 - r0)
+    return None
 
 
 def _discrete(plant: str, law: str, grid: np.ndarray, scen_sets: list[str]) -> dict[str, Any]:
@@ -203,8 +218,22 @@ def _discrete(plant: str, law: str, grid: np.ndarray, scen_sets: list[str]) -> d
     }
 
 
+def sampled_growth(model: Any, law: str, gains: np.ndarray) -> np.ndarray:
+    """The sampled-data loop's growth rate ln ρ / (P T) at each gain [1/s] (ρ the monodromy's
+    spectral radius over the P-tick pattern): its largest Re(s), comparable with the
+    continuous model's and the simulated hold's."""
+    P, T = len(model.sample_offsets_s), model.period_s
+    return np.array([np.log(model.spectral_radius(law, float(g))) / (P * T) for g in gains])
+
+
 def _figures(
-    result: dict[str, Any], law: str, G: Any, lp: LawParams, grid: np.ndarray, out: Path
+    result: dict[str, Any],
+    law: str,
+    G: Any,
+    lp: LawParams,
+    grid: np.ndarray,
+    out: Path,
+    scen_sets: list[str] | None = None,
 ) -> list[Path]:
     from ddarm.viz.analysis_plots import bode_figure, prediction_figure, root_locus_figures
 
@@ -225,19 +254,31 @@ def _figures(
             loop(law, result["gain"], G, lp), f"{title}, gain {result['gain']:g}", out / "bode.png"
         )
     )
-    if "simulated" in result:
-        sim = result["simulated"]
-        max_real = np.array([np.max(closed_loop_poles(law, g, G, lp).real) for g in dense])
+    if "simulated" in result or "discrete" in result:
+        from ddarm.analysis.sampled import sampled_loop
+
+        limits = [result["stability_limit_gain"], result.get("discrete", {}).get(
+            "stability_limit_gain")]  # fmt: skip
+        # from the grid's start to past its end and past both limits
+        top = max([float(grid.max()), *(1.1 * v for v in limits if v is not None)])
+        span = np.linspace(max(float(grid.min()), 1e-9), top, 200)
+        max_real = np.array([np.max(closed_loop_poles(law, g, G, lp).real) for g in span])
+        sampled = None
+        if "discrete" in result:
+            model = sampled_loop(result["plant"], scen_sets or [])
+            sampled = (sampled_growth(model, law, span), limits[1])
+        what = ", ".join(
+            w for w, k in (("sampled-data", "discrete"), ("simulated", "simulated")) if k in result
+        )
         paths.append(
             prediction_figure(
-                dense,
+                span,
                 max_real,
                 result["stability_limit_gain"],
-                sim["gains"],
-                sim["stable"],
-                sim["first_unstable_gain"],
-                f"{title}: model against simulation",
+                result.get("simulated"),
+                f"{title}: continuous, {what}",
                 out / "prediction.png",
+                sampled,
             )
         )
     return paths

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -72,30 +73,56 @@ def prediction_figure(
     gains: np.ndarray,
     max_real: np.ndarray,
     model_limit: float | None,
-    sim_gains: list[float],
-    sim_stable: list[bool],
-    sim_limit: float | None,
+    simulated: dict[str, Any] | None,
     title: str,
     path: Path,
+    sampled: tuple[np.ndarray, float | None] | None = None,
 ) -> Path:
-    """The model's largest closed-loop real part against gain, with its stability limit, and
-    the simulated runs' stable flags and limit, on one figure."""
-    fig, ax = plt.subplots(figsize=(7.5, 4.2))
-    ax.plot(gains, max_real, "b-", label="model: largest real part of the closed-loop poles")
-    ax.axhline(0, color="0.5", lw=0.8)
+    """Side by side against gain: the continuous model's largest closed-loop Re(s) and its
+    limit; the sampled-data model's growth rate ln ρ / (P T) and its limit (``sampled``: the
+    curve on ``gains`` and the limit); the simulated runs (``simulated``: analyze's
+    ``--simulate`` result) as their holds' fitted growth rates, green stable and red
+    unstable, with the growth rate's zero crossing and the first unstable gain."""
+    fig, ax = plt.subplots(figsize=(8.0, 4.6))
+    ax.plot(gains, max_real, "b-", label="continuous model (eq. 2.32): max Re(s)")
     if model_limit is not None:
-        ax.axvline(model_limit, color="b", ls="--", label=f"model limit {model_limit:.3g}")
-    ys = np.interp(sim_gains, gains, max_real)
-    for g, y, ok in zip(sim_gains, ys, sim_stable, strict=True):
-        ax.plot(g, y, "o", color="g" if ok else "r", ms=7)
-    ax.plot([], [], "go", label="simulation: stable")
-    ax.plot([], [], "ro", label="simulation: unstable")
-    if sim_limit is not None:
-        ax.axvline(sim_limit, color="r", ls="--", label=f"simulated limit ≈ {sim_limit:.3g}")
+        ax.axvline(model_limit, color="b", ls="--", lw=1.0,
+                   label=f"continuous limit {model_limit:.3g}")  # fmt: skip
+    if sampled is not None:
+        curve, limit = sampled
+        ax.plot(gains, curve, color="darkorange", label="sampled-data model: ln ρ / (P T)")
+        if limit is not None:
+            ax.axvline(limit, color="darkorange", ls="--", lw=1.0,
+                       label=f"sampled-data limit {limit:.3g}")  # fmt: skip
+    ax.axhline(0, color="0.5", lw=0.8)
+    if simulated is not None:
+        growth = simulated.get("growth_rate_per_s") or [None] * len(simulated["gains"])
+        for g, r, ok in zip(simulated["gains"], growth, simulated["stable"], strict=True):
+            if r is None:  # no ring to fit: shown on the axis, hollow
+                ax.plot(g, 0.0, "o", mfc="none", color="g" if ok else "r", ms=7)
+            else:
+                ax.plot(g, r, "o", color="g" if ok else "r", ms=7)
+        ax.plot([], [], "go", label="simulated hold: growth rate, stable")
+        ax.plot([], [], "ro", label="simulated hold: growth rate, unstable")
+        if any(r is None for r in growth):
+            ax.plot([], [], "o", mfc="none", color="0.3", label="simulated: no ring to fit")
+        zero = simulated.get("growth_rate_zero_gain")
+        if zero is not None:
+            ax.axvline(zero, color="g", ls="--", lw=1.0, label=f"simulated limit {zero:.3g}")
+        first = simulated.get("first_unstable_gain")
+        if first is not None:
+            ax.axvline(first, color="r", ls=":", lw=1.0,
+                       label=f"first unstable run {first:.3g}")  # fmt: skip
+    curves = np.concatenate([max_real, sampled[0] if sampled else []])
+    finite = curves[np.isfinite(curves)]
+    if finite.size:  # the curves, not a far-off pole of a large gain, set the scale
+        lo, hi = np.percentile(finite, [2, 98])
+        pad = 0.15 * (hi - lo or 1.0)
+        ax.set_ylim(lo - pad, hi + pad)
     ax.set_xlabel("gain")
-    ax.set_ylabel("max Re(pole) [1/s]")
-    ax.set_title(title)
-    ax.legend(fontsize=8)
+    ax.set_ylabel("growth rate [1/s]")
+    ax.set_title(title, fontsize=10)
+    ax.legend(fontsize=7, loc="best")
     ax.grid(alpha=0.3)
     return save_figure(fig, path, dpi=100)
 
