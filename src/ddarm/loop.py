@@ -128,6 +128,8 @@ class Simulation:
             timestep_s=resolved.timestep_s,
             integrator=sc.plant.integrator,
             torque_scale=1.0 if ideal else imp.torque_scale,
+            z_joint_damping_Ns_per_m=sc.plant.z_joint_damping_Ns_per_m,
+            sensor_damping_Ns_per_m=sc.plant.sensor_damping_Ns_per_m,
         )
         self.plant = Plant(model)
         self.environment = environment_provenance(sc.plant.environment)

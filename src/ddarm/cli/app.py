@@ -862,6 +862,14 @@ def reproduce(
     out: Annotated[Path, typer.Option(help="folder for the figures")] = Path("out/reproduce"),
     figures: Annotated[bool, typer.Option(help="write the thesis-style figures")] = True,
     json_: Annotated[bool, typer.Option("--json", help="print the claims as a JSON list")] = False,
+    set_: Annotated[
+        list[str] | None,
+        typer.Option(
+            "--set",
+            help="override KEY=VALUE in every run the claims make (before their own), e.g. "
+            'plant.variant="as_measured"',
+        ),
+    ] = None,
 ) -> None:
     """Reproduce the thesis' experiments: a table of claim, thesis, simulation, pass/fail.
 
@@ -869,9 +877,17 @@ def reproduce(
     from dataclasses import asdict
 
     from ddarm.reproduce import run_claims
+    from ddarm.reproduce.claims import overlay
     from ddarm.reproduce.figures import analysis_figures, figure_scenarios, write_figure
 
-    with err.status(f"reproducing {target} …"):
+    if set_:
+        from ddarm.scenario import load_scenario
+
+        try:
+            load_scenario("press_soft", list(set_))  # a bad value: exit 2 before any claim
+        except DdarmError as exc:
+            raise _fail(exc) from None
+    with err.status(f"reproducing {target} …"), overlay(*(set_ or [])):
         claims = run_claims(target)
         written = [write_figure(n, out) for n in figure_scenarios(target)] if figures else []
         if figures:

@@ -29,6 +29,10 @@ def available_models() -> list[str]:
     return list(paths.available("model"))
 
 
+#: The force sensor's three slides (tool frame x, y, z) in the arm's model.
+SENSOR_JOINTS = ("sensor_x", "sensor_y", "sensor_z")
+
+
 def model_path(name_or_path: str) -> Path:
     """The MJCF file of arm model ``name_or_path`` (a name on the search path, or a file)."""
     return paths.find("model", name_or_path)
@@ -125,8 +129,14 @@ def compose_model(
     timestep_s: float | None = None,
     integrator: str = "implicitfast",
     torque_scale: float = 1.0,
+    z_joint_damping_Ns_per_m: float | None = None,
+    sensor_damping_Ns_per_m: float | None = None,
 ) -> mujoco.MjModel:
     """Compile the arm ``model_name`` with ``environment`` attached.
+
+    ``z_joint_damping_Ns_per_m`` is the z joint's (j3's) passive viscous damping and
+    ``sensor_damping_Ns_per_m`` the force sensor's c2 on each of its three slides; ``None``
+    keeps the model file's.
 
     ``timestep_s`` is the physics step [s]; ``None`` takes the environment file's recommended
     step (1/3000 s in free space). ``torque_scale`` is the fraction of the commanded torque the
@@ -140,6 +150,14 @@ def compose_model(
         spec = mujoco.MjSpec.from_file(str(path))
     except Exception as exc:
         raise ModelFileError(str(path), str(exc)) from exc
+    for names, damping in ((("j3",), z_joint_damping_Ns_per_m),
+                           (SENSOR_JOINTS, sensor_damping_Ns_per_m)):  # fmt: skip
+        if damping is not None:
+            for name in names:
+                joint = spec.joint(name)
+                if joint is None:
+                    raise ModelFileError(str(path), f"no joint {name!r} to set the damping of")
+                joint.damping = [damping] + [0.0] * (len(joint.damping) - 1)
     if env is not None and env.path is not None:
         env_path = env.path
         try:

@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 
 from ddarm.analysis import MODIFIED_2_7_5 as M
-from ddarm.analysis.identify import identify_tap
+from ddarm.analysis.identify import THESIS_TAP, identify_tap
 from ddarm.analysis.impact import fourth_order_closest_approach, second_order_double_root
 from ddarm.analysis.laws import LawParams, loop, margins, stability_limit_gain
 from ddarm.reproduce.claims import Claim, ClaimSet, run_cached
@@ -291,6 +291,62 @@ def p_delay_budget() -> Claim:
         "P on soft: the delay budget of the stability limit",
         "the arm unstable at ≈ 1, the model's limit 1.2 (the loop's delays unmodelled)",
         shown,
+        ok,
+    )
+
+
+#: The ``as_measured`` variant (:mod:`ddarm.scenario.variants`), and the gains bracketing
+#: its simulated limits.
+AS_MEASURED = ('plant.variant="as_measured"',)
+AS_MEASURED_CASES = {"proportional": (0.9, 0.95), "integral": (35.0, 37.0)}
+
+
+def _variant_limit(law: str) -> float:
+    """The ``as_measured`` arm's simulated limit on the soft surface: the zero of the 20 N
+    hold's growth rate, on the line through the two bracketing gains."""
+    from ddarm.analysis.analyze import SCENARIO_GAIN_KEYS
+
+    scenario = SAMPLED_CASES[law][0]
+    key = SCENARIO_GAIN_KEYS[law]
+    g0, g1 = AS_MEASURED_CASES[law]
+    s0, s1 = (
+        run_cached(scenario, *MAP_HOLD, *AS_MEASURED, f"{key}={g}").metrics[
+            "force_growth_rate_per_s"
+        ]
+        for g in (g0, g1)
+    )
+    return g0 - s0 * (g1 - g0) / (s1 - s0)
+
+
+@CLAIMS.claim("as_measured_variant", "3.4, 3.9, 2.22")
+def as_measured_variant() -> Claim:
+    """The ``as_measured`` plant variant is as stable as the thesis found the real arm, and
+    still rings as its tap test did: simulated P limit in [0.9, 1.1], I limit in [35, 40],
+    the tap ring (identified as §2.7.4 does) within 5 % of ω = 90 rad/s and 15 % of σ =
+    −11.3 1/s. The sampled-data model's limits on it are printed beside."""
+    from ddarm.analysis.sampled import sampled_loop
+
+    p, i = _variant_limit("proportional"), _variant_limit("integral")
+    tap = identify_tap(run_cached("ch2_tap_test", *AS_MEASURED))
+    sets = [*MAP_HOLD, *AS_MEASURED]
+    model = {
+        law: sampled_loop(SAMPLED_CASES[law][0], sets).stability_limit_gain(law)
+        for law in SAMPLED_CASES
+    }
+    w, sigma = tap.omega_rad_s, tap.sigma_per_s
+    ok = (
+        0.9 <= p <= 1.1
+        and 35.0 <= i <= 40.0
+        and abs(w / THESIS_TAP["omega_rad_s"] - 1) <= 0.05
+        and abs(sigma / THESIS_TAP["sigma_per_s"] - 1) <= 0.15
+    )
+    return Claim(
+        "3.4, 3.9, 2.22",
+        "the as_measured variant: the real arm's limits and its tap ring",
+        "P unstable at ≈ 1, I in the upper thirties; tap ω ≈ 90 rad/s, σ ≈ −11.3 1/s",
+        f"P {p:.3f} (sampled-data {model['proportional']:.3f}), I {i:.2f} (sampled-data "
+        f"{model['integral']:.2f}); tap ω {w:.1f} ({w / 90 - 1:+.1%}), σ {sigma:.2f} "
+        f"({sigma / -11.3 - 1:+.1%})",
         ok,
     )
 

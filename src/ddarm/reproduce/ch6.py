@@ -66,13 +66,17 @@ def p_oscillation() -> Claim:
     """After the step the force rings at the environment's natural frequency, ~15 Hz
     (asserted 12-16 Hz at K_fp = 0 and 0.25). At K_fp = 0.5, next to the simulated
     stability limit, the ring rises to about 16.4 Hz; that value is reported, not asserted."""
-    freqs = {k: _kfp(k).metrics["dominant_freq_rad_s"] * HZ for k in (0.0, 0.25, 0.5)}
-    ok = all(12.0 <= freqs[k] <= 16.0 for k in (0.0, 0.25))
+    freqs = {k: _kfp(k).metrics["dominant_freq_rad_s"] for k in (0.0, 0.25, 0.5)}
+    hz = {k: float("nan") if w is None else w * HZ for k, w in freqs.items()}  # None: no ring
+    ok = all(12.0 <= hz[k] <= 16.0 for k in (0.0, 0.25))
     return Claim(
         "6.1",
         "oscillation after the step near the environment frequency (12-16 Hz)",
         "≈ 15 Hz",
-        ", ".join(f"{f:.1f} Hz (K_fp {k})" for k, f in freqs.items()),
+        ", ".join(
+            ("no ring to fit" if freqs[k] is None else f"{f:.1f} Hz") + f" (K_fp {k})"
+            for k, f in hz.items()
+        ),
         ok,
     )
 

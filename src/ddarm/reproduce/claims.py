@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -50,14 +51,41 @@ def _run(scenario: str, overrides: tuple[str, ...]) -> RunLog:
     return loop.run(loop.build(load_scenario(scenario, list(overrides))))
 
 
+#: What every run of the claims takes before its own overrides (:func:`overlay`).
+_OVERLAY: list[tuple[str, ...]] = [()]
+
+
+@contextmanager
+def overlay(*overrides: str) -> Iterator[None]:
+    """Evaluate the claims inside on another plant: every run takes ``overrides`` first
+    (``ddarm reproduce --set``), the claim's own after them (so a claim's own setting wins,
+    and a ``plant.variant`` fills in only what neither sets)."""
+    _OVERLAY.append(tuple(overrides))
+    try:
+        yield
+    finally:
+        _OVERLAY.pop()
+
+
 def run_cached(scenario: str, *overrides: str) -> RunLog:
-    """Run ``scenario`` with ``overrides`` once per process."""
-    return _run(scenario, tuple(overrides))
+    """Run ``scenario`` with ``overrides`` once per process (after the :func:`overlay`'s)."""
+    return _run(scenario, (*_OVERLAY[-1], *overrides))
 
 
 def run_claims(claims: dict[str, tuple[str, ClaimFn]], target: str = "all") -> list[Claim]:
     """Evaluate the claims of ``target``: "all", a chapter ("ch6") or a figure ("fig6.13")."""
-    return [fn() for name, (figure, fn) in claims.items() if _selected(target, name, figure)]
+    return [_evaluate(name, figure, fn) for name, (figure, fn) in claims.items()
+            if _selected(target, name, figure)]  # fmt: skip
+
+
+def _evaluate(name: str, figure: str, fn: ClaimFn) -> Claim:
+    """A claim's result; one that cannot be evaluated (a metric it needs is missing on this
+    plant, say) fails with the reason, and the others go on."""
+    try:
+        return fn()
+    except Exception as exc:
+        return Claim(figure, name, "", f"could not be evaluated: {type(exc).__name__}: {exc}",
+                     False)  # fmt: skip
 
 
 def _selected(target: str, name: str, figure: str) -> bool:

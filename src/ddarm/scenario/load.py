@@ -34,6 +34,7 @@ from ddarm.errors import InputError, ScenarioError, UnknownNameError
 from ddarm.jsonsafe import canonical_hash
 from ddarm.scenario.planar import PlanarScenario, validate_planar
 from ddarm.scenario.schema import Scenario
+from ddarm.scenario.variants import with_variant
 
 
 @dataclass(frozen=True)
@@ -264,8 +265,9 @@ def validate_scenario(
     raw: dict[str, Any], source: str, base_dir: Path | None = None
 ) -> ResolvedScenario:
     """Validate a scenario dict and resolve its controller; relative law files resolve against
-    ``base_dir`` (the scenario file's folder)."""
-    raw = _files_from(raw, base_dir, source)
+    ``base_dir`` (the scenario file's folder). A ``plant.variant``'s keys apply where ``raw``
+    does not set them (:mod:`ddarm.scenario.variants`)."""
+    raw = _files_from(with_variant(raw, _deep_merge), base_dir, source)
     try:
         scenario = Scenario.model_validate(raw)
     except ValidationError as exc:

@@ -65,11 +65,21 @@ class Imperfections(_Strict):
 
 
 class PlantConfig(_Strict):
+    """The plant. ``variant`` names a set of keys (:data:`ddarm.scenario.variants.VARIANTS`)
+    that apply wherever the scenario does not set them itself: ``as_measured`` is a DD Arm II
+    as stable as the thesis found the real one."""
+
     model: str = "ddarm2"
     environment: str = "soft"
     environment_params: EnvironmentParams = EnvironmentParams()
     ideal: bool = False
     imperfections: Imperfections = Imperfections()
+    variant: Literal["default", "as_measured"] = "default"
+    #: the z joint's passive viscous damping [N·s/m] (a motor's back-EMF, its bearings);
+    #: None: the model file's (0 in ddarm2)
+    z_joint_damping_Ns_per_m: float | None = Field(None, ge=0, le=1e4)
+    #: the force sensor's damping c2 on each slide [N·s/m]; None: the model file's (3651)
+    sensor_damping_Ns_per_m: float | None = Field(None, ge=0, le=1e7)
     #: physics step [s]; unset: the environment file's recommended step (1/3000 s in free space)
     timestep_s: float | None = Field(None, ge=1e-6, le=0.002)  # s: a microsecond at least
     integrator: Literal["implicitfast", "implicit", "Euler", "RK4"] = "implicitfast"
