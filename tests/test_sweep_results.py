@@ -191,3 +191,19 @@ def test_the_command_line_refuses_bad_workers_and_both_resume_and_fresh(tmp_path
     assert r.exit_code == 2 and "--workers -1" in r.output
     r = runner.invoke(app, [*base, "--resume", "--fresh"])
     assert r.exit_code == 2 and "choose one" in r.output
+
+
+def test_a_changed_scenario_gets_a_results_file_of_its_own(tmp_path):
+    """The default results file is named by the sweep and by its scenario as it resolves now:
+    the same sweep finds its file again, and the same command on an edited scenario (or
+    another ddarm) starts its own instead of being refused by rows it cannot take."""
+    from ddarm.paths import find
+    from ddarm.sweep import results_name
+
+    path = tmp_path / "mine.toml"
+    path.write_text(find("scenario", SCENARIO).read_text())
+    first = results_name("sweep_mine", str(path), GRID, SETS)
+    assert results_name("sweep_mine", str(path), GRID, SETS) == first
+    path.write_text(path.read_text().replace("seed = ", "seed = 1") if "seed = " in
+                    path.read_text() else path.read_text() + "\nseed = 7\n")  # fmt: skip
+    assert results_name("sweep_mine", str(path), GRID, SETS) != first

@@ -215,13 +215,20 @@ def _failed(point: dict[str, Any], scenario_hash: str, why: str) -> dict[str, An
 def results_name(prefix: str, scenario: str, grids: list[tuple[str, list[Any]]],
                  overrides: list[str]) -> str:  # fmt: skip
     """A results file's default name, ``<prefix>-<8 hex>.jsonl``: the digest of the sweep
-    (scenario, grids, overrides), so that two different sweeps never share a file and the
-    same sweep finds its own again (``--resume``)."""
+    (scenario, grids, overrides) and of the scenario as it resolves now, so that two
+    different sweeps never share a file, the same sweep finds its own again (``--resume``),
+    and a scenario file or a ddarm that changed since starts a file of its own instead of
+    meeting rows it cannot take."""
     import hashlib
+    import warnings
 
-    digest = hashlib.sha256(
-        dumps({"scenario": scenario, "grids": grids, "overrides": overrides}).encode()
-    ).hexdigest()[:8]
+    from ddarm.scenario import load_scenario
+
+    with warnings.catch_warnings():  # said once, where the sweep loads it
+        warnings.simplefilter("ignore")
+        resolved = load_scenario(scenario, overrides).hash()
+    sweep_ = {"scenario": scenario, "grids": grids, "overrides": overrides, "resolved": resolved}
+    digest = hashlib.sha256(dumps(sweep_).encode()).hexdigest()[:8]
     return f"{prefix}-{digest}.jsonl"
 
 
