@@ -15,6 +15,7 @@ Medians of ``REPEATS``.
 
 from __future__ import annotations
 
+import pickle
 import statistics
 import time
 
@@ -101,13 +102,14 @@ def _overhead(address: str) -> tuple[float, float]:
     here, there = [], []
     with connected(address) as ray:
         task = ray.remote(num_cpus=1, max_retries=1)(_call)
-        ray.get(task.remote(run_point, rs, point))  # a warm worker
+        args = pickle.dumps((rs, point))  # as ddarm.cluster.run_jobs sends a job
+        ray.get(task.remote(run_point, args))  # a warm worker
         for _ in range(REPEATS):
             t0 = time.perf_counter()
             run_point(rs, point)
             here.append(time.perf_counter() - t0)
             t0 = time.perf_counter()
-            ray.get(task.remote(run_point, rs, point))
+            ray.get(task.remote(run_point, pickle.dumps((rs, point))))
             there.append(time.perf_counter() - t0)
     return statistics.median(here), statistics.median(there)
 

@@ -11,6 +11,7 @@ Ray now starts clusters), stopped after the module."""
 from __future__ import annotations
 
 import json
+import os
 import pickle
 import socket
 import subprocess
@@ -151,3 +152,61 @@ def test_a_wrong_address_is_an_error_at_once(tmp_path):
         assert r.exit_code == code, (extra, r.output)
         assert words in " ".join(r.output.split()), r.output
     assert not (tmp_path / "r.jsonl").exists()
+
+
+def test_a_port_that_answers_but_is_no_ray_head_fails_within_the_deadline(tmp_path):
+    """An HTTP server where the head should be: it takes the TCP connection, but Ray would
+    retry it for minutes; the sweep fails at the deadline (DDARM_CLUSTER_CONNECT_S) with exit
+    1 and says so, and nothing is written."""
+    import http.server
+    import threading
+    import time
+
+    server = http.server.HTTPServer(("127.0.0.1", 0), http.server.BaseHTTPRequestHandler)
+    threading.Thread(target=server.serve_forever, daemon=True).start()
+    try:
+        env = {**os.environ, "DDARM_CLUSTER_CONNECT_S": "3", "RAY_AUTH_TOKEN": "0" * 32}
+        t0 = time.monotonic()
+        r = subprocess.run(
+            [sys.executable, "-m", "ddarm", "sweep", SCENARIO, "--grid", GRID, *SETS,
+             "--no-figures", "--results", str(tmp_path / "r.jsonl"), "--backend", "ray",
+             "--address", f"127.0.0.1:{server.server_port}"],
+            capture_output=True, text=True, timeout=120, env=env,
+        )  # fmt: skip
+        took = time.monotonic() - t0
+    finally:
+        server.shutdown()
+        server.server_close()
+    assert r.returncode == 1, r.stderr
+    assert "did not take the connection in 3 s" in " ".join(r.stderr.split())
+    assert took < 60
+    assert not (tmp_path / "r.jsonl").exists() or not (tmp_path / "r.jsonl").read_text()
+
+
+def test_the_last_cluster_this_machine_started_is_probed_and_named(tmp_path, monkeypatch):
+    """Without --address Ray takes RAY_ADDRESS, else the cluster its ray_current_cluster file
+    names: a dead one there is refused at once, the file named."""
+    from ddarm import cluster
+    from ddarm.errors import ClusterError
+
+    (tmp_path / "ray").mkdir()
+    (tmp_path / "ray" / "ray_current_cluster").write_text(f"127.0.0.1:{_free_port()}\n")
+    monkeypatch.setenv("RAY_TMPDIR", str(tmp_path))
+    monkeypatch.delenv("RAY_ADDRESS", raising=False)
+    with pytest.raises(ClusterError, match="ray_current_cluster"):
+        cluster.check(None)
+    monkeypatch.setenv("RAY_ADDRESS", f"127.0.0.1:{_free_port()}")
+    with pytest.raises(ClusterError, match="RAY_ADDRESS"):
+        cluster.check(None)
+
+
+def test_without_ray_the_error_names_the_extra(monkeypatch, tmp_path):
+    """Ray not installed: exit 2 and the extra to install, printed as written (not eaten as
+    markup)."""
+    monkeypatch.setitem(sys.modules, "ray", None)  # import ray raises ImportError
+    r = CliRunner().invoke(
+        app, ["sweep", SCENARIO, "--grid", GRID, *SETS, "--no-figures", "--backend", "ray",
+              "--results", str(tmp_path / "r.jsonl")],
+    )  # fmt: skip
+    assert r.exit_code == 2
+    assert "pip install 'ddarm[cluster]'" in " ".join(r.output.split())

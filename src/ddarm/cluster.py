@@ -18,6 +18,7 @@ cluster run loses nothing either.
 from __future__ import annotations
 
 import logging
+import pickle
 import sys
 from collections.abc import Callable, Iterator
 from contextlib import contextmanager
@@ -43,8 +44,9 @@ def check(address: str | None) -> None:
     """Refuse at once a cluster that cannot be used: Ray not installed (exit 2), a malformed
     ``address`` (exit 2) or one where nothing answers (exit 1)."""
     ray = _ray()
-    if address is not None and not ray.is_initialized():
-        _reachable(address)
+    where = None if ray.is_initialized() else _target(address)
+    if where is not None:
+        _reachable(*where)
 
 
 @contextmanager
@@ -56,45 +58,105 @@ def connected(address: str | None) -> Iterator[Any]:
     if ray.is_initialized():
         yield ray
         return
-    if address is not None:
-        _reachable(address)
-    try:
-        ray.init(
-            address=address,
-            logging_level=logging.WARNING,
-            log_to_driver=False,
-            include_dashboard=False,
+    where = _target(address)
+    if where is not None:
+        _reachable(where[0], where[1])
+    import os
+    import threading
+
+    os.environ.setdefault("RAY_BACKEND_LOG_LEVEL", "error")  # not its retries' every line
+    said: dict[str, BaseException] = {}
+
+    def init() -> None:  # in a thread: Ray retries an address that answers wrongly for minutes
+        try:
+            ray.init(address=address, logging_level=logging.ERROR, log_to_driver=False,
+                     include_dashboard=False)  # fmt: skip
+        except BaseException as exc:  # ConnectionError, an authentication failure, …
+            said["error"] = exc
+
+    named = f"{where[0]} ({where[1]})" if where else "a new local Ray instance"
+    trying = threading.Thread(target=init, name="ray.init", daemon=True)
+    deadline = connect_deadline_s()
+    trying.start()
+    trying.join(deadline)
+    if trying.is_alive():
+        raise ClusterError(
+            f"the Ray cluster at {named} did not take the connection in {deadline:g} s (is it a "
+            f"Ray head's GCS port, reachable at the address it advertises? {DEADLINE_ENV} sets "
+            "how long to wait)"
         )
-    except Exception as exc:  # ConnectionError, an authentication failure, a bad address
-        where = address or "RAY_ADDRESS or a local cluster"
-        raise ClusterError(f"cannot connect to the Ray cluster at {where}: {exc}") from None
+    if "error" in said:
+        raise ClusterError(f"cannot connect to the Ray cluster at {named}: {said['error']}")
     try:
         yield ray
     finally:
         ray.shutdown()
 
 
+#: How long connecting to a cluster may take before it is called unusable [s], unless the
+#: environment variable :data:`DEADLINE_ENV` says otherwise.
+CONNECT_DEADLINE_S = 30.0
+DEADLINE_ENV = "DDARM_CLUSTER_CONNECT_S"
+
+
+def connect_deadline_s() -> float:
+    """:data:`CONNECT_DEADLINE_S`, or the seconds ``DDARM_CLUSTER_CONNECT_S`` gives."""
+    import os
+
+    text = os.environ.get(DEADLINE_ENV, "").strip()
+    if not text:
+        return CONNECT_DEADLINE_S
+    try:
+        value = float(text)
+    except ValueError:
+        value = float("nan")
+    if not 0 < value < float("inf"):
+        raise InputError(f"{DEADLINE_ENV}={text!r}: expected a number of seconds above 0")
+    return value
+
+
+def _target(address: str | None) -> tuple[str, str] | None:
+    """The address Ray will connect to and where it came from, as ``ray.init`` finds it:
+    ``address``, else ``RAY_ADDRESS``, else the last cluster started on this machine (Ray's
+    ``ray_current_cluster`` file); None: Ray starts a local instance."""
+    import os
+    import tempfile
+    from pathlib import Path
+
+    if address is not None:
+        return address, "--address"
+    env = os.environ.get("RAY_ADDRESS", "").strip()
+    if env and env not in ("auto", "local"):
+        return env, "RAY_ADDRESS"
+    temp = os.environ.get("RAY_TMPDIR") or tempfile.gettempdir()
+    current = Path(temp) / "ray" / "ray_current_cluster"
+    if env == "local" or not current.is_file():
+        return None
+    text = current.read_text(errors="replace").strip()
+    return (text, f"the last cluster started on this machine, named in {current}") if text else None
+
+
 #: How long a cluster's address may take to answer a connection [s].
 CONNECT_TIMEOUT_S = 10.0
 
 
-def _reachable(address: str) -> None:
+def _reachable(address: str, source: str = "--address") -> None:
     """Refuse an address that is not ``HOST:PORT`` (exit 2) or where nothing listens (exit
-    1), at once: Ray itself would retry it for minutes."""
+    1), at once: Ray itself would retry it for minutes. ``source`` says where it came from."""
     import socket
 
     if address.startswith("ray://"):
         return  # a Ray Client address: Ray reports its own failure
     host, _, port = address.rpartition(":")
     if not host or not (port.isascii() and port.isdigit()) or not 0 < int(port) < 65536:
-        raise InputError(f"--address {address}: expected HOST:PORT (the cluster head's GCS port)")
+        raise InputError(f"{source} {address}: expected HOST:PORT (the cluster head's GCS port)")
     try:
         with socket.create_connection((host.strip("[]"), int(port)), timeout=CONNECT_TIMEOUT_S):
             pass
     except OSError as exc:
         raise ClusterError(
-            f"--address {address}: no Ray cluster answers there ({exc.strerror or exc}); "
-            "start one with `ray start --head`, or give its head's address"
+            f"{address} ({source}): no Ray cluster answers there ({exc.strerror or exc}); "
+            "start one with `ray start --head`, or give its head's address with --address"
         ) from None
 
 
@@ -124,8 +186,13 @@ def _preflight(ray: Any, asked: Any) -> None:
         )
 
 
-def _call(fn: Callable[..., dict[str, Any]], *args: Any) -> dict[str, Any]:
-    return fn(*args)
+def _call(fn: Callable[..., dict[str, Any]], args: bytes) -> dict[str, Any]:
+    """Run a job on a worker. Its arguments arrive pickled, and are unpickled here, so that a
+    law the worker cannot find again (or finds changed) fails as the job's own error, with
+    its message, not as Ray's system error around the unpickling."""
+    import pickle
+
+    return fn(*pickle.loads(args))
 
 
 def run_jobs(
@@ -148,30 +215,27 @@ def run_jobs(
         queue = list(jobs)
         flight: dict[Any, int] = {}
         checked = False
-        try:
-            while queue or flight:
-                while queue and len(flight) < cap:
-                    i = queue.pop(0)
-                    fn, args = jobs[i]
-                    flight[task.remote(fn, *args)] = i
-                if not checked:  # the first points start meanwhile: the workers warm up
-                    _preflight(ray, asked)
-                    checked = True
-                ready, _ = ray.wait(list(flight), num_returns=1)
-                for ref in ready:
-                    i = flight.pop(ref)
-                    try:
-                        row = ray.get(ref)
-                    except ray.exceptions.RayTaskError as exc:  # the job's own error
-                        cause = exc.cause if isinstance(exc.cause, BaseException) else exc
-                        fail(i, f"{type(cause).__name__}: {cause}", "raised")
-                    except ray.exceptions.RayError as exc:  # its worker or node died, twice
-                        fail(i, f"its Ray worker died twice ({type(exc).__name__})", died)
-                    else:
-                        record(i, row)
-        finally:
-            for ref in flight:  # interrupted: nothing left running on the cluster
-                ray.cancel(ref, force=True)
+        # an interrupt leaves the tasks in flight to ray.shutdown(), which ends them
+        while queue or flight:
+            while queue and len(flight) < cap:
+                i = queue.pop(0)
+                fn, args = jobs[i]
+                flight[task.remote(fn, pickle.dumps(args))] = i
+            if not checked:  # the first points start meanwhile: the workers warm up
+                _preflight(ray, asked)
+                checked = True
+            ready, _ = ray.wait(list(flight), num_returns=1)
+            for ref in ready:
+                i = flight.pop(ref)
+                try:
+                    row = ray.get(ref)
+                except ray.exceptions.RayTaskError as exc:  # the job's own error
+                    cause = exc.cause if isinstance(exc.cause, BaseException) else exc
+                    fail(i, f"{type(cause).__name__}: {cause}", "raised")
+                except ray.exceptions.RayError as exc:  # its worker or node died, twice
+                    fail(i, f"its Ray worker died twice ({type(exc).__name__})", died)
+                else:
+                    record(i, row)
 
 
 @contextmanager

@@ -114,8 +114,12 @@ PROGRESS_MIN_DURATION_S = 5.0
 
 
 def _fail(exc: DdarmError) -> typer.Exit:
+    from rich.markup import escape
+
     code = 2 if isinstance(exc, InputError) else 130 if isinstance(exc, RunInterruptedError) else 1
-    err.print(f"[bold red]error:[/] {exc}", highlight=False, markup=True, soft_wrap=True)
+    # the message is text, not markup: "ddarm[cluster]" or a key's "[0]" must print as written
+    err.print(f"[bold red]error:[/] {escape(str(exc))}", highlight=False, markup=True,
+              soft_wrap=True)  # fmt: skip
     return typer.Exit(code)
 
 
@@ -554,7 +558,7 @@ BackendOption = Annotated[
     str,
     typer.Option(
         help="local (worker processes, the default) or ray (tasks on a Ray cluster: "
-        "pip install 'ddarm[cluster]')"
+        "pip install 'ddarm\\[cluster]')"
     ),
 ]
 AddressOption = Annotated[
@@ -585,7 +589,11 @@ def robustness(
         typer.Option(help="folder for robustness.json and robustness.png (default out/robustness)"),
     ] = None,
     workers: Annotated[
-        int | None, typer.Option(help="worker processes (default: all cores)")
+        int | None,
+        typer.Option(
+            help="worker processes (default: all cores); with --backend ray, the tasks in "
+            "flight (default: twice the cluster's CPUs)"
+        ),
     ] = None,
     json_: Annotated[bool, typer.Option("--json", help="print the rows as a JSON list")] = False,
     backend: BackendOption = "local",
@@ -651,7 +659,11 @@ def map_(
     ] = "growth_rate",
     set_: Annotated[list[str] | None, typer.Option("--set", help="override KEY=VALUE")] = None,
     workers: Annotated[
-        int | None, typer.Option(help="worker processes (default: all cores)")
+        int | None,
+        typer.Option(
+            help="worker processes (default: all cores); with --backend ray, the tasks in "
+            "flight (default: twice the cluster's CPUs)"
+        ),
     ] = None,
     out: Annotated[
         Path | None,
@@ -725,7 +737,11 @@ def sweep(
         typer.Option(help="run this controller instead of the scenario's (as `ddarm run`)"),
     ] = None,
     workers: Annotated[
-        int | None, typer.Option(help="worker processes (default: all cores)")
+        int | None,
+        typer.Option(
+            help="worker processes (default: all cores); with --backend ray, the tasks in "
+            "flight (default: twice the cluster's CPUs)"
+        ),
     ] = None,
     json_: Annotated[bool, typer.Option("--json", help="print the rows as a JSON list")] = False,
     figure: Annotated[
@@ -791,6 +807,10 @@ def sweep(
             )
     except DdarmError as exc:
         raise _fail(exc) from None
+    except KeyboardInterrupt:
+        err.print(f"interrupted: the rows finished are in {results}; continue with --resume",
+                  highlight=False, markup=False)  # fmt: skip
+        raise typer.Exit(130) from None
     resumed = sum(bool(r.get("resumed")) for r in rows)
     err.print(
         f"results: {results}" + (f" ({resumed} of {len(rows)} points resumed)" if resume else ""),
