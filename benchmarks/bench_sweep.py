@@ -95,13 +95,13 @@ def _ceiling() -> tuple[float, float]:
 
 
 def _overhead(address: str) -> tuple[float, float]:
-    from ddarm.cluster import _call
+    from ddarm.cluster import call_job
 
     rs = load_scenario(SCENARIO, ["duration_s=3"])
     point = {"duration_s": 3}
     here, there = [], []
     with connected(address) as ray:
-        task = ray.remote(num_cpus=1, max_retries=1)(_call)
+        task = ray.remote(num_cpus=1, max_retries=1)(call_job)
         args = pickle.dumps((rs, point))  # as ddarm.cluster.run_jobs sends a job
         ray.get(task.remote(run_point, args))  # a warm worker
         for _ in range(REPEATS):

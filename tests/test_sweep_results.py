@@ -207,3 +207,24 @@ def test_a_changed_scenario_gets_a_results_file_of_its_own(tmp_path):
     path.write_text(path.read_text().replace("seed = ", "seed = 1") if "seed = " in
                     path.read_text() else path.read_text() + "\nseed = 7\n")  # fmt: skip
     assert results_name("sweep_mine", str(path), GRID, SETS) != first
+
+
+def test_a_law_file_edited_during_a_sweep_fails_the_points_after_not_runs_them(tmp_path):
+    """The law file changes after the first row: the points handed out after are failed rows
+    saying so (their rows would not be the sweep's), never run with the edited law under the
+    sweep's hash; the first row is kept."""
+    law = tmp_path / "my_p.py"
+    law.write_text(
+        "from ddarm.control.proportional import ProportionalForceController\n"
+        "class MyP(ProportionalForceController):\n    law = 'my_p'\n"
+    )
+    sets = ["duration_s=0.3", f'controller.law="{law}:MyP"']
+
+    def edit(done: int, n: int) -> None:
+        if done == 1:
+            law.write_text(law.read_text() + "# edited\n")
+
+    rows = sweep(SCENARIO, GRID, sets, workers=1, progress=edit)
+    assert rows[0]["status"] == "ok"
+    assert all(r["status"] == "failed" and "changed since the sweep started" in r["error"]
+               for r in rows[1:])  # fmt: skip

@@ -20,7 +20,7 @@ from __future__ import annotations
 import logging
 import pickle
 import sys
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from typing import Any
 
@@ -74,7 +74,7 @@ def connected(address: str | None) -> Iterator[Any]:
         except BaseException as exc:  # ConnectionError, an authentication failure, …
             said["error"] = exc
 
-    named = f"{where[0]} ({where[1]})" if where else "a new local Ray instance"
+    named = f"{where[0]} ({where[1]})" if where else "the one ray.init() finds, or a new local one"
     trying = threading.Thread(target=init, name="ray.init", daemon=True)
     deadline = connect_deadline_s()
     trying.start()
@@ -186,17 +186,18 @@ def _preflight(ray: Any, asked: Any) -> None:
         )
 
 
-def _call(fn: Callable[..., dict[str, Any]], args: bytes) -> dict[str, Any]:
-    """Run a job on a worker. Its arguments arrive pickled, and are unpickled here, so that a
-    law the worker cannot find again (or finds changed) fails as the job's own error, with
-    its message, not as Ray's system error around the unpickling."""
+def call_job(fn: Callable[..., dict[str, Any]], args: bytes) -> dict[str, Any]:
+    """Run a job on a worker (a Ray task's or a local pool's). Its arguments arrive pickled
+    and are unpickled here, so that a law the worker cannot find again (or finds changed)
+    fails as the job's own error, with its message, not as a dead worker or Ray's system
+    error around the unpickling."""
     import pickle
 
     return fn(*pickle.loads(args))
 
 
 def run_jobs(
-    jobs: dict[int, tuple[Callable[..., dict[str, Any]], tuple[Any, ...]]],
+    jobs: Mapping[int, tuple[Callable[..., dict[str, Any]], tuple[Any, ...]]],
     workers: int | None,
     record: Callable[[int, dict[str, Any]], None],
     fail: Callable[[int, str, str], None],
@@ -210,7 +211,7 @@ def run_jobs(
         return
     with connected(address) as ray:
         asked = ray.remote(num_cpus=1, max_retries=1)(_versions).remote()
-        task = ray.remote(num_cpus=1, max_retries=1, retry_exceptions=False)(_call)
+        task = ray.remote(num_cpus=1, max_retries=1, retry_exceptions=False)(call_job)
         cap = workers or max(2, 2 * int(ray.cluster_resources().get("CPU", 1)))
         queue = list(jobs)
         flight: dict[Any, int] = {}
@@ -247,6 +248,7 @@ def local_head(num_cpus: int = 2, timeout_s: float = 180.0) -> Iterator[str]:
     the tests and ``benchmarks/bench_sweep.py`` run on."""
     import os
     import secrets
+    import shutil
     import signal
     import socket
     import subprocess
@@ -258,17 +260,22 @@ def local_head(num_cpus: int = 2, timeout_s: float = 180.0) -> Iterator[str]:
     with socket.socket() as sock:
         sock.bind(("127.0.0.1", 0))
         port = int(sock.getsockname()[1])
-    token = secrets.token_hex(16)
+    if not ray_cli.is_file():  # not beside this interpreter: the one on PATH
+        found = shutil.which("ray")
+        if found is None:
+            raise ClusterError("no `ray` command beside this Python or on PATH: pip install ray")
+        ray_cli = Path(found)
     old = os.environ.get("RAY_AUTH_TOKEN")
-    os.environ["RAY_AUTH_TOKEN"] = token
     cmd = [str(ray_cli), "start", "--head", "--block", "--node-ip-address", "127.0.0.1",
            "--port", str(port), f"--num-cpus={num_cpus}", "--include-dashboard=false",
            "--disable-usage-stats"]  # fmt: skip
     # what the head prints, read for its start; closed and removed in the finally below
     log = tempfile.NamedTemporaryFile(prefix="ddarm-ray-", suffix=".log", delete=False)  # noqa: SIM115
-    head = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
+    head = None
     address = f"127.0.0.1:{port}"
     try:
+        os.environ["RAY_AUTH_TOKEN"] = secrets.token_hex(16)
+        head = subprocess.Popen(cmd, stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
         deadline = time.monotonic() + timeout_s
         said = ""
         while "Ray runtime started" not in said:  # its head and raylet are up
@@ -280,7 +287,7 @@ def local_head(num_cpus: int = 2, timeout_s: float = 180.0) -> Iterator[str]:
             time.sleep(0.2)
         yield address
     finally:
-        if head.poll() is None:
+        if head is not None and head.poll() is None:
             head.send_signal(signal.SIGTERM)  # ray start --block stops what it started
             try:
                 head.wait(timeout=60)

@@ -5,7 +5,8 @@ from __future__ import annotations
 import itertools
 import json
 import os
-from collections.abc import Callable
+import pickle
+from collections.abc import Callable, Iterator, Mapping
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
@@ -14,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ddarm.cluster import call_job
 from ddarm.errors import InputError, ScenarioError
 from ddarm.jsonsafe import dumps
 
@@ -268,8 +270,9 @@ def sweep(
     if workers is not None or backend is None or backend.kind == "local":
         workers = check_workers(workers)  # a cluster's default: its own CPUs
     points = grid_points(grids)
-    resolved = [resolve_point(scenario, overrides, p) for p in points]
-    hashes = [r.hash() for r in resolved]
+    # each point resolved once here for its hash, and again as its job is handed out: a
+    # sweep of many points never holds every resolved scenario at once
+    hashes = [resolve_point(scenario, overrides, p).hash() for p in points]
     if backend is not None:
         backend.check()
     rows: list[dict[str, Any] | None] = [None] * len(points)
@@ -316,12 +319,25 @@ def sweep(
 
     todo = [i for i, r in enumerate(rows) if r is None]
     try:
-        jobs = {i: (run_point, (resolved[i], points[i], traces)) for i in todo}
-        run_jobs(jobs, workers, record, fail, backend)
+
+        def job(i: int) -> Job:
+            resolved = resolve_point(scenario, overrides, points[i])
+            if resolved.hash() != hashes[i]:  # its law or scenario file edited meanwhile
+                return _changed, (scenario,)
+            return run_point, (resolved, points[i], traces)
+
+        run_jobs(Jobs(todo, job), workers, record, fail, backend)
     finally:
         if store is not None:
             store.close()
     return [r for r in rows if r is not None]
+
+
+def _changed(scenario: str) -> dict[str, Any]:
+    raise InputError(
+        f"{scenario}: the scenario, a file it names or its law's source changed since the sweep "
+        "started; its rows would not be the sweep's (run it again, or --resume)"
+    )
 
 
 #: The error_kind of a point whose worker process died twice: --resume runs it again.
@@ -337,6 +353,24 @@ def _kept(row: dict[str, Any] | None) -> dict[str, Any] | None:
 
 #: A job: a function of a worker process and its arguments.
 Job = tuple[Callable[..., dict[str, Any]], tuple[Any, ...]]
+
+
+class Jobs(Mapping[int, Job]):
+    """Jobs by index, each made when it is handed out (by ``make``), not all at once."""
+
+    def __init__(self, indices: list[int], make: Callable[[int], Job]) -> None:
+        self._indices, self._known, self._make = list(indices), set(indices), make
+
+    def __getitem__(self, i: int) -> Job:
+        if i not in self._known:
+            raise KeyError(i)
+        return self._make(i)
+
+    def __iter__(self) -> Iterator[int]:
+        return iter(self._indices)
+
+    def __len__(self) -> int:
+        return len(self._indices)
 
 
 @dataclass(frozen=True)
@@ -368,7 +402,7 @@ BACKENDS = ("local", "ray")
 
 
 def run_jobs(
-    jobs: dict[int, Job],
+    jobs: Mapping[int, Job],
     workers: int | None,
     record: Callable[[int, dict[str, Any]], None],
     fail: Callable[[int, str, str], None],
@@ -407,7 +441,7 @@ def run_jobs(
 
 
 def _run_pool(
-    jobs: dict[int, Job],
+    jobs: Mapping[int, Job],
     todo: list[int],
     workers: int,
     record: Callable[[int, dict[str, Any]], None],
@@ -426,8 +460,9 @@ def _run_pool(
             while queue and len(flight) < workers:
                 i = queue.pop(0)
                 fn, args = jobs[i]
-                try:
-                    flight[pool.submit(fn, *args)] = i
+                try:  # pickled here, unpickled in the job: a law that cannot be found there
+                    # again fails as the job's own error, not as a dead worker
+                    flight[pool.submit(call_job, fn, pickle.dumps(args))] = i
                 except BrokenProcessPool:
                     queue.insert(0, i)
                     return False

@@ -213,7 +213,7 @@ class SampledLoop:
         def margin(k: float) -> float:
             return self.spectral_radius(law, k) - 1.0
 
-        # at gain 0 an integrator's pole sits on the unit circle: start just above it
+        # start just above 0 (at exactly K_fi = 0 the integrator has no state in the loop)
         grid = np.linspace(hi / 400, hi, 400)
         prev = float(grid[0]) / 100
         if margin(prev) > 1e-12:

@@ -886,8 +886,8 @@ def reproduce(
         list[str] | None,
         typer.Option(
             "--set",
-            help="override KEY=VALUE in every run the claims make (before their own), e.g. "
-            'plant.variant="as_measured"',
+            help="override KEY=VALUE in every arm run and model the claims make (before "
+            'their own), e.g. plant.variant="as_measured"; the planar arms of ch. 7 take none',
         ),
     ] = None,
 ) -> None:
@@ -895,6 +895,8 @@ def reproduce(
 
     Exit code 1 if any claim fails."""
     from dataclasses import asdict
+
+    from rich.markup import escape
 
     from ddarm.reproduce import run_claims
     from ddarm.reproduce.claims import overlay
@@ -926,7 +928,7 @@ def reproduce(
             table.add_column(col)
         for c in claims:
             mark = "[green]pass" if c.passed else "[red]FAIL"
-            table.add_row(c.figure, c.claim, c.thesis, c.simulated, mark)
+            table.add_row(*(escape(x) for x in (c.figure, c.claim, c.thesis, c.simulated)), mark)
         err.print(table)
         if written:
             err.print(f"figures in {out}/ ({len(written)} files)")
@@ -1049,7 +1051,11 @@ def identify(
         if not _is_saved_run(run):  # a scenario: its sampled-data loop corrects the mass
             from ddarm.analysis.sampled import sampled_loop
 
-            model = sampled_loop(run, set_ or [])
+            try:
+                with _ddarm_warnings():
+                    model = sampled_loop(run, set_ or [])
+            except (DdarmError, KeyError, ValueError):  # no model of it: no correction
+                model = None
         ident = identify_tap(log, loop_model=model)
     except DdarmError as exc:
         raise _fail(exc) from None

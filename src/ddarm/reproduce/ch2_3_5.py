@@ -13,7 +13,7 @@ from ddarm.analysis import MODIFIED_2_7_5 as M
 from ddarm.analysis.identify import THESIS_TAP, identify_tap
 from ddarm.analysis.impact import fourth_order_closest_approach, second_order_double_root
 from ddarm.analysis.laws import LawParams, loop, margins, stability_limit_gain
-from ddarm.reproduce.claims import Claim, ClaimSet, run_cached
+from ddarm.reproduce.claims import Claim, ClaimSet, overlaid, run_cached
 
 #: This chapter's claims, in order (ddarm.reproduce lists the chapter modules).
 CLAIMS = ClaimSet()
@@ -227,9 +227,10 @@ def _sampled_claim(law: str, figure: str, thesis: str) -> Claim:
     parts, ok = [], True
     for k3 in cases:
         sets = [*MAP_HOLD, f"{MAP_K3[0]}={k3}"]
-        sampled = sampled_loop(scenario, sets).stability_limit_gain(law)
+        sampled = sampled_loop(scenario, overlaid(*sets)).stability_limit_gain(law)
         sim = simulated_limit(law, k3)
-        cont = stability_limit_gain(law, params_from_scenario(scenario, sets).tf_fourth_order())
+        plant = params_from_scenario(scenario, overlaid(*sets))
+        cont = stability_limit_gain(law, plant.tf_fourth_order())
         if sampled is None:
             ok = False
             parts.append(f"k3 {k3:g}: sampled-data none, simulated {sim:.4g}")
@@ -271,9 +272,9 @@ def p_delay_budget() -> Claim:
     from ddarm.analysis.sampled import sampled_loop
 
     scenario = SAMPLED_CASES["proportional"][0]
-    model = sampled_loop(scenario, list(MAP_HOLD))
+    model = sampled_loop(scenario, overlaid(*MAP_HOLD))
     cont = stability_limit_gain(
-        "proportional", params_from_scenario(scenario, list(MAP_HOLD)).tf_fourth_order()
+        "proportional", params_from_scenario(scenario, overlaid(*MAP_HOLD)).tf_fourth_order()
     )
     steps = [("continuous", cont), *model.budget("proportional")]
     values = [v for _, v in steps]
@@ -301,7 +302,7 @@ AS_MEASURED = ('plant.variant="as_measured"',)
 AS_MEASURED_CASES = {"proportional": (0.9, 0.95), "integral": (35.0, 37.0)}
 
 
-def _variant_limit(law: str) -> float:
+def _variant_limit(law: str) -> float | None:
     """The ``as_measured`` arm's simulated limit on the soft surface: the zero of the 20 N
     hold's growth rate, on the line through the two bracketing gains."""
     from ddarm.analysis.analyze import SCENARIO_GAIN_KEYS
@@ -315,6 +316,8 @@ def _variant_limit(law: str) -> float:
         ]
         for g in (g0, g1)
     )
+    if s0 is None or s1 is None or not s0 < 0.0 <= s1:
+        return None  # not bracketed on this plant: no limit to interpolate
     return g0 - s0 * (g1 - g0) / (s1 - s0)
 
 
@@ -330,10 +333,15 @@ def as_measured_variant() -> Claim:
     tap = identify_tap(run_cached("ch2_tap_test", *AS_MEASURED))
     sets = [*MAP_HOLD, *AS_MEASURED]
     model = {
-        law: sampled_loop(SAMPLED_CASES[law][0], sets).stability_limit_gain(law)
+        law: sampled_loop(SAMPLED_CASES[law][0], overlaid(*sets)).stability_limit_gain(law)
         for law in SAMPLED_CASES
     }
     w, sigma = tap.omega_rad_s, tap.sigma_per_s
+    if p is None or i is None:
+        return Claim("3.4, 3.9, 2.22", "the as_measured variant: the real arm's limits", "",
+                     f"the growth rate does not cross zero between the bracketing gains "
+                     f"(P {AS_MEASURED_CASES['proportional']}, I {AS_MEASURED_CASES['integral']})",
+                     False)  # fmt: skip
     ok = (
         0.9 <= p <= 1.1
         and 35.0 <= i <= 40.0

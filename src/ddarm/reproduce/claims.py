@@ -67,9 +67,15 @@ def overlay(*overrides: str) -> Iterator[None]:
         _OVERLAY.pop()
 
 
+def overlaid(*overrides: str) -> list[str]:
+    """``overrides`` after the :func:`overlay`'s: what a claim's model of a scenario (the
+    sampled-data loop, the fourth-order parameters) takes, as its runs do."""
+    return [*_OVERLAY[-1], *overrides]
+
+
 def run_cached(scenario: str, *overrides: str) -> RunLog:
     """Run ``scenario`` with ``overrides`` once per process (after the :func:`overlay`'s)."""
-    return _run(scenario, (*_OVERLAY[-1], *overrides))
+    return _run(scenario, tuple(overlaid(*overrides)))
 
 
 def run_claims(claims: dict[str, tuple[str, ClaimFn]], target: str = "all") -> list[Claim]:

@@ -74,7 +74,7 @@ class PlantConfig(_Strict):
     environment_params: EnvironmentParams = EnvironmentParams()
     ideal: bool = False
     imperfections: Imperfections = Imperfections()
-    variant: Literal["default", "as_measured"] = "default"
+    variant: str = "default"  # a name of ddarm.scenario.variants.VARIANTS
     #: the z joint's passive viscous damping [N·s/m] (a motor's back-EMF, its bearings);
     #: None: the model file's (0 in ddarm2)
     z_joint_damping_Ns_per_m: float | None = Field(None, ge=0, le=1e4)
@@ -83,6 +83,15 @@ class PlantConfig(_Strict):
     #: physics step [s]; unset: the environment file's recommended step (1/3000 s in free space)
     timestep_s: float | None = Field(None, ge=1e-6, le=0.002)  # s: a microsecond at least
     integrator: Literal["implicitfast", "implicit", "Euler", "RK4"] = "implicitfast"
+
+    @field_validator("variant")
+    @classmethod
+    def _known_variant(cls, v: str) -> str:
+        from ddarm.scenario.variants import VARIANTS
+
+        if v not in VARIANTS:
+            raise ValueError(f"expected one of {', '.join(VARIANTS)}, got {v!r}")
+        return v
 
     @field_validator("environment")
     @classmethod
