@@ -8,6 +8,7 @@ import hashlib
 import json
 import os
 import shutil
+import signal
 import subprocess
 import sys
 import warnings
@@ -33,8 +34,15 @@ SHORT = {"duration_s": 0.5}
 def _ddarm(*args: str, cwd: Path, env: dict[str, str] | None = None):
     return subprocess.run(
         [sys.executable, "-m", "ddarm", *args], cwd=cwd, capture_output=True, text=True,
-        env={**os.environ, **(env or {})}, timeout=600,
+        env={**os.environ, **(env or {})}, timeout=600, preexec_fn=_ctrl_c_as_at_a_terminal,
     )  # fmt: skip
+
+
+def _ctrl_c_as_at_a_terminal() -> None:
+    """The child takes SIGINT as a terminal's Ctrl-C, even where the suite itself was started
+    as a background job, whose children inherit SIGINT ignored (a shell without job control
+    does that; Python then installs no KeyboardInterrupt handler)."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
 def _sha256(path: Path) -> str:
