@@ -24,6 +24,7 @@ def test_chapter_claims_registered():
             "p_sampled_limit",
             "i_sampled_limit",
             "p_delay_budget",
+            "tap_ring_prediction",
             "as_measured_variant",
         ]
     )

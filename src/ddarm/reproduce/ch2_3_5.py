@@ -296,6 +296,37 @@ def p_delay_budget() -> Claim:
     )
 
 
+@CLAIMS.claim("tap_ring_prediction", "3.4, 2.22")
+def tap_ring_prediction() -> Claim:
+    """The sampled-data model of the tap test's loop (open-loop force, K_v = 10) predicts its
+    ring: its least-damped pair within 1 % in ω and 3 % in σ of the ring fitted to the
+    simulated true force (noise-free, not sampled) after the tap."""
+    from ddarm.analysis.identify import ring_of
+    from ddarm.analysis.sampled import sampled_loop
+    from ddarm.ringdown import fit_ring
+
+    log = run_cached("ch2_tap_test")
+    t, f = log.arrays["t_s"], log.arrays["force_true_N"]
+    t_tap = max(d["start_s"] + d["duration_s"] for d in log.scenario["disturbances"])
+    base = f[(t > t_tap - 0.3) & (t < t_tap - 0.02)].mean()
+    w = (t >= t_tap + 0.02) & (t < t_tap + 0.82)
+    ring = fit_ring(t[w], f[w] - base)
+    model = ring_of(sampled_loop("ch2_tap_test", overlaid()))
+    if ring is None:
+        return Claim("3.4, 2.22", "the sampled-data model predicts the tap ring", "", "no ring",
+                     False)  # fmt: skip
+    dw = model.imag / ring.omega_rad_s - 1
+    ds = model.real / ring.sigma_per_s - 1
+    return Claim(
+        "3.4, 2.22",
+        "the sampled-data model predicts the tap test's ring (1 % in ω, 3 % in σ)",
+        "ω ≈ 90 rad/s, σ ≈ −11.3 1/s on the arm (Fig. 2.22)",
+        f"model {model.real:.2f} ± {model.imag:.2f}j, simulated {ring.sigma_per_s:.2f} ± "
+        f"{ring.omega_rad_s:.2f}j (ω {dw:+.2%}, σ {ds:+.2%})",
+        abs(dw) <= 0.01 and abs(ds) <= 0.03,
+    )
+
+
 #: The ``as_measured`` variant (:mod:`ddarm.scenario.variants`), and the gains bracketing
 #: its simulated limits.
 AS_MEASURED = ('plant.variant="as_measured"',)
