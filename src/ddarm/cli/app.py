@@ -508,10 +508,7 @@ def _run_planar(scenario: str, sets: list[str], out: Path | None, json_: bool, p
     if json_:
         sys.stdout.write(dumps(summary) + "\n")
         return
-    t = Table(title=f"{sc.name} (planar)", show_header=False)
-    for k, v in summary.items():
-        t.add_row(k, f"{v:.4g}" if isinstance(v, float) else str(v))
-    err.print(t)
+    _print_table(f"{sc.name} (planar)", [], summary)
     err.print(_written(out_dir))
 
 
@@ -525,15 +522,36 @@ def _written(out_dir: Path) -> str:
 
 
 def _print_summary(summary: dict, out_dir: Path) -> None:
-    t = Table(title=f"{summary['scenario']} ({summary['status']})", show_header=False)
-    t.add_row("simulated", f"{summary['sim_time_s']:.3f} s")
-    t.add_row("wall time", f"{summary['wall_time_s']:.2f} s")
     rtf = summary["real_time_factor"]
-    t.add_row("real-time factor", f"{rtf:.1f}" if rtf else "-")
-    for k, v in summary["metrics"].items():
-        t.add_row(k, f"{v:.4g}" if isinstance(v, float) else str(v))
-    err.print(t)
+    head = [
+        ("simulated", f"{summary['sim_time_s']:.3f} s"),
+        ("wall time", f"{summary['wall_time_s']:.2f} s"),
+        ("real-time factor", f"{rtf:.1f}" if rtf else "–"),
+    ]
+    _print_table(f"{summary['scenario']} ({summary['status']})", head, summary["metrics"])
     err.print(_written(out_dir))
+
+
+def _print_table(title: str, head: list[tuple[str, str]], values: dict) -> None:
+    """A summary as a two-column table (numbers to 4 significant figures with their units, no
+    Python reprs), and each list of records in it (a run's segments) as a table of its own."""
+    from rich.markup import escape
+
+    from ddarm.cli.tables import is_records, records, text
+
+    t = Table(title=title, show_header=False)
+    for k, v in head:
+        t.add_row(k, v)
+    nested = []
+    for k, v in values.items():
+        if is_records(v):
+            nested.append((k, v))
+            t.add_row(k, f"{len(v)}, below")
+        else:
+            t.add_row(escape(k), escape(text(k, v)))
+    err.print(t)
+    for k, v in nested:
+        err.print(records(k, v))
 
 
 @contextmanager
