@@ -267,8 +267,8 @@ def sweep(
     it failed, and every other row is kept.
     """
     overrides = overrides or []
-    if workers is not None or backend is None or backend.kind == "local":
-        workers = check_workers(workers)  # a cluster's default: its own CPUs
+    if workers is not None:  # at once (None: every core, or a cluster's own CPUs)
+        check_workers(workers)
     points = grid_points(grids)
     # each point resolved once here for its hash, and again as its job is handed out: a
     # sweep of many points never holds every resolved scenario at once

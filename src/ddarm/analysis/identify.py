@@ -9,7 +9,7 @@ from typing import Any
 import numpy as np
 from scipy import signal
 
-from ddarm.analysis.sampled import SampledLoop
+from ddarm.analysis.sampled import SampledLoop, ring_of
 from ddarm.errors import IdentificationError, InputError
 from ddarm.ringdown import MIN_CYCLES, MIN_EXPLAINED, fit_ring
 from ddarm.runlog import RunLog
@@ -90,14 +90,12 @@ def identify_tap(
     if not dist:
         raise InputError(f"{log.scenario_name}: the run has no disturbance (tap) to identify")
     c1 = law_damping_Ns_per_m(log) if c1_Ns_per_m is None else c1_Ns_per_m
-    t_tap = max(d["start_s"] + d["duration_s"] for d in dist)
     direction = _direction(log)
     t = a["t_s"]
     f = a["force_meas_N"]
     x = a["x_tool_meas_world_m"] @ -direction  # displacement against the push [m]
     xd = a["xd_tool_meas_world_m_s"] @ -direction
-    before = (t > t_tap - 0.3) & (t < t_tap - 0.02)
-    w = (t >= t_tap + 0.02) & (t < t_tap + 0.02 + window_s)
+    t_tap, before, w = tap_window(log, window_s)
     if np.count_nonzero(w) < 32 or not before.any():
         raise IdentificationError(
             f"{log.scenario_name}: the run ends too soon after the tap at {t_tap:g} s to "
@@ -154,14 +152,14 @@ def identify_tap(
     )
 
 
-def ring_of(model: SampledLoop, law: str = "proportional", gain: float = 0.0) -> complex:
-    """The loop's ring: its least-damped oscillatory pole s [1/s] (a tap test's law: the
-    open-loop force law, K_fp = 0, its K_v)."""
-    _, s = model.poles(law, gain)
-    s = s[s.imag > 1.0]
-    if not len(s):
-        return complex("nan")
-    return complex(s[np.argmax(s.real)])
+def tap_window(log: RunLog, window_s: float = 0.8) -> tuple[float, np.ndarray, np.ndarray]:
+    """When the tap ends (the last disturbance) [s], and the ticks before it (from 0.3 s to
+    20 ms before: the steady push) and after it (from 20 ms after, for ``window_s``), as
+    masks of ``t_s``."""
+    t = log.arrays["t_s"]
+    t_tap = max(d["start_s"] + d["duration_s"] for d in log.scenario["disturbances"])
+    before = (t > t_tap - 0.3) & (t < t_tap - 0.02)
+    return t_tap, before, (t >= t_tap + 0.02) & (t < t_tap + 0.02 + window_s)
 
 
 def corrected_mass(

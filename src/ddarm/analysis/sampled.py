@@ -225,6 +225,16 @@ class SampledLoop:
         return None
 
 
+def ring_of(model: SampledLoop, law: str = "proportional", gain: float = 0.0) -> complex:
+    """The loop's ring: its least-damped oscillatory pole s [1/s] (by default a tap test's
+    law: the open-loop force law, K_fp = 0, its K_v); nan if it has none."""
+    _, s = model.poles(law, gain)
+    s = s[s.imag > 1.0]
+    if not len(s):
+        return complex("nan")
+    return complex(s[np.argmax(s.real)])
+
+
 def sampled_loop(scenario: str, overrides: list[str] | None = None) -> SampledLoop:
     """The sampled-data loop of ``scenario``: its plant (``params_from_scenario``), its loop
     rate, its force sensor's schedule over one pattern, its velocity window on the axis, its

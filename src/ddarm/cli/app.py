@@ -571,6 +571,14 @@ def _counting(label: str, total: int) -> Iterator[Callable[[int, int], None]]:
         yield lambda k, _n: bar.update(task, completed=k)
 
 
+#: How many points of a sweep, map or robustness suite run at once.
+WorkersOption = Annotated[
+    int | None,
+    typer.Option(
+        help="worker processes (default: all cores); with --backend ray, the tasks in "
+        "flight (default: twice the cluster's CPUs)"
+    ),
+]
 #: Where a sweep, map or robustness suite runs (see ddarm.cluster).
 BackendOption = Annotated[
     str,
@@ -606,13 +614,7 @@ def robustness(
         Path | None,
         typer.Option(help="folder for robustness.json and robustness.png (default out/robustness)"),
     ] = None,
-    workers: Annotated[
-        int | None,
-        typer.Option(
-            help="worker processes (default: all cores); with --backend ray, the tasks in "
-            "flight (default: twice the cluster's CPUs)"
-        ),
-    ] = None,
+    workers: WorkersOption = None,
     json_: Annotated[bool, typer.Option("--json", help="print the rows as a JSON list")] = False,
     backend: BackendOption = "local",
     address: AddressOption = None,
@@ -676,13 +678,7 @@ def map_(
         str, typer.Option(help="what the map shows: stable, growth_rate or rms_error")
     ] = "growth_rate",
     set_: Annotated[list[str] | None, typer.Option("--set", help="override KEY=VALUE")] = None,
-    workers: Annotated[
-        int | None,
-        typer.Option(
-            help="worker processes (default: all cores); with --backend ray, the tasks in "
-            "flight (default: twice the cluster's CPUs)"
-        ),
-    ] = None,
+    workers: WorkersOption = None,
     out: Annotated[
         Path | None,
         typer.Option(help="folder for map.png, map.csv and its rows (default out/map_<name>)"),
@@ -754,13 +750,7 @@ def sweep(
         str | None,
         typer.Option(help="run this controller instead of the scenario's (as `ddarm run`)"),
     ] = None,
-    workers: Annotated[
-        int | None,
-        typer.Option(
-            help="worker processes (default: all cores); with --backend ray, the tasks in "
-            "flight (default: twice the cluster's CPUs)"
-        ),
-    ] = None,
+    workers: WorkersOption = None,
     json_: Annotated[bool, typer.Option("--json", help="print the rows as a JSON list")] = False,
     figure: Annotated[
         Path | None,

@@ -201,21 +201,25 @@ SAMPLED_CASES = {
 }
 
 
+def _hold_growth(law: str, gains: tuple[float, float], *sets: str) -> list[float | None]:
+    """The 20 N hold's fitted growth rate (``force_growth_rate_per_s``) of ``law``'s scenario
+    at each gain, with ``sets``."""
+    from ddarm.analysis.analyze import SCENARIO_GAIN_KEYS
+
+    scenario, key = SAMPLED_CASES[law][0], SCENARIO_GAIN_KEYS[law]
+    return [
+        run_cached(scenario, *MAP_HOLD, *sets, f"{key}={g}").metrics["force_growth_rate_per_s"]
+        for g in gains
+    ]
+
+
 def simulated_limit(law: str, k3: float) -> float:
     """Where the simulated hold's growth rate crosses zero: the zero of the line through
     its values at the case's two gains (``force_growth_rate_per_s``, linear in the gain
     near the crossing)."""
-    from ddarm.analysis.analyze import SCENARIO_GAIN_KEYS
-
-    scenario, cases = SAMPLED_CASES[law]
-    g0, g1 = cases[k3]
-    key = SCENARIO_GAIN_KEYS[law]
-    s0, s1 = (
-        run_cached(scenario, *MAP_HOLD, f"{MAP_K3[0]}={k3}", f"{key}={g}").metrics[
-            "force_growth_rate_per_s"
-        ]
-        for g in (g0, g1)
-    )
+    g0, g1 = SAMPLED_CASES[law][1][k3]
+    s0, s1 = _hold_growth(law, (g0, g1), f"{MAP_K3[0]}={k3}")
+    assert s0 is not None and s1 is not None  # the cases are chosen where the hold rings
     return g0 - s0 * (g1 - g0) / (s1 - s0)
 
 
@@ -301,16 +305,14 @@ def tap_ring_prediction() -> Claim:
     """The sampled-data model of the tap test's loop (open-loop force, K_v = 10) predicts its
     ring: its least-damped pair within 1 % in ω and 3 % in σ of the ring fitted to the
     simulated true force (noise-free, not sampled) after the tap."""
-    from ddarm.analysis.identify import ring_of
-    from ddarm.analysis.sampled import sampled_loop
+    from ddarm.analysis.identify import tap_window
+    from ddarm.analysis.sampled import ring_of, sampled_loop
     from ddarm.ringdown import fit_ring
 
     log = run_cached("ch2_tap_test")
     t, f = log.arrays["t_s"], log.arrays["force_true_N"]
-    t_tap = max(d["start_s"] + d["duration_s"] for d in log.scenario["disturbances"])
-    base = f[(t > t_tap - 0.3) & (t < t_tap - 0.02)].mean()
-    w = (t >= t_tap + 0.02) & (t < t_tap + 0.82)
-    ring = fit_ring(t[w], f[w] - base)
+    _, before, w = tap_window(log)
+    ring = fit_ring(t[w], f[w] - f[before].mean())
     model = ring_of(sampled_loop("ch2_tap_test", overlaid()))
     if ring is None:
         return Claim("3.4, 2.22", "the sampled-data model predicts the tap ring", "", "no ring",
@@ -335,21 +337,11 @@ AS_MEASURED_CASES = {"proportional": (0.9, 0.95), "integral": (35.0, 37.0)}
 
 def _variant_limit(law: str) -> float | None:
     """The ``as_measured`` arm's simulated limit on the soft surface: the zero of the 20 N
-    hold's growth rate, on the line through the two bracketing gains."""
-    from ddarm.analysis.analyze import SCENARIO_GAIN_KEYS
+    hold's growth rate between the two bracketing gains (None if they do not bracket it)."""
+    from ddarm.analysis.analyze import growth_rate_zero
 
-    scenario = SAMPLED_CASES[law][0]
-    key = SCENARIO_GAIN_KEYS[law]
-    g0, g1 = AS_MEASURED_CASES[law]
-    s0, s1 = (
-        run_cached(scenario, *MAP_HOLD, *AS_MEASURED, f"{key}={g}").metrics[
-            "force_growth_rate_per_s"
-        ]
-        for g in (g0, g1)
-    )
-    if s0 is None or s1 is None or not s0 < 0.0 <= s1:
-        return None  # not bracketed on this plant: no limit to interpolate
-    return g0 - s0 * (g1 - g0) / (s1 - s0)
+    gains = AS_MEASURED_CASES[law]
+    return growth_rate_zero(list(gains), _hold_growth(law, gains, *AS_MEASURED))
 
 
 @CLAIMS.claim("as_measured_variant", "3.4, 3.9, 2.22")

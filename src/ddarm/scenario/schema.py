@@ -7,6 +7,7 @@ file and key path (see :mod:`ddarm.scenario.load`).
 from __future__ import annotations
 
 import re
+from collections.abc import Iterable
 from typing import Annotated, Any, Literal
 
 from pydantic import (
@@ -52,6 +53,14 @@ class EnvironmentParams(_Strict):
     mass_kg: float | None = Field(None, gt=0, le=100)
 
 
+def _one_of(v: str, names: Iterable[str]) -> str:
+    """``v`` if it is one of ``names``, else the validation error that lists them."""
+    names = list(names)
+    if v not in names:
+        raise ValueError(f"expected one of {', '.join(names)}, got {v!r}")
+    return v
+
+
 class Imperfections(_Strict):
     """The real arm's open-loop force deficit (§2.7.4): 20 N commanded gave 18.6 N.
 
@@ -89,9 +98,7 @@ class PlantConfig(_Strict):
     def _known_variant(cls, v: str) -> str:
         from ddarm.scenario.variants import VARIANTS
 
-        if v not in VARIANTS:
-            raise ValueError(f"expected one of {', '.join(VARIANTS)}, got {v!r}")
-        return v
+        return _one_of(v, VARIANTS)
 
     @field_validator("environment")
     @classmethod
@@ -182,9 +189,7 @@ class ForceReference(_Strict):
     @field_validator("direction")
     @classmethod
     def _known_direction(cls, v: str) -> str:
-        if v not in DIRECTIONS:
-            raise ValueError(f"expected one of {', '.join(DIRECTIONS)}, got {v!r}")
-        return v
+        return _one_of(v, DIRECTIONS)
 
     @field_validator("segments")
     @classmethod
