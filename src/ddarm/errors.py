@@ -65,13 +65,23 @@ class SimulationUnstableError(RunFailedError):
     of freedom and ``warning`` MuJoCo's warning name.
     """
 
-    def __init__(self, sim_time_s: float, dof: str, warning: str) -> None:
+    def __init__(
+        self, sim_time_s: float, dof: str, warning: str, mujoco_time_s: float | None = None
+    ) -> None:
         self.sim_time_s = sim_time_s
         self.dof = dof
         self.warning = warning
+        #: MuJoCo's own time of the bad state (its warning's "Time = ..."), where it gave one
+        self.mujoco_time_s = mujoco_time_s
+        when = (
+            f"t = {mujoco_time_s:g} s (MuJoCo's time of the bad state; the last good tick "
+            f"ended at t = {sim_time_s:.6g} s)"
+            if mujoco_time_s is not None
+            else f"t = {sim_time_s:.6g} s (the end of the last good tick)"
+        )
         super().__init__(
-            f"simulation went unstable at t = {sim_time_s:.4f} s: MuJoCo reported {warning} "
-            f"at degree of freedom {dof!r}"
+            f"simulation went unstable at {when}: MuJoCo reported {warning} at degree of "
+            f"freedom {dof!r}"
         )
 
 
@@ -83,7 +93,7 @@ class NonFiniteTorqueError(RunFailedError):
         self.joint = joint
         self.value = value
         super().__init__(
-            f"non-finite torque {value} commanded for joint {joint!r} at t = {sim_time_s:.4f} s; "
+            f"non-finite torque {value} commanded for joint {joint!r} at t = {sim_time_s:.6g} s; "
             "expected a finite number"
         )
 
@@ -96,7 +106,7 @@ class ControllerFailedError(RunFailedError):
         self.sim_time_s = sim_time_s
         self.law = law
         self.problem = problem
-        super().__init__(f"the controller {law!r} failed at t = {sim_time_s:.4f} s: {problem}")
+        super().__init__(f"the controller {law!r} failed at t = {sim_time_s:.6g} s: {problem}")
 
 
 class IdentificationError(RunFailedError):
@@ -114,4 +124,4 @@ class RunInterruptedError(RunFailedError):
 
     def __init__(self, sim_time_s: float) -> None:
         self.sim_time_s = sim_time_s
-        super().__init__(f"interrupted at t = {sim_time_s:.4f} s; the ticks before are kept")
+        super().__init__(f"interrupted at t = {sim_time_s:.6g} s; the ticks before are kept")

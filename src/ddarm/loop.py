@@ -17,6 +17,7 @@ from dataclasses import replace
 
 import numpy as np
 
+from ddarm import toollogs
 from ddarm.control import Command, Controller, Mode
 from ddarm.dynamics import ArmModel
 from ddarm.errors import (
@@ -274,6 +275,7 @@ class Simulation:
         self._tick = self._make_tick()
         self._k = 0
         self.error = None
+        self.tool_messages: list[str] = []
         self.wall_time_s = 0.0
         self._obs = self.sensors.observe(0, 0.0) if n > 0 else None
         self._external_ticks = 0
@@ -447,9 +449,29 @@ class Simulation:
         chunk = chunk_ticks if on_chunk is not None else n + 1
         tick, obs = self._tick, self._obs
         wall0 = time.perf_counter()
+        with toollogs.mujoco_messages() as mujoco_said:  # summarized, not streamed
+            try:
+                self._run_ticks(tick, obs, n, every, chunk, progress, on_chunk, wall0)
+            finally:
+                said = mujoco_said.summary()
+                self.tool_messages = [said] if said else []
+        return self.log()
+
+    def _run_ticks(
+        self,
+        tick: Callable[..., Observation | None],
+        obs: Observation | None,
+        n: int,
+        every: int,
+        chunk: int,
+        progress: Callable[[int, int], None] | None,
+        on_chunk: Callable[[int, int], None] | None,
+        wall0: float,
+    ) -> None:
+        """The loop of :meth:`run`."""
         try:
             for k in range(self._k if self.error is None else n, n):
-                obs = tick(k, obs, None)  # type: ignore[arg-type]  # None only after the last
+                obs = tick(k, obs, None)  # None only after the last
                 self._k = k + 1
                 if progress is not None and k % every == 0:
                     progress(k, n)
@@ -467,7 +489,6 @@ class Simulation:
         self.wall_time_s += time.perf_counter() - wall0
         if progress is not None:
             progress(self._recorder.filled, n)
-        return self.log()
 
     def columns(self, k0: int = 0, k1: int | None = None) -> dict[str, np.ndarray]:
         """The log's columns of ticks ``k0`` to ``k1`` (default: those done), copies."""
@@ -477,7 +498,8 @@ class Simulation:
     def log(self) -> RunLog:
         """The run so far as a :class:`~ddarm.runlog.RunLog`."""
         self._ensure_started()
-        return self._recorder.finish(self.context(), self._refs, self.wall_time_s, self.error)
+        log = self._recorder.finish(self.context(), self._refs, self.wall_time_s, self.error)
+        return replace(log, tool_messages=list(self.tool_messages)) if self.tool_messages else log
 
     def context(self) -> RunContext:
         """What the log needs of the run beyond its columns."""

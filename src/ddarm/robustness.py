@@ -203,9 +203,10 @@ def _errors(per: Sequence[dict[str, Any]]) -> list[float]:
 def plot(rows: Sequence[dict[str, Any]], path: Path) -> Path:
     """Horizontal bars of the true-force RMS error, a group per fault level and a bar per
     scenario; an unstable or failed run is hatched and marked."""
-    import matplotlib
 
-    matplotlib.use("Agg")
+    from ddarm.viz.backend import headless
+
+    headless()
     import matplotlib.pyplot as plt
     import numpy as np
 

@@ -431,7 +431,7 @@ def compute_metrics(
     segment_starts: Sequence[float] = (),
     completed: bool = True,
 ) -> dict[str, Any]:
-    """The metrics of ``summary.json`` (defined in the README's Outputs section)."""
+    """The metrics of ``summary.json`` (defined in docs/guide/outputs.md)."""
     t, f_meas, f_true = a["t_s"], a["force_meas_N"], a["force_true_N"]
     if len(t) < 2:
         return {"ticks": len(t), "stable": False}
@@ -534,6 +534,9 @@ class RunLog:
     #: a loaded run keeps its own)
     versions: dict[str, str] = field(default_factory=lambda: versions())
     git_commit: str | None = field(default_factory=lambda: _git_commit())
+    #: other tools' messages during the run, one line each (ddarm.toollogs): "MuJoCo: 55
+    #: solver warnings (linesearch not convex)"
+    tool_messages: list[str] = field(default_factory=list)
 
     @property
     def ok(self) -> bool:

@@ -170,9 +170,10 @@ def plot(
 ) -> Path:
     """The heat map of ``metric`` over the grid, unstable points outlined, the continuous
     (and, given, the sampled-data) stability boundary drawn over it."""
-    import matplotlib
 
-    matplotlib.use("Agg")
+    from ddarm.viz.backend import headless
+
+    headless()
     import matplotlib.pyplot as plt
 
     z = m.grid(metric)

@@ -55,7 +55,8 @@ def test_the_chapter6_claims_on_the_as_measured_variant():
     """Every chapter-6 claim run on the variant (``ddarm reproduce ch6 --set
     plant.variant="as_measured"``). Thirteen hold as on the default plant, the integral limit
     moving into the thesis' upper thirties (35) and P on steel staying stable at K_fp = 2.
-    Four assert the default plant's own numbers and change with it (the README lists them):
+    Four assert the default plant's own numbers and change with it (docs/guide/analysis.md lists
+    them):
     the n = 1, 3, 5 velocity windows' limits rise to 0.80 / 0.80 / 0.70 (thesis ≈ 1), the step's
     ring decays too fast to fit at K_fp = 0, low-pass a = 180 stays stable at K_fp = 7200, and
     integral control at K_fi = 15 settles after impact."""

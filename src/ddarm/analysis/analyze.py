@@ -78,7 +78,8 @@ def analyze(
     out: Path | None = None,
     discrete: bool = False,
 ) -> dict[str, Any]:
-    """The analysis of ``law`` on ``plant`` as one JSON-ready dict (keys in the README)."""
+    """The analysis of ``law`` on ``plant`` as one JSON-ready dict (its keys:
+    docs/guide/analysis.md)."""
     if law not in LAW_GAINS:
         raise UnknownNameError("law", law, LAW_GAINS)
     plant_sets, law_sets, scen_sets = parse_sets(sets or [])
@@ -226,6 +227,22 @@ def sampled_growth(model: Any, law: str, gains: np.ndarray) -> np.ndarray:
     return np.array([np.log(model.spectral_radius(law, float(g))) / (P * T) for g in gains])
 
 
+def locus_gains(grid: np.ndarray, gain: float, limit: float | None) -> np.ndarray:
+    """The gains a root locus is drawn over: from (almost) zero to the requested gains' far
+    end, on whichever side of zero they lie, and on the positive side to three times the
+    stability limit, geometrically spaced so that the branches leave their open-loop poles
+    smoothly; zero itself left out (no closed loop to solve)."""
+    lo = min(float(grid.min()), gain, 0.0)
+    hi = max(float(grid.max()), gain, 0.0)
+    parts = [grid[grid != 0.0]]
+    if lo < 0.0:
+        parts.append(-np.geomspace(-lo, -lo * 1e-5, 300))
+    if hi > 0.0:
+        top = 3.0 * max(limit or 0.0, hi)
+        parts.append(np.geomspace(top * 1e-5, top, 600))
+    return np.unique(np.concatenate(parts))
+
+
 def _figures(
     result: dict[str, Any],
     law: str,
@@ -238,17 +255,20 @@ def _figures(
     from ddarm.viz.analysis_plots import bode_figure, prediction_figure, root_locus_figures
 
     title = f"{law} on {result['plant']}"
-    if len(grid) > 1:  # the requested range
-        dense = np.linspace(float(grid.min()), float(grid.max()), 400)
-    else:  # from zero to past the stability limit
-        top = max(result["stability_limit_gain"] or 1.0, float(grid.max()), 1.0) * 1.5
-        dense = np.linspace(0.0, top, 400)
-    dense[dense == 0.0] = 1e-9  # a zero gain leaves no closed loop to solve
+    # the branches from (almost) zero gain to well past the limit and the requested gains, so
+    # that they run from the open-loop poles to where they end, not as stubs over the range
+    limit = result["stability_limit_gain"]
+    dense = locus_gains(grid, float(result["gain"]), limit)
     loci = locus(law, G, dense, lp)
     L1 = loop(law, 1.0, G, lp)
     zeros = np.roots(L1.num[0][0])
     open_poles = np.roots(L1.den[0][0])
-    paths = root_locus_figures(loci, dense, open_poles, zeros, title, out)
+    chosen = (float(result["gain"]), closed_loop_poles(law, float(result["gain"]), G, lp))
+    crossing = (limit, closed_loop_poles(law, limit, G, lp)) if limit else None
+    paths = root_locus_figures(
+        loci, dense, open_poles, zeros, title, out, chosen=chosen, crossing=crossing,
+        gain_name=result["gain_name"],
+    )  # fmt: skip
     paths.append(
         bode_figure(
             loop(law, result["gain"], G, lp), f"{title}, gain {result['gain']:g}", out / "bode.png"

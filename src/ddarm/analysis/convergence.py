@@ -1,7 +1,8 @@
 """Physics time-step convergence study: the press and the tap test at dt and dt/2.
 
-``python -m ddarm.analysis.convergence`` (``make convergence``) prints the table that the README
-records; ``tests/test_convergence.py`` asserts the 2 % agreement at the default step.
+``python -m ddarm.analysis.convergence`` (``make convergence``) prints the table that
+docs/guide/model.md records; ``tests/test_convergence.py`` asserts the 2 % agreement at the
+default step.
 """
 
 from __future__ import annotations

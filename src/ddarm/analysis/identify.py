@@ -33,7 +33,7 @@ class TapIdentification:
     omega_rad_s: float  # oscillation frequency
     sigma_per_s: float  # decay rate of the fitted ring (negative: decay), eq. 2.59
     K_prime_N_per_m: float  # f_m = −K' x − C' ẋ (eq. 2.72), least squares
-    C_prime_Ns_per_m: float  # in this sign convention (README): negative, |C'| ≈ thesis' C'
+    C_prime_Ns_per_m: float  # this sign convention (guide: analysis): < 0, |C'| ≈ thesis' C'
     k_quasi_static_N_per_m: float  # Δf/Δx of the 20 N push (Fig. 2.20's k_e)
     mass_total_kg: float  # m_A + m_B = k_e / ω² (eq. 2.53), uncorrected
     c3_Ns_per_m: float  # c3 = −2 (m_A + m_B) σ − c1 (eqs. 2.59, 2.41)

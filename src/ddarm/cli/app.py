@@ -1,4 +1,4 @@
-"""``ddarm``: run scenarios and list what ships. JSON on stdout with ``--json``; everything
+"""`ddarm`: run scenarios and list what ships. JSON on stdout with `--json`; everything
 human goes to stderr. Exit codes: 0 success, 1 the run failed (partial log written),
 2 bad input, 3 a completed run that is not stable (with --require-stable), 130 interrupted
 (Ctrl-C; the ticks done are written)."""
@@ -25,12 +25,13 @@ from ddarm import checkpoint, outputs
 from ddarm.errors import DdarmError, InputError, RunInterruptedError
 from ddarm.jsonsafe import dumps
 from ddarm.runlog import RunLog
+from ddarm.units import natural_key
 
 if TYPE_CHECKING:
     from ddarm.loop import Simulation
     from ddarm.sweep import Backend
 
-app = typer.Typer(add_completion=True, help=__doc__)
+app = typer.Typer(add_completion=True, help=__doc__, rich_markup_mode="markdown")
 err = Console(stderr=True)
 
 
@@ -68,7 +69,7 @@ def _main(
 
 @contextmanager
 def _ddarm_warnings() -> Iterator[None]:
-    """ddarm's own warnings (:class:`~ddarm.plant.DdarmWarning`) printed as ``warning:`` lines
+    """ddarm's own warnings (:class:`~ddarm.plant.DdarmWarning`) printed as `warning:` lines
     when the block ends; any other warning goes its usual way."""
     from ddarm.plant import DdarmWarning
 
@@ -89,10 +90,10 @@ def _ddarm_warnings() -> Iterator[None]:
 
 
 def controller_override(spec: str) -> list[str]:
-    """``--controller SPEC`` as an override of the scenario's whole ``[controller]`` table: a
-    preset name or ``.toml`` file, else a law spec (a relative ``file.py:Class`` resolves
+    """`--controller SPEC` as an override of the scenario's whole `[controller]` table: a
+    preset name or `.toml` file, else a law spec (a relative `file.py:Class` resolves
     against the current folder). The scenario's gain overrides are dropped, as they belong to
-    the law it named; ``--set controller.gains.KEY=V`` sets new ones."""
+    the law it named; `--set controller.gains.KEY=V` sets new ones."""
     import json as _json
 
     from ddarm import paths
@@ -136,7 +137,7 @@ def run(
             "name, package.module:Class or path/to/file.py:Class"
         ),
     ] = None,
-    out: Annotated[Path | None, typer.Option(help="output folder (default out/<scenario>)")] = None,
+    out: Annotated[Path | None, typer.Option(help="output folder (default out/SCENARIO)")] = None,
     json_: Annotated[
         bool, typer.Option("--json", help="print the summary as JSON on stdout")
     ] = False,
@@ -272,6 +273,8 @@ def run(
         sys.stdout.write(dumps(summary) + "\n")
     else:
         _print_summary(summary, out_dir)
+    for said in log.tool_messages:  # MuJoCo's warnings, one line (ddarm.toollogs)
+        err.print(said, markup=False, highlight=False, soft_wrap=True)
     if view and rrd is not None:
         try:
             _open_viewer(rrd, web=not _has_display(), port=port)
@@ -288,7 +291,7 @@ EXIT_UNSTABLE = 3
 
 
 def _why_unstable(m: dict[str, Any]) -> str:
-    """The metrics that made ``stable`` false (README: the three conditions)."""
+    """The metrics that made `stable` false (docs/guide/outputs.md: the three conditions)."""
     from ddarm.runlog import MAX_CONTACT_LOSSES
 
     why = []
@@ -318,7 +321,7 @@ def _run_keeping_ticks(
     on_chunk: Callable[[int, int], None] | None = None,
     chunk_ticks: int = 0,
 ) -> RunLog:
-    """``sim.run(progress, …)``; on Ctrl-C the log of the ticks done (its error says where)."""
+    """`sim.run(progress, …)`; on Ctrl-C the log of the ticks done (its error says where)."""
     try:
         return sim.run(progress, on_chunk, chunk_ticks)
     except KeyboardInterrupt:
@@ -332,7 +335,7 @@ def _has_display() -> bool:
 
 
 def _rerun_binary() -> str | None:
-    """rerun-sdk's viewer binary itself: its ``rerun`` script is a Python wrapper that
+    """rerun-sdk's viewer binary itself: its `rerun` script is a Python wrapper that
     starts it as a child and does not pass SIGTERM on."""
     try:
         import rerun_cli
@@ -350,7 +353,7 @@ VIEWER_START_S = 1.0
 
 
 def _recordings(path: Path) -> list[Path]:
-    """The recording files ``path`` stands for: itself, or a checkpoint folder's chunks (the
+    """The recording files `path` stands for: itself, or a checkpoint folder's chunks (the
     viewer merges them: they share the run's recording id)."""
     if path.is_dir() and (path / "meta.json").is_file():
         files = checkpoint.recordings_of([path])
@@ -392,7 +395,7 @@ def _check_viewer(path: Path, web: bool, port: int, bind: str) -> None:
 
 
 def _open_viewer(path: Path, web: bool, port: int, bind: str = "127.0.0.1") -> None:
-    """The bundled rerun viewer on ``path``: native, or a web viewer served on ``bind`` (its
+    """The bundled rerun viewer on `path`: native, or a web viewer served on `bind` (its
     address printed) until interrupted."""
     import shutil
     import signal
@@ -410,12 +413,21 @@ def _open_viewer(path: Path, web: bool, port: int, bind: str = "127.0.0.1") -> N
     host = f"[{host}]" if ":" in host else host
     url = f"http://{host}:{port}/?url=rerun%2Bhttp://{host}:{grpc}/proxy"
     cmd = [exe, *files, "--serve-web", "--web-viewer-port", str(port), "--port", str(grpc)]
-    proc = subprocess.Popen([*cmd, "--bind", bind])
+    from ddarm.toollogs import ToolLog
+
+    proc = subprocess.Popen(
+        [*cmd, "--bind", bind], stdout=subprocess.PIPE, stderr=subprocess.STDOUT
+    )
+    said = ToolLog("rerun", proc.stdout, echo=sys.stderr)  # type: ignore[arg-type]
     t0 = time.monotonic()
     while time.monotonic() - t0 < VIEWER_START_S and proc.poll() is None:
         time.sleep(0.05)
     if proc.poll() is not None:
-        raise InputError(f"the web viewer did not start on {bind}:{port} (exit {proc.returncode})")
+        said.join()
+        last = f": {said.lines[-1]}" if said.lines else ""
+        raise InputError(
+            f"the web viewer did not start on {bind}:{port} (exit {proc.returncode}){last}"
+        )
 
     def stop(signum: int, _frame: object) -> None:  # the viewer goes when ddarm is stopped
         proc.terminate()
@@ -433,6 +445,10 @@ def _open_viewer(path: Path, web: bool, port: int, bind: str = "127.0.0.1") -> N
         if proc.poll() is None:
             proc.terminate()
             proc.wait(timeout=10)
+        said.join()
+        summary = said.summary()
+        if summary:  # its INFO lines, counted, not streamed (errors were passed on as they came)
+            err.print(summary, markup=False, highlight=False, soft_wrap=True)
 
 
 @app.command()
@@ -556,8 +572,8 @@ def _print_table(title: str, head: list[tuple[str, str]], values: dict) -> None:
 
 @contextmanager
 def _counting(label: str, total: int) -> Iterator[Callable[[int, int], None]]:
-    """A bar counting points done of ``total`` with an ETA, on a terminal's stderr (sweep,
-    map, robustness); yields the ``progress(done, n)`` callback their runners take."""
+    """A bar counting points done of `total` with an ETA, on a terminal's stderr (sweep,
+    map, robustness); yields the `progress(done, n)` callback their runners take."""
     with Progress(
         TextColumn(f"[bold]{label}"),
         BarColumn(),
@@ -584,7 +600,7 @@ BackendOption = Annotated[
     str,
     typer.Option(
         help="local (worker processes, the default) or ray (tasks on a Ray cluster: "
-        "pip install 'ddarm\\[cluster]')"
+        "pip install 'ddarm[cluster]')"
     ),
 ]
 AddressOption = Annotated[
@@ -681,7 +697,7 @@ def map_(
     workers: WorkersOption = None,
     out: Annotated[
         Path | None,
-        typer.Option(help="folder for map.png, map.csv and its rows (default out/map_<name>)"),
+        typer.Option(help="folder for map.png, map.csv and its rows (default out/map_NAME)"),
     ] = None,
     resume: Annotated[
         bool, typer.Option(help="take the points already in its rows file; run only the rest")
@@ -692,7 +708,7 @@ def map_(
     address: AddressOption = None,
 ) -> None:
     """Simulate a scenario over a grid of two keys and draw a metric as a heat map (map.png,
-    with the points in map.csv and map-<digest>.jsonl). Where x is the law's gain and y a plant
+    with the points in map.csv and map-DIGEST.jsonl). Where x is the law's gain and y a plant
     parameter (the surface's stiffness, damping or mass, or K_v), the continuous model's
     stability limit is drawn over it."""
     from ddarm import stability_map as sm
@@ -754,7 +770,7 @@ def sweep(
     json_: Annotated[bool, typer.Option("--json", help="print the rows as a JSON list")] = False,
     figure: Annotated[
         Path | None,
-        typer.Option(help="panel figure, one panel per grid point (default out/sweep_<name>.png)"),
+        typer.Option(help="panel figure, one panel per grid point (default out/sweep_NAME.png)"),
     ] = None,
     figures: Annotated[bool, typer.Option(help="write the panel figure")] = True,
     require_stable: Annotated[
@@ -764,7 +780,7 @@ def sweep(
         Path | None,
         typer.Option(
             help="JSON Lines file each finished point's row is appended to at once "
-            "(default out/sweep_<name>.jsonl)"
+            "(default out/sweep_NAME.jsonl)"
         ),
     ] = None,
     resume: Annotated[
@@ -871,14 +887,16 @@ def sweep(
 
 
 def _sweep_table(scenario: str, keys: list[str], rows: list[dict[str, Any]]) -> None:
+    from rich.markup import escape
+
+    from ddarm.cli.tables import text
+
     shown = [*keys, "stable", "contact_losses", "peak_force_meas_N", "dominant_freq_rad_s"]
     table = Table(title=f"sweep of {scenario}")
-    for k in shown:
-        table.add_column(k)
+    for k in shown:  # the whole key, a line per dotted part: never cut
+        table.add_column(".\n".join(k.split(".")), overflow="fold")
     for r in rows:
-        table.add_row(
-            *(f"{r[k]:.4g}" if isinstance(r.get(k), float) else str(r.get(k)) for k in shown)
-        )
+        table.add_row(*(escape(text(k, r.get(k))) for k in shown))
     err.print(table)
 
 
@@ -906,7 +924,7 @@ def reproduce(
 
     from rich.markup import escape
 
-    from ddarm.reproduce import run_claims
+    from ddarm.reproduce import count_claims, run_claims
     from ddarm.reproduce.claims import overlay
     from ddarm.reproduce.figures import analysis_figures, figure_scenarios, write_figure
 
@@ -917,11 +935,24 @@ def reproduce(
             load_scenario("press_soft", list(set_))  # a bad value: exit 2 before any claim
         except DdarmError as exc:
             raise _fail(exc) from None
-    with err.status(f"reproducing {target} …"), overlay(*(set_ or [])):
-        claims = run_claims(target)
-        written = [write_figure(n, out) for n in figure_scenarios(target)] if figures else []
+    drawn = figure_scenarios(target) if figures else []
+    total = count_claims(target) + len(drawn) + (1 if figures else 0)
+    with _counting(f"reproduce {target}", total) as progress, overlay(*(set_ or [])):
+        done = 0
+
+        def step(_: object = None) -> None:
+            nonlocal done
+            done += 1
+            progress(done, total)
+
+        claims = run_claims(target, step)
+        written = []
+        for n in drawn:
+            written.append(write_figure(n, out))
+            step()
         if figures:
             written += analysis_figures(target, out)
+            step()
     if not claims:
         raise _fail(
             InputError(
@@ -1096,7 +1127,7 @@ def _is_saved_run(run: str) -> bool:
 
 def _load_run_or_scenario(run: str, sets: list[str] | None = None) -> RunLog:
     """A RunLog from a saved run (its folder, or run.npz beside summary.json), or by running
-    a scenario (with ``sets``, its overrides)."""
+    a scenario (with `sets`, its overrides)."""
     from ddarm import loop
     from ddarm.scenario import load_scenario
 
@@ -1169,11 +1200,16 @@ def list_(
             )
         else:
             items["environments"][name] = entry(info.description, info.origin, info.path)
+    for kind in items:  # natural order: fig6_2 before fig6_10
+        items[kind] = dict(sorted(items[kind].items(), key=lambda kv: natural_key(kv[0])))
     if json_:
         sys.stdout.write(dumps(items) + "\n")
         return
     for kind, entries in items.items():
         table = Table(title=kind, show_header=False, title_justify="left")
+        table.add_column(no_wrap=True)
+        table.add_column(overflow="fold")  # wrapped whole, never cut
+        table.add_column(no_wrap=True)
         for name, e in entries.items():
             table.add_row(f"[bold]{name}", str(e["description"]), f"[dim]{e['origin']}")
         err.print(table)

@@ -13,36 +13,7 @@ import numpy as np
 from rich.markup import escape
 from rich.table import Table
 
-#: A key's unit, read off its suffix (the project's naming convention), longest first.
-UNITS = (
-    ("_Ns_per_m", "N·s/m"),
-    ("_N_per_m", "N/m"),
-    ("_rad_s", "rad/s"),
-    ("_per_s", "1/s"),
-    ("_m_s", "m/s"),
-    ("_mm_s", "mm/s"),
-    ("_deg", "°"),
-    ("_rad", "rad"),
-    ("_kg", "kg"),
-    ("_Hz", "Hz"),
-    ("_mm", "mm"),
-    ("_N", "N"),
-    ("_s", "s"),
-    ("_m", "m"),
-)
-
-
-def unit_of(key: str) -> str:
-    """The unit a key's suffix names ("" for none)."""
-    return _split(key)[1]
-
-
-def _split(key: str) -> tuple[str, str]:
-    """(the key without its unit suffix, the unit)."""
-    for suffix, unit in UNITS:
-        if key.endswith(suffix) and len(key) > len(suffix):
-            return key[: -len(suffix)], unit
-    return key, ""
+from ddarm.units import split_unit, unit_of
 
 
 def number(v: float) -> str:
@@ -85,7 +56,7 @@ def records(title: str, rows: Sequence[Mapping[str, Any]]) -> Table:
     for n in range(1, len(rows) + 1):
         t.add_column(f"{n}", justify="right", no_wrap=True)
     for k in keys:
-        name, unit = _split(k)
+        name, unit = split_unit(k)
         t.add_row(escape(name + (f" ({unit})" if unit else "")),
                   *(escape(_bare(k, r.get(k))) for r in rows))  # fmt: skip
     return t

@@ -11,6 +11,7 @@ import numpy as np
 from ddarm.errors import NonFiniteTorqueError, SimulationUnstableError
 from ddarm.plant.actuation import CLAMPED, command_torque
 from ddarm.plant.compose import ArmLayout
+from ddarm.toollogs import unstable_time_s
 
 _ZERO3, _ZERO6, _ZERO66 = np.zeros(3), np.zeros(6), np.zeros((6, 6))
 _count_nonzero = np.count_nonzero
@@ -162,4 +163,4 @@ class Plant:
                     if label != "bad ctrl" and 0 <= info < len(self.layout.dof_names)
                     else str(info)
                 )
-                raise SimulationUnstableError(last_good_time_s, dof, label)
+                raise SimulationUnstableError(last_good_time_s, dof, label, unstable_time_s())

@@ -6,6 +6,8 @@ value with the thesis' statement, and returns a :class:`Claim`. The tests in
 writes the figures.
 """
 
+from collections.abc import Callable
+
 from ddarm.reproduce import ch2_3_5, ch6, ch7
 from ddarm.reproduce import claims as _claims
 from ddarm.reproduce.claims import Claim, ClaimFn, run_cached
@@ -14,9 +16,15 @@ from ddarm.reproduce.claims import Claim, ClaimFn, run_cached
 CLAIMS: dict[str, tuple[str, ClaimFn]] = {**ch2_3_5.CLAIMS, **ch6.CLAIMS, **ch7.CLAIMS}
 
 
-def run_claims(target: str = "all") -> list[Claim]:
-    """Evaluate the claims of ``target``: "all", a chapter ("ch6") or a figure ("fig6.13")."""
-    return _claims.run_claims(CLAIMS, target)
+def run_claims(target: str = "all", progress: Callable[[str], None] | None = None) -> list[Claim]:
+    """Evaluate the claims of ``target``: "all", a chapter ("ch6") or a figure ("fig6.13");
+    ``progress(name)`` is called as each one is done."""
+    return _claims.run_claims(CLAIMS, target, progress)
 
 
-__all__ = ["CLAIMS", "Claim", "ch2_3_5", "ch6", "ch7", "run_cached", "run_claims"]
+def count_claims(target: str = "all") -> int:
+    """How many claims ``target`` selects."""
+    return len(_claims.selected(CLAIMS, target))
+
+
+__all__ = ["CLAIMS", "Claim", "ch2_3_5", "ch6", "ch7", "count_claims", "run_cached", "run_claims"]

@@ -1,7 +1,8 @@
 """Chapter 6: the experiments on the DD Arm II, reproduced on the simulated arm.
 
 Where the simulation disagrees with the thesis, the claim states what the thesis says and
-checks what the simulation does; the README and the issue notes explain the difference.
+checks what the simulation does; the documentation (docs/guide/sweeps.md and
+docs/guide/analysis.md) explains the difference.
 """
 
 from __future__ import annotations

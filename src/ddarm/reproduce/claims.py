@@ -78,10 +78,26 @@ def run_cached(scenario: str, *overrides: str) -> RunLog:
     return _run(scenario, tuple(overlaid(*overrides)))
 
 
-def run_claims(claims: dict[str, tuple[str, ClaimFn]], target: str = "all") -> list[Claim]:
-    """Evaluate the claims of ``target``: "all", a chapter ("ch6") or a figure ("fig6.13")."""
-    return [_evaluate(name, figure, fn) for name, (figure, fn) in claims.items()
-            if _selected(target, name, figure)]  # fmt: skip
+def selected(
+    claims: dict[str, tuple[str, ClaimFn]], target: str = "all"
+) -> dict[str, tuple[str, ClaimFn]]:
+    """The claims of ``target``: "all", a chapter ("ch6") or a figure ("fig6.13")."""
+    return {n: c for n, c in claims.items() if _selected(target, n, c[0])}
+
+
+def run_claims(
+    claims: dict[str, tuple[str, ClaimFn]],
+    target: str = "all",
+    progress: Callable[[str], None] | None = None,
+) -> list[Claim]:
+    """Evaluate the claims of ``target``: "all", a chapter ("ch6") or a figure ("fig6.13");
+    ``progress(name)`` is called as each one is done."""
+    out = []
+    for name, (figure, fn) in selected(claims, target).items():
+        out.append(_evaluate(name, figure, fn))
+        if progress is not None:
+            progress(name)
+    return out
 
 
 def _evaluate(name: str, figure: str, fn: ClaimFn) -> Claim:

@@ -49,8 +49,8 @@ class EnvironmentParams(_Strict):
     """Overrides of the environment's mount; unset keeps the MJCF file's value."""
 
     stiffness_N_per_m: float | None = Field(None, ge=1.0, le=1e8)  # N/m: softer is no surface
-    damping_Ns_per_m: float | None = Field(None, ge=0, le=1e5)
-    mass_kg: float | None = Field(None, gt=0, le=100)
+    damping_Ns_per_m: float | None = Field(None, ge=0, le=1e5)  # the surface's damping c3
+    mass_kg: float | None = Field(None, gt=0, le=100)  # the moving surface's mass
 
 
 def _one_of(v: str, names: Iterable[str]) -> str:
@@ -69,7 +69,8 @@ class Imperfections(_Strict):
     compensation lifts that much too much).
     """
 
-    torque_scale: float = Field(0.97, ge=0.5, le=1.5)
+    torque_scale: float = Field(0.97, ge=0.5, le=1.5)  # delivered / commanded torque
+    #: mass the controller's model adds at the tool (its gravity compensation over-lifts)
     model_tool_mass_error_kg: float = Field(0.125, ge=-0.09, le=2.0)
 
 
@@ -78,10 +79,11 @@ class PlantConfig(_Strict):
     that apply wherever the scenario does not set them itself: ``as_measured`` is a DD Arm II
     as stable as the thesis found the real one."""
 
-    model: str = "ddarm2"
+    model: str = "ddarm2"  # the arm's MJCF: a name (ddarm list) or a path
+    #: the environment's MJCF: a name (soft, steel, ...), a path, or "none" for free space
     environment: str = "soft"
     environment_params: EnvironmentParams = EnvironmentParams()
-    ideal: bool = False
+    ideal: bool = False  # true: no imperfections (torque scale 1, exact tool mass)
     imperfections: Imperfections = Imperfections()
     variant: str = "default"  # a name of ddarm.scenario.variants.VARIANTS
     #: the z joint's passive viscous damping [N·s/m] (a motor's back-EMF, its bearings);
@@ -91,7 +93,7 @@ class PlantConfig(_Strict):
     sensor_damping_Ns_per_m: float | None = Field(None, ge=0, le=1e7)
     #: physics step [s]; unset: the environment file's recommended step (1/3000 s in free space)
     timestep_s: float | None = Field(None, ge=1e-6, le=0.002)  # s: a microsecond at least
-    integrator: Literal["implicitfast", "implicit", "Euler", "RK4"] = "implicitfast"
+    integrator: Literal["implicitfast", "implicit", "Euler", "RK4"] = "implicitfast"  # MuJoCo's
 
     @field_validator("variant")
     @classmethod
@@ -121,13 +123,15 @@ class SensorConfig(_Strict):
     gives the controller the true state and force at every tick (the keys below but
     ``force_stiffness_N_per_m`` and ``tool_mass_kg`` then have no effect)."""
 
-    model: Literal["dd_arm", "ideal"] = "dd_arm"
-    force_rate_hz: float = Field(400.0, ge=1.0, le=10000)
-    force_noise_N: float = Field(0.1, ge=0, le=100)
+    model: Literal["dd_arm", "ideal"] = "dd_arm"  # or a plug-in's name (ddarm list)
+    force_rate_hz: float = Field(400.0, ge=1.0, le=10000)  # the force sensor's sample rate
+    force_noise_N: float = Field(0.1, ge=0, le=100)  # standard deviation of its noise
+    #: time of its first sample, below one sample period; unset: drawn from the seed
     force_phase_s: float | None = Field(None, ge=0)
     force_stiffness_N_per_m: float | None = Field(None, ge=100.0, le=1e9)  # it holds the tool
-    tool_mass_kg: float | None = Field(None, ge=0, le=10)
-    resolver_bits: int = Field(16, ge=4, le=32)
+    tool_mass_kg: float | None = Field(None, ge=0, le=10)  # whose weight software removes
+    resolver_bits: int = Field(16, ge=4, le=32)  # each joint resolver's resolution
+    #: the velocity estimate's averaging window per joint, in 300 Hz cycles (eq. 6.11)
     velocity_cycles: Annotated[tuple[int, int, int, int, int, int], BeforeValidator(_array)] = (
         5, 5, 5, 3, 3, 3,
     )  # fmt: skip
@@ -150,24 +154,24 @@ class SensorConfig(_Strict):
 
 
 class LoopConfig(_Strict):
-    rate_hz: float = Field(300.0, ge=1.0, le=3000)
+    rate_hz: float = Field(300.0, ge=1.0, le=3000)  # the control loop's rate
 
 
 class StartConfig(_Strict):
-    tool_world_m: Vec3 = (0.4, 0.35, 0.30)
-    wrist_rad: Vec3 = (0.0, 0.0, 0.0)
+    tool_world_m: Vec3 = (0.4, 0.35, 0.30)  # the tool tip's start, in the world frame
+    wrist_rad: Vec3 = (0.0, 0.0, 0.0)  # joints j4-j6 at the start
 
 
 class ForceSegment(_Strict):
-    start_s: float = Field(ge=0)
-    force_N: float = Field(ge=-500, le=500)
-    rate_N_per_s: float = Field(0.0, ge=-1000, le=1000)
+    start_s: float = Field(ge=0)  # when the segment starts
+    force_N: float = Field(ge=-500, le=500)  # the force at its start, along direction
+    rate_N_per_s: float = Field(0.0, ge=-1000, le=1000)  # its slope: 0 a step, else a ramp
 
 
 class ForceReference(_Strict):
-    direction: str = "-z"
+    direction: str = "-z"  # the world axis the force pushes along, with its sign
     axes: str | None = None  # force-controlled world axes, e.g. "z" or "xz"; default: direction's
-    segments: list[ForceSegment] = Field(min_length=1)
+    segments: list[ForceSegment] = Field(min_length=1)  # steps and ramps, in time order
 
     @model_validator(mode="after")
     def _axes_hold_direction(self) -> ForceReference:
@@ -201,13 +205,14 @@ class ForceReference(_Strict):
 
 
 class PathReference(_Strict):
-    waypoints_world_m: list[Vec3] = []
-    speed_m_per_s: float = Field(0.05, gt=0, le=5)
+    waypoints_world_m: list[Vec3] = []  # the tool's path after the start point
+    speed_m_per_s: float = Field(0.05, gt=0, le=5)  # cruise speed along the path
+    #: each segment's acceleration (a trapezoidal speed profile); unset: constant speed
     accel_m_per_s2: float | None = Field(None, gt=0, le=100)
 
 
 class ReferenceConfig(_Strict):
-    force: ForceReference | None = None
+    force: ForceReference | None = None  # none: a position task only
     path: PathReference = PathReference()
 
 
@@ -217,27 +222,27 @@ class ControllerConfig(_Strict):
     relative to the scenario file). With both, the preset's gains are the base for ``law``.
     ``gains`` override either."""
 
-    preset: str = "position"
-    law: str | None = None
-    gains: dict[str, Any] = {}
+    preset: str = "position"  # a controller file's name (ddarm list) or path
+    law: str | None = None  # a law's name or spec; unset: the preset's
+    gains: dict[str, Any] = {}  # the law's gains by name (its dataclass checks them)
 
 
 class Disturbance(_Strict):
     """A force applied to a body for a while: the tap of the tap test (§2.7.4)."""
 
-    body: Literal["surface", "tool"] = "surface"
+    body: Literal["surface", "tool"] = "surface"  # the body pushed
     start_s: float = Field(ge=0)
     duration_s: float = Field(gt=0, le=10)
-    force_N: Vec3
+    force_N: Vec3  # the force, in the world frame
 
 
 class FigureSpec(_Strict):
     """The thesis figure a scenario reproduces, and the gain its panels vary."""
 
     id: str  # the thesis' figure number, e.g. "6.1"
-    caption: str = ""
+    caption: str = ""  # the figure's title
     key: str | None = None  # dotted scenario key varied across panels
-    values: list[float | str] = []
+    values: list[float | str] = []  # the key's value in each panel
     labels: list[str] = []  # panel labels, e.g. "a" … "h"
 
 
@@ -254,8 +259,8 @@ class FaultConfig(_Strict):
     force_dropout_p: float = Field(0.0, ge=0, le=0.99)
     #: extra latency of the force reading: a sample taken at t is seen from t + latency [ms]
     force_latency_ms: float = Field(0.0, ge=0, le=1000)
-    force_bias_N: float = Field(0.0, ge=-100, le=100)
-    force_drift_N_per_s: float = Field(0.0, ge=-100, le=100)
+    force_bias_N: float = Field(0.0, ge=-100, le=100)  # a constant offset of the reading
+    force_drift_N_per_s: float = Field(0.0, ge=-100, le=100)  # an offset growing in time
     #: the force noise's standard deviation is sensors.force_noise_N times this
     force_noise_scale: float = Field(1.0, ge=0, le=1000)
     #: the sensor's calibration: it reads this times the force it carries
@@ -274,7 +279,7 @@ class FaultConfig(_Strict):
     model_tool_mass_error_kg: float = Field(0.0, ge=-0.5, le=5)
     #: the environment's stiffness k(t) = k0 (1 + drift (t − start)) after start (at least 1 N/m)
     environment_stiffness_drift_per_s: float = Field(0.0, ge=-1, le=100)
-    environment_drift_start_s: float = Field(0.0, ge=0)
+    environment_drift_start_s: float = Field(0.0, ge=0)  # when the stiffening starts
 
     def force_faults(self) -> list[str]:
         """The keys of force-sensor faults that are set (not at their no-fault value)."""
@@ -294,11 +299,11 @@ class FaultConfig(_Strict):
 class Scenario(_Strict):
     kind: Literal["arm"] = "arm"  # "planar" files are read by ddarm.scenario.planar
     name: str  # an identifier (NAME_PATTERN): the default output folder out/<name> stays in out/
-    description: str = ""
+    description: str = ""  # one line: what the run shows (ddarm list prints it)
     # no fixed cap: a run whose log would not fit in memory is refused before it starts
     # (ddarm.loop.check_memory); 1e6 s (11.6 days) bounds only what a float can sensibly mean
     duration_s: float = Field(gt=0, le=1e6)
-    seed: int = Field(0, ge=0)
+    seed: int = Field(0, ge=0)  # draws the sensor noise, its phase and random faults
     plant: PlantConfig = PlantConfig()
     sensors: SensorConfig = SensorConfig()
     loop: LoopConfig = LoopConfig()

@@ -5,7 +5,8 @@ scenario (or ``--set``) does not set them itself.
 unstable near K_fp ≈ 1 (Fig. 6.1; Fig. 6.20 rings at 0.75 without diverging), integral control
 only in the upper thirties, and the tap test rang at ω ≈ 90 rad/s, σ ≈ −11.3 1/s (§2.7.4).
 The default plant goes unstable at K_fp 0.54 and K_fi 29.5 in simulation. No single plausible
-feature closes that gap within the tap test's damping (the README's table rules each out);
+feature closes that gap within the tap test's damping (the table of docs/guide/analysis.md
+rules each out);
 together, five small ones do:
 
 - a shorter force path: the force sample taken in step with the 300 Hz loop, as each tick

@@ -6,14 +6,34 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Any
 
-import matplotlib
+import ddarm.viz.backend  # noqa: F401  (Agg, unless in a notebook), before pyplot
 
-matplotlib.use("Agg")
+# isort: split
 import control as ct
 import matplotlib.pyplot as plt
 import numpy as np
 
 from ddarm.viz.plots import save_figure
+
+
+def _nice_gains(lo: float, hi: float) -> np.ndarray:
+    """1-2-5 gains between ``lo`` and ``hi`` (the marks along a locus)."""
+    out = []
+    for e in range(int(np.floor(np.log10(lo))), int(np.ceil(np.log10(hi))) + 1):
+        out += [m * 10.0**e for m in (1, 2, 5)]
+    return np.array([g for g in out if lo <= g <= hi])
+
+
+def enlarged_radius(open_poles: np.ndarray, zeros: np.ndarray, marks: list[np.ndarray]) -> float:
+    """The half-width [1/s] of the enlarged view: everything but the far-off poles (those more
+    than ten times faster than the open-loop poles' median, as the sensor's −28 600 1/s pole
+    of the fourth-order model), with the ``marks`` (the crossing, the poles at the chosen gain)
+    that are not far off either, and a margin."""
+    speeds = np.abs(open_poles) if len(open_poles) else np.array([1.0])
+    far = 10.0 * float(np.median(speeds)) if np.median(speeds) > 0 else np.inf
+    pts = np.concatenate([open_poles, zeros, *marks]) if marks else np.r_[open_poles, zeros]
+    near = [abs(z) for z in pts if abs(z) <= far]
+    return 1.3 * max(near) if near and max(near) > 0 else float(speeds.max())
 
 
 def root_locus_figures(
@@ -23,49 +43,130 @@ def root_locus_figures(
     zeros: np.ndarray,
     title: str,
     out_dir: Path,
-    enlarge_rad_s: float = 300.0,
+    chosen: tuple[float, np.ndarray] | None = None,
+    crossing: tuple[float, np.ndarray] | None = None,
+    gain_name: str = "gain",
 ) -> list[Path]:
-    """root_locus.png (all poles) and root_locus_enlarged.png (|s| < ``enlarge_rad_s``)."""
+    """root_locus.png (every pole) and root_locus_enlarged.png (the region near the imaginary
+    axis, where the branches that decide stability run): the branches over ``gains``, marks at
+    1-2-5 gains along them, the closed-loop poles at the ``chosen`` (gain, poles), and the
+    ``crossing`` (limit gain, poles on the imaginary axis), as Figs. 3.2 and 3.3 draw them."""
     paths = []
-    for name, lim in (("root_locus.png", None), ("root_locus_enlarged.png", enlarge_rad_s)):
-        fig, ax = plt.subplots(figsize=(6.5, 5))
+    marks_at = np.concatenate(
+        [
+            sign * _nice_gains(1e-3 * top, top)
+            for sign, top in ((-1.0, -float(gains.min())), (1.0, float(gains.max())))
+            if top > 0
+        ]
+    )
+    mark_rows = [int(np.argmin(np.abs(gains - g))) for g in marks_at]
+    radius = enlarged_radius(open_poles, zeros, [m[1] for m in (chosen, crossing) if m is not None])
+    for name, lim in (("root_locus.png", None), ("root_locus_enlarged.png", radius)):
+        fig, ax = plt.subplots(figsize=(7.0, 5.4))
         for j in range(loci.shape[1]):
-            ax.plot(loci[:, j].real, loci[:, j].imag, "b-", lw=1.0)
+            ax.plot(loci[:, j].real, loci[:, j].imag, "b-", lw=1.0,
+                    label="branches" if j == 0 else None)  # fmt: skip
+        span = (
+            2 * lim
+            if lim
+            else float(np.ptp(np.concatenate([loci.real.ravel(), loci.imag.ravel()])))
+        )
+        last: dict[int, complex] = {}  # per branch, the last labelled mark: labels do not pile up
+        for g, row in zip(marks_at, mark_rows, strict=True):
+            pts = loci[row]
+            ax.plot(pts.real, pts.imag, "o", color="tab:blue", ms=3)
+            for j, z in enumerate(pts):
+                inside = lim is None or (abs(z.real) < lim and abs(z.imag) < lim)
+                apart = j not in last or abs(z - last[j]) > 0.05 * span
+                if z.imag >= 0 and inside and apart:
+                    last[j] = z
+                    ax.annotate(f"{g:g}", (z.real, z.imag), fontsize=6, color="tab:blue",
+                                xytext=(3, 3), textcoords="offset points")  # fmt: skip
         ax.plot(open_poles.real, open_poles.imag, "kx", ms=8, label="open-loop poles")
         if len(zeros):
             ax.plot(zeros.real, zeros.imag, "ko", mfc="none", ms=7, label="zeros")
+        if chosen is not None:
+            k, poles = chosen
+            ax.plot(poles.real, poles.imag, "s", color="tab:green", ms=7, mfc="none", mew=1.6,
+                    label=f"closed-loop poles at {gain_name} = {k:g}")  # fmt: skip
+        if crossing is not None:
+            k, poles = crossing
+            on_axis = poles[np.abs(poles.real) < 1e-6 * max(1.0, float(np.abs(poles).max()))]
+            w = float(np.max(np.abs(on_axis.imag))) if len(on_axis) else float("nan")
+            ax.plot(on_axis.real, on_axis.imag, "*", color="tab:red", ms=12,
+                    label=f"crossing: {gain_name} = {k:.4g}, ω = {w:.4g} rad/s")  # fmt: skip
         ax.axvline(0, color="0.5", lw=0.8)
         ax.axhline(0, color="0.5", lw=0.8)
         if lim:
-            ax.set_xlim(-lim, 0.3 * lim)
+            ax.set_xlim(-lim, 0.4 * lim)
             ax.set_ylim(-lim, lim)
         ax.set_xlabel("real [1/s]")
         ax.set_ylabel("imaginary [rad/s]")
         ax.set_title(
-            title + (" (enlarged)" if lim else "") + f", gain {gains[0]:g} … {gains[-1]:g}"
-        )
-        ax.legend(fontsize=8)
+            f"{title}{' (enlarged)' if lim else ''}: {gain_name} {min(0.0, gains[0]):.3g} … "
+            f"{max(0.0, gains[-1]):.3g},"
+            " marks at 1-2-5 gains", fontsize=9,
+        )  # fmt: skip
+        ax.legend(fontsize=7, loc="lower left")
         ax.grid(alpha=0.3)
         paths.append(save_figure(fig, out_dir / name, dpi=100))
     return paths
 
 
+def margin_marks(L: ct.TransferFunction) -> tuple[float, float, float, float]:
+    """What the Bode figure marks: gain margin (a factor), phase margin [deg], phase-crossover
+    and gain-crossover frequencies [rad/s], as python-control computes them."""
+    gm, pm, w_pc, w_gc = ct.margin(L)
+    return float(gm), float(pm), float(w_pc), float(w_gc)
+
+
 def bode_figure(L: ct.TransferFunction, title: str, path: Path) -> Path:
-    """Magnitude and phase of the loop L over 1-10⁴ rad/s."""
-    w = np.logspace(0, 4, 800)
+    """Magnitude and phase of the loop L over 1-10⁴ rad/s (wider where a crossover lies
+    outside), with its gain margin (at the phase crossover) and phase margin (at the gain
+    crossover) marked as Fig. 3.4 marks them."""
+    gm, pm, w_pc, w_gc = margin_marks(L)
+    cross = [w for w in (w_pc, w_gc) if np.isfinite(w) and w > 0]
+    lo = min([1.0, *(w / 5 for w in cross)])
+    hi = max([1e4, *(w * 5 for w in cross)])
+    w = np.logspace(np.log10(lo), np.log10(hi), 1000)
     resp = ct.frequency_response(L, w)
     mag, phase = np.abs(resp.complex).ravel(), np.unwrap(np.angle(resp.complex).ravel())
-    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 6), sharex=True)
-    a1.semilogx(w, 20 * np.log10(mag), "b-")
+    phase_deg = np.degrees(phase)
+    # the branch of the unwrapped phase that python-control's margins refer to: -180 at w_pc
+    if np.isfinite(w_pc) and w_pc > 0:
+        at = np.interp(np.log10(w_pc), np.log10(w), phase_deg)
+        phase_deg -= 360.0 * np.round((at + 180.0) / 360.0)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7.5, 6.2), sharex=True)
+    db = 20 * np.log10(mag)
+    a1.semilogx(w, db, "b-")
     a1.axhline(0, color="0.5", lw=0.8)
     a1.set_ylabel("magnitude [dB]")
-    a2.semilogx(w, np.degrees(phase), "b-")
+    a2.semilogx(w, phase_deg, "b-")
     a2.axhline(-180, color="0.5", lw=0.8)
     a2.set_ylabel("phase [deg]")
     a2.set_xlabel("frequency [rad/s]")
-    a1.set_title(title)
+    if np.isfinite(gm) and np.isfinite(w_pc) and w_pc > 0:
+        m_at = float(np.interp(np.log10(w_pc), np.log10(w), db))
+        for a in (a1, a2):
+            a.axvline(w_pc, color="tab:red", ls=":", lw=0.9)
+        a1.annotate("", xy=(w_pc, 0.0), xytext=(w_pc, m_at),
+                    arrowprops={"arrowstyle": "<->", "color": "tab:red"})  # fmt: skip
+        gm_db = 20 * np.log10(gm)
+        a1.plot([], [], color="tab:red", ls=":",
+                label=f"gain margin {gm_db:.3g} dB (×{gm:.3g}) at {w_pc:.4g} rad/s")  # fmt: skip
+    if np.isfinite(pm) and np.isfinite(w_gc) and w_gc > 0:
+        p_at = float(np.interp(np.log10(w_gc), np.log10(w), phase_deg))
+        for a in (a1, a2):
+            a.axvline(w_gc, color="tab:green", ls="--", lw=0.9)
+        a2.annotate("", xy=(w_gc, -180.0), xytext=(w_gc, p_at),
+                    arrowprops={"arrowstyle": "<->", "color": "tab:green"})  # fmt: skip
+        a2.plot([], [], color="tab:green", ls="--",
+                label=f"phase margin {pm:.3g}° at {w_gc:.4g} rad/s")  # fmt: skip
     for a in (a1, a2):
         a.grid(alpha=0.3, which="both")
+        if a.get_legend_handles_labels()[0]:
+            a.legend(fontsize=7, loc="lower left")
+    a1.set_title(title, fontsize=10)
     return save_figure(fig, path, dpi=100)
 
 

@@ -4,14 +4,41 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import matplotlib
+import ddarm.viz.backend  # noqa: F401  (Agg, unless in a notebook), before pyplot
 
-matplotlib.use("Agg")
+# isort: split
 import matplotlib.pyplot as plt
+import numpy as np
+from matplotlib.patches import Patch
 
+from ddarm.control import Mode
 from ddarm.runlog import RunLog
 
 _AXES = "xyz"
+
+#: The shading of each controller mode in every force figure (position control is unshaded).
+MODE_SHADES = {
+    Mode.IMPACT: ("tab:red", "impact control"),
+    Mode.BLEND: ("tab:orange", "blend (impact → force)"),
+    Mode.FORCE: ("tab:green", "force control"),
+}
+
+
+def shade_modes(ax: plt.Axes, t: np.ndarray, mode: np.ndarray, alpha: float = 0.12) -> list[Patch]:
+    """Shade the spans of ``t`` in each mode but position; return the legend entries of the
+    modes that occur (with "unshaded: position control" where it occurs too)."""
+    entries = []
+    for m, (colour, label) in MODE_SHADES.items():
+        on = mode == m
+        if on.any():
+            ax.fill_between(t, 0, 1, where=on, color=colour, alpha=alpha, lw=0,
+                            transform=ax.get_xaxis_transform())  # fmt: skip
+            entries.append(Patch(facecolor=colour, alpha=min(1.0, 2.5 * alpha), label=label))
+    if (mode == Mode.POSITION).any() and entries:
+        entries.append(
+            Patch(facecolor="white", edgecolor="0.6", label="unshaded: position control")
+        )
+    return entries
 
 
 def _force_axis(log: RunLog) -> int:
@@ -28,13 +55,16 @@ def write_run_plots(log: RunLog, out_dir: Path) -> list[Path]:
     paths = []
 
     fig, ax = plt.subplots(figsize=(8, 4))
-    ax.plot(t, a["force_ref_N"], "k--", lw=1.2, label="reference")
-    ax.plot(t, a["force_meas_N"], "b-", lw=1.0, label="measured")
+    shades = shade_modes(ax, t, a["mode"])
+    # the reference applies once force control is engaged: not through a free-space approach
+    ref = np.where(a["mode"] == Mode.POSITION, np.nan, a["force_ref_N"])
+    ax.plot(t, ref, "k--", lw=1.2, label="reference (while not in position control)")
+    ax.plot(t, a["force_meas_N"], "b-", lw=1.0, label="measured (force sensor)")
     ax.plot(t, a["force_true_N"], color="0.6", lw=0.6, label="true (noise-free)")
     ax.set_xlabel("time [s]")
     ax.set_ylabel("force along the reference direction [N]")
     ax.set_title(f"{log.scenario_name}: force")
-    ax.legend(loc="best", fontsize=8)
+    ax.legend(handles=[*ax.get_legend_handles_labels()[0], *shades], loc="best", fontsize=7)
     ax.grid(alpha=0.3)
     paths.append(save_figure(fig, out_dir / "force.png"))
 
@@ -45,7 +75,9 @@ def write_run_plots(log: RunLog, out_dir: Path) -> list[Path]:
         axx.set_ylabel(f"{_AXES[i]} [mm]" + (" (force axis)" if i == ax_i else ""))
         axx.grid(alpha=0.3)
     axs[0].legend(loc="best", fontsize=8)
-    axs[0].set_title(f"{log.scenario_name}: tool-tip position (world)")
+    # each axis on its own scale: they move by different amounts (a descent of centimetres,
+    # a press of a millimetre), and a shared one would flatten the force axis
+    axs[0].set_title(f"{log.scenario_name}: tool-tip position (world; each axis on its own scale)")
     axs[-1].set_xlabel("time [s]")
     paths.append(save_figure(fig, out_dir / "position.png"))
 
@@ -63,13 +95,15 @@ def write_run_plots(log: RunLog, out_dir: Path) -> list[Path]:
     return paths
 
 
-def save_figure(fig: plt.Figure, path: Path, dpi: int = 110) -> Path:
-    """Lay out, write (creating the folder) and close ``fig``; return ``path``."""
-    fig.tight_layout()
+def save_figure(fig: plt.Figure, path: Path, dpi: int = 110, layout: bool = True) -> Path:
+    """Lay out (unless the caller has: ``layout=False``), write (creating the folder) and close
+    ``fig``; return ``path``."""
+    if layout:
+        fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
     return path
 
 
-__all__ = ["write_run_plots"]
+__all__ = ["MODE_SHADES", "shade_modes", "write_run_plots"]

@@ -32,6 +32,14 @@ MODES = ("position", "impact", "blend", "force")
 
 _RED, _BLUE, _GREY = (214, 39, 40), (31, 119, 180), (127, 127, 127)
 _AXIS_COLOURS = ((214, 39, 40), (44, 160, 44), (31, 119, 180))
+_JOINT_COLOURS = (
+    (31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75),
+)  # fmt: skip
+#: the modes' colours, as the figures shade them (ddarm.viz.plots.MODE_SHADES)
+MODE_COLOURS = {
+    "position": (160, 160, 160), "impact": (214, 39, 40), "blend": (255, 127, 14),
+    "force": (44, 160, 44),
+}  # fmt: skip
 
 
 #: The commanded-force arrow's default length per newton [m/N]: 20 N is 20 cm.
@@ -68,32 +76,47 @@ def framing(log: RunLog) -> Framing:
     allp = np.vstack(pts)
     lo, hi = allp.min(axis=0), allp.max(axis=0)
     target = 0.5 * (lo + hi)
-    extent = max(float(np.linalg.norm(hi - lo)), 0.3)
+    extent = max(float(np.linalg.norm(hi - lo)), 0.7)  # the arm in view, not the tool alone
     direction = np.array([0.35, -0.6, 1.0])
     eye = target + 1.6 * extent * direction / np.linalg.norm(direction)
     return Framing(tuple(eye.tolist()), tuple(target.tolist()))
 
 
+def _mode_view() -> rrb.View:
+    """The mode as a state timeline (one coloured lane, a span per mode) where the installed
+    rerun has one; else its number as a time series."""
+    if hasattr(rrb, "StateTimelineView") and hasattr(rr, "StateChange"):
+        return rrb.StateTimelineView(origin="/mode_state", name="mode")
+    return rrb.TimeSeriesView(origin="/mode", name="mode (0 pos, 1 impact, 2 blend, 3 force)")
+
+
 def blueprint(view: Framing = DEFAULT_FRAMING) -> rrb.Blueprint:
-    """3D view on the left (its camera ``view``); force, position/velocity, torques and a mode
-    strip on the right; the event log under them. Side panels collapsed."""
+    """The 3D view (its camera ``view``) over the event log on the left; on the right the
+    force, the tool's position and velocity (tabs), the six joint torques and the mode's
+    timeline, each tall enough to read its axis. Side panels collapsed."""
     return rrb.Blueprint(
         rrb.Horizontal(
-            rrb.Spatial3DView(
-                origin="/world",
-                name="arm",
-                eye_controls=rrb.EyeControls3D(
-                    position=view.eye, look_target=view.target, eye_up=(0, 0, 1)
+            rrb.Vertical(
+                rrb.Spatial3DView(
+                    origin="/world",
+                    name="arm",
+                    eye_controls=rrb.EyeControls3D(
+                        position=view.eye, look_target=view.target, eye_up=(0, 0, 1)
+                    ),
                 ),
+                rrb.TextLogView(origin="/events", name="events"),
+                row_shares=[3, 1],
             ),
             rrb.Vertical(
                 rrb.TimeSeriesView(origin="/force", name="force [N]"),
-                rrb.TimeSeriesView(origin="/tool/position", name="tool position [m]"),
-                rrb.TimeSeriesView(origin="/tool/velocity", name="tool velocity [m/s]"),
-                rrb.TimeSeriesView(origin="/torque", name="joint torques [N·m, N]"),
-                rrb.TimeSeriesView(origin="/mode", name="mode (0 pos, 1 impact, 2 blend, 3 force)"),
-                rrb.TextLogView(origin="/events", name="events"),
-                row_shares=[3, 2, 2, 2, 1, 2],
+                rrb.Tabs(
+                    rrb.TimeSeriesView(origin="/tool/position/z", name="tool z [m]"),
+                    rrb.TimeSeriesView(origin="/tool/position", name="tool position [m]"),
+                    rrb.TimeSeriesView(origin="/tool/velocity", name="tool velocity [m/s]"),
+                ),
+                rrb.TimeSeriesView(origin="/torque", name="joint torques [N·m; j3: N]"),
+                _mode_view(),
+                row_shares=[3, 3, 3, 1],
             ),
             column_shares=[1, 1],
         ),
@@ -195,20 +218,36 @@ def _series(rec: rr.RecordingStream, log: RunLog) -> None:
             _style(rec, entity, ax, _AXIS_COLOURS[i])
             _scalar(rec, entity, t, a[key][:, i])
     for j in range(a["tau_Nm"].shape[1]):
+        unit = "N" if j == 2 else "N·m"  # j3 is the prismatic z joint
+        _style(rec, f"/torque/j{j + 1}", f"j{j + 1} [{unit}]", _JOINT_COLOURS[j % 6])
         _scalar(rec, f"/torque/j{j + 1}", t, a["tau_Nm"][:, j])
     _style(rec, "/mode", "mode", (148, 103, 189))
     _scalar(rec, "/mode", t, a["mode"].astype(float))
+    _mode_states(rec, t, a["mode"])
+
+
+def _mode_states(rec: rr.RecordingStream, t: np.ndarray, mode: np.ndarray) -> None:
+    """The mode as state changes (a state timeline's lanes), coloured as the figures shade
+    them, where the installed rerun has state timelines."""
+    if not (hasattr(rr, "StateChange") and hasattr(rr, "StateConfiguration")) or not len(t):
+        return
+    rec.log(
+        "/mode_state",
+        rr.StateConfiguration(
+            values=list(MODES), labels=list(MODES), colors=[MODE_COLOURS[m] for m in MODES]
+        ),
+        static=True,
+    )
+    at = np.r_[0, np.flatnonzero(np.diff(mode) != 0) + 1]
+    states = [MODES[int(mode[i])] for i in at]
+    _send(rec, "/mode_state", t[at], lambda i0, i1: rr.StateChange.columns(state=states[i0:i1]))
 
 
 def _events(rec: rr.RecordingStream, log: RunLog, sim: Simulation) -> None:
     a = log.arrays
     t = a["t_s"]
     events: list[tuple[float, str, str]] = []
-    mode = a["mode"]
-    for i in np.flatnonzero(np.diff(mode) != 0) + 1:
-        events.append((t[i], "INFO", f"mode {MODES[mode[i - 1]]} → {MODES[mode[i]]}"))
-    for sw in log.switches:
-        events.append((float(sw.get("t_s", 0.0)), "INFO", f"switch: {json.dumps(sw)}"))
+    events += _mode_events(log)
     contact = a["in_contact"].astype(np.int8)
     for i in np.flatnonzero(np.diff(contact) != 0) + 1:
         events.append((t[i], "INFO", "contact made" if contact[i] else "contact lost"))
@@ -239,6 +278,26 @@ def _events(rec: rr.RecordingStream, log: RunLog, sim: Simulation) -> None:
         et,
         lambda i0, i1: rr.TextLog.columns(text=texts[i0:i1], level=levels[i0:i1]),
     )
+
+
+def _mode_events(log: RunLog) -> list[tuple[float, str, str]]:
+    """One row per mode switch, in words: the supervisor's record of it where there is one
+    (with the measured force that set it off, or "timed"), else the mode column's change."""
+    a = log.arrays
+    t, mode = a["t_s"], a["mode"]
+    tick = float(t[1] - t[0]) if len(t) > 1 else 1.0
+    out: list[tuple[float, str, str]] = []
+    recorded = []
+    for sw in log.switches:
+        ts = float(sw.get("t_s", 0.0))
+        recorded.append(ts)
+        force = sw.get("force_N")
+        why = f"measured force {force:.2f} N" if force is not None else "timed"
+        out.append((ts, "INFO", f"{sw.get('from_mode')} → {sw.get('to_mode')} ({why})"))
+    for i in np.flatnonzero(np.diff(mode) != 0) + 1:
+        if not any(abs(t[i] - ts) <= 1.5 * tick for ts in recorded):
+            out.append((float(t[i]), "INFO", f"{MODES[mode[i - 1]]} → {MODES[mode[i]]}"))
+    return out
 
 
 def _pose_ticks(log: RunLog) -> np.ndarray:
