@@ -4,8 +4,9 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= out/demo
+GALLERY := out/reproduce/gallery.md
 
-.PHONY: demo test test-prerequisites lint bench convergence clean
+.PHONY: demo test test-prerequisites lint docs gallery bench convergence clean
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -22,12 +23,27 @@ demo: $(STAMP)
 	@echo "Open the recording with:  $(BIN)/ddarm view $(OUT)/recording.rrd"
 
 lint: $(STAMP)
-	$(BIN)/ruff check src tests benchmarks
-	$(BIN)/ruff format --check src tests benchmarks
+	$(BIN)/ruff check src tests benchmarks docs/hooks.py
+	$(BIN)/ruff format --check src tests benchmarks docs/hooks.py
 	$(BIN)/mypy
 
-test: test-prerequisites $(STAMP) lint
+test: test-prerequisites $(STAMP) lint docs
 	$(BIN)/pytest -q
+
+# The documentation site (mkdocs-material) into build/site; --strict: a broken link fails it.
+docs: $(STAMP) $(GALLERY)
+	NO_MKDOCS_2_WARNING=1 $(BIN)/mkdocs build --strict --quiet
+	@echo "Site: build/site/index.html (serve it with: $(BIN)/mkdocs serve)"
+
+# The gallery page is what `ddarm reproduce all` writes (about a minute on 2 cores); it is run
+# again when the code, models, scenarios or controllers change. A failing claim still writes
+# the gallery (and shows there as FAIL), so its exit code does not stop the site.
+$(GALLERY): $(STAMP) $(shell find src models scenarios controllers -type f -not -name '*.pyc')
+	-$(BIN)/ddarm reproduce all --out out/reproduce
+
+gallery:
+	rm -f $(GALLERY)
+	$(MAKE) docs
 
 # What the tests need beyond the virtualenv (Chromium for the viewer's browser test).
 test-prerequisites:

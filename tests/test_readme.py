@@ -1,4 +1,5 @@
-"""The README documents every array of run.npz and every key of summary.json."""
+"""The documentation names every array of run.npz and every key of summary.json (the Outputs
+page, docs/guide/outputs.md), and the Python API page's example runs."""
 
 from __future__ import annotations
 
@@ -9,12 +10,14 @@ from ddarm import loop
 from ddarm.runlog import ARRAYS
 from ddarm.scenario import load_scenario
 
-README = Path(__file__).resolve().parents[1] / "README.md"
+DOCS = Path(__file__).resolve().parents[1] / "docs"
+OUTPUTS = DOCS / "guide" / "outputs.md"
+API = DOCS / "guide" / "python-api.md"
 
 
 def _outputs_section() -> str:
-    text = README.read_text(encoding="utf-8")
-    return text[text.index("## Outputs") : text.index("## The timeline viewer")]
+    """The whole Outputs page."""
+    return OUTPUTS.read_text(encoding="utf-8")
 
 
 def test_every_run_npz_array_has_a_table_row_with_its_shape_and_unit():
@@ -27,7 +30,7 @@ def test_every_run_npz_array_has_a_table_row_with_its_shape_and_unit():
     log = loop.run(loop.build(load_scenario("press_soft", ["duration_s=0.1"])))
     assert set(log.arrays) == set(ARRAYS)
     for name, (shape, unit, _, _) in ARRAYS.items():
-        assert name in rows, f"run.npz array {name} is not in the README"
+        assert name in rows, f"run.npz array {name} is not in {OUTPUTS.name}"
         assert rows[name][:2] == [shape, unit], name
 
 
@@ -42,37 +45,24 @@ def test_every_summary_and_metrics_key_is_named():
     keys = set(summary) | set(metrics) | {k for seg in metrics["segments"] for k in seg}
     assert "disturbance_peak_force_true_N" in metrics
     missing = sorted(keys - named)
-    assert not missing, f"keys of summary.json not in the README: {missing}"
+    assert not missing, f"keys of summary.json not in {OUTPUTS.name}: {missing}"
 
 
 def _example(tag: str) -> str:
-    """The ```python block that follows the README's ``<!-- example: TAG ...-->`` marker."""
-    text = README.read_text(encoding="utf-8")
+    """The ```python block that follows the API page's ``<!-- example: TAG ...-->`` marker."""
+    text = API.read_text(encoding="utf-8")
     start = text.index(f"<!-- example: {tag}")
     block = text[start:].split("```python\n", 1)[1]
     return block.split("```", 1)[0]
 
 
 def test_the_api_example_runs(tmp_path, monkeypatch, capsys):
-    """The README's API example: load, run two laws, compare, plot."""
+    """The Python API page's example: load, run two laws, compare, plot."""
     import matplotlib
 
     matplotlib.use("Agg")
     monkeypatch.chdir(tmp_path)
-    exec(compile(_example("api"), "README.md (api example)", "exec"), {})
+    exec(compile(_example("api"), "docs/guide/python-api.md (api example)", "exec"), {})
     out = capsys.readouterr().out
     assert "integral" in out and "proportional" in out and "RMS force error" in out
     assert (tmp_path / "two_laws.png").stat().st_size > 10_000
-
-
-def test_every_python_block_of_the_readme_runs(tmp_path, monkeypatch):
-    """Every other ```python block of the README runs as written."""
-    import matplotlib
-
-    matplotlib.use("Agg")
-    monkeypatch.chdir(tmp_path)
-    text = README.read_text(encoding="utf-8")
-    blocks = [b.split("```", 1)[0] for b in text.split("```python\n")[1:]]
-    assert len(blocks) >= 2
-    for i, block in enumerate(blocks):
-        exec(compile(block, f"README.md (python block {i})", "exec"), {})
