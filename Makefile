@@ -38,7 +38,7 @@ docs: $(STAMP) $(GALLERY)
 # The gallery page is what `ddarm reproduce all` writes (about a minute on 2 cores); it is run
 # again when the code, models, scenarios or controllers change. A failing claim still writes
 # the gallery (and shows there as FAIL), so its exit code does not stop the site.
-$(GALLERY): $(STAMP) $(shell find src models scenarios controllers -type f -not -name '*.pyc')
+$(GALLERY): $(STAMP) $(shell find src models scenarios controllers -type f \( -name '*.py' -o -name '*.xml' -o -name '*.toml' \))
 	-$(BIN)/ddarm reproduce all --out out/reproduce
 
 gallery:

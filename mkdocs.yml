@@ -49,6 +49,7 @@ extra_javascript:
   - javascripts/katex/contrib/auto-render.min.js
 extra_css:
   - javascripts/katex/katex.min.css
+  - stylesheets/extra.css
 
 nav:
   - Home: index.md

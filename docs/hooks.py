@@ -6,6 +6,7 @@
   read off the pydantic models);
 - ``<!-- generated: gallery -->`` becomes the reproduction gallery that ``ddarm reproduce all``
   wrote (``DDARM_GALLERY``, default ``out/reproduce``), its figures copied into the site;
+- the docstrings' reST roles become plain code spans in the API reference;
 - KaTeX, which renders the pages' ``$...$`` math, is served from the site itself (installed once
   with npm into ``build/katex``), so that the site reads offline; without npm the pages load it
   from a CDN instead.
@@ -105,6 +106,15 @@ def _gallery_markdown() -> str:
     return re.sub(
         r"!\[([^\]]*)\]\(([^)]+)\)", lambda m: f"![{m.group(1)}](gallery/{m.group(2)})", text
     )
+
+
+_ROLE = re.compile(r":(?:class|func|meth|mod|data|attr|exc|obj):<code>~?([^<]*)</code>")
+
+
+def on_page_content(html: str, page, config, files) -> str:
+    """The docstrings' reST roles (``:class:`~ddarm.errors.RunFailedError```), which the API
+    reference's renderer leaves as text before the code span, become the code span alone."""
+    return _ROLE.sub(lambda m: f"<code>{m.group(1)}</code>", html)
 
 
 def on_page_markdown(markdown: str, page, config, files) -> str:

@@ -223,7 +223,7 @@ def test_the_schema_reference_has_every_key_with_its_range_and_default(site: Pat
 def test_the_gallery_page_is_what_reproduce_wrote(site: Path):
     """The reproduction run's claim and its figure, copied into the site."""
     page = (site / "gallery" / "index.html").read_text(encoding="utf-8")
-    assert "Fig. 6.13" in page and "pass" in page
+    assert re.search(r"Fig\. 6\.13: [^<]* — pass", page), "the claim's heading with its result"
     figure = site / "gallery" / "ch6_fig6_13_impact_transition.png"
     assert figure.stat().st_size > 10_000
 

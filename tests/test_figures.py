@@ -55,6 +55,8 @@ def test_the_enlarged_view_leaves_out_the_far_pole_and_keeps_the_crossing():
 
 
 def test_the_bode_marks_are_python_controls_margins():
+    """The margins the figure marks are python-control's, and for P the gain margin is the
+    limit over the gain (eq. 2.32's limit 1.206 at K_fp = 0.5: × 2.41)."""
     import control as ct
 
     L = loop("proportional", 0.5, G)
@@ -87,6 +89,7 @@ def test_panels_share_a_scale_that_an_unstable_panel_does_not_set():
 
 
 def test_mode_shading_has_a_legend_for_each_mode_that_occurs():
+    """Impact, blend and force shaded and named in the legend, position said to be unshaded."""
     fig: Figure
     fig, ax = plt.subplots()
     t = np.linspace(0, 1, 100)
@@ -123,3 +126,41 @@ def test_the_run_force_plot_draws_no_reference_in_position_control(tmp_path):
     assert position.any() and (~position).any()
     assert np.all(np.isnan(ref[position])) and not np.any(np.isnan(ref[~position]))
     assert "position control" in label
+
+
+def test_the_scale_keeps_the_reference_when_the_force_stays_below_it():
+    """A press that never reaches its 20 N reference (9 N measured): the dashed 20 N line is
+    inside the shared scale, not clipped by a scale fitted to the measured force."""
+    logs = [_Log(_trace(20.0, 9.0)), _Log(_trace(20.0, 9.0))]
+    for log in logs:
+        log.arrays["force_meas_N"] = np.minimum(log.arrays["force_meas_N"], 9.0)
+    lo, hi = shared_force_limits(logs)
+    assert lo < 0.0 and 20.0 < hi <= 20.0 + 0.6 * 20.0
+
+
+def test_the_bode_figure_draws_the_margins_it_names(tmp_path, monkeypatch):
+    """The figure's legend gives python-control's margins, and its arrows stand at the
+    crossover frequencies."""
+    import control as ct
+
+    from ddarm.viz import analysis_plots
+
+    saved: list[Figure] = []
+    real_save = analysis_plots.save_figure
+
+    def keep(fig, path, **kw):
+        saved.append(fig)
+        return real_save(fig, path, **kw)
+
+    monkeypatch.setattr(analysis_plots, "save_figure", keep)
+    L = loop("proportional", 0.5, G)
+    gm, pm, w_pc, w_gc = ct.margin(L)
+    analysis_plots.bode_figure(L, "P, gain 0.5", tmp_path / "bode.png")
+    mag_ax, phase_ax = saved[0].axes
+    mag_labels = [t.get_text() for t in mag_ax.get_legend().get_texts()]
+    phase_labels = [t.get_text() for t in phase_ax.get_legend().get_texts()]
+    assert mag_labels == [f"gain margin {20 * np.log10(gm):.3g} dB (×{gm:.3g}) at {w_pc:.4g} rad/s"]
+    assert phase_labels == [f"phase margin {pm:.3g}° at {w_gc:.4g} rad/s"]
+    arrows = [a.xy[0] for a in mag_ax.texts + phase_ax.texts]
+    assert np.allclose(sorted(arrows), sorted([w_pc, w_gc]))
+    assert (tmp_path / "bode.png").stat().st_size > 10_000

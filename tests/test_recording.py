@@ -307,3 +307,17 @@ def test_the_viewer_refuses_what_it_cannot_serve(tmp_path: Path):
     )  # fmt: skip
     assert r.returncode == 2 and "--port 70000" in r.stderr
     assert not (tmp_path / "o").exists()  # refused before it ran
+
+
+def test_each_switch_is_one_event_row_in_words():
+    """The flagship's switches, each once, as "position → impact (measured force … N)": the
+    supervisor's record in words, no second row for the same switch, no raw JSON."""
+    from ddarm.viz.recording import _mode_events
+
+    log = loop.run(loop.build(load_scenario("full_task", ["duration_s=6.0"])))
+    rows = _mode_events(log)
+    texts = [text for _, _, text in rows]
+    assert len(rows) == len(log.switches) >= 3
+    assert texts[0].startswith("position → impact (measured force ")
+    assert all("→" in t and "None" not in t and "{" not in t for t in texts)
+    assert [t for t, _, _ in rows] == [s["t_s"] for s in log.switches]

@@ -64,7 +64,7 @@ def test_help_has_no_markup_artifacts():
 
 
 def test_natural_sort_order():
-    from ddarm.units import natural_key
+    from ddarm.names import natural_key
 
     names = ["ch6_fig6_10_x", "ch6_fig6_2_x", "ch6_fig6_1_x", "ch2_tap", "ch6_fig6_19"]
     assert sorted(names, key=natural_key) == [
@@ -101,7 +101,7 @@ def test_sweep_headers_are_whole_keys():
     finally:
         cli.err = old
     assert "…" not in outs[80] and "…" not in outs[200]
-    for part in ("controller.", "gains.", "k_fp", "environment_params.", "stiffness_N_per_m"):
+    for part in ("controller.gains.", "k_fp", "plant.environment_params.", "stiffness_N_per_m"):
         assert part in outs[200], part
     assert "31.23 N" in outs[80] and "91.1 rad/s" in outs[80]
 
@@ -133,7 +133,8 @@ def test_mujoco_warnings_are_one_line_and_the_error_time_is_mujocos(tmp_path):
     summary = [ln for ln in r.stderr.splitlines() if ln.startswith("MuJoCo: ")]
     assert len(summary) == 1 and "solver warnings (" in summary[0], r.stderr
     assert "unstable-state warning" in summary[0]
-    assert "t = 0.0013 s (MuJoCo's time of the bad state" in r.stderr
+    assert "t = 0.0013 s (MuJoCo's time of its first bad state" in r.stderr
+    assert "bad qacc at degree of freedom 'j1' (MuJoCo's DOF 0)" in r.stderr  # as the line says
     assert not (tmp_path / "MUJOCO_LOG.TXT").exists()
 
 

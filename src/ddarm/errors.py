@@ -38,9 +38,14 @@ class UnknownNameError(InputError):
     def __init__(self, kind: str, name: str, valid: Iterable[str], hint: str = "") -> None:
         self.kind = kind
         self.name = name
-        self.valid = sorted(valid)
+        from ddarm.names import natural_sorted, nearest
+
+        self.valid = natural_sorted(valid)
+        close = nearest(name, self.valid)
         super().__init__(
-            f"unknown {kind} {name!r}; expected one of: {', '.join(self.valid) or '(none)'}"
+            f"unknown {kind} {name!r}"
+            + (f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else "")
+            + f"; expected one of: {', '.join(self.valid) or '(none)'}"
             + (f"; {hint}" if hint else "")
         )
 
@@ -58,6 +63,12 @@ class RunFailedError(DdarmError):
     """The run itself failed (exit code 1); the partial log has been written."""
 
 
+def seconds(t_s: float) -> str:
+    """A time as errors give it: to the microsecond, which tells any 300 Hz tick from the next
+    whatever the run's length ("0.003333", "1000.003333", "0")."""
+    return f"{t_s:.6f}".rstrip("0").rstrip(".")
+
+
 class SimulationUnstableError(RunFailedError):
     """MuJoCo flagged a bad state: the simulation diverged.
 
@@ -66,22 +77,30 @@ class SimulationUnstableError(RunFailedError):
     """
 
     def __init__(
-        self, sim_time_s: float, dof: str, warning: str, mujoco_time_s: float | None = None
+        self,
+        sim_time_s: float,
+        dof: str,
+        warning: str,
+        mujoco_time_s: float | None = None,
+        mujoco_dof: int | None = None,
     ) -> None:
         self.sim_time_s = sim_time_s
         self.dof = dof
         self.warning = warning
-        #: MuJoCo's own time of the bad state (its warning's "Time = ..."), where it gave one
+        #: MuJoCo's own time of its first bad state (its warning's "Time = 0.0013", to the four
+        #: decimals MuJoCo prints), where it gave one; and its DOF index
         self.mujoco_time_s = mujoco_time_s
+        self.mujoco_dof = mujoco_dof
         when = (
-            f"t = {mujoco_time_s:g} s (MuJoCo's time of the bad state; the last good tick "
-            f"ended at t = {sim_time_s:.6g} s)"
+            f"t = {mujoco_time_s:.4f} s (MuJoCo's time of its first bad state, to the 4 decimals "
+            f"it gives; the last good tick ended at t = {seconds(sim_time_s)} s)"
             if mujoco_time_s is not None
-            else f"t = {sim_time_s:.6g} s (the end of the last good tick)"
+            else f"t = {seconds(sim_time_s)} s (the end of the last good tick)"
         )
+        where = f" (MuJoCo's DOF {mujoco_dof})" if mujoco_dof is not None else ""
         super().__init__(
             f"simulation went unstable at {when}: MuJoCo reported {warning} at degree of "
-            f"freedom {dof!r}"
+            f"freedom {dof!r}{where}"
         )
 
 
@@ -93,8 +112,8 @@ class NonFiniteTorqueError(RunFailedError):
         self.joint = joint
         self.value = value
         super().__init__(
-            f"non-finite torque {value} commanded for joint {joint!r} at t = {sim_time_s:.6g} s; "
-            "expected a finite number"
+            f"non-finite torque {value} commanded for joint {joint!r} at "
+            f"t = {seconds(sim_time_s)} s; expected a finite number"
         )
 
 
@@ -106,7 +125,7 @@ class ControllerFailedError(RunFailedError):
         self.sim_time_s = sim_time_s
         self.law = law
         self.problem = problem
-        super().__init__(f"the controller {law!r} failed at t = {sim_time_s:.6g} s: {problem}")
+        super().__init__(f"the controller {law!r} failed at t = {seconds(sim_time_s)} s: {problem}")
 
 
 class IdentificationError(RunFailedError):
@@ -124,4 +143,4 @@ class RunInterruptedError(RunFailedError):
 
     def __init__(self, sim_time_s: float) -> None:
         self.sim_time_s = sim_time_s
-        super().__init__(f"interrupted at t = {sim_time_s:.6g} s; the ticks before are kept")
+        super().__init__(f"interrupted at t = {seconds(sim_time_s)} s; the ticks before are kept")

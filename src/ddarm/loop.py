@@ -499,7 +499,7 @@ class Simulation:
         """The run so far as a :class:`~ddarm.runlog.RunLog`."""
         self._ensure_started()
         log = self._recorder.finish(self.context(), self._refs, self.wall_time_s, self.error)
-        return replace(log, tool_messages=list(self.tool_messages)) if self.tool_messages else log
+        return replace(log, tool_messages=tuple(self.tool_messages)) if self.tool_messages else log
 
     def context(self) -> RunContext:
         """What the log needs of the run beyond its columns."""

@@ -536,7 +536,7 @@ class RunLog:
     git_commit: str | None = field(default_factory=lambda: _git_commit())
     #: other tools' messages during the run, one line each (ddarm.toollogs): "MuJoCo: 55
     #: solver warnings (linesearch not convex)"
-    tool_messages: list[str] = field(default_factory=list)
+    tool_messages: tuple[str, ...] = ()
 
     @property
     def ok(self) -> bool:
@@ -568,6 +568,7 @@ class RunLog:
             "physics_timestep_s": self.scenario["plant"]["timestep_s"],
             "metrics": self.metrics,
             "switches": self.switches,
+            "tool_messages": list(self.tool_messages),
             "versions": self.versions,
             "git_commit": self.git_commit,
             "resolved_scenario": self.scenario,
@@ -631,5 +632,6 @@ class RunLog:
             sensor_model=summary.get("sensor_model", "dd_arm"),
             environment=summary.get("environment", {}),
             versions=summary.get("versions", {}),
+            tool_messages=tuple(summary.get("tool_messages", ())),
             git_commit=summary.get("git_commit"),
         )

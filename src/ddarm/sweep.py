@@ -112,6 +112,8 @@ def _row(point: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
     m = dict(summary["metrics"])
     segments = m.pop("segments", [])
     row = {**point, "status": summary["status"], "law": summary["law"].get("spec"), **m}
+    if summary.get("tool_messages"):  # MuJoCo's warnings at this point, one line
+        row["tool_messages"] = summary["tool_messages"]
     for i, s in enumerate(segments):
         row[f"seg{i}_rms_error_N"] = s["rms_error_N"]
         row[f"seg{i}_steady_error_N"] = s["steady_error_N"]

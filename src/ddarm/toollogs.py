@@ -13,6 +13,7 @@
 
 from __future__ import annotations
 
+import _thread
 import re
 import threading
 from collections import Counter
@@ -48,36 +49,52 @@ def kind_of(message: str) -> tuple[str, str]:
     return "other", message.split(". ")[0][:70]
 
 
+@dataclass(frozen=True)
+class BadState:
+    """MuJoCo's first unstable-state warning of a run: what went bad, where and when."""
+
+    field: str  # "QACC", "QVEL", "QPOS" or "CTRL"
+    dof: int
+    time_s: float | None  # MuJoCo's own time ("Time = 0.0013"), where the message gives it
+
+
 @dataclass
 class MujocoMessages:
-    """MuJoCo's warnings while a run was collecting them."""
+    """MuJoCo's warnings while a run was collecting them: kept as they came (the callback
+    only appends: it runs inside MuJoCo's C code) and read when asked."""
 
-    counts: Counter[tuple[str, str]] = field(default_factory=Counter)
-    #: MuJoCo's own time [s] of the first unstable-state warning ("Time = 0.0013")
-    unstable_time_s: float | None = None
+    raw: list[str] = field(default_factory=list)
 
-    def take(self, message: str) -> None:
-        kind, short = kind_of(message)
-        self.counts[(kind, short)] += 1
-        if kind == "unstable-state" and self.unstable_time_s is None:
-            t = _TIME.search(message)
-            if t:
-                self.unstable_time_s = float(t.group(1))
+    @property
+    def counts(self) -> Counter[tuple[str, str]]:
+        return Counter(kind_of(m) for m in self.raw)
+
+    @property
+    def first_bad_state(self) -> BadState | None:
+        for m in self.raw:
+            bad = _BAD_STATE.search(m)
+            if bad:
+                t = _TIME.search(m)
+                time_s = float(t.group(1)) if t else None
+                return BadState(bad.group(1), int(bad.group(2)), time_s)
+        return None
 
     def summary(self) -> str | None:
         """``MuJoCo: 55 solver warnings (linesearch not convex), 1 unstable-state warning
-        (bad QACC at DOF 0, t = 0.0013 s)``; None when there were none."""
-        if not self.counts:
+        (bad QACC at DOF 0, first at t = 0.0013 s)``; None when there were none."""
+        counts = self.counts
+        if not counts:
             return None
         by_kind: dict[str, list[tuple[str, int]]] = {}
-        for (kind, short), n in self.counts.most_common():
+        for (kind, short), n in counts.most_common():
             by_kind.setdefault(kind, []).append((short, n))
+        bad = self.first_bad_state
         parts = []
         for kind, items in by_kind.items():
             n = sum(c for _, c in items)
             what = ", ".join(s if len(items) == 1 else f"{s} ×{c}" for s, c in items[:3])
-            if kind == "unstable-state" and self.unstable_time_s is not None:
-                what += f", first at t = {self.unstable_time_s:g} s"
+            if kind == "unstable-state" and bad is not None and bad.time_s is not None:
+                what += f", first at t = {bad.time_s:g} s"
             parts.append(f"{n} {kind} warning{'s' if n != 1 else ''} ({what})")
         return "MuJoCo: " + ", ".join(parts)
 
@@ -87,11 +104,15 @@ _lock = threading.Lock()
 
 
 def _handler(message: str) -> None:
-    # MuJoCo calls this from C: an exception here would abort the process, so none leaves it
+    # MuJoCo calls this from its C code: an exception leaving it would abort the process (or
+    # come out of mj_step as a FatalError), so nothing leaves it. A Ctrl-C that lands here is
+    # handed back to the main thread, to be raised as soon as MuJoCo returns.
     try:
         if _active:
-            _active[-1].take(message)
-    except Exception:
+            _active[-1].raw.append(message)
+    except KeyboardInterrupt:
+        _thread.interrupt_main()
+    except BaseException:
         pass
 
 
@@ -112,9 +133,10 @@ def mujoco_messages() -> Iterator[MujocoMessages]:
             mujoco.set_mju_user_warning(previous if not _active else _handler)
 
 
-def unstable_time_s() -> float | None:
-    """MuJoCo's time of the first bad state in the run collecting now (None if none)."""
-    return _active[-1].unstable_time_s if _active else None
+def first_bad_state() -> BadState | None:
+    """MuJoCo's first unstable-state warning in the run collecting now (None if none, or if
+    no run is collecting)."""
+    return _active[-1].first_bad_state if _active else None
 
 
 class ToolLog:

@@ -4,9 +4,6 @@ docs say a value's unit without a table of their own."""
 
 from __future__ import annotations
 
-import re
-from typing import Any
-
 #: A key's unit, read off its suffix (the project's naming convention), longest first.
 UNITS = (
     ("_m_per_s2", "m/s²"),
@@ -29,13 +26,6 @@ UNITS = (
     ("_s", "s"),
     ("_m", "m"),
 )
-
-
-def natural_key(name: str) -> list[Any]:
-    """Sort key that orders the numbers in a name by value: fig6_2 before fig6_10."""
-    return [
-        (0, int(p), "") if p.isdigit() else (1, 0, p.lower()) for p in re.split(r"(\d+)", name) if p
-    ]
 
 
 def unit_of(key: str) -> str:

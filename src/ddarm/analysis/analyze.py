@@ -234,13 +234,16 @@ def locus_gains(grid: np.ndarray, gain: float, limit: float | None) -> np.ndarra
     smoothly; zero itself left out (no closed loop to solve)."""
     lo = min(float(grid.min()), gain, 0.0)
     hi = max(float(grid.max()), gain, 0.0)
+    from ddarm.viz.analysis_plots import locus_marks
+
     parts = [grid[grid != 0.0]]
     if lo < 0.0:
         parts.append(-np.geomspace(-lo, -lo * 1e-5, 300))
     if hi > 0.0:
         top = 3.0 * max(limit or 0.0, hi)
         parts.append(np.geomspace(top * 1e-5, top, 600))
-    return np.unique(np.concatenate(parts))
+    gains = np.unique(np.concatenate(parts))
+    return np.unique(np.r_[gains, locus_marks(gains)])
 
 
 def _figures(

@@ -8,6 +8,7 @@ from __future__ import annotations
 import contextlib
 import math
 import os
+import re
 import shutil
 import sys
 import warnings
@@ -24,8 +25,8 @@ from rich.table import Table
 from ddarm import checkpoint, outputs
 from ddarm.errors import DdarmError, InputError, RunInterruptedError
 from ddarm.jsonsafe import dumps
+from ddarm.names import natural_key
 from ddarm.runlog import RunLog
-from ddarm.units import natural_key
 
 if TYPE_CHECKING:
     from ddarm.loop import Simulation
@@ -405,16 +406,27 @@ def _open_viewer(path: Path, web: bool, port: int, bind: str = "127.0.0.1") -> N
     _check_viewer(path, web, port, bind)
     exe = _rerun_binary() or shutil.which("rerun") or str(Path(sys.executable).parent / "rerun")
     files = [str(f) for f in _recordings(path)]
+    from ddarm.toollogs import ToolLog
+
     if not web:
-        subprocess.run([exe, *files], check=False)
+        native = subprocess.Popen([exe, *files], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
+        said = ToolLog("rerun", native.stdout, echo=sys.stderr)  # type: ignore[arg-type]
+        try:
+            native.wait()
+        except KeyboardInterrupt:  # the window goes with ddarm
+            native.terminate()
+            native.wait(timeout=10)
+            raise
+        finally:
+            said.join()
+            if said.summary():  # its log counted, not streamed (errors passed on as they came)
+                err.print(said.summary(), markup=False, highlight=False, soft_wrap=True)
         return
     grpc = port + 1
     host = bind if bind not in ("0.0.0.0", "::") else "localhost"
     host = f"[{host}]" if ":" in host else host
     url = f"http://{host}:{port}/?url=rerun%2Bhttp://{host}:{grpc}/proxy"
     cmd = [exe, *files, "--serve-web", "--web-viewer-port", str(port), "--port", str(grpc)]
-    from ddarm.toollogs import ToolLog
-
     proc = subprocess.Popen(
         [*cmd, "--bind", bind], stdout=subprocess.PIPE, stderr=subprocess.STDOUT
     )
@@ -780,7 +792,8 @@ def sweep(
         Path | None,
         typer.Option(
             help="JSON Lines file each finished point's row is appended to at once "
-            "(default out/sweep_NAME.jsonl)"
+            "(default out/sweep_NAME-DIGEST.jsonl: the digest of the scenario, its overrides and "
+            "the grid)"
         ),
     ] = None,
     resume: Annotated[
@@ -893,11 +906,16 @@ def _sweep_table(scenario: str, keys: list[str], rows: list[dict[str, Any]]) -> 
 
     shown = [*keys, "stable", "contact_losses", "peak_force_meas_N", "dominant_freq_rad_s"]
     table = Table(title=f"sweep of {scenario}")
-    for k in shown:  # the whole key, a line per dotted part: never cut
-        table.add_column(".\n".join(k.split(".")), overflow="fold")
+    for k in shown:  # the whole key: its table path over its name, wrapped but never cut
+        path, dot, name = k.rpartition(".")
+        table.add_column(f"{path}{dot}\n{name}" if path else k, overflow="fold")
     for r in rows:
         table.add_row(*(escape(text(k, r.get(k))) for k in shown))
     err.print(table)
+    warned = sum(1 for r in rows if r.get("tool_messages"))
+    if warned:  # each row keeps its own line; here, one line for the sweep
+        err.print(f"MuJoCo warned at {warned} of {len(rows)} points (tool_messages in their rows)",
+                  markup=False, highlight=False, soft_wrap=True)  # fmt: skip
 
 
 @app.command()
@@ -1217,9 +1235,10 @@ def list_(
 
 def _model_description(path: Path) -> str:
     text = path.read_text(errors="replace")
-    if "<!--" in text:
-        first = text.split("<!--", 1)[1].split("-->", 1)[0].strip().splitlines()[0]
-        return first.removeprefix("ddarm: ").strip()
+    if "<!--" in text:  # the comment's first sentence, whole (it may run over lines)
+        comment = " ".join(text.split("<!--", 1)[1].split("-->", 1)[0].split())
+        first = comment.split(". ", 1)[0].rstrip(".") + "."
+        return re.sub(r"^ddarm(?: [\w.-]+)?: ", "", first).strip()
     return ""
 
 

@@ -11,7 +11,7 @@ import numpy as np
 from ddarm.errors import NonFiniteTorqueError, SimulationUnstableError
 from ddarm.plant.actuation import CLAMPED, command_torque
 from ddarm.plant.compose import ArmLayout
-from ddarm.toollogs import unstable_time_s
+from ddarm.toollogs import first_bad_state
 
 _ZERO3, _ZERO6, _ZERO66 = np.zeros(3), np.zeros(6), np.zeros((6, 6))
 _count_nonzero = np.count_nonzero
@@ -153,6 +153,18 @@ class Plant:
         if not _count_nonzero(self._bad_state_counts):
             return
         w = self.data.warning
+        first = first_bad_state()  # MuJoCo's own first report, where a run collects them
+        if first is not None:
+            for i, (code, _) in enumerate(_BAD_STATE_WARNINGS):
+                self._warn_counts[i] = w[code].number
+            dof = (
+                self.layout.dof_names[first.dof]
+                if first.field != "CTRL" and 0 <= first.dof < len(self.layout.dof_names)
+                else str(first.dof)
+            )
+            raise SimulationUnstableError(
+                last_good_time_s, dof, f"bad {first.field.lower()}", first.time_s, first.dof
+            )
         for i, (code, label) in enumerate(_BAD_STATE_WARNINGS):
             n = w[code].number
             if n != self._warn_counts[i]:
@@ -163,4 +175,4 @@ class Plant:
                     if label != "bad ctrl" and 0 <= info < len(self.layout.dof_names)
                     else str(info)
                 )
-                raise SimulationUnstableError(last_good_time_s, dof, label, unstable_time_s())
+                raise SimulationUnstableError(last_good_time_s, dof, label)

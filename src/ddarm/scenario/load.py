@@ -617,7 +617,7 @@ def _read_scenario(
 ) -> tuple[Path, dict[str, Any], str]:
     path = resolve_path(name_or_path, "scenario")
     raw = apply_overrides(_read_toml(path), overrides)
-    source = str(path) + (" (with --set overrides)" if overrides else "")
+    source = str(path) + (" (with overrides: --set, or a sweep's --grid)" if overrides else "")
     return path, raw, source
 
 

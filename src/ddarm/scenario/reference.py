@@ -59,12 +59,14 @@ def type_name(annotation: Any) -> str:
         return " | ".join(f'"{a}"' if isinstance(a, str) else repr(a) for a in get_args(annotation))
     if origin in (Union, types.UnionType):
         return " | ".join(type_name(a) for a in get_args(annotation))
-    if origin in (list, tuple, dict):
+    if origin is dict:
+        return "table (name = value)"
+    if origin in (list, tuple):
         args = get_args(annotation)
         if origin is tuple and args and all(a is args[0] for a in args):
             return f"array of {len(args)} {type_name(args[0])}"
         inner = ", ".join(type_name(a) for a in args if a is not Ellipsis)
-        return f"{'array' if origin is not dict else 'table'} of {inner}"
+        return f"array of {inner}"
     if annotation is type(None):
         return "none"
     if isinstance(annotation, type):
@@ -92,9 +94,9 @@ def range_of(field: FieldInfo) -> str:
         elif isinstance(m, annotated_types.Lt):
             hi, hi_open = m.lt, True
         elif isinstance(m, annotated_types.MinLen):
-            length.append(f"at least {m.min_length} entries")
+            length.append(f"at least {m.min_length} entr{'y' if m.min_length == 1 else 'ies'}")
         elif isinstance(m, annotated_types.MaxLen):
-            length.append(f"at most {m.max_length} entries")
+            length.append(f"at most {m.max_length} entr{'y' if m.max_length == 1 else 'ies'}")
     if lo is not None and hi is not None:
         text = f"{'(' if lo_open else '['}{lo:g}, {hi:g}{')' if hi_open else ']'}"
     elif lo is not None:
@@ -195,7 +197,8 @@ def markdown_of_rest(text: str) -> str:
 
 
 def _cell(text: str) -> str:
-    return markdown_of_rest(text).replace("|", "\\|").replace("\n", " ")
+    cell = markdown_of_rest(text).replace("|", "\\|").replace("\n", " ")
+    return cell.replace("<", "&lt;").replace(">", "&gt;")  # "out/<name>" is text, not a tag
 
 
 def schema_markdown(heading_level: int = 2) -> str:

@@ -92,8 +92,9 @@ class PlantConfig(_Strict):
     #: the force sensor's damping c2 on each slide [N·s/m]; None: the model file's (3651)
     sensor_damping_Ns_per_m: float | None = Field(None, ge=0, le=1e7)
     #: physics step [s]; unset: the environment file's recommended step (1/3000 s in free space)
-    timestep_s: float | None = Field(None, ge=1e-6, le=0.002)  # s: a microsecond at least
-    integrator: Literal["implicitfast", "implicit", "Euler", "RK4"] = "implicitfast"  # MuJoCo's
+    timestep_s: float | None = Field(None, ge=1e-6, le=0.002)
+    #: MuJoCo's integrator (implicitfast: stable at the default step; RK4 needs a finer one)
+    integrator: Literal["implicitfast", "implicit", "Euler", "RK4"] = "implicitfast"
 
     @field_validator("variant")
     @classmethod
@@ -231,8 +232,8 @@ class Disturbance(_Strict):
     """A force applied to a body for a while: the tap of the tap test (§2.7.4)."""
 
     body: Literal["surface", "tool"] = "surface"  # the body pushed
-    start_s: float = Field(ge=0)
-    duration_s: float = Field(gt=0, le=10)
+    start_s: float = Field(ge=0)  # when the push starts
+    duration_s: float = Field(gt=0, le=10)  # how long it lasts
     force_N: Vec3  # the force, in the world frame
 
 

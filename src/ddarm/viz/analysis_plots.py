@@ -24,6 +24,14 @@ def _nice_gains(lo: float, hi: float) -> np.ndarray:
     return np.array([g for g in out if lo <= g <= hi])
 
 
+def locus_marks(gains: np.ndarray) -> np.ndarray:
+    """The gains marked along a locus drawn over ``gains``: 1-2-5 values on each side of zero
+    it covers, down to a thousandth of its far end (the caller adds them to the gains it
+    solves, so each mark sits at its own gain)."""
+    sides = ((-1.0, -float(gains.min())), (1.0, float(gains.max())))
+    return np.concatenate([sign * _nice_gains(1e-3 * top, top) for sign, top in sides if top > 0])
+
+
 def enlarged_radius(open_poles: np.ndarray, zeros: np.ndarray, marks: list[np.ndarray]) -> float:
     """The half-width [1/s] of the enlarged view: everything but the far-off poles (those more
     than ten times faster than the open-loop poles' median, as the sensor's −28 600 1/s pole
@@ -52,14 +60,8 @@ def root_locus_figures(
     1-2-5 gains along them, the closed-loop poles at the ``chosen`` (gain, poles), and the
     ``crossing`` (limit gain, poles on the imaginary axis), as Figs. 3.2 and 3.3 draw them."""
     paths = []
-    marks_at = np.concatenate(
-        [
-            sign * _nice_gains(1e-3 * top, top)
-            for sign, top in ((-1.0, -float(gains.min())), (1.0, float(gains.max())))
-            if top > 0
-        ]
-    )
-    mark_rows = [int(np.argmin(np.abs(gains - g))) for g in marks_at]
+    marks_at = locus_marks(gains)
+    mark_rows = [int(np.argmin(np.abs(gains - g))) for g in marks_at]  # exact: gains hold them
     radius = enlarged_radius(open_poles, zeros, [m[1] for m in (chosen, crossing) if m is not None])
     for name, lim in (("root_locus.png", None), ("root_locus_enlarged.png", radius)):
         fig, ax = plt.subplots(figsize=(7.0, 5.4))

@@ -60,7 +60,9 @@ def shared_force_limits(logs: Sequence[HasArrays]) -> tuple[float, float]:
     room = max(0.6 * max(abs(r_lo), abs(r_hi)), 5.0)
     lo, hi = min(r_lo, 0.0) - room, r_hi + room
     m_lo, m_hi = float(np.nanmin(meas)), float(np.nanmax(meas))
-    return max(lo, min(m_lo, 0.0) - 0.05 * room), min(hi, m_hi + 0.05 * room)
+    bottom = min(m_lo, r_lo, 0.0) - 0.05 * room  # the references always in view
+    top = max(m_hi, r_hi) + 0.05 * room
+    return max(lo, bottom), min(hi, top)
 
 
 def panel_figure(logs: Sequence[tuple[str, HasArrays]], title: str, path: Path) -> Path:

@@ -24,16 +24,29 @@ MODE_SHADES = {
 }
 
 
+def mode_spans(t: np.ndarray, mode: np.ndarray, m: int) -> list[tuple[float, float]]:
+    """The time spans [s] in mode ``m``: from the first tick of each run of it to the first
+    tick after it (the run's own last tick at the end), so that spans of successive modes
+    meet."""
+    on = np.r_[False, np.asarray(mode) == m, False].astype(np.int8)
+    starts = np.flatnonzero(np.diff(on) == 1)
+    ends = np.flatnonzero(np.diff(on) == -1)  # one past each run
+    last = len(t) - 1
+    return [
+        (float(t[int(a)]), float(t[min(int(b), last)])) for a, b in zip(starts, ends, strict=True)
+    ]
+
+
 def shade_modes(ax: plt.Axes, t: np.ndarray, mode: np.ndarray, alpha: float = 0.12) -> list[Patch]:
     """Shade the spans of ``t`` in each mode but position; return the legend entries of the
     modes that occur (with "unshaded: position control" where it occurs too)."""
     entries = []
     for m, (colour, label) in MODE_SHADES.items():
-        on = mode == m
-        if on.any():
-            ax.fill_between(t, 0, 1, where=on, color=colour, alpha=alpha, lw=0,
-                            transform=ax.get_xaxis_transform())  # fmt: skip
-            entries.append(Patch(facecolor=colour, alpha=min(1.0, 2.5 * alpha), label=label))
+        spans = mode_spans(t, mode, m)
+        for t0, t1 in spans:  # each span meets the next mode's: no gap at a switch
+            ax.axvspan(t0, t1, color=colour, alpha=alpha, lw=0)
+        if spans:
+            entries.append(Patch(facecolor=colour, alpha=alpha, label=label))
     if (mode == Mode.POSITION).any() and entries:
         entries.append(
             Patch(facecolor="white", edgecolor="0.6", label="unshaded: position control")
@@ -69,8 +82,14 @@ def write_run_plots(log: RunLog, out_dir: Path) -> list[Path]:
     paths.append(save_figure(fig, out_dir / "force.png"))
 
     fig, axs = plt.subplots(3, 1, figsize=(8, 6), sharex=True)
+    held = a["mode"] == Mode.POSITION  # off it, the force law sets the force axis, not x_ref
     for i, axx in enumerate(axs):
-        axx.plot(t, a["x_ref_world_m"][:, i] * 1e3, "k--", lw=1.0, label="reference")
+        ref = a["x_ref_world_m"][:, i] * 1e3
+        if i == ax_i:
+            ref = np.where(held, ref, np.nan)
+            axx.text(0.01, 0.92, "reference drawn in position control only", fontsize=7,
+                     transform=axx.transAxes, va="top", color="0.3")  # fmt: skip
+        axx.plot(t, ref, "k--", lw=1.0, label="reference")
         axx.plot(t, a["x_tool_world_m"][:, i] * 1e3, "b-", lw=1.0, label="true")
         axx.set_ylabel(f"{_AXES[i]} [mm]" + (" (force axis)" if i == ax_i else ""))
         axx.grid(alpha=0.3)
@@ -106,4 +125,4 @@ def save_figure(fig: plt.Figure, path: Path, dpi: int = 110, layout: bool = True
     return path
 
 
-__all__ = ["MODE_SHADES", "shade_modes", "write_run_plots"]
+__all__ = ["MODE_SHADES", "mode_spans", "shade_modes", "write_run_plots"]

@@ -82,10 +82,17 @@ def framing(log: RunLog) -> Framing:
     return Framing(tuple(eye.tolist()), tuple(target.tolist()))
 
 
+#: the installed rerun draws state timelines (0.46 does): the mode is drawn as one
+STATE_TIMELINE = all(
+    hasattr(m, a)
+    for m, a in ((rrb, "StateTimelineView"), (rr, "StateChange"), (rr, "StateConfiguration"))
+)
+
+
 def _mode_view() -> rrb.View:
     """The mode as a state timeline (one coloured lane, a span per mode) where the installed
     rerun has one; else its number as a time series."""
-    if hasattr(rrb, "StateTimelineView") and hasattr(rr, "StateChange"):
+    if STATE_TIMELINE:
         return rrb.StateTimelineView(origin="/mode_state", name="mode")
     return rrb.TimeSeriesView(origin="/mode", name="mode (0 pos, 1 impact, 2 blend, 3 force)")
 
@@ -229,7 +236,7 @@ def _series(rec: rr.RecordingStream, log: RunLog) -> None:
 def _mode_states(rec: rr.RecordingStream, t: np.ndarray, mode: np.ndarray) -> None:
     """The mode as state changes (a state timeline's lanes), coloured as the figures shade
     them, where the installed rerun has state timelines."""
-    if not (hasattr(rr, "StateChange") and hasattr(rr, "StateConfiguration")) or not len(t):
+    if not STATE_TIMELINE or not len(t):
         return
     rec.log(
         "/mode_state",
@@ -293,7 +300,7 @@ def _mode_events(log: RunLog) -> list[tuple[float, str, str]]:
         recorded.append(ts)
         force = sw.get("force_N")
         why = f"measured force {force:.2f} N" if force is not None else "timed"
-        out.append((ts, "INFO", f"{sw.get('from_mode')} → {sw.get('to_mode')} ({why})"))
+        out.append((ts, "INFO", f"{sw['from']} → {sw['to']} ({why})"))
     for i in np.flatnonzero(np.diff(mode) != 0) + 1:
         if not any(abs(t[i] - ts) <= 1.5 * tick for ts in recorded):
             out.append((float(t[i]), "INFO", f"{MODES[mode[i - 1]]} → {MODES[mode[i]]}"))
