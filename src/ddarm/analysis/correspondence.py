@@ -29,6 +29,8 @@ class ForceLaw:
             return g["k_fp"] / (s + g["a"])
         if self.name == "low_pass":
             return g["k_fp"] / (s * (s + g["a"]))
+        if self.name == "lead_lag_integral":  # stiffness control's inner law (eq. 4.70)
+            return g["k_fs"] * (s + g["a"]) / (s + g["b"]) + g["k_fi"] / s
         return g.get("k_fp", 0.0) + g.get("k_fi", 0.0) / s + g.get("k_fd", 0.0) * s
 
 
@@ -73,3 +75,45 @@ def equivalent_force_law(Kp: float, Kv: float, mf: float, cf: float, kf: float) 
     raise ValueError(
         f"W = {Kp} + {Kv} s with I = {mf} s² + {cf} s + {kf} is not in the §3.3.1 table"
     )
+
+
+@dataclass(frozen=True)
+class Impedance:
+    """An impedance controller read as §4.6-4.7 read them: the apparent mass M [kg] (None: the
+    arm's own, not modified), damping C [N·s/m] and stiffness K [N/m] it gives the arm, and
+    the explicit force law it carries inside."""
+
+    mass_kg: float | None
+    damping_Ns_per_m: float
+    stiffness_N_per_m: float
+    force_law: ForceLaw
+
+
+def accommodation_impedance(
+    k_fa_m_per_Ns: float, kx_N_per_m: float, kv_Ns_per_m: float, lam_kg: float
+) -> Impedance:
+    """Accommodation control (eqs. 4.60-4.66) as an impedance: M = (K_v K_fa)⁻¹ Λ (4.67),
+    C = K_fa⁻¹ (4.68), K = 0 (4.69), around a PI force law K_fp = K_v K_fa, K_fi = K_x K_fa
+    (eq. 4.66); ``lam_kg`` is the arm's Cartesian inertia Λ along the axis."""
+    k_fp = kv_Ns_per_m * k_fa_m_per_Ns
+    mass = lam_kg / k_fp if k_fp > 0 else float("inf")
+    law = ForceLaw("proportional_integral", {"k_fp": k_fp, "k_fi": kx_N_per_m * k_fa_m_per_Ns})
+    return Impedance(mass, 1.0 / k_fa_m_per_Ns, 0.0, law)
+
+
+def stiffness_impedance(
+    kx_N_per_m: float,
+    kv_Ns_per_m: float,
+    k_fs: float,
+    lead_a_rad_s: float,
+    lag_b_rad_s: float,
+    k_fi: float,
+) -> Impedance:
+    """Stiffness control (eqs. 4.70-4.76) as an impedance: K = K_x; the damping K_v acts on
+    the velocity, not through the force law; no proportional force gain, so M is the arm's own
+    (None): "at best a first order impedance controller" (§4.7.2). Its force law is the
+    lead-lag and integral K_fs (s + a)/(s + b) + K_fi/s."""
+    law = ForceLaw(
+        "lead_lag_integral", {"k_fs": k_fs, "a": lead_a_rad_s, "b": lag_b_rad_s, "k_fi": k_fi}
+    )
+    return Impedance(None, kv_Ns_per_m, kx_N_per_m, law)

@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from ddarm.control.accommodation import AccommodationController, AccommodationGains
 from ddarm.control.controller import Command, Controller, Mode
 from ddarm.control.hybrid import ExplicitForceLaw, HybridController
 from ddarm.control.impedance import ImpedanceController, ImpedanceGains
@@ -34,6 +35,7 @@ from ddarm.control.registry import (
     ref_of,
     resolve_law,
 )
+from ddarm.control.stiffness import StiffnessController, StiffnessGains
 from ddarm.control.supervisor import Phase, Supervisor, SupervisorGains, Switch
 from ddarm.dynamics import ArmModel
 
@@ -49,6 +51,8 @@ def make_controller(
 __all__ = [
     "ENTRY_POINT_GROUP",
     "SHIPPED",
+    "AccommodationController",
+    "AccommodationGains",
     "ArmModel",
     "Command",
     "Controller",
@@ -80,6 +84,8 @@ __all__ = [
     "ProportionalGains",
     "ProportionalIntegralForceController",
     "ProportionalIntegralGains",
+    "StiffnessController",
+    "StiffnessGains",
     "Supervisor",
     "SupervisorGains",
     "Switch",

@@ -28,6 +28,7 @@ from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
 
+from ddarm.control.accommodation import AccommodationController
 from ddarm.control.controller import Controller
 from ddarm.control.impedance import ImpedanceController
 from ddarm.control.impedance_dynamics import ImpedanceDynamicsController
@@ -40,6 +41,7 @@ from ddarm.control.position_dynamics import PositionDynamicsController
 from ddarm.control.potential_field import PotentialFieldController
 from ddarm.control.proportional import ProportionalForceController
 from ddarm.control.proportional_integral import ProportionalIntegralForceController
+from ddarm.control.stiffness import StiffnessController
 from ddarm.control.supervisor import Supervisor
 from ddarm.errors import InputError, UnknownNameError
 
@@ -61,6 +63,8 @@ SHIPPED: dict[str, type[Controller]] = {
         LowPassForceController,
         ImpedanceController,
         ImpedanceDynamicsController,
+        AccommodationController,
+        StiffnessController,
         Supervisor,
     )
 }

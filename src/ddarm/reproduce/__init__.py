@@ -8,12 +8,14 @@ writes the figures.
 
 from collections.abc import Callable
 
-from ddarm.reproduce import ch2_3_5, ch6, ch7
+from ddarm.reproduce import ch2_3_5, ch4, ch6, ch7
 from ddarm.reproduce import claims as _claims
 from ddarm.reproduce.claims import Claim, ClaimFn, run_cached
 
 #: Every claim by name, in chapter order: the chapter modules, listed here.
-CLAIMS: dict[str, tuple[str, ClaimFn]] = {**ch2_3_5.CLAIMS, **ch6.CLAIMS, **ch7.CLAIMS}
+CLAIMS: dict[str, tuple[str, ClaimFn]] = {
+    **ch2_3_5.CLAIMS, **ch4.CLAIMS, **ch6.CLAIMS, **ch7.CLAIMS,
+}  # fmt: skip
 
 
 def run_claims(target: str = "all", progress: Callable[[str], None] | None = None) -> list[Claim]:
@@ -27,4 +29,14 @@ def count_claims(target: str = "all") -> int:
     return len(_claims.selected(CLAIMS, target))
 
 
-__all__ = ["CLAIMS", "Claim", "ch2_3_5", "ch6", "ch7", "count_claims", "run_cached", "run_claims"]
+__all__ = [
+    "CLAIMS",
+    "Claim",
+    "ch2_3_5",
+    "ch4",
+    "ch6",
+    "ch7",
+    "count_claims",
+    "run_cached",
+    "run_claims",
+]
