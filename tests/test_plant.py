@@ -154,3 +154,20 @@ def test_a_run_that_ends_before_its_disturbance_keeps_its_metrics():
     assert log.ok and len(log.arrays["t_s"]) == 150
     assert log.metrics["disturbance_peak_force_true_N"] is None
     assert log.metrics["oscillation_freq_rad_s"] is None
+
+
+def test_a_soft_sensor_cover_sets_k2_and_the_sensor_reads_at_it():
+    """``plant.sensor_stiffness_N_per_m`` (a soft cover on the sensor, §8.3) sets k2 on the
+    three slides; the analysis reads that k2, and the sensor reads its deflection at it, so an
+    open-loop 20 N press measures what it did on the stiff sensor (the 18.6 N of §2.7.4)."""
+    from ddarm.analysis.presets import params_from_scenario
+
+    sets = ["plant.sensor_stiffness_N_per_m=5e4", "duration_s=2.0"]
+    sim = loop.build(load_scenario("press_soft", sets))
+    m = sim.plant.model
+    slides = [m.jnt_stiffness[j] for j in range(m.njnt) if m.joint(j).name.startswith("sensor")]
+    assert len(slides) == 3 and all(k == 5e4 for k in slides)
+    assert params_from_scenario("press_soft", sets).k2 == 5e4
+    soft = loop.run(sim).metrics["steady_force_meas_N"]
+    stiff = loop.run(loop.build(load_scenario("press_soft", ["duration_s=2.0"])))
+    assert abs(soft - stiff.metrics["steady_force_meas_N"]) < 0.05

@@ -131,6 +131,7 @@ class Simulation:
             torque_scale=1.0 if ideal else imp.torque_scale,
             z_joint_damping_Ns_per_m=sc.plant.z_joint_damping_Ns_per_m,
             sensor_damping_Ns_per_m=sc.plant.sensor_damping_Ns_per_m,
+            sensor_stiffness_N_per_m=sc.plant.sensor_stiffness_N_per_m,
         )
         self.plant = Plant(model)
         self.environment = environment_provenance(sc.plant.environment)

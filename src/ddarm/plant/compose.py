@@ -18,7 +18,7 @@ from ddarm.errors import ModelFileError, UnknownNameError
 from ddarm.plant import environments as envs
 
 ARM_JOINTS = ("j1", "j2", "j3", "j4", "j5", "j6")
-SENSOR_JOINTS = ("sensor_x", "sensor_y", "sensor_z")
+SENSOR_JOINTS = ("sensor_x", "sensor_y", "sensor_z")  # the force sensor's slides (tool x, y, z)
 TOOL_BODY = "tool"
 TOOL_SITE = "tool_tip"
 ENV_PREFIX = "env_"
@@ -27,10 +27,6 @@ ENV_PREFIX = "env_"
 def available_models() -> list[str]:
     """Names of the arm models on the search path (``models/*.xml``)."""
     return list(paths.available("model"))
-
-
-#: The force sensor's three slides (tool frame x, y, z) in the arm's model.
-SENSOR_JOINTS = ("sensor_x", "sensor_y", "sensor_z")
 
 
 def model_path(name_or_path: str) -> Path:
@@ -131,12 +127,15 @@ def compose_model(
     torque_scale: float = 1.0,
     z_joint_damping_Ns_per_m: float | None = None,
     sensor_damping_Ns_per_m: float | None = None,
+    sensor_stiffness_N_per_m: float | None = None,
 ) -> mujoco.MjModel:
     """Compile the arm ``model_name`` with ``environment`` attached.
 
     ``z_joint_damping_Ns_per_m`` is the z joint's (j3's) passive viscous damping and
-    ``sensor_damping_Ns_per_m`` the force sensor's c2 on each of its three slides; ``None``
-    keeps the model file's.
+    ``sensor_damping_Ns_per_m`` the force sensor's c2 on each of its three slides, and
+    ``sensor_stiffness_N_per_m`` their k2 (a soft cover on the sensor, §8.3); ``None`` keeps
+    the model file's. The sensor reads its slides' deflection times their stiffness, so a
+    softer k2 is read at its own value.
 
     ``timestep_s`` is the physics step [s]; ``None`` takes the environment file's recommended
     step (1/3000 s in free space). ``torque_scale`` is the fraction of the commanded torque the
@@ -150,14 +149,18 @@ def compose_model(
         spec = mujoco.MjSpec.from_file(str(path))
     except Exception as exc:
         raise ModelFileError(str(path), str(exc)) from exc
-    for names, damping in ((("j3",), z_joint_damping_Ns_per_m),
-                           (SENSOR_JOINTS, sensor_damping_Ns_per_m)):  # fmt: skip
-        if damping is not None:
+    for names, attr, value in (
+        (("j3",), "damping", z_joint_damping_Ns_per_m),
+        (SENSOR_JOINTS, "damping", sensor_damping_Ns_per_m),
+        (SENSOR_JOINTS, "stiffness", sensor_stiffness_N_per_m),
+    ):
+        if value is not None:
             for name in names:
                 joint = spec.joint(name)
                 if joint is None:
-                    raise ModelFileError(str(path), f"no joint {name!r} to set the damping of")
-                joint.damping = [damping] + [0.0] * (len(joint.damping) - 1)
+                    raise ModelFileError(str(path), f"no joint {name!r} to set the {attr} of")
+                old = getattr(joint, attr)
+                setattr(joint, attr, [value] + [0.0] * (len(old) - 1))
     if env is not None and env.path is not None:
         env_path = env.path
         try:

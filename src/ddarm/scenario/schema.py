@@ -91,6 +91,9 @@ class PlantConfig(_Strict):
     z_joint_damping_Ns_per_m: float | None = Field(None, ge=0, le=1e4)
     #: the force sensor's damping c2 on each slide [N·s/m]; None: the model file's (3651)
     sensor_damping_Ns_per_m: float | None = Field(None, ge=0, le=1e7)
+    #: the force sensor's stiffness k2 on each slide [N/m], a soft cover on it (§8.3: 5e4 or
+    #: 2e4); None: the model file's (5e5)
+    sensor_stiffness_N_per_m: float | None = Field(None, ge=1e3, le=1e9)
     #: physics step [s]; unset: the environment file's recommended step (1/3000 s in free space)
     timestep_s: float | None = Field(None, ge=1e-6, le=0.002)
     #: MuJoCo's integrator (implicitfast: stable at the default step; RK4 needs a finer one)
