@@ -10,6 +10,8 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
+from ddarm.names import natural_sorted, nearest
+
 
 class DdarmError(Exception):
     """Root of all ddarm errors."""
@@ -38,8 +40,6 @@ class UnknownNameError(InputError):
     def __init__(self, kind: str, name: str, valid: Iterable[str], hint: str = "") -> None:
         self.kind = kind
         self.name = name
-        from ddarm.names import natural_sorted, nearest
-
         self.valid = natural_sorted(valid)
         close = nearest(name, self.valid)
         super().__init__(

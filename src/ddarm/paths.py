@@ -21,6 +21,8 @@ from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 
+from ddarm.names import natural_key
+
 #: The kinds of file ddarm looks up by name: (folder under a search root, file suffix).
 KINDS: dict[str, tuple[str, str]] = {
     "scenario": ("scenarios", ".toml"),
@@ -98,13 +100,6 @@ def available(kind: str) -> dict[str, Located]:
             if p.is_file():
                 found.setdefault(p.stem, Located(p, root.origin))
     return {k: found[k] for k in sorted(found, key=natural_key)}
-
-
-def natural_key(name: str) -> list[object]:
-    """Sort key that orders embedded numbers by value (``fig6_2`` before ``fig6_10``)."""
-    import re
-
-    return [int(t) if t.isdigit() else t for t in re.split(r"(\d+)", name)]
 
 
 def search_hint() -> str:

@@ -13,7 +13,6 @@ import numpy as np
 from rich.markup import escape
 from rich.table import Table
 
-from ddarm.names import natural_key  # noqa: F401 (the CLI's lists sort by it)
 from ddarm.units import split_unit, unit_of
 
 

@@ -39,22 +39,36 @@ def _yield_mm(log: RunLog) -> list[float]:
     return out
 
 
-def _accommodation(scenario: str) -> tuple[bool, str]:
+def _holds(scenario: str) -> tuple[RunLog, list[float], list[float], bool, str]:
+    """A run's hold errors [N], the tool's give below its reference [mm], whether it stayed
+    stable in contact, and the words that say so."""
     log = run_cached(scenario)
     m = log.metrics
-    errs, dz = _steady(log), _yield_mm(log)
+    kept = bool(m["stable"]) and m["contact_losses"] == 0
+    return (
+        log,
+        _steady(log),
+        _yield_mm(log),
+        kept,
+        (f"stable {m['stable']}, contact losses {m['contact_losses']}"),
+    )
+
+
+def _accommodation(scenario: str) -> tuple[bool, str]:
+    log, errs, dz, kept, status = _holds(scenario)
     k_fi = _gain(log, "kx_N_per_m") * _gain(log, "k_fa_m_per_Ns")
     ramp = log.metrics["segments"][2]["steady_error_N"]
     ramp_expected = 5.0 / k_fi  # type 1 on a ramp: rate / K_fi of the inner PI (eq. 4.66)
     ok = (
-        m["stable"] and m["contact_losses"] == 0 and max(abs(e) for e in errs) < 0.1
+        kept
+        and max(abs(e) for e in errs) < 0.1
         and abs(ramp - ramp_expected) < 0.15 * ramp_expected
-    )  # fmt: skip
+    )
     said = (
         f"steady errors at 10/20/30 N: {', '.join(f'{e:+.3f}' for e in errs)} N, while the tool "
         f"sits {', '.join(f'{d:.3f}' for d in dz)} mm below its reference (no K·Δx in the "
         f"force: K = 0); ramp error {ramp:.3f} N against rate/K_fi = 5/{k_fi:g} = "
-        f"{ramp_expected:.3f} N; stable {m['stable']}, contact losses {m['contact_losses']}"
+        f"{ramp_expected:.3f} N; {status}"
     )
     return bool(ok), said
 
@@ -81,19 +95,16 @@ def accommodation_steel() -> Claim:
 
 
 def _stiffness(scenario: str) -> tuple[bool, str]:
-    log = run_cached(scenario)
-    m = log.metrics
-    errs, dz = _steady(log), _yield_mm(log)
+    log, errs, dz, kept, status = _holds(scenario)
     kx = _gain(log, "kx_N_per_m")
     predicted = [kx * d * 1e-3 for d in dz]
     off = [e - p for e, p in zip(errs, predicted, strict=True)]
-    ok = m["stable"] and m["contact_losses"] == 0 and max(abs(o) for o in off) < 0.05
+    ok = kept and max(abs(o) for o in off) < 0.05
     said = (
         f"steady errors at 10/20/30 N: {', '.join(f'{e:+.3f}' for e in errs)} N; K_x Δx with "
         f"K_x = {kx:g} N/m and the tool {', '.join(f'{d:.4f}' for d in dz)} mm below its "
         f"reference: {', '.join(f'{p:+.3f}' for p in predicted)} N (differences "
-        f"{', '.join(f'{o:+.3f}' for o in off)} N); stable {m['stable']}, contact losses "
-        f"{m['contact_losses']}"
+        f"{', '.join(f'{o:+.3f}' for o in off)} N); {status}"
     )
     return bool(ok), said
 

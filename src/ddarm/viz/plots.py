@@ -13,14 +13,16 @@ from matplotlib.patches import Patch
 
 from ddarm.control import Mode
 from ddarm.runlog import RunLog
+from ddarm.viz.modes import MODE_STYLE
 
 _AXES = "xyz"
 
-#: The shading of each controller mode in every force figure (position control is unshaded).
+#: The shading of each controller mode in every force figure (position control is unshaded):
+#: matplotlib colours (0-1) and legend labels, from ddarm.viz.modes.
 MODE_SHADES = {
-    Mode.IMPACT: ("tab:red", "impact control"),
-    Mode.BLEND: ("tab:orange", "blend (impact → force)"),
-    Mode.FORCE: ("tab:green", "force control"),
+    m: ((rgb[0] / 255, rgb[1] / 255, rgb[2] / 255), label)
+    for m, (rgb, label) in MODE_STYLE.items()
+    if m != Mode.POSITION
 }
 
 

@@ -18,9 +18,11 @@ import numpy as np
 import rerun as rr
 import rerun.blueprint as rrb
 
+from ddarm.control import Mode
 from ddarm.errors import InputError
 from ddarm.potentials.compiled import pseudo_distance_gradient
 from ddarm.runlog import IMPACT_WINDOW_S, RunLog
+from ddarm.viz.modes import MODE_STYLE, MODES
 
 if TYPE_CHECKING:
     from ddarm.loop import Simulation
@@ -28,18 +30,12 @@ if TYPE_CHECKING:
 CHUNK_TICKS = 3000
 POSE_RATE_HZ = 60.0
 APP_ID = "ddarm"
-MODES = ("position", "impact", "blend", "force")
 
 _RED, _BLUE, _GREY = (214, 39, 40), (31, 119, 180), (127, 127, 127)
 _AXIS_COLOURS = ((214, 39, 40), (44, 160, 44), (31, 119, 180))
 _JOINT_COLOURS = (
     (31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75),
 )  # fmt: skip
-#: the modes' colours, as the figures shade them (ddarm.viz.plots.MODE_SHADES)
-MODE_COLOURS = {
-    "position": (160, 160, 160), "impact": (214, 39, 40), "blend": (255, 127, 14),
-    "force": (44, 160, 44),
-}  # fmt: skip
 
 
 #: The commanded-force arrow's default length per newton [m/N]: 20 N is 20 cm.
@@ -241,7 +237,7 @@ def _mode_states(rec: rr.RecordingStream, t: np.ndarray, mode: np.ndarray) -> No
     rec.log(
         "/mode_state",
         rr.StateConfiguration(
-            values=list(MODES), labels=list(MODES), colors=[MODE_COLOURS[m] for m in MODES]
+            values=list(MODES), labels=list(MODES), colors=[MODE_STYLE[m][0] for m in sorted(Mode)]
         ),
         static=True,
     )
