@@ -160,3 +160,27 @@ def test_a_tools_log_is_counted_without_its_colours():
     assert log.summary() == "rerun: 3 log lines (2 INFO, 1 ERROR)"
     assert echo.getvalue() == "rerun: ERROR re_viewer: could not open the file\n"
     assert all("\x1b" not in ln for ln in log.lines)
+
+
+def test_reproduce_draws_a_bar_with_its_count_on_a_terminal(tmp_path):
+    """On a terminal, `ddarm reproduce` shows a bar counting claims, figures and analysis
+    figures against their total (here 1 + 1 + 1 for fig6.13), with the time left."""
+    import io
+    import re
+
+    from rich.console import Console
+
+    import ddarm.cli.app as cli
+
+    buf = io.StringIO()
+    old = cli.err
+    cli.err = Console(file=buf, width=120, force_terminal=True)
+    try:
+        r = CliRunner().invoke(app, ["reproduce", "fig6.13", "--out", str(tmp_path)])
+    finally:
+        cli.err = old
+    assert r.exit_code == 0, r.output
+    shown = re.sub(r"\x1b\[[0-9;?]*[ -/]*[@-~]", "", buf.getvalue())
+    assert "reproduce fig6.13" in shown
+    assert re.search(r"\b[0-3]/3\b", shown), shown[:2000]
+    assert "3/3" in shown or "-:--:--" in shown or re.search(r"\d:\d\d:\d\d", shown)
