@@ -77,6 +77,7 @@ nav:
       - The force control laws: theory/laws.md
       - Impact: theory/impact.md
       - Artificial potentials: theory/potentials.md
+      - Beyond the thesis: theory/beyond.md
   - Reproduction gallery: gallery.md
   - Reference:
       - Command line: reference/cli.md

@@ -104,8 +104,15 @@ def test_analyze_discrete_adds_the_limit_and_poles(tmp_path, monkeypatch):
     radius = [p["spectral_radius"] for p in d["poles"]]
     assert radius[0] < 1 < radius[-1]  # stable at 0.25, unstable at 0.75
     assert all(len(p["z"]) == len(p["s"]) for p in d["poles"])
-    bad = CliRunner().invoke(app, ["analyze", "--law", "pd", "--plant", "press_soft", "--discrete"])
-    assert bad.exit_code == 2
+    bad = CliRunner().invoke(
+        app, ["analyze", "--law", "low_pass", "--plant", "press_soft", "--discrete"]
+    )
+    assert bad.exit_code == 2 and "expected one of" in bad.output
+    pd = CliRunner().invoke(app, ["analyze", "--law", "pd", "--plant", "ch6_fig6_1_proportional",
+                                  "--set", "k_fd=0", "--discrete", "--json"])  # fmt: skip
+    assert pd.exit_code == 0, pd.output  # PD without its derivative is P: P's limit
+    pd_limit = json.loads(pd.stdout)["discrete"]["stability_limit_gain"]
+    assert pd_limit == pytest.approx(d["stability_limit_gain"], rel=1e-8)
     bad = CliRunner().invoke(app, ["analyze", "--law", "proportional", "--discrete"])
     assert bad.exit_code == 2  # a thesis preset is no scenario
 

@@ -30,8 +30,8 @@ def test_claims_select_by_figure():
 def test_the_claim_registry_lists_every_chapter_once():
     """ddarm.reproduce.CLAIMS is the chapter modules' claims, listed explicitly: none lost,
     none twice, whatever was imported before."""
-    from ddarm.reproduce import CLAIMS, ch2_3_5, ch4, ch6, ch7
+    from ddarm.reproduce import CLAIMS, ch2_3_5, ch4, ch6, ch7, ch8
 
-    chapters = [ch2_3_5.CLAIMS, ch4.CLAIMS, ch6.CLAIMS, ch7.CLAIMS]
+    chapters = [ch2_3_5.CLAIMS, ch4.CLAIMS, ch6.CLAIMS, ch7.CLAIMS, ch8.CLAIMS]
     assert len(CLAIMS) == sum(len(c) for c in chapters)
     assert list(CLAIMS) == [n for c in chapters for n in c]

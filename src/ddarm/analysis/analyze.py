@@ -123,7 +123,7 @@ def analyze(
                 "--discrete",
                 [(k, "the sampled-data model takes scenario keys") for k in plant_sets],
             )
-        result["discrete"] = _discrete(plant, law, grid, scen_sets)
+        result["discrete"] = _discrete(plant, law, grid, scen_sets, lp)
     if out is not None:
         result["figures"] = [str(p) for p in _figures(result, law, G, lp, grid, out, scen_sets)]
     return result
@@ -187,8 +187,14 @@ def growth_rate_zero(gains: list[float], growth: list[float | None]) -> float | 
     return None
 
 
-def _discrete(plant: str, law: str, grid: np.ndarray, scen_sets: list[str]) -> dict[str, Any]:
-    """The sampled-data loop model's limit and poles (:mod:`ddarm.analysis.sampled`)."""
+def _discrete(
+    plant: str, law: str, grid: np.ndarray, scen_sets: list[str], lp: LawParams
+) -> dict[str, Any]:
+    """The sampled-data loop model's limit and poles (:mod:`ddarm.analysis.sampled`); the PD
+    laws take the analysis' K_fd and filter pole (``--set k_fd=…``), as its continuous loop
+    does."""
+    from dataclasses import replace
+
     from ddarm.analysis.sampled import LAW_GAINS as SAMPLED_LAWS
     from ddarm.analysis.sampled import sampled_loop
 
@@ -197,6 +203,8 @@ def _discrete(plant: str, law: str, grid: np.ndarray, scen_sets: list[str]) -> d
     if law not in SAMPLED_LAWS:
         raise ScenarioError("--discrete", [("--law", f"expected one of {', '.join(SAMPLED_LAWS)}")])
     model = sampled_loop(plant, scen_sets)
+    if law in ("pd", "pd_filtered"):
+        model = replace(model, k_fd_s=lp.k_fd, filter_a_rad_s=lp.filter_a_rad_s)
     poles = []
     for g in grid:
         z, s = model.poles(law, float(g))

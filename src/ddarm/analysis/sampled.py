@@ -30,8 +30,9 @@ from scipy.optimize import brentq
 
 from ddarm.analysis.fourth_order import FourthOrderParams
 
-#: The laws this model takes, and the gain it varies.
-LAW_GAINS = {"proportional": "k_fp", "integral": "k_fi"}
+#: The laws this model takes, and the gain it varies (PD's K_fd and filter pole are the
+#: loop's own, :attr:`SampledLoop.k_fd_s` and :attr:`SampledLoop.filter_a_rad_s`).
+LAW_GAINS = {"proportional": "k_fp", "integral": "k_fi", "pd": "k_fp", "pd_filtered": "k_fp"}
 
 
 @dataclass(frozen=True)
@@ -81,6 +82,60 @@ def probe_law(
     )
 
 
+def probe_pd(law: str, k_fp: float, k_fd_s: float, kv_Ns_per_m: float, filter_a_rad_s: float,
+             period_s: float) -> DiscreteLaw:  # fmt: skip
+    """The :class:`DiscreteLaw` of a PD law's tick, read off its controller's own
+    ``force_command`` run on unit inputs: ``pd`` (:class:`ddarm.control.pd.PDForceController`),
+    whose state is last tick's error, or ``pd_filtered``
+    (:class:`ddarm.control.pd_filtered.PDFilteredForceController`), whose state is its
+    feedback filter's. The reference is held (its derivative is 0 in the loop)."""
+    from ddarm.control.pd import PDForceController, PDGains
+    from ddarm.control.pd_filtered import PDFilteredForceController, PDFilteredGains
+    from ddarm.sensing import Observation
+
+    zero = np.zeros(3)
+    if law == "pd":
+        pd = PDForceController(PDGains(k_fp=k_fp, k_fd=k_fd_s, kv_Ns_per_m=kv_Ns_per_m), period_s)
+
+        def put(z: float) -> None:
+            pd.previous_error_N = np.array([z, 0.0, 0.0])
+
+        def get() -> float:
+            e = pd.previous_error_N
+            return 0.0 if e is None else float(e[0])
+
+        ctrl: PDForceController | PDFilteredForceController = pd
+    elif law == "pd_filtered":
+        gains = PDFilteredGains(k_fp=k_fp, k_fd=k_fd_s, filter_a_rad_s=filter_a_rad_s,
+                                kv_Ns_per_m=kv_Ns_per_m)  # fmt: skip
+        pdf = PDFilteredForceController(gains, period_s)
+        if pdf.feedback_filter.order != 1:
+            raise ValueError("the feedback filter a/(s + a) has one state")
+
+        def put(z: float) -> None:
+            pdf.feedback_filter.state[0, 0] = z
+
+        def get() -> float:
+            return float(pdf.feedback_filter.state[0, 0])
+
+        ctrl = pdf
+    else:
+        raise KeyError(law)
+
+    def run(f_m: float, xd: float, z0: float) -> tuple[float, float]:
+        ctrl.reset()
+        put(z0)
+        obs = Observation(0.0, np.zeros(6), np.zeros(6), zero, np.array([xd, 0.0, 0.0]),
+                          np.array([f_m, 0.0, 0.0]), 0.0, None)  # type: ignore[arg-type]  # fmt: skip
+        f = ctrl.force_command(obs, None, zero)  # type: ignore[arg-type]
+        return float(f[0]), get()
+
+    meas, inp = run(1.0, 0.0, 0.0)
+    vel, _ = run(0.0, 1.0, 0.0)
+    out, state = run(0.0, 0.0, 1.0)
+    return DiscreteLaw(meas, vel, np.array([out]), np.array([[state]]), np.array([inp]))
+
+
 @dataclass(frozen=True)
 class SampledLoop:
     """The loop's fixed parts: the plant (its own joint damping ``c1_plant``, not K_v), the
@@ -100,6 +155,9 @@ class SampledLoop:
     velocity_gain_per_s: float
     #: K_v on the true velocity instead of the n-cycle one (the delay budget's steps)
     exact_velocity: bool = False
+    #: the PD laws' derivative gain [s] and ``pd_filtered``'s filter pole [rad/s]
+    k_fd_s: float = 0.0
+    filter_a_rad_s: float = 10.0
 
     def budget(self, law: str) -> list[tuple[str, float | None]]:
         """The delay budget: the limit with the ZOH alone (a fresh sample at each tick, the
@@ -138,10 +196,13 @@ class SampledLoop:
         return E[:4, :4], E[:4, 4]
 
     def law(self, law: str, gain: float) -> DiscreteLaw:
-        """The law's tick at ``gain`` (K_fp for P, K_fi for I, the other 0), from its
-        controller's kernel (:func:`probe_law`)."""
+        """The law's tick at ``gain`` (K_fp for P and PD, K_fi for I, the other 0), from its
+        controller's kernel (:func:`probe_law`, :func:`probe_pd`)."""
         if law not in LAW_GAINS:
             raise KeyError(law)
+        if law in ("pd", "pd_filtered"):
+            return probe_pd(law, gain, self.k_fd_s, self.kv_Ns_per_m, self.filter_a_rad_s,
+                            self.period_s)  # fmt: skip
         k_fp, k_fi = (gain, 0.0) if law == "proportional" else (0.0, gain)
         return probe_law(k_fp, k_fi, self.kv_Ns_per_m, self.integrator_b, self.integrator_a)
 
@@ -208,7 +269,7 @@ class SampledLoop:
     def stability_limit_gain(self, law: str, hi: float | None = None) -> float | None:
         """The smallest positive gain at which the spectral radius reaches 1 (brentq); None
         if it stays below up to ``hi``."""
-        hi = hi if hi is not None else (20.0 if law == "proportional" else 500.0)
+        hi = hi if hi is not None else (500.0 if law == "integral" else 20.0)
 
         def margin(k: float) -> float:
             return self.spectral_radius(law, k) - 1.0
@@ -275,4 +336,6 @@ def sampled_loop(scenario: str, overrides: list[str] | None = None) -> SampledLo
         integrator_b=tuple(float(v) for v in integrator.b),
         integrator_a=tuple(float(v) for v in integrator.a),
         velocity_gain_per_s=float(inv_span[2]) if inv_span is not None else 1.0 / (n * T),
+        k_fd_s=float(getattr(rs.gains, "k_fd", 0.0)),
+        filter_a_rad_s=float(getattr(rs.gains, "filter_a_rad_s", 10.0)),
     )

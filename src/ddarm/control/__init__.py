@@ -13,6 +13,7 @@ from ddarm.control.impedance_dynamics import ImpedanceDynamicsController, Impeda
 from ddarm.control.integral import IntegralForceController, IntegralGains
 from ddarm.control.low_pass import LowPassForceController, LowPassGains
 from ddarm.control.open_loop_force import OpenLoopForceController, OpenLoopForceGains
+from ddarm.control.pd import PDForceController, PDGains
 from ddarm.control.pd_filtered import PDFilteredForceController, PDFilteredGains
 from ddarm.control.position import PositionController, PositionGains
 from ddarm.control.position_dynamics import (
@@ -73,6 +74,8 @@ __all__ = [
     "OpenLoopForceGains",
     "PDFilteredForceController",
     "PDFilteredGains",
+    "PDForceController",
+    "PDGains",
     "Phase",
     "PositionController",
     "PositionDynamicsController",

@@ -60,6 +60,12 @@ class PDFilteredForceController(HybridController):
         self._filter = DiscreteFilter([a], [1.0, a], period_s)
         self._prev_fc: np.ndarray | None = None
 
+    @property
+    def feedback_filter(self) -> DiscreteFilter:
+        """The feedback filter L = a/(s + a) on the measured force; its ``state`` is the law's
+        (the sampled-data model probes the law through it)."""
+        return self._filter
+
     def reset(self) -> None:
         self._filter.reset()
         self._prev_fc = None

@@ -35,6 +35,7 @@ from ddarm.control.impedance_dynamics import ImpedanceDynamicsController
 from ddarm.control.integral import IntegralForceController
 from ddarm.control.low_pass import LowPassForceController
 from ddarm.control.open_loop_force import OpenLoopForceController
+from ddarm.control.pd import PDForceController
 from ddarm.control.pd_filtered import PDFilteredForceController
 from ddarm.control.position import PositionController
 from ddarm.control.position_dynamics import PositionDynamicsController
@@ -59,6 +60,7 @@ SHIPPED: dict[str, type[Controller]] = {
         ProportionalForceController,
         IntegralForceController,
         ProportionalIntegralForceController,
+        PDForceController,
         PDFilteredForceController,
         LowPassForceController,
         ImpedanceController,

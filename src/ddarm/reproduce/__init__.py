@@ -8,13 +8,13 @@ writes the figures.
 
 from collections.abc import Callable
 
-from ddarm.reproduce import ch2_3_5, ch4, ch6, ch7
+from ddarm.reproduce import ch2_3_5, ch4, ch6, ch7, ch8
 from ddarm.reproduce import claims as _claims
 from ddarm.reproduce.claims import Claim, ClaimFn, run_cached
 
 #: Every claim by name, in chapter order: the chapter modules, listed here.
 CLAIMS: dict[str, tuple[str, ClaimFn]] = {
-    **ch2_3_5.CLAIMS, **ch4.CLAIMS, **ch6.CLAIMS, **ch7.CLAIMS,
+    **ch2_3_5.CLAIMS, **ch4.CLAIMS, **ch6.CLAIMS, **ch7.CLAIMS, **ch8.CLAIMS,
 }  # fmt: skip
 
 
@@ -36,6 +36,7 @@ __all__ = [
     "ch4",
     "ch6",
     "ch7",
+    "ch8",
     "count_claims",
     "run_cached",
     "run_claims",
