@@ -205,6 +205,22 @@ def test_environment_stiffness_drifts_over_the_run_and_resets():
     assert sim2.plant_faults is not None and sim2.plant_faults.stiffness_at(5.0) == 1.0
 
 
+def test_environment_drift_holds_after_its_end():
+    """With ``environment_drift_end_s`` the stiffness ramps from start to end, then holds:
+    13 000 → 100 000 N/m over one second; an end before the start is refused by name."""
+    r = 87000 / 13000
+    sim = loop.build(load_scenario("ch6_fig6_2_integral", [
+        f"faults.environment_stiffness_drift_per_s={r}", "faults.environment_drift_start_s=2",
+        "faults.environment_drift_end_s=3"]))  # fmt: skip
+    f = sim.plant_faults
+    assert f is not None
+    assert f.stiffness_at(1.9) == 13000.0 and f.stiffness_at(2.5) == pytest.approx(56500.0)
+    assert f.stiffness_at(3.0) == pytest.approx(1e5) and f.stiffness_at(9.0) == pytest.approx(1e5)
+    with pytest.raises(ScenarioError, match="environment_drift_end_s"):
+        load_scenario("ch6_fig6_2_integral", ["faults.environment_drift_start_s=2",
+                                              "faults.environment_drift_end_s=1"])  # fmt: skip
+
+
 def test_faulted_runs_are_deterministic_per_seed():
     """The same seed gives the same faulted run, bit for bit (dropout and noise drawn from
     it); another seed loses other samples."""

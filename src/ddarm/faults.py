@@ -34,6 +34,17 @@ if TYPE_CHECKING:
 MIN_STIFFNESS_N_PER_M = 1.0
 
 
+def drifted_stiffness(k0_N_per_m: float, faults: FaultConfig, t_s: float) -> float:
+    """The environment's stiffness at ``t_s`` under ``faults``' drift [N/m]: k0 (1 + drift τ),
+    τ the time since the drift started, up to its end; at least MIN_STIFFNESS_N_PER_M."""
+    start, end = faults.environment_drift_start_s, faults.environment_drift_end_s
+    tau = max(0.0, t_s - start)
+    if end is not None:
+        tau = min(tau, end - start)
+    drifted = k0_N_per_m * (1 + faults.environment_stiffness_drift_per_s * tau)
+    return max(MIN_STIFFNESS_N_PER_M, drifted)
+
+
 class PlantFaults:
     """The motors' and the environment's faults of a run, applied each tick by the loop:
     :meth:`before_step` after the command is written to the motors, before the physics
@@ -54,7 +65,6 @@ class PlantFaults:
         self._wavenumber = 2 * math.pi / period
         # the environment's drift
         self._drift = faults.environment_stiffness_drift_per_s
-        self._drift_start = faults.environment_drift_start_s
         self._env_joint = int(m.dof_jntid[lay.env_dof]) if lay.env_dof >= 0 else -1
         if self._drift and self._env_joint < 0:
             raise ValueError("faults.environment_stiffness_drift_per_s needs an environment")
@@ -70,9 +80,8 @@ class PlantFaults:
             self._stiffness[self._env_joint] = self._k0
 
     def stiffness_at(self, t_s: float) -> float:
-        """The environment's stiffness at ``t_s`` [N/m]."""
-        drifted = self._k0 * (1 + self._drift * max(0.0, t_s - self._drift_start))
-        return max(MIN_STIFFNESS_N_PER_M, drifted)
+        """The environment's stiffness at ``t_s`` [N/m] (:func:`drifted_stiffness`)."""
+        return drifted_stiffness(self._k0, self.faults, t_s)
 
     def before_step(self, t_s: float) -> None:
         """Apply the ripple to the torques just written to the motors, and set the

@@ -166,6 +166,7 @@ class Simulation:
         self.sensors: SensorModel = self._sensor_factory(self.sensor_setup())
         if controller is None:  # the scenario's own law: its provenance is the scenario's
             self._controller = resolved.make_controller(self.arm)
+            self._bind(self._controller)
         else:
             self.controller = controller
         self._external_ticks = 0
@@ -197,7 +198,14 @@ class Simulation:
             )
         self.resolved = self.resolved.with_controller(ref_of(type(law)), law.gains)
         self._controller = law
+        self._bind(law)
         self._started = False
+
+    def _bind(self, law: Controller) -> None:
+        """Hand a law that reads the simulation it runs in (``needs_simulation``: a law that
+        schedules on this simulation's loop model) the simulation."""
+        if law.needs_simulation:
+            law.bind_simulation(self)
 
     # -- construction -------------------------------------------------------------------------
     def _references(self) -> References:
@@ -272,7 +280,9 @@ class Simulation:
         readings = self.sensors.start(
             qpos[lay.arm_qpos], qvel[lay.arm_dof], qpos[lay.sensor_qpos], n
         )
-        self._recorder = Recorder(n, plant.model.nq, plant.model.nv, readings)
+        self._recorder = Recorder(
+            n, plant.model.nq, plant.model.nv, readings, self.controller.telemetry
+        )
         self._tick = self._make_tick()
         self._k = 0
         self.error = None
@@ -322,6 +332,12 @@ class Simulation:
         rec = self._recorder
         rec_qpos, rec_qvel, rec_tau, rec_f = rec.qpos, rec.qvel, rec.tau_Nm, rec.force_cmd_world_N
         rec_mode, rec_contacts = rec.mode.append, rec.contacts.append
+        rec_law = rec.telemetry if len(rec.telemetry_names) else None
+        law_values = ctrl.telemetry_values
+        if rec_law is not None and len(law_values()) != len(rec.telemetry_names):
+            raise ControllerFailedError(0.0, ctrl.law, (
+                f"telemetry_values() gives {len(law_values())} values for its "
+                f"{len(rec.telemetry_names)} telemetry names {rec.telemetry_names}"))  # fmt: skip
         # tick -> [(body, force)]: the disturbances switched on or off at that tick
         switches: dict[int, list[tuple[int, np.ndarray]]] = {}
         for first, last, body, f in self.disturbance_ticks:
@@ -353,6 +369,8 @@ class Simulation:
             if command is None:
                 try:
                     cmd = compute(obs, ref_at(k))
+                    if rec_law is not None:
+                        rec_law[k] = law_values()
                 except RunFailedError:
                     raise
                 except Exception as exc:  # a law's bug: the run stops here, its log is kept

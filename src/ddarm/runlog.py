@@ -26,7 +26,8 @@ if TYPE_CHECKING:
 #: The steady-state window at the end of a run [s].
 STEADY_WINDOW_S = 0.5
 
-#: Every array of run.npz: (shape, unit, frame, meaning). n is the number of ticks.
+#: Every array of run.npz: (shape, unit, frame, meaning). n is the number of ticks. A law
+#: with telemetry (Controller.telemetry) adds its own (n,) columns, law_NAME.
 ARRAYS: dict[str, tuple[str, str, str, str]] = {
     "t_s": ("(n,)", "s", "-", "tick time"),
     "q": ("(n, 6)", "rad, rad, m, rad, rad, rad", "joint", "true arm joint positions j1-j6"),
@@ -110,7 +111,9 @@ class Recorder:
     contact; the sensors' readings are the :class:`~ddarm.sensing.SensorColumns` the sensors
     wrote during the run."""
 
-    def __init__(self, n: int, nq: int, nv: int, readings: SensorColumns) -> None:
+    def __init__(
+        self, n: int, nq: int, nv: int, readings: SensorColumns, telemetry: Sequence[str] = ()
+    ) -> None:
         self.n = n
         z = np.zeros
         self.qpos = z((n, nq))
@@ -120,6 +123,10 @@ class Recorder:
         self.tau_Nm = z((n, 6))
         self.mode: list[int] = []  # per tick; lists are the cheapest columns for scalars
         self.contacts: list[int] = []  # MuJoCo's contact count (ncon) per tick
+        #: the law's telemetry (Controller.telemetry), one column per name: law_<name>
+        self.telemetry_names = tuple(telemetry)
+        # NaN where the law did not compute (an outside agent's ticks, a failed tick)
+        self.telemetry = np.full((n, len(self.telemetry_names)), np.nan)
 
     @property
     def filled(self) -> int:
@@ -142,6 +149,8 @@ class Recorder:
         f_true = np.einsum("nij,nj->ni", R_true, -k_s * qpos[:, lay.sensor_qpos])
         f_true += ctx.weight_compensation_N
         dirs = refs.direction_world
+        law = {f"law_{name}": self.telemetry[w, i].copy()
+               for i, name in enumerate(self.telemetry_names)}  # fmt: skip
         return {
             "t_s": np.arange(k0, k1) * ctx.period_s,
             "q": qpos[:, lay.arm_qpos],
@@ -166,6 +175,7 @@ class Recorder:
             "x_ref_world_m": refs.x_world_m[w].copy(),
             "mode": np.array(self.mode[w], dtype=np.int8),
             "in_contact": np.array(self.contacts[w], dtype=np.int64) > 0,
+            **law,
         }
 
     def finish(

@@ -28,6 +28,54 @@ def test_the_answer_pd_gains_little_on_a_cover():
     gains = {s: ch8.derivative_gain(table, s) for s, _ in ch8.SENSORS}
     assert gains["stock"] > 5.0, gains
     assert gains["5e4"] < 1.33 and gains["2e4"] < 1.33, gains
+    # the covers' best derivative is inside the noise budget (their limit falls past it);
+    # the stock sensor's is not: its noise-free limit keeps rising, to 45 at K_fd = 0.2 s
+    for s, k2 in ch8.SENSORS:
+        past = ch8.beyond_budget(k2)[0.1]
+        assert (past > table[s]["pd"].limit) == (s == "stock"), (s, past, table[s]["pd"].limit)
     p = [table[s]["proportional"].limit for s, _ in ch8.SENSORS]
     i = [table[s]["integral"].limit for s, _ in ch8.SENSORS]
     assert p == sorted(p) and i[1] > 3 * i[0] and i[2] > 3 * i[0], (p, i)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["adaptive_stiffening", "adaptive_softening"])
+def test_adaptive_claims(name):
+    """Online identification and gain scheduling on a changing surface (see each claim's
+    docstring): the adaptive law stays in contact with its holds within 0.05 N and its K_fi
+    near half the model's limit at the true stiffness; the fixed gain does what it does."""
+    _, fn = ch8.CLAIMS[name]
+    c = fn()
+    assert c.passed, f"{c.figure} {c.claim}: simulated {c.simulated}"
+
+
+@pytest.mark.slow
+def test_the_fixed_gain_on_a_stiffening_surface_is_relieved_not_rung():
+    """What the issue expected of K_fi = 25 as the surface stiffens (to ring or go unstable)
+    is not what happens: the model's ring at K_fi = 25 decays at 2.4/s on 13 000 N/m and at
+    19/s on 100 000, and the run's ring after the change is under 0.1 N RMS. Integral
+    control's limit rises with k3 on this plant (29.8 → 150, §6.5)."""
+    before = ch8.ring_decay_per_s(ch8.STIFFENING, 13000.0, 25.0)
+    after = ch8.ring_decay_per_s(ch8.STIFFENING, 1e5, 25.0)
+    assert before < 0 and after < 5 * before, (before, after)
+    run, _ = ch8.adaptive_run(ch8.STIFFENING, fixed=True)
+    assert run.losses_after_approach == 0 and run.ring_rms_N < 0.1, run
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize(
+    "name", ["acceleration_mass_limit", "acceleration_tracking", "acceleration_impact"]
+)
+def test_acceleration_feedback_claims(name):
+    """Impedance control with acceleration feedback instead of force feedback, beside it
+    (see each claim's docstring): the target mass bounded by twice the arm's inertia, holds
+    set by the spring alone, and at impact the heavy target only force feedback reaches."""
+    _, fn = ch8.CLAIMS[name]
+    c = fn()
+    assert c.passed, f"{c.figure} {c.claim}: simulated {c.simulated}"
+
+
+def test_chapter8_selects_by_chapter():
+    from ddarm.reproduce import count_claims
+
+    assert count_claims("ch8") == len(ch8.CLAIMS) == 6

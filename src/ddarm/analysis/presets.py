@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 import mujoco
 
 from ddarm.analysis.fourth_order import FIRST_ESTIMATE_2_7_4, MODIFIED_2_7_5, FourthOrderParams
 from ddarm.errors import ScenarioError
+
+if TYPE_CHECKING:
+    from ddarm.loop import Simulation
 
 #: Named plants: (parameters, which model) for ``ddarm analyze --plant``.
 PRESETS: dict[str, tuple[FourthOrderParams, str]] = {
@@ -24,8 +28,13 @@ def params_from_scenario(name: str, overrides: list[str] | None = None) -> Fourt
     from ddarm import loop
     from ddarm.scenario import load_scenario
 
-    rs = load_scenario(name, overrides or [])
-    sim = loop.build(rs)
+    return fourth_order_of(loop.build(load_scenario(name, overrides or [])))
+
+
+def fourth_order_of(sim: Simulation) -> FourthOrderParams:
+    """The fourth-order parameters of a built simulation's plant (see
+    :func:`params_from_scenario`); the surface's k3 is its spring's at the moment of the call."""
+    rs = sim.resolved
     m = sim.plant.model
     lay = sim.plant.layout
     if lay.env_dof < 0:

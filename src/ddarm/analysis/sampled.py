@@ -23,12 +23,17 @@ s = ln z / T.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from scipy.linalg import expm
 from scipy.optimize import brentq
 
 from ddarm.analysis.fourth_order import FourthOrderParams
+
+if TYPE_CHECKING:
+    from ddarm.loop import Simulation
 
 #: The laws this model takes, and the gain it varies (PD's K_fd and filter pole are the
 #: loop's own, :attr:`SampledLoop.k_fd_s` and :attr:`SampledLoop.filter_a_rad_s`).
@@ -94,8 +99,17 @@ def probe_pd(law: str, k_fp: float, k_fd_s: float, kv_Ns_per_m: float, filter_a_
     from ddarm.sensing import Observation
 
     zero = np.zeros(3)
+
+    def unchecked(gains: Any, **values: float) -> Any:
+        """``gains`` with ``values`` set past its range checks: the model may ask what a gain
+        the law refuses to run would do (an analysis' grid, a limit's search)."""
+        for key, value in values.items():
+            object.__setattr__(gains, key, float(value))
+        return gains
+
     if law == "pd":
-        pd = PDForceController(PDGains(k_fp=k_fp, k_fd=k_fd_s, kv_Ns_per_m=kv_Ns_per_m), period_s)
+        gains_pd = unchecked(PDGains(), k_fp=k_fp, k_fd=k_fd_s, kv_Ns_per_m=kv_Ns_per_m)
+        pd = PDForceController(gains_pd, period_s)
 
         def put(z: float) -> None:
             pd.previous_error_N = np.array([z, 0.0, 0.0])
@@ -106,8 +120,8 @@ def probe_pd(law: str, k_fp: float, k_fd_s: float, kv_Ns_per_m: float, filter_a_
 
         ctrl: PDForceController | PDFilteredForceController = pd
     elif law == "pd_filtered":
-        gains = PDFilteredGains(k_fp=k_fp, k_fd=k_fd_s, filter_a_rad_s=filter_a_rad_s,
-                                kv_Ns_per_m=kv_Ns_per_m)  # fmt: skip
+        gains = unchecked(PDFilteredGains(), k_fp=k_fp, k_fd=k_fd_s,
+                          filter_a_rad_s=filter_a_rad_s, kv_Ns_per_m=kv_Ns_per_m)  # fmt: skip
         pdf = PDFilteredForceController(gains, period_s)
         if pdf.feedback_filter.order != 1:
             raise ValueError("the feedback filter a/(s + a) has one state")
@@ -300,17 +314,24 @@ def sampled_loop(scenario: str, overrides: list[str] | None = None) -> SampledLo
     """The sampled-data loop of ``scenario``: its plant (``params_from_scenario``), its loop
     rate, its force sensor's schedule over one pattern, its velocity window on the axis, its
     torque scale, its law's K_v and integrator."""
-    from math import gcd
-
     from ddarm import loop
-    from ddarm.analysis.presets import params_from_scenario
-    from ddarm.control.filters import DiscreteFilter
     from ddarm.scenario import load_scenario
 
-    rs = load_scenario(scenario, overrides or [])
-    sim = loop.build(rs)
+    return loop_model(loop.build(load_scenario(scenario, overrides or [])))
+
+
+def loop_model(sim: Simulation) -> SampledLoop:
+    """The sampled-data loop of a built simulation (see :func:`sampled_loop`): what a law that
+    schedules its gains on the model is handed
+    (:meth:`ddarm.control.Controller.bind_simulation`)."""
+    from math import gcd
+
+    from ddarm.analysis.presets import fourth_order_of
+    from ddarm.control.filters import DiscreteFilter
+
+    rs = sim.resolved
     sc = rs.scenario
-    params = params_from_scenario(scenario, overrides or [])
+    params = fourth_order_of(sim)
     m, lay = sim.plant.model, sim.plant.layout
     T = sim.period_s
     # the pattern: the ticks over which the sample times repeat (3 at 300 / 400 Hz)
@@ -338,4 +359,28 @@ def sampled_loop(scenario: str, overrides: list[str] | None = None) -> SampledLo
         velocity_gain_per_s=float(inv_span[2]) if inv_span is not None else 1.0 / (n * T),
         k_fd_s=float(getattr(rs.gains, "k_fd", 0.0)),
         filter_a_rad_s=float(getattr(rs.gains, "filter_a_rad_s", 10.0)),
+    )
+
+
+def stiffness_schedule(
+    model: SampledLoop, law: str, stiffnesses_N_per_m: tuple[float, ...]
+) -> tuple[float | None, ...]:
+    """The stability limit of ``law``'s gain on each surface stiffness k3 [N/m], the rest of
+    ``model`` unchanged: what a law that schedules its gain on an identified stiffness reads
+    (:class:`ddarm.adaptive.AdaptiveIntegralController`). Cached on the
+    model without its k3: runs of one plant in a process share it, whatever their surface."""
+    from dataclasses import replace
+
+    return _schedule(replace(model, plant=replace(model.plant, k3=0.0)), law, stiffnesses_N_per_m)
+
+
+@lru_cache(maxsize=64)
+def _schedule(
+    model: SampledLoop, law: str, stiffnesses_N_per_m: tuple[float, ...]
+) -> tuple[float | None, ...]:
+    from dataclasses import replace
+
+    return tuple(
+        replace(model, plant=replace(model.plant, k3=float(k))).stability_limit_gain(law)
+        for k in stiffnesses_N_per_m
     )

@@ -974,7 +974,8 @@ def reproduce(
     if not claims:
         raise _fail(
             InputError(
-                f"no claims for {target!r}; expected all, ch2, ch3, ch5, ch6, ch7 or e.g. fig6.13"
+                f"no claims for {target!r}; expected all, ch2, ch3, ch4, ch5, ch6, ch7, ch8 or "
+                "e.g. fig6.13"
             )
         )
     if json_:

@@ -9,6 +9,10 @@ from ddarm.control.accommodation import AccommodationController, AccommodationGa
 from ddarm.control.controller import Command, Controller, Mode
 from ddarm.control.hybrid import ExplicitForceLaw, HybridController
 from ddarm.control.impedance import ImpedanceController, ImpedanceGains
+from ddarm.control.impedance_acceleration import (
+    AccelerationImpedanceController,
+    AccelerationImpedanceGains,
+)
 from ddarm.control.impedance_dynamics import ImpedanceDynamicsController, ImpedanceDynamicsGains
 from ddarm.control.integral import IntegralForceController, IntegralGains
 from ddarm.control.low_pass import LowPassForceController, LowPassGains
@@ -29,6 +33,7 @@ from ddarm.control.proportional_integral import (
 from ddarm.control.registry import (
     ENTRY_POINT_GROUP,
     SHIPPED,
+    SHIPPED_BY_NAME,
     LawError,
     LawRef,
     available_laws,
@@ -52,6 +57,9 @@ def make_controller(
 __all__ = [
     "ENTRY_POINT_GROUP",
     "SHIPPED",
+    "SHIPPED_BY_NAME",
+    "AccelerationImpedanceController",
+    "AccelerationImpedanceGains",
     "AccommodationController",
     "AccommodationGains",
     "ArmModel",

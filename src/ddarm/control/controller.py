@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from enum import IntEnum
 from typing import Any, ClassVar, NamedTuple
 
@@ -46,7 +47,14 @@ class Controller(ABC):
       validated against it by pydantic (unknown keys, wrong types and ``__post_init__``'s
       range checks become errors naming the file and key). ``Gains()`` must be valid;
     - ``needs_arm``: whether it uses the controller's model of the arm (Pinocchio); it is
-      then built with one (:class:`~ddarm.dynamics.ArmModel`, the run's, with its model error).
+      then built with one (:class:`~ddarm.dynamics.ArmModel`, the run's, with its model error);
+    - ``needs_simulation`` (optional): whether it reads the simulation it runs in (its plant
+      and sensors: a law that schedules its gains on the scenario's own sampled-data loop
+      model, :func:`ddarm.analysis.sampled.loop_model`); the simulation then hands itself to
+      :meth:`bind_simulation` when it is built, before the first tick;
+    - ``telemetry`` (optional): names (with units) of internal signals the run records per
+      tick, as the log's ``law_<name>`` columns, from :meth:`telemetry_values` after each
+      ``compute`` (an estimate, a scheduled gain).
 
     Every law is built the same way, ``Law(gains, period_s, arm)``: ``gains`` an instance of
     ``Gains`` (``None``: the defaults), ``period_s`` the loop period [s], ``arm`` the model
@@ -58,6 +66,8 @@ class Controller(ABC):
     description: ClassVar[str] = ""
     Gains: ClassVar[type[Any]]
     needs_arm: ClassVar[bool] = False
+    needs_simulation: ClassVar[bool] = False
+    telemetry: ClassVar[tuple[str, ...]] = ()
     mode: Mode = Mode.POSITION
     gains: Any
 
@@ -76,6 +86,14 @@ class Controller(ABC):
     @abstractmethod
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
         """The command for this tick."""
+
+    def bind_simulation(self, simulation: Any) -> None:  # noqa: B027
+        """Take the :class:`ddarm.loop.Simulation` this law runs in (a law that declares
+        ``needs_simulation`` overrides this; it is called when the simulation is built)."""
+
+    def telemetry_values(self) -> Sequence[float]:
+        """This tick's values of :attr:`telemetry`, in its order (called after ``compute``)."""
+        return ()
 
 
 def vector3(values: tuple[float, float, float], name: str, *, minimum: float = 0.0) -> None:

@@ -175,6 +175,18 @@ class ExplicitForceLaw:
         self._integrator.reset()
         self.integral[:] = 0.0
 
+    def retune_integral(self, k_fi: float) -> None:
+        """Act with ``k_fi`` from the next tick on, bumplessly: the integral (and its filter's
+        state) rescaled by old / new so that the term K_fi ∫e, the force it commands, does not
+        jump (a gain scheduler's change; the supervisor's blend keeps ∫e instead)."""
+        if k_fi <= 0.0:
+            raise ValueError(f"k_fi must be > 0, got {k_fi}")
+        if self.k_fi != 0.0:
+            ratio = self.k_fi / k_fi
+            self.integral *= ratio
+            self._integrator.state[:] *= ratio
+        self.k_fi = k_fi
+
     def integral_limit(self) -> float:
         """The anti-windup bound on ∫e at the present K_fi [N·s] (inf: none)."""
         k_fi = self.k_fi

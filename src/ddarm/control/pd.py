@@ -29,7 +29,9 @@ class PDGains:
     position: PositionGains = field(default_factory=PositionGains)
 
     def __post_init__(self) -> None:
-        check_range("k_fp", self.k_fp, -1.0, 20.0)
+        # wider than P's: a derivative lets K_fp go far higher (the stock sensor's limit is
+        # about 45 at K_fd = 0.2 s)
+        check_range("k_fp", self.k_fp, -1.0, 100.0)
         check_range("k_fd", self.k_fd, 0.0, 1.0)
         check_range("kv_Ns_per_m", self.kv_Ns_per_m, 0.0, 1000.0)
 

@@ -31,6 +31,7 @@ from typing import Any
 from ddarm.control.accommodation import AccommodationController
 from ddarm.control.controller import Controller
 from ddarm.control.impedance import ImpedanceController
+from ddarm.control.impedance_acceleration import AccelerationImpedanceController
 from ddarm.control.impedance_dynamics import ImpedanceDynamicsController
 from ddarm.control.integral import IntegralForceController
 from ddarm.control.low_pass import LowPassForceController
@@ -65,10 +66,19 @@ SHIPPED: dict[str, type[Controller]] = {
         LowPassForceController,
         ImpedanceController,
         ImpedanceDynamicsController,
+        AccelerationImpedanceController,
         AccommodationController,
         StiffnessController,
         Supervisor,
     )
+}
+
+
+#: Shipped laws that live above ``ddarm.analysis`` (they schedule on the loop model, whose
+#: analysis imports the laws), found by their module's name as a plug-in's are: the
+#: registry does not import what imports it.
+SHIPPED_BY_NAME: dict[str, str] = {
+    "adaptive_integral": "ddarm.adaptive:AdaptiveIntegralController",
 }
 
 
@@ -156,7 +166,8 @@ def ref_of(cls: type[Controller], spec: str | None = None) -> LawRef:
     module = sys.modules.get(cls.__module__)
     loaded_sha = getattr(module, _SOURCE_SHA, None)
     if spec is None:
-        if SHIPPED.get(cls.law) is cls:
+        by_name = SHIPPED_BY_NAME.get(cls.law)
+        if SHIPPED.get(cls.law) is cls or by_name == f"{cls.__module__}:{cls.__qualname__}":
             spec = cls.law
         elif cls.__module__.startswith(_FILE_PREFIX) and source is not None:
             spec = f"{source}:{cls.__qualname__}"
@@ -186,7 +197,7 @@ def _entry_points() -> dict[str, Any]:
 def available_laws() -> dict[str, str]:
     """Every law that has a name, with where it comes from: ``packaged`` (shipped with ddarm)
     or ``entry point package.module:Class``."""
-    out = {name: "packaged" for name in SHIPPED}
+    out = {name: "packaged" for name in [*SHIPPED, *SHIPPED_BY_NAME]}
     for name, ep in _entry_points().items():
         out.setdefault(name, f"entry point {ep.value}")
     return out
@@ -197,6 +208,9 @@ def resolve_law(spec: str, base_dir: Path | None = None) -> LawRef:
     spec = spec.strip()
     if spec in SHIPPED:
         return ref_of(SHIPPED[spec], spec)
+    if spec in SHIPPED_BY_NAME:
+        where, _, name = SHIPPED_BY_NAME[spec].rpartition(":")
+        return ref_of(check_contract(getattr(importlib.import_module(where), name), spec), spec)
     eps = _entry_points()
     if spec in eps:
         try:

@@ -119,6 +119,12 @@ class Supervisor(Controller):
         def build(phase: Phase) -> Controller:
             if issubclass(phase.law, Supervisor):
                 raise ValueError(f"a supervisor cannot nest another supervisor ({phase.preset!r})")
+            if phase.law.needs_simulation:  # it would need the run, its reset and its gain
+                raise ValueError(
+                    f"{phase.law.law!r} ({phase.preset!r}) reads the simulation it runs in and "
+                    "schedules its own gains, which the supervisor's switches and blend would "
+                    "override: run it as the scenario's law (controller.preset), not a phase"
+                )
             return phase.law(phase.gains, period_s, arm)
 
         approach, impact, contact = g.phases

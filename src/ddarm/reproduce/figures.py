@@ -40,7 +40,7 @@ def write_figure(name: str, out_dir: Path) -> Path:
 
 
 def analysis_figures(target: str, out_dir: Path) -> list[Path]:
-    """The figures of chapters 2, 3 and 5 for ``target`` ("all", "ch2", "ch3", "ch5")."""
+    """The figures of chapters 2, 3, 5, 7 and 8 for ``target`` ("all", "ch2", …)."""
     import numpy as np
 
     from ddarm.analysis.analyze import analyze
@@ -94,6 +94,10 @@ def analysis_figures(target: str, out_dir: Path) -> list[Path]:
             paths += [Path(p) for p in res["figures"]]
     if t in ("all", "ch7"):
         paths += chapter7_figures(out_dir / "ch7")
+    if t in ("all", "ch8"):
+        from ddarm.reproduce.ch8 import chapter8_figures
+
+        paths += chapter8_figures(out_dir / "ch8")
     return paths
 
 

@@ -135,6 +135,11 @@ class SensorConfig(_Strict):
     force_stiffness_N_per_m: float | None = Field(None, ge=100.0, le=1e9)  # it holds the tool
     tool_mass_kg: float | None = Field(None, ge=0, le=10)  # whose weight software removes
     resolver_bits: int = Field(16, ge=4, le=32)  # each joint resolver's resolution
+    #: an accelerometer at the tool, on the arm's side of the force sensor (§8.3): its
+    #: reading is the observation's xdd_tool_world_m_s2 (off: None)
+    accelerometer: bool = False
+    #: the accelerometer's noise, standard deviation per reading per axis [m/s²]
+    accelerometer_noise_m_s2: float = Field(0.02, ge=0, le=100)
     #: the velocity estimate's averaging window per joint, in 300 Hz cycles (eq. 6.11)
     velocity_cycles: Annotated[tuple[int, int, int, int, int, int], BeforeValidator(_array)] = (
         5, 5, 5, 3, 3, 3,
@@ -284,6 +289,18 @@ class FaultConfig(_Strict):
     #: the environment's stiffness k(t) = k0 (1 + drift (t − start)) after start (at least 1 N/m)
     environment_stiffness_drift_per_s: float = Field(0.0, ge=-1, le=100)
     environment_drift_start_s: float = Field(0.0, ge=0)  # when the stiffening starts
+    #: when it stops: the stiffness holds k0 (1 + drift (end − start)) from then on (None: never)
+    environment_drift_end_s: float | None = Field(None, gt=0)
+
+    @model_validator(mode="after")
+    def _drift_ends_after_it_starts(self) -> FaultConfig:
+        end = self.environment_drift_end_s
+        if end is not None and end <= self.environment_drift_start_s:
+            raise ValueError(
+                "environment_drift_end_s must come after environment_drift_start_s "
+                f"({self.environment_drift_start_s:g} s); got {end:g} s"
+            )
+        return self
 
     def force_faults(self) -> list[str]:
         """The keys of force-sensor faults that are set (not at their no-fault value)."""

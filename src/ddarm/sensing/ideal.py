@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 
 from ddarm.dynamics import ArmModel, Kinematics
+from ddarm.sensing.accelerometer import Accelerometer
 from ddarm.sensing.model import SensorSetup
 from ddarm.sensing.observation import Observation, SensorColumns
 from ddarm.sensing.tick import read_tool
@@ -35,6 +36,8 @@ class IdealSensors:
         self.weight_compensation_N = tool_mass_kg * np.asarray(gravity_world_m_s2)
         self._views: tuple[Any, ...] = ()
         self._columns = SensorColumns.zeros(0)
+        #: an accelerometer at the tool (``sensors.accelerometer``; ideal: no noise), or None
+        self.accelerometer: Accelerometer | None = None
 
     def reset(self, q_true: np.ndarray, deflection_m: np.ndarray) -> None:
         """Nothing to reset: an ideal sensor has no history."""
@@ -44,6 +47,9 @@ class IdealSensors:
     ) -> SensorColumns:
         self._views = (q_true, qd_true, deflection_m)
         self._columns = SensorColumns.zeros(n_ticks)
+        if self.accelerometer is not None:
+            assert self._columns.xdd_tool_world_m_s2 is not None
+            self.accelerometer.bind(q_true, qd_true, self._columns.xdd_tool_world_m_s2)
         return self._columns
 
     def read(
@@ -77,7 +83,11 @@ class IdealSensors:
 
     def observe(self, k: int, t_s: float) -> Observation:
         q_true, qd_true, deflection = self._views
-        return self.read(q_true, qd_true, deflection, t_s, self._columns, k)
+        if self.accelerometer is None:
+            return self.read(q_true, qd_true, deflection, t_s, self._columns, k)
+        xdd = self.accelerometer.tick(k)
+        obs = self.read(q_true, qd_true, deflection, t_s, self._columns, k)
+        return obs._replace(xdd_tool_world_m_s2=xdd)
 
     def force_schedule(
         self, n_ticks: int, period_s: float, dt_s: float
@@ -93,9 +103,12 @@ def ideal_sensors(setup: SensorSetup) -> IdealSensors:
     """Ideal sensors for a run: the plant's own sensor stiffness and tool mass (the scenario's
     ``sensors.force_stiffness_N_per_m`` and ``sensors.tool_mass_kg`` where set)."""
     s, lay = setup.config, setup.layout
-    return IdealSensors(
+    sensors = IdealSensors(
         setup.arm,
         s.force_stiffness_N_per_m or lay.sensor_stiffness_N_per_m,
         lay.tool_mass_kg if s.tool_mass_kg is None else s.tool_mass_kg,
         setup.model.opt.gravity.copy(),
     )
+    if s.accelerometer:
+        sensors.accelerometer = Accelerometer(setup.arm, setup.period_s, 0.0, setup.seed)
+    return sensors

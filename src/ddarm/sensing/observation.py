@@ -25,6 +25,9 @@ class Observation(NamedTuple):
     f_world_N: np.ndarray  # (3,) held force sample, rotated to world, weight-compensated
     force_age_s: float  # how old the held force sample is
     kin: Kinematics  # Jacobian, orientation and gravity torques at q
+    #: (3,) the accelerometer's reading (the tool's acceleration, gravity removed), None
+    #: without one (``sensors.accelerometer``)
+    xdd_tool_world_m_s2: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -39,8 +42,11 @@ class SensorColumns:
     f_world_N: np.ndarray  # (n, 3)
     force_age_s: np.ndarray  # (n,)
     gravity_Nm: np.ndarray  # (n, 6) the model's gravity torques at the readings
+    #: (n, 3) the accelerometer's readings (zeros without one)
+    xdd_tool_world_m_s2: np.ndarray | None = None
 
     @classmethod
     def zeros(cls, n: int) -> SensorColumns:
         z = np.zeros
-        return cls(z((n, 6)), z((n, 6)), z((n, 3)), z((n, 3)), z((n, 3)), z(n), z((n, 6)))
+        return cls(z((n, 6)), z((n, 6)), z((n, 3)), z((n, 3)), z((n, 3)), z(n), z((n, 6)),
+                   z((n, 3)))  # fmt: skip

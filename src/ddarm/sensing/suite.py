@@ -8,6 +8,7 @@ from typing import Any
 import numpy as np
 
 from ddarm.dynamics import ArmModel, Kinematics
+from ddarm.sensing.accelerometer import Accelerometer
 from ddarm.sensing.force_sensor import ForceSensor, ForceSensorParams
 from ddarm.sensing.model import SensorSetup, slide_spans
 from ddarm.sensing.observation import Observation, SensorColumns
@@ -54,6 +55,8 @@ class SensorSuite:
         # Pinocchio's J and H at the last readings, for a tick that reads the same (its g is
         # the last row of the gravity column)
         self._model_at_reading = (np.zeros((6, 6)), np.eye(4))
+        #: an accelerometer at the tool (``sensors.accelerometer``), or None
+        self.accelerometer: Accelerometer | None = None
 
     def reset(self, q_true: np.ndarray, deflection_m: np.ndarray) -> None:
         """Start of run: the arm at rest at ``q_true``, a first force sample taken at t = 0."""
@@ -70,6 +73,9 @@ class SensorSuite:
         c = SensorColumns.zeros(n_ticks)
         self.resolvers.bind(q_true, c.q)
         self.velocity.bind(c.q, c.qd)
+        if self.accelerometer is not None:
+            assert c.xdd_tool_world_m_s2 is not None
+            self.accelerometer.bind(q_true, qd_true, c.xdd_tool_world_m_s2)
         # Everything observe() reads, looked up once: the 300 Hz path unpacks one tuple.
         self._bound = (
             self.resolvers.tick,
@@ -83,6 +89,7 @@ class SensorSuite:
             # the faults' per-tick work, None without them (looked up once, here)
             self.force.release if self.force.delayed else None,
             self.force_offset,
+            self.accelerometer.tick if self.accelerometer is not None else None,
         )
         return c
 
@@ -100,7 +107,9 @@ class SensorSuite:
             age_all,
             release,
             offset,
+            accelerate,
         ) = self._bound
+        xdd = accelerate(k) if accelerate is not None else None
         changed = resolvers(k)
         velocity(k)
         if release is not None:
@@ -119,7 +128,7 @@ class SensorSuite:
         x = x_all[k]
         age = age_all[k] = t_s - force.held_time_s
         return Observation(
-            t_s, q, qd, x, xd_all[k], f_all[k], age, Kinematics(x, H[:3, :3], J, g_all[k])
+            t_s, q, qd, x, xd_all[k], f_all[k], age, Kinematics(x, H[:3, :3], J, g_all[k]), xdd
         )
 
     def force_schedule(
@@ -182,6 +191,10 @@ def dd_arm_sensors(setup: SensorSetup) -> SensorSuite:
         dd_arm_force_sensor(setup),
         setup.model.opt.gravity.copy(),
     )
+    if s.accelerometer:
+        suite.accelerometer = Accelerometer(
+            setup.arm, setup.period_s, s.accelerometer_noise_m_s2, setup.seed
+        )
     if faults is not None and (faults.force_bias_N or faults.force_drift_N_per_s):
         direction = np.asarray(setup.fault_direction_world, dtype=float)
         suite.force_offset = (direction, faults.force_bias_N, faults.force_drift_N_per_s)
