@@ -1,0 +1,100 @@
+"""The geared seven-joint arm (issue 16, part 5, a first step): models/geared/panda_arm.xml,
+written from published parameters, against its own definition. Its kinematics are the
+manufacturer's modified Denavit-Hartenberg table; MuJoCo and Pinocchio, both built from the
+file, agree on its mass matrix (reflected rotor inertia included) and gravity torques."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+import pytest
+
+ARM = Path(__file__).resolve().parents[1] / "models" / "geared" / "panda_arm.xml"
+#: (a [m], d [m], alpha [rad]) per joint, then the flange: Craig's modified DH convention
+DH = [(0, 0.333, 0), (0, 0, -np.pi / 2), (0, 0.316, np.pi / 2), (0.0825, 0, np.pi / 2),
+      (-0.0825, 0.384, -np.pi / 2), (0, 0, np.pi / 2), (0.088, 0, np.pi / 2)]  # fmt: skip
+FLANGE_D_M = 0.107
+
+
+def _dh_flange(q: np.ndarray) -> np.ndarray:
+    """The flange's pose (4, 4) from the table: Rx(α) Tx(a) Rz(θ) Tz(d) per joint."""
+
+    def rx(a: float) -> np.ndarray:
+        c, s = np.cos(a), np.sin(a)
+        return np.array([[1, 0, 0, 0], [0, c, -s, 0], [0, s, c, 0], [0, 0, 0, 1.0]])
+
+    def rz(t: float) -> np.ndarray:
+        c, s = np.cos(t), np.sin(t)
+        return np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+
+    def tr(x: float, z: float) -> np.ndarray:
+        T = np.eye(4)
+        T[0, 3], T[2, 3] = x, z
+        return T
+
+    H = np.eye(4)
+    for (a, d, alpha), theta in zip(DH, q, strict=True):
+        H = H @ rx(alpha) @ tr(a, 0) @ rz(theta) @ tr(0, d)
+    return H @ tr(0, FLANGE_D_M)
+
+
+def _random_q(rng: np.random.Generator, m: mujoco.MjModel) -> np.ndarray:
+    lo, hi = m.jnt_range[:, 0], m.jnt_range[:, 1]
+    return lo + (hi - lo) * rng.uniform(0.05, 0.95, m.nq)
+
+
+def test_the_flange_is_where_the_dh_table_puts_it():
+    """At q = 0 the flange sits at (0.088, 0, 0.926) m facing down; at random joint angles
+    within the limits MuJoCo's flange pose is the table's to 1e-12."""
+    m = mujoco.MjModel.from_xml_path(str(ARM))
+    d = mujoco.MjData(m)
+    mujoco.mj_forward(m, d)
+    s = m.site("flange").id
+    assert d.site_xpos[s] == pytest.approx([0.088, 0.0, 0.926], abs=1e-12)
+    assert d.site_xmat[s].reshape(3, 3)[:, 2] == pytest.approx([0, 0, -1], abs=1e-12)
+    rng = np.random.default_rng(16)
+    for _ in range(5):
+        q = _random_q(rng, m)
+        d.qpos[:] = q
+        mujoco.mj_kinematics(m, d)
+        H = _dh_flange(q)
+        assert np.abs(d.site_xpos[s] - H[:3, 3]).max() < 1e-12
+        assert np.abs(d.site_xmat[s].reshape(3, 3) - H[:3, :3]).max() < 1e-12
+
+
+def test_mujoco_and_pinocchio_agree_on_the_dynamics():
+    """M(q) (with the reflected rotor inertia on the diagonal, 0.1 and 0.03 kg·m²) and g(q)
+    from MuJoCo and from Pinocchio, each reading the file: the same to 1e-10."""
+    m = mujoco.MjModel.from_xml_path(str(ARM))
+    d = mujoco.MjData(m)
+    pm = pin.buildModelFromMJCF(str(ARM))
+    pd = pm.createData()
+    assert pm.nq == m.nq == 7
+    assert list(pm.armature) == [0.1] * 4 + [0.03] * 3 == list(m.dof_armature)
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        q = _random_q(rng, m)
+        d.qpos[:], d.qvel[:] = q, 0.0
+        mujoco.mj_forward(m, d)
+        M = np.zeros((7, 7))
+        mujoco.mj_fullM(m, d, M)
+        Mp = pin.crba(pm, pd, q)
+        Mp = np.triu(Mp) + np.triu(Mp, 1).T
+        assert np.abs(M - Mp).max() < 1e-10
+        assert np.abs(d.qfrc_bias - pin.computeGeneralizedGravity(pm, pd, q)).max() < 1e-10
+
+
+def test_the_published_parameters_are_physical():
+    """The links weigh 16.06 kg (the arm without its base and hand); every inertia is
+    positive definite and meets the triangle inequality; the torque limits are 87 N·m on
+    joints 1-4 and 12 N·m on 5-7, the Coulomb friction 0.15-0.64 N·m."""
+    m = mujoco.MjModel.from_xml_path(str(ARM))
+    assert float(m.body_subtreemass[m.body("link1").id]) == pytest.approx(16.062132, abs=1e-6)
+    for b in range(1, m.nbody):
+        principal = np.sort(m.body_inertia[b])
+        assert principal[0] > 0 and principal[0] + principal[1] >= principal[2]
+    assert list(m.actuator_ctrlrange[:, 1]) == [87.0] * 4 + [12.0] * 3
+    assert m.dof_frictionloss.min() > 0.15 and m.dof_frictionloss.max() < 0.65
