@@ -1,8 +1,9 @@
 <!-- ddarm: a CMU DD Arm II-like six-DOF direct-drive SCARA with a compliant force-sensor joint.
      Joint 1 (shoulder) and joint 2 (elbow) turn about vertical axes, joint 3 slides along
-     vertical z, joints 4-6 are a roll-pitch-roll wrist. Between the wrist and the tool sit three
-     slide joints along the tool's axes: the lumped stiffness k2 and damping c2 of the force
-     sensor and the outer arm (thesis eqs. 2.33-2.35, parameters of section 2.7.5).
+     vertical z, joints 4-6 are a roll-pitch-roll wrist. Between the wrist's flange and the tool
+     ddarm composes three slide joints along the tool's axes (models/sensors/force_sensor.xml):
+     the lumped stiffness k2 and damping c2 of the force sensor and the outer arm (thesis
+     eqs. 2.33-2.35, parameters of section 2.7.5).
      Masses: everything that moves with joint 3 up to the sensor spring weighs m_A = 1.46 kg;
      the tool beyond the spring weighs 0.10 kg and the soft environment's moving surface
      0.04 kg, so m_B = 0.14 kg. Units: m, kg, s, N, rad. Only the tool tip collides. -->
@@ -14,9 +15,6 @@
     <joint armature="0" damping="0"/>
     <default class="wrist">
       <joint armature="0.02" damping="0.05"/>
-    </default>
-    <default class="sensor">
-      <joint type="slide" stiffness="5e5" damping="3651" armature="0"/>
     </default>
   </default>
   <worldbody>
@@ -47,17 +45,8 @@
                 <joint name="j6" class="wrist" type="hinge" axis="0 0 1" range="-3.1 3.1"/>
                 <geom name="wrist_flange" type="cylinder" size="0.03 0.01"/>
                 <geom name="sensor_housing" type="cylinder" size="0.04 0.012" pos="0 0 -0.022" rgba="0.8 0.6 0.2 1"/>
-                <body name="tool" pos="0 0 -0.034">
-                  <inertial pos="0 0 -0.06" mass="0.1" diaginertia="1.05e-4 1.05e-4 7.2e-6"/>
-                  <joint name="sensor_x" class="sensor" axis="1 0 0"/>
-                  <joint name="sensor_y" class="sensor" axis="0 1 0"/>
-                  <joint name="sensor_z" class="sensor" axis="0 0 1"/>
-                  <geom name="tool_shaft" type="capsule" fromto="0 0 0 0 0 -0.1" size="0.012"/>
-                  <geom name="tool_tip" type="sphere" size="0.01" pos="0 0 -0.11"
-                        contype="1" conaffinity="0" condim="1" solref="0.0007 1"
-                        solimp="0.99 0.99 0.001 0.5 2" rgba="0.9 0.2 0.2 1"/>
-                  <site name="tool_tip" pos="0 0 -0.12" size="0.003"/>
-                </body>
+                <!-- the force sensor and the tool are composed here (models/sensors/force_sensor.xml) -->
+                <site name="flange" pos="0 0 -0.034" size="0.003"/>
               </body>
             </body>
           </body>

@@ -13,7 +13,6 @@ from ddarm.control.impedance_acceleration import (
     AccelerationImpedanceGains,
 )
 from ddarm.dynamics import ArmModel
-from ddarm.errors import RunFailedError
 from ddarm.reference import ReferenceSample
 from ddarm.scenario import load_scenario
 from ddarm.sensing import Observation
@@ -67,13 +66,24 @@ def test_the_accelerometer_reads_the_arms_mean_acceleration_over_the_tick():
 
 
 def test_without_an_accelerometer_the_law_says_what_to_set():
-    """The law reading an accelerometer on sensors without one: the run fails, naming the
-    key, with its log kept."""
-    sim = loop.build(load_scenario("ch8_acceleration_tracking",
-                                   [*SHORT, "sensors.accelerometer=false"]))  # fmt: skip
-    log = sim.run()
-    assert isinstance(sim.error, RunFailedError) and "sensors.accelerometer" in str(sim.error)
-    assert log.metrics["stable"] is False
+    """The law reading an accelerometer on sensors without one: refused when the scenario
+    loads (an input error, exit 2), naming the key and the two ways out; the differenced
+    velocity needs none."""
+    from ddarm.errors import ScenarioError
+
+    with pytest.raises(ScenarioError, match=r"sensors\.accelerometer") as err:
+        load_scenario("ch8_acceleration_tracking", [*SHORT, "sensors.accelerometer=false"])
+    assert "differenced" in str(err.value)
+    differenced = 'controller.gains.acceleration="differenced"'
+    load_scenario("ch8_acceleration_tracking", [*SHORT, "sensors.accelerometer=false", differenced])
+
+
+def test_the_supervisors_contact_phase_is_checked_too():
+    """An acceleration-feedback contact phase without an accelerometer: the same refusal."""
+    from ddarm.errors import ScenarioError
+
+    with pytest.raises(ScenarioError, match=r"sensors\.accelerometer"):
+        load_scenario("ch8_acceleration_impact", ["sensors.accelerometer=false"])
 
 
 def test_an_accelerometer_does_not_change_the_other_sensors():
@@ -144,6 +154,7 @@ def test_a_scheduling_law_cannot_be_a_supervisor_phase():
     phase it is refused when the scenario loads, naming the key."""
     from ddarm.errors import ScenarioError
 
-    with pytest.raises(ScenarioError, match="scenario's law"):
-        loop.build(load_scenario("ch6_fig6_10_integral_impact",
-                                 ['controller.gains.contact="adaptive_integral"']))  # fmt: skip
+    with pytest.raises(ScenarioError, match="scenario's law") as err:
+        load_scenario("ch6_fig6_10_integral_impact",
+                      ['controller.gains.contact="adaptive_integral"'])  # fmt: skip
+    assert "controller.gains.contact" in str(err.value)

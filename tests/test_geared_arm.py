@@ -48,13 +48,15 @@ def _random_q(rng: np.random.Generator, m: mujoco.MjModel) -> np.ndarray:
 
 def test_the_flange_is_where_the_dh_table_puts_it():
     """At q = 0 the flange sits at (0.088, 0, 0.926) m facing down; at random joint angles
-    within the limits MuJoCo's flange pose is the table's to 1e-12."""
+    within the limits MuJoCo's flange pose is the table's to 1e-12 (the site is the table's
+    flange frame turned half a turn about x: the tool extends along its −z)."""
     m = mujoco.MjModel.from_xml_path(str(ARM))
     d = mujoco.MjData(m)
     mujoco.mj_forward(m, d)
     s = m.site("flange").id
     assert d.site_xpos[s] == pytest.approx([0.088, 0.0, 0.926], abs=1e-12)
-    assert d.site_xmat[s].reshape(3, 3)[:, 2] == pytest.approx([0, 0, -1], abs=1e-12)
+    assert d.site_xmat[s].reshape(3, 3)[:, 2] == pytest.approx([0, 0, 1], abs=1e-12)
+    half_turn = np.diag([1.0, -1.0, -1.0])  # Rx(π)
     rng = np.random.default_rng(16)
     for _ in range(5):
         q = _random_q(rng, m)
@@ -62,7 +64,7 @@ def test_the_flange_is_where_the_dh_table_puts_it():
         mujoco.mj_kinematics(m, d)
         H = _dh_flange(q)
         assert np.abs(d.site_xpos[s] - H[:3, 3]).max() < 1e-12
-        assert np.abs(d.site_xmat[s].reshape(3, 3) - H[:3, :3]).max() < 1e-12
+        assert np.abs(d.site_xmat[s].reshape(3, 3) - H[:3, :3] @ half_turn).max() < 1e-12
 
 
 def test_mujoco_and_pinocchio_agree_on_the_dynamics():
@@ -98,3 +100,22 @@ def test_the_published_parameters_are_physical():
         assert principal[0] > 0 and principal[0] + principal[1] >= principal[2]
     assert list(m.actuator_ctrlrange[:, 1]) == [87.0] * 4 + [12.0] * 3
     assert m.dof_frictionloss.min() > 0.15 and m.dof_frictionloss.max() < 0.65
+
+
+def test_the_force_sensor_composes_onto_the_geared_arm_too():
+    """The same part as on the DD Arm II: the sensor's slides and the tool on link 7's flange,
+    the tool tip 0.12 m beyond it, 0.806 m high at q = 0; Pinocchio, built from the composed
+    file, has the seven arm joints and the three slides (one composite joint of three)."""
+    import mujoco as mj
+
+    from ddarm.plant.compose import SENSOR_JOINTS, arm_spec, composed_arm_file
+
+    m = arm_spec(str(ARM)).compile()
+    d = mj.MjData(m)
+    mj.mj_kinematics(m, d)
+    assert m.body(int(m.body("tool").parentid[0])).name == "link7"
+    assert d.site_xpos[m.site("tool_tip").id] == pytest.approx([0.088, 0.0, 0.806], abs=1e-12)
+    pm = pin.buildModelFromMJCF(str(composed_arm_file(str(ARM))))
+    names = [pm.names[i] for i in range(1, pm.njoints)]
+    assert names == [f"j{i}" for i in range(1, 8)] + [f"Composite_{SENSOR_JOINTS[0]}"]
+    assert pm.nq == 10

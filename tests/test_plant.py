@@ -11,7 +11,7 @@ import numpy as np
 import pytest
 
 from ddarm import loop
-from ddarm.errors import NonFiniteTorqueError, SimulationUnstableError
+from ddarm.errors import ModelFileError, NonFiniteTorqueError, SimulationUnstableError
 from ddarm.plant import EnvironmentSpec, Plant, compose_model
 from ddarm.scenario import load_scenario
 
@@ -171,3 +171,44 @@ def test_a_soft_sensor_cover_sets_k2_and_the_sensor_reads_at_it():
     soft = loop.run(sim).metrics["steady_force_meas_N"]
     stiff = loop.run(loop.build(load_scenario("press_soft", ["duration_s=2.0"])))
     assert abs(soft - stiff.metrics["steady_force_meas_N"]) < 0.05
+
+
+def test_the_force_sensor_is_composed_onto_the_arms_flange():
+    """The DD Arm II's file ends at its flange site; composition attaches the force sensor's
+    slides and the tool there (models/sensors/force_sensor.xml), with k2 = 5e5 N/m and
+    c2 = 3651 N·s/m, the tool 0.034 m below the flange body. Pinocchio, built from the same
+    composed file, has the same tool tip as MuJoCo at a random pose."""
+    import mujoco
+    import pinocchio as pin
+
+    from ddarm.plant.compose import SENSOR_JOINTS, arm_spec, composed_arm_file, model_path
+
+    raw = mujoco.MjSpec.from_file(str(model_path("ddarm2")))
+    assert raw.joint("sensor_z") is None and raw.site("flange") is not None
+    m = arm_spec("ddarm2").compile()
+    for name in SENSOR_JOINTS:
+        j = m.joint(name)
+        assert j.stiffness[0] == 5e5 and m.dof_damping[j.dofadr[0]] == 3651.0
+    tool = m.body("tool")
+    assert m.body(int(tool.parentid[0])).name == "wrist_flange"
+    assert tool.pos == pytest.approx([0.0, 0.0, -0.034])
+    d = mujoco.MjData(m)
+    q = np.array([0.4, -0.9, -0.1, 0.3, 0.2, -0.5])
+    d.qpos[:6] = q
+    mujoco.mj_kinematics(m, d)
+    pm = pin.buildModelFromMJCF(str(composed_arm_file("ddarm2")))
+    pd = pm.createData()
+    pin.framesForwardKinematics(pm, pd, np.concatenate([q, np.zeros(3)]))
+    tip = pd.oMf[pm.getFrameId("tool_tip")].translation
+    assert np.abs(tip - d.site_xpos[m.site("tool_tip").id]).max() < 1e-12
+
+
+def test_an_arm_without_a_flange_is_refused_by_name(tmp_path):
+    """An arm file with neither sensor slides nor a flange site: the error names the site."""
+    from ddarm.plant.compose import arm_spec
+
+    bare = tmp_path / "bare.xml"
+    bare.write_text('<mujoco><worldbody><body name="b"><joint name="j1"/>'
+                    '<geom size="0.1"/></body></worldbody></mujoco>')  # fmt: skip
+    with pytest.raises(ModelFileError, match="flange"):
+        arm_spec(str(bare))

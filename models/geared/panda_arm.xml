@@ -13,7 +13,9 @@
        7      0.088     0       pi/2
        flange 0         0.107   0
      each body placed at (a, -d sin alpha, d cos alpha), turned by alpha about x, its joint
-     about its own z. At q = 0 the flange sits at (0.088, 0, 0.926) m, facing down.
+     about its own z. At q = 0 the flange sits at (0.088, 0, 0.926) m, facing down. The site
+     "flange" is the DH flange frame turned half a turn about x: ddarm's sensor part extends
+     its tool along the site's -z (as on the DD Arm II, whose flange site points up).
      Link masses, centres of mass and inertias (in the link frames above): the feasible set
      identified by Gaz, Cognetti, Oliva, Robuffo Giordano and De Luca, "Dynamic identification
      of the Franka Emika Panda robot with retrieval of feasible parameters using
@@ -75,7 +77,7 @@
                             fullinertia="0.012516 0.010027 0.004815 -0.000428 -0.001196 -0.000741"/>
                   <joint name="j7" class="small" range="-2.8973 2.8973" frictionloss="0.282445"/>
                   <geom type="cylinder" size="0.04 0.03" pos="0 0 0.077"/>
-                  <site name="flange" pos="0 0 0.107" size="0.005"/>
+                  <site name="flange" pos="0 0 0.107" quat="0 1 0 0" size="0.005"/>
                 </body>
               </body>
             </body>

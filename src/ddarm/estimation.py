@@ -21,8 +21,12 @@ the measured force [N] and p_0 the surface's rest point. In three stages:
    100 000 N/m at 20 N) and hold the estimate back for seconds. A hold identifies k_e from
    its level alone;
 3. **c_e** from what k_e leaves, f − k_e (p − p_0) = c_e ṗ, by its own recursive least
-   squares, only on samples that move (|ṗ| above ``damping_min_speed_m_s``): a hold has no
-   motion to show a damping, and c_e's standard error says how little it has seen. Fitted
+   squares, only on samples that move (|ṗ| above ``damping_min_speed_m_s``) while k_e is
+   settled (two of its memories into stage 2, within 5 % of itself a memory ago, and the
+   sample's ratio within three standard deviations of it: a converging or changing k_e
+   lags, and its lag would read as a damping). A hold has no
+   motion to show a damping: c_e stays unidentified (NaN, its standard error infinite)
+   until something moves. Fitted
    jointly with k_e, c_e would take up the lag of k_e whenever the surface drifts under a
    held force (its motion then correlates with the change) and spoil both.
 
@@ -43,6 +47,12 @@ import numpy as np
 P_SCALE_M, V_SCALE_M_S = 1e-3, 1e-2
 #: Stage 2 skips samples shallower than this [mm] (the ratio f / (p − p_0) is noise there).
 MIN_PENETRATION_MM = 0.01
+#: k_e counts as steady when it moved less than this fraction over its last memory: only then
+#: is c_e fitted (a changing surface's lagging k_e would read as a damping).
+STEADY_STIFFNESS = 0.05
+#: … and on a sample whose ratio f / (p − p_0) is within this many of its residuals' standard
+#: deviations of k_e (a surface that has just begun to change is a surprise first).
+INNOVATION_GATE = 3.0
 
 
 @dataclass(frozen=True)
@@ -113,6 +123,9 @@ class EnvironmentRLS:
         self.rest_min_rise_N = rest_min_rise_N
         self.damping_forgetting = damping_forgetting
         self.damping_min_speed_m_s = damping_min_speed_m_s
+        #: c_e is fitted from this many stage-2 samples on, once k_e has settled (two of its
+        #: memories, 2 / (1 − λ))
+        self.damping_after_samples = round(2.0 / max(1.0 - forgetting, 1e-6))
         self.initial_covariance = initial_covariance
         self.max_covariance = max_covariance
         self.reset()
@@ -128,6 +141,7 @@ class EnvironmentRLS:
         self._k = _ScalarRLS(self.forgetting, self.initial_covariance, self.max_covariance)
         self._c = _ScalarRLS(self.damping_forgetting, self.initial_covariance, self.max_covariance)
         self.samples = 0
+        self._k_then, self._k_steady = 0.0, False  # k_e a memory ago; whether it held since
 
     @property
     def started(self) -> bool:
@@ -154,8 +168,15 @@ class EnvironmentRLS:
         d = (p_m - self.rest_point_m) / P_SCALE_M  # the penetration [mm]
         if d < MIN_PENETRATION_MM:  # at the surface: the ratio is all noise
             return
+        innovation = f_N / d - self._k.theta  # before the update: the ratio's surprise
+        usual = innovation * innovation <= INNOVATION_GATE**2 * self._k.var
         self._k.update(1.0, f_N / d)
-        if abs(v_m_s) >= self.damping_min_speed_m_s:
+        memory = self.damping_after_samples // 2
+        if self._k.n % memory == 0:  # k_e steady over its last memory (a surface not changing)
+            k_then, self._k_then = self._k_then, self._k.theta
+            self._k_steady = abs(self._k.theta - k_then) <= STEADY_STIFFNESS * abs(self._k.theta)
+        settled = self._k.n >= self.damping_after_samples and self._k_steady and usual
+        if settled and abs(v_m_s) >= self.damping_min_speed_m_s:  # else k_e's lag reads as c_e
             self._c.update(v_m_s / V_SCALE_M_S, f_N - self._k.theta * d)
 
     def _rest_step(self, phi: np.ndarray, f_N: float) -> None:

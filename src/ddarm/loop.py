@@ -38,6 +38,20 @@ from ddarm.sensing import SENSOR_MODELS, Observation, SensorFactory, SensorModel
 _FORCE_SHAPE, _TAU_SHAPE = (3,), (6,)
 
 
+def _check_telemetry(values: object, names: tuple[str, ...]) -> None:
+    """A law's first telemetry_values(): one float per name of its telemetry."""
+    try:
+        n = len(values)  # type: ignore[arg-type]
+    except TypeError:
+        n = -1
+    if n != len(names):
+        got = f"{n} values" if n >= 0 else f"a {type(values).__name__}"
+        raise ValueError(
+            f"telemetry_values() must return a sequence of {len(names)} floats, one per name of "
+            f"its telemetry {names}; got {got}"
+        )
+
+
 def _bad(cmd: object) -> str:
     """What is wrong with a command that is not Command(force (3,), tau (6,))."""
     parts = []
@@ -334,10 +348,7 @@ class Simulation:
         rec_mode, rec_contacts = rec.mode.append, rec.contacts.append
         rec_law = rec.telemetry if len(rec.telemetry_names) else None
         law_values = ctrl.telemetry_values
-        if rec_law is not None and len(law_values()) != len(rec.telemetry_names):
-            raise ControllerFailedError(0.0, ctrl.law, (
-                f"telemetry_values() gives {len(law_values())} values for its "
-                f"{len(rec.telemetry_names)} telemetry names {rec.telemetry_names}"))  # fmt: skip
+        names = rec.telemetry_names
         # tick -> [(body, force)]: the disturbances switched on or off at that tick
         switches: dict[int, list[tuple[int, np.ndarray]]] = {}
         for first, last, body, f in self.disturbance_ticks:
@@ -370,7 +381,10 @@ class Simulation:
                 try:
                     cmd = compute(obs, ref_at(k))
                     if rec_law is not None:
-                        rec_law[k] = law_values()
+                        values = law_values()
+                        if k == 0:
+                            _check_telemetry(values, names)
+                        rec_law[k] = values
                 except RunFailedError:
                     raise
                 except Exception as exc:  # a law's bug: the run stops here, its log is kept

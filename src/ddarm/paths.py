@@ -29,6 +29,7 @@ KINDS: dict[str, tuple[str, str]] = {
     "controller": ("controllers", ".toml"),
     "model": ("models", ".xml"),
     "environment": ("models/environments", ".xml"),
+    "sensor": ("models/sensors", ".xml"),
 }
 
 #: The environment variable listing extra search folders.

@@ -921,7 +921,8 @@ def _sweep_table(scenario: str, keys: list[str], rows: list[dict[str, Any]]) -> 
 @app.command()
 def reproduce(
     target: Annotated[
-        str, typer.Argument(help="all, ch2, ch3, ch5, ch6, ch7, or a figure such as fig6.13")
+        str,
+        typer.Argument(help="all, ch2, ch3, ch4, ch5, ch6, ch7, ch8, or a figure such as fig6.13"),
     ] = "all",
     out: Annotated[Path, typer.Option(help="folder for the figures")] = Path("out/reproduce"),
     figures: Annotated[bool, typer.Option(help="write the thesis-style figures")] = True,

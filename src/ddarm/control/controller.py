@@ -87,6 +87,13 @@ class Controller(ABC):
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
         """The command for this tick."""
 
+    @classmethod
+    def check_scenario(cls, gains: Any, scenario: Any) -> list[tuple[str, str]]:
+        """What this law needs of the scenario beyond its gains (a sensor, another law's
+        absence), as (key, what is wrong) pairs; the scenario layer raises them when the
+        scenario loads, an input error naming each key. None by default."""
+        return []
+
     def bind_simulation(self, simulation: Any) -> None:  # noqa: B027
         """Take the :class:`ddarm.loop.Simulation` this law runs in (a law that declares
         ``needs_simulation`` overrides this; it is called when the simulation is built)."""

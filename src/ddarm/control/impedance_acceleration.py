@@ -15,7 +15,7 @@ acceleration feedback gain" (§4.4). At M = Λ both laws are the same spring and
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from pydantic import ConfigDict
@@ -74,6 +74,13 @@ class AccelerationImpedanceController(HybridController):
         self._arm: ArmModel = self.arm
         self._prev_xd: np.ndarray | None = None
         self._xdd = np.zeros(3)
+
+    @classmethod
+    def check_scenario(cls, gains: Any, scenario: Any) -> list[tuple[str, str]]:
+        if gains.acceleration == "accelerometer" and not scenario.sensors.accelerometer:
+            return [("sensors.accelerometer", "impedance_acceleration reads an accelerometer: "
+                     'set it true, or controller.gains.acceleration = "differenced"')]  # fmt: skip
+        return []
 
     def reset(self) -> None:
         self._prev_xd = None

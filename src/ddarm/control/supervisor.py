@@ -102,6 +102,22 @@ class Supervisor(Controller):
     gains: SupervisorGains
     needs_arm = True  # handed on to phase laws that need it
 
+    @classmethod
+    def check_scenario(cls, gains: Any, scenario: Any) -> list[tuple[str, str]]:
+        """Each phase's own needs, and no phase that schedules its own gains on the
+        simulation it runs in (the supervisor's switches and blend would override them)."""
+        problems: list[tuple[str, str]] = []
+        for name, phase in zip(("approach", "impact", "contact"), gains.phases, strict=False):
+            if phase is None:
+                continue
+            if phase.law.needs_simulation:
+                problems.append((f"controller.gains.{name}", (
+                    f"{phase.law.law!r} reads the simulation it runs in and schedules its own "
+                    "gains, which the supervisor's switches and blend would override: run it "
+                    "as the scenario's law (controller.preset), not as a phase")))  # fmt: skip
+            problems += phase.law.check_scenario(phase.gains, scenario)
+        return problems
+
     def __init__(
         self,
         gains: SupervisorGains | None = None,
@@ -119,12 +135,6 @@ class Supervisor(Controller):
         def build(phase: Phase) -> Controller:
             if issubclass(phase.law, Supervisor):
                 raise ValueError(f"a supervisor cannot nest another supervisor ({phase.preset!r})")
-            if phase.law.needs_simulation:  # it would need the run, its reset and its gain
-                raise ValueError(
-                    f"{phase.law.law!r} ({phase.preset!r}) reads the simulation it runs in and "
-                    "schedules its own gains, which the supervisor's switches and blend would "
-                    "override: run it as the scenario's law (controller.preset), not a phase"
-                )
             return phase.law(phase.gains, period_s, arm)
 
         approach, impact, contact = g.phases

@@ -49,10 +49,14 @@ class ArmModel:
         tool_mass_error_kg: float = 0.0,
         inertia_scale: float = 1.0,
     ) -> None:
+        from ddarm.plant.compose import composed_arm_file
+
         path = paths.find("model", model_name)
         self.path = Path(path)
-        try:
-            full = pin.buildModelFromMJCF(str(path))
+        try:  # the arm as the plant composes it, its force sensor and tool on its flange
+            full = pin.buildModelFromMJCF(str(composed_arm_file(str(path))))
+        except ModelFileError:
+            raise
         except Exception as exc:
             raise ModelFileError(str(path), str(exc)) from exc
         lock = [

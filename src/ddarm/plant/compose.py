@@ -1,12 +1,20 @@
-"""Compose the MuJoCo model of a run: the arm, one environment, and the plant's imperfections.
+"""Compose the MuJoCo model of a run: the arm, its force sensor, one environment, and the
+plant's imperfections.
 
-The arm comes from ``models/<name>.xml``; an environment from ``models/environments/<env>.xml``
-(both found on the search path, :mod:`ddarm.paths`) is attached as a second body tree
-(Pinocchio, which reads only the first tree, never sees it).
+The arm comes from ``models/<name>.xml``. The force sensor and the tool
+(``models/sensors/force_sensor.xml``: the compliant joint's three slides) are attached at the
+arm's ``flange`` site, for the DD Arm II as for any arm (an arm file that carries its own
+sensor slides keeps them). An environment from ``models/environments/<env>.xml`` (all found
+on the search path, :mod:`ddarm.paths`) is attached as a second body tree. The controller's
+Pinocchio model is built from the same composed arm (:func:`composed_arm_file`), without the
+environment.
 """
 
 from __future__ import annotations
 
+import hashlib
+import os
+import tempfile
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -18,6 +26,9 @@ from ddarm.errors import ModelFileError, UnknownNameError
 from ddarm.plant import environments as envs
 
 ARM_JOINTS = ("j1", "j2", "j3", "j4", "j5", "j6")
+#: The arm's site the force sensor is composed onto, and the sensor's file (on the search path).
+FLANGE_SITE = "flange"
+FORCE_SENSOR = "force_sensor"
 SENSOR_JOINTS = ("sensor_x", "sensor_y", "sensor_z")  # the force sensor's slides (tool x, y, z)
 TOOL_BODY = "tool"
 TOOL_SITE = "tool_tip"
@@ -118,6 +129,90 @@ def _contiguous(addresses: list[int]) -> slice:
     return slice(a[0], a[0] + len(a))
 
 
+def arm_spec(model_name: str = "ddarm2") -> mujoco.MjSpec:
+    """The arm ``model_name`` with its force sensor and tool composed onto its ``flange`` site
+    (an arm file with sensor slides of its own is taken as it is)."""
+    path = model_path(model_name)
+    try:
+        spec = mujoco.MjSpec.from_file(str(path))
+    except Exception as exc:
+        raise ModelFileError(str(path), str(exc)) from exc
+    if spec.joint(SENSOR_JOINTS[0]) is not None:
+        return spec
+    flange = spec.site(FLANGE_SITE)
+    if flange is None:
+        raise ModelFileError(
+            str(path),
+            f"no site {FLANGE_SITE!r} to compose the force sensor onto (and no sensor slides "
+            f"{', '.join(SENSOR_JOINTS)} of its own)",
+        )
+    sensor_path = paths.find("sensor", FORCE_SENSOR)
+    try:
+        sensor = mujoco.MjSpec.from_file(str(sensor_path))
+    except Exception as exc:
+        raise ModelFileError(str(sensor_path), str(exc)) from exc
+    # attached under a prefix (MuJoCo warns that an empty one may not save), which its
+    # bodies, joints, geoms and sites then drop: the sensor's names are the ones ddarm reads
+    flange.attach_body(sensor.body(TOOL_BODY), _SENSOR_PREFIX, "")
+    for kind in (spec.bodies, spec.joints, spec.geoms, spec.sites):
+        for element in kind:
+            if element.name.startswith(_SENSOR_PREFIX):
+                element.name = element.name.removeprefix(_SENSOR_PREFIX)
+    return spec
+
+
+#: The prefix the sensor's parts are attached under (and then lose); its default classes keep
+#: it (``force_sensor-sensor``).
+_SENSOR_PREFIX = "force_sensor-"
+
+
+def _flatten_frames(xml: str) -> str:
+    """``xml`` with each ``<frame>`` (what attaching at a site writes) replaced by its children,
+    the frame's placement composed into theirs: Pinocchio's MJCF reader skips frames."""
+    import xml.etree.ElementTree as ET
+
+    root = ET.fromstring(xml)
+
+    def floats(e: ET.Element, key: str, default: str) -> np.ndarray:
+        return np.array([float(v) for v in e.get(key, default).split()])
+
+    for parent in list(root.iter()):
+        for i, frame in reversed(list(enumerate(list(parent)))):
+            if frame.tag != "frame":
+                continue
+            if set(frame.attrib) - {"pos", "quat", "name"}:
+                raise ModelFileError("composed arm", f"a frame with {sorted(frame.attrib)}")
+            fp, fq = floats(frame, "pos", "0 0 0"), floats(frame, "quat", "1 0 0 0")
+            R = np.zeros(9)
+            mujoco.mju_quat2Mat(R, fq)
+            parent.remove(frame)
+            for j, child in enumerate(list(frame)):
+                cp, cq = floats(child, "pos", "0 0 0"), floats(child, "quat", "1 0 0 0")
+                q = np.zeros(4)
+                mujoco.mju_mulQuat(q, fq, cq)
+                child.set("pos", " ".join(repr(float(v)) for v in fp + R.reshape(3, 3) @ cp))
+                child.set("quat", " ".join(repr(float(v)) for v in q))
+                parent.insert(i + j, child)
+    return ET.tostring(root, encoding="unicode")
+
+
+def composed_arm_file(model_name: str = "ddarm2") -> Path:
+    """The composed arm (:func:`arm_spec`) as an MJCF file, for Pinocchio, which reads files:
+    written once per content into the temporary folder (named by its SHA-256, replaced
+    atomically, so that processes share it)."""
+    xml = _flatten_frames(arm_spec(model_name).to_xml())
+    digest = hashlib.sha256(xml.encode()).hexdigest()[:16]
+    folder = Path(tempfile.gettempdir()) / "ddarm-models"
+    target = folder / f"{Path(str(model_name)).stem}-{digest}.xml"
+    if not target.is_file():
+        folder.mkdir(parents=True, exist_ok=True)
+        fd, tmp = tempfile.mkstemp(dir=folder, suffix=".xml")
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(xml)
+        os.replace(tmp, target)
+    return target
+
+
 def compose_model(
     model_name: str = "ddarm2",
     environment: EnvironmentSpec | None = None,
@@ -145,10 +240,7 @@ def compose_model(
     environment = environment or EnvironmentSpec()
     path = model_path(model_name)
     env = envs.environment(environment.name) if environment.name != envs.NONE else None
-    try:
-        spec = mujoco.MjSpec.from_file(str(path))
-    except Exception as exc:
-        raise ModelFileError(str(path), str(exc)) from exc
+    spec = arm_spec(model_name)
     for names, attr, value in (
         (("j3",), "damping", z_joint_damping_Ns_per_m),
         (SENSOR_JOINTS, "damping", sensor_damping_Ns_per_m),

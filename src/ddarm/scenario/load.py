@@ -298,6 +298,9 @@ def validate_scenario(
             raise ScenarioError(where, exc.problems) from None
         raise
     gains = resolve_phases(gains, source, "controller.gains", base_dir)
+    problems = ref.cls.check_scenario(gains, scenario)  # what the law needs of the scenario
+    if problems:
+        raise ScenarioError(source, problems)
     return ResolvedScenario(scenario, source, ref, gains, preset_name)
 
 

@@ -47,6 +47,7 @@ def identification_figure(
         ax.plot(t, k_true, "k--", lw=1.2, label="true k3")
         ax.plot(t[ok], k_hat[ok], "b-", lw=1.0, label="identified k̂_e")
         band = ok & np.isfinite(rel) & (rel < 1)
+        rel = np.where(band, rel, 0.0)  # before an estimate: no band (and no inf × 0)
         ax.fill_between(t[band], (k_hat / (1 + 2 * rel))[band], (k_hat * (1 + 2 * rel))[band],
                         color="b", alpha=0.15, lw=0, label="±2σ")  # fmt: skip
         ax.set_yscale("log")
