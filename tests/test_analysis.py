@@ -147,3 +147,21 @@ def test_cli_identify_saved_run(tmp_path):
     d = json.loads(r.stdout)
     assert abs(d["omega_rad_s"] - 90.0) < 9.0 and d["thesis"]["sigma_per_s"] == -11.3
     assert (tmp_path / "id" / "hysteresis_position.png").is_file()
+
+
+def test_an_arm_without_the_quill_is_refused_by_the_fourth_order_model(monkeypatch):
+    """m_A is the DD Arm II's body 'quill' and what it carries; an arm without that body
+    gets an error naming plant.model, not the last body's mass read by index −1."""
+    import mujoco
+
+    from ddarm import loop
+    from ddarm.analysis.presets import fourth_order_of
+    from ddarm.errors import ScenarioError
+    from ddarm.scenario import load_scenario
+
+    sim = loop.build(load_scenario("ch6_fig6_2_integral"))
+    real = mujoco.mj_name2id
+    monkeypatch.setattr(mujoco, "mj_name2id", lambda m, kind, name: -1 if name == "quill"
+                        else real(m, kind, name))  # fmt: skip
+    with pytest.raises(ScenarioError, match="quill"):
+        fourth_order_of(sim)

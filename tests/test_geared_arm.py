@@ -119,3 +119,14 @@ def test_the_force_sensor_composes_onto_the_geared_arm_too():
     names = [pm.names[i] for i in range(1, pm.njoints)]
     assert names == [f"j{i}" for i in range(1, 8)] + [f"Composite_{SENSOR_JOINTS[0]}"]
     assert pm.nq == 10
+
+
+def test_the_dd_arm_only_settings_are_refused_on_the_geared_arm():
+    """The z slide's damping (plant.z_joint_damping_Ns_per_m, N·s/m on the DD Arm II's j3)
+    would land on the geared arm's revolute j3: refused, naming the joint. (The fourth-order
+    model's m_A, the DD Arm II's body 'quill', is refused likewise where there is none.)"""
+    from ddarm.errors import ModelFileError
+    from ddarm.plant import compose_model
+
+    with pytest.raises(ModelFileError, match="'j3' is not a slide"):
+        compose_model(str(ARM), z_joint_damping_Ns_per_m=4.0)

@@ -40,6 +40,10 @@ def fourth_order_of(sim: Simulation) -> FourthOrderParams:
     if lay.env_dof < 0:
         raise ScenarioError(rs.source, [("plant.environment", "analysis needs an environment")])
     quill = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "quill"))
+    if quill < 0:  # m_A is what moves with the DD Arm II's z slide, its body "quill"
+        raise ScenarioError(rs.source, [("plant.model", (
+            "the fourth-order model reads m_A from the DD Arm II's body 'quill' (what moves with "
+            "its z slide); this arm has none"))])  # fmt: skip
     m_tool = float(m.body_subtreemass[lay.tool_body])
     mA = float(m.body_subtreemass[quill]) - m_tool
     mB = m_tool + float(m.body_subtreemass[lay.env_body])

@@ -251,6 +251,10 @@ def compose_model(
                 joint = spec.joint(name)
                 if joint is None:
                     raise ModelFileError(str(path), f"no joint {name!r} to set the {attr} of")
+                if joint.type != mujoco.mjtJoint.mjJNT_SLIDE:  # N·s/m, N/m: a slide's units
+                    raise ModelFileError(
+                        str(path), f"joint {name!r} is not a slide: its {attr} is not in N or m"
+                    )
                 old = getattr(joint, attr)
                 setattr(joint, attr, [value] + [0.0] * (len(old) - 1))
     if env is not None and env.path is not None:
