@@ -164,3 +164,17 @@ def test_the_bode_figure_draws_the_margins_it_names(tmp_path, monkeypatch):
     arrows = [a.xy[0] for a in mag_ax.texts + phase_ax.texts]
     assert np.allclose(sorted(arrows), sorted([w_pc, w_gc]))
     assert (tmp_path / "bode.png").stat().st_size > 10_000
+
+
+def test_a_laws_telemetry_gets_a_plot_of_its_own(tmp_path):
+    """A run whose law records signals writes plots/law.png, one panel per signal; a run
+    without writes the three plots alone."""
+    from ddarm import loop as sim_loop
+    from ddarm.scenario import load_scenario
+    from ddarm.viz import plots
+
+    log = sim_loop.run(sim_loop.build(load_scenario("ch8_adaptive_stiffening", ["duration_s=1.0"])))
+    paths = plots.write_run_plots(log, tmp_path / "adaptive")
+    assert [p.name for p in paths] == ["force.png", "position.png", "velocity.png", "law.png"]
+    plain = sim_loop.run(sim_loop.build(load_scenario("press_soft", ["duration_s=0.2"])))
+    assert [p.name for p in plots.write_run_plots(plain, tmp_path / "plain")][-1] == "velocity.png"

@@ -321,3 +321,21 @@ def test_each_switch_is_one_event_row_in_words():
     assert texts[0].startswith("position → impact (measured force ")
     assert all("→" in t and "None" not in t and "{" not in t for t in texts)
     assert [t for t, _, _ in rows] == [s["t_s"] for s in log.switches]
+
+
+def test_a_laws_telemetry_is_in_the_recording(tmp_path: Path):
+    """adaptive_integral's estimate and gain (its telemetry) are series of their own under
+    /law, one row per tick, and the blueprint gives each a tab."""
+    from ddarm.viz.recording import blueprint
+
+    sim = loop.build(load_scenario("ch8_adaptive_stiffening", ["duration_s=1.0"]))
+    log = loop.run(sim)
+    rrd = write_recording(log, sim, tmp_path / "run.rrd")
+    _verify(rrd)
+    rows = _rows(rrd)
+    n = len(log.arrays["t_s"])
+    assert rows["/law/stiffness_estimate_N_per_m"] == n and rows["/law/k_fi_per_s"] == n
+    right = blueprint(law_signals=("k_fi_per_s",)).root_container.contents[1]
+    tabs = right.contents[2]  # under the force and the tool's motion: torques, then the law's
+    assert [v.origin for v in tabs.contents] == ["/torque", "/law/k_fi_per_s"]
+    assert blueprint().root_container.contents[1].contents[2].origin == "/torque"

@@ -62,7 +62,8 @@ def _force_axis(log: RunLog) -> int:
 
 
 def write_run_plots(log: RunLog, out_dir: Path) -> list[Path]:
-    """Write force.png, position.png and velocity.png into ``out_dir``; return their paths."""
+    """Write force.png, position.png and velocity.png into ``out_dir``, and law.png when the
+    law recorded signals of its own (its telemetry, one panel each); return their paths."""
     out_dir.mkdir(parents=True, exist_ok=True)
     a = log.arrays
     t = a["t_s"]
@@ -113,6 +114,18 @@ def write_run_plots(log: RunLog, out_dir: Path) -> list[Path]:
     ax.legend(loc="best", fontsize=8)
     ax.grid(alpha=0.3)
     paths.append(save_figure(fig, out_dir / "velocity.png"))
+    signals = [k for k in a if k.startswith("law_")]
+    if signals:
+        fig, axs = plt.subplots(len(signals), 1, figsize=(8, 1.8 + 1.6 * len(signals)),
+                                sharex=True, squeeze=False)  # fmt: skip
+        for axx, key in zip(axs[:, 0], signals, strict=True):
+            shade_modes(axx, t, a["mode"])
+            axx.plot(t, a[key], "b-", lw=1.0)  # NaN where the law did not compute: a gap
+            axx.set_ylabel(key.removeprefix("law_"), fontsize=7)
+            axx.grid(alpha=0.3)
+        axs[0, 0].set_title(f"{log.scenario_name}: the law's own signals (its telemetry)")
+        axs[-1, 0].set_xlabel("time [s]")
+        paths.append(save_figure(fig, out_dir / "law.png"))
     return paths
 
 

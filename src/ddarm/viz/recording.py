@@ -93,10 +93,13 @@ def _mode_view() -> rrb.View:
     return rrb.TimeSeriesView(origin="/mode", name="mode (0 pos, 1 impact, 2 blend, 3 force)")
 
 
-def blueprint(view: Framing = DEFAULT_FRAMING) -> rrb.Blueprint:
+def blueprint(view: Framing = DEFAULT_FRAMING, law_signals: tuple[str, ...] = ()) -> rrb.Blueprint:
     """The 3D view (its camera ``view``) over the event log on the left; on the right the
     force, the tool's position and velocity (tabs), the six joint torques and the mode's
-    timeline, each tall enough to read its axis. Side panels collapsed."""
+    timeline, each tall enough to read its axis; a law's own signals (``law_signals``, its
+    telemetry), one tab each, under the torques. Side panels collapsed."""
+    law_views = [rrb.TimeSeriesView(origin=f"/law/{name}", name=name) for name in law_signals]
+    torques = rrb.TimeSeriesView(origin="/torque", name="joint torques [N·m; j3: N]")
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
@@ -117,7 +120,7 @@ def blueprint(view: Framing = DEFAULT_FRAMING) -> rrb.Blueprint:
                     rrb.TimeSeriesView(origin="/tool/position", name="tool position [m]"),
                     rrb.TimeSeriesView(origin="/tool/velocity", name="tool velocity [m/s]"),
                 ),
-                rrb.TimeSeriesView(origin="/torque", name="joint torques [N·m; j3: N]"),
+                rrb.Tabs(torques, *law_views) if law_views else torques,
                 _mode_view(),
                 row_shares=[3, 3, 3, 1],
             ),
@@ -141,7 +144,8 @@ def write_recording(
                          f"(m/N), got {force_arrow_m_per_N}")  # fmt: skip
     path.parent.mkdir(parents=True, exist_ok=True)
     rec = rr.RecordingStream(APP_ID, recording_id=f"{log.scenario_name}-{log.scenario_hash[:12]}")
-    rec.save(path, default_blueprint=blueprint(framing(log)))
+    signals = tuple(k.removeprefix("law_") for k in log.arrays if k.startswith("law_"))
+    rec.save(path, default_blueprint=blueprint(framing(log), signals))
     try:
         _properties(rec, log)
         _gains_document(rec, log)
@@ -224,6 +228,10 @@ def _series(rec: rr.RecordingStream, log: RunLog) -> None:
         unit = "N" if j == 2 else "N·m"  # j3 is the prismatic z joint
         _style(rec, f"/torque/j{j + 1}", f"j{j + 1} [{unit}]", _JOINT_COLOURS[j % 6])
         _scalar(rec, f"/torque/j{j + 1}", t, a["tau_Nm"][:, j])
+    for key in (k for k in a if k.startswith("law_")):  # the law's telemetry, NaN gaps kept
+        name = key.removeprefix("law_")
+        _style(rec, f"/law/{name}", name, _BLUE)
+        _scalar(rec, f"/law/{name}", t, np.asarray(a[key], dtype=float))
     _style(rec, "/mode", "mode", (148, 103, 189))
     _scalar(rec, "/mode", t, a["mode"].astype(float))
     _mode_states(rec, t, a["mode"])
