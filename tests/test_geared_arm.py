@@ -130,3 +130,33 @@ def test_the_dd_arm_only_settings_are_refused_on_the_geared_arm():
 
     with pytest.raises(ModelFileError, match="'j3' is not a slide"):
         compose_model(str(ARM), z_joint_damping_Ns_per_m=4.0)
+
+
+def test_the_layout_finds_all_seven_joints_and_the_loop_says_what_it_lacks():
+    """The plant's layout takes the arm's joints as far as j1, j2, … go (seven here, with
+    one motor each in order), where it once took j1..j6 and would have left j7 unpowered;
+    the controller's model refuses the arm by name until the loop runs other structures."""
+    from ddarm.dynamics import ArmModel
+    from ddarm.errors import ModelFileError
+    from ddarm.plant import compose_model
+    from ddarm.plant.compose import ArmLayout
+
+    lay = ArmLayout.of(compose_model(str(ARM)))
+    assert lay.n_arm == 7 and lay.dof_names[:7] == tuple(f"j{i}" for i in range(1, 8))
+    with pytest.raises(ModelFileError, match="7 arm joints"):
+        ArmModel(str(ARM))
+
+
+def test_motors_out_of_order_are_refused(tmp_path):
+    """The loop writes joint k's torque to motor k: a file whose motors drive the joints in
+    another order is refused, naming both orders."""
+    from ddarm.errors import ModelFileError
+    from ddarm.plant import compose_model
+    from ddarm.plant.compose import ArmLayout
+
+    text = ARM.read_text()
+    swapped = text.replace('joint="j1"', 'joint="jX"').replace('joint="j2"', 'joint="j1"')
+    bad = tmp_path / "swapped.xml"
+    bad.write_text(swapped.replace('joint="jX"', 'joint="j2"'))
+    with pytest.raises(ModelFileError, match="in order j1, j2"):
+        ArmLayout.of(compose_model(str(bad)))

@@ -68,8 +68,11 @@ class ArmModel:
             raise ModelFileError(str(path), "no sensor joints found to lock")
         self.full_model = full
         self.model = pin.buildReducedModel(full, lock, pin.neutral(full))
-        if self.model.nq != 6:
-            raise ModelFileError(str(path), f"expected 6 arm joints, got {self.model.nq}")
+        if self.model.nq != 6:  # the controllers hold a SCARA's wrist on joints 4-6
+            raise ModelFileError(str(path), (
+                f"{self.model.nq} arm joints: ddarm's loop and laws run six-joint arms with "
+                "the DD Arm II's structure (a vertical slide, a wrist on joints 4-6) for now"
+            ))  # fmt: skip
         self.tool_frame_id = self.model.getFrameId(self.TOOL_FRAME)
         if not 0 < inertia_scale < np.inf:
             raise ValueError(f"inertia_scale must be > 0, got {inertia_scale}")

@@ -25,6 +25,7 @@ from ddarm import paths
 from ddarm.errors import ModelFileError, UnknownNameError
 from ddarm.plant import environments as envs
 
+#: The DD Arm II's joints; an arm's are j1, j2, … as far as they go (:func:`arm_joints`).
 ARM_JOINTS = ("j1", "j2", "j3", "j4", "j5", "j6")
 #: The arm's site the force sensor is composed onto, and the sensor's file (on the search path).
 FLANGE_SITE = "flange"
@@ -62,8 +63,8 @@ class EnvironmentSpec:
 class ArmLayout:
     """Indices into a compiled model, resolved once so the loop never looks names up."""
 
-    arm_qpos: slice  # qpos of j1..j6 (contiguous, so indexing makes a view)
-    arm_dof: slice  # dofs of j1..j6
+    arm_qpos: slice  # qpos of j1..jN (contiguous, so indexing makes a view)
+    arm_dof: slice  # dofs of j1..jN
     sensor_qpos: slice  # qpos of the sensor slides (tool frame x, y, z)
     sensor_dof: slice
     sensor_stiffness_N_per_m: float
@@ -76,6 +77,11 @@ class ArmLayout:
     env_axis_world: np.ndarray  # (3,) direction of the environment's slide joint
     dof_names: tuple[str, ...]
 
+    @property
+    def n_arm(self) -> int:
+        """The number of arm joints (6 on the DD Arm II)."""
+        return self.arm_dof.stop - self.arm_dof.start
+
     @staticmethod
     def of(model: mujoco.MjModel) -> ArmLayout:
         """Resolve the layout of ``model``."""
@@ -83,13 +89,18 @@ class ArmLayout:
         def jid(name: str) -> int:
             return int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, name))
 
-        arm = [jid(n) for n in ARM_JOINTS]
+        where = model.names.decode(errors="ignore").split("\x00")[0] or "model"
+        joints = arm_joints(model)
+        arm = [jid(n) for n in joints]
         sensor = [jid(n) for n in SENSOR_JOINTS]
-        if min(arm + sensor) < 0:
-            raise ModelFileError(
-                model.names.decode(errors="ignore")[:40] or "model",
-                f"expected joints {ARM_JOINTS + SENSOR_JOINTS}",
-            )
+        if not arm or min(sensor) < 0:
+            raise ModelFileError(where, f"expected joints j1, j2, … and {', '.join(SENSOR_JOINTS)}")
+        driven = [int(model.actuator_trnid[i, 0]) for i in range(model.nu)]
+        if driven != arm:  # the loop writes joint k's torque to motor k
+            got = [model.joint(j).name for j in driven]
+            order = ", ".join(joints)
+            raise ModelFileError(where, f"expected one motor per arm joint, in order {order}; "
+                                 f"the motors drive {', '.join(got)}")  # fmt: skip
         stiff = {float(model.jnt_stiffness[j]) for j in sensor}
         if len(stiff) != 1:
             raise ModelFileError("model", "the three sensor slides must share one stiffness")
@@ -120,6 +131,14 @@ class ArmLayout:
             env_axis_world=env_axis,
             dof_names=tuple(names),
         )
+
+
+def arm_joints(model: mujoco.MjModel) -> tuple[str, ...]:
+    """The arm's joints: j1, j2, … as far as the model has them."""
+    names: list[str] = []
+    while mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, f"j{len(names) + 1}") >= 0:
+        names.append(f"j{len(names) + 1}")
+    return tuple(names)
 
 
 def _contiguous(addresses: list[int]) -> slice:
