@@ -160,3 +160,29 @@ def test_motors_out_of_order_are_refused(tmp_path):
     bad.write_text(swapped.replace('joint="jX"', 'joint="j2"'))
     with pytest.raises(ModelFileError, match="in order j1, j2"):
         ArmLayout.of(compose_model(str(bad)))
+
+
+def test_pinocchio_of_the_composed_arm_is_the_plants_dynamics():
+    """Pinocchio built from the composed file (which MuJoCo writes at six significant
+    digits; the arm's own numbers are put back) against the plant's compiled model, the
+    sensor and tool composed on: M(q) and g(q) the same to 1e-10."""
+    import mujoco as mj
+
+    from ddarm.plant.compose import arm_spec, composed_arm_file
+
+    m = arm_spec(str(ARM)).compile()
+    d = mj.MjData(m)
+    pm = pin.buildModelFromMJCF(str(composed_arm_file(str(ARM))))
+    pd = pm.createData()
+    rng = np.random.default_rng(3)
+    for _ in range(4):
+        q = np.zeros(m.nq)
+        q[:7] = _random_q(rng, mj.MjModel.from_xml_path(str(ARM)))
+        d.qpos[:] = q
+        mj.mj_forward(m, d)
+        M = np.zeros((m.nv, m.nv))
+        mj.mj_fullM(m, d, M)
+        Mp = pin.crba(pm, pd, q)
+        Mp = np.triu(Mp) + np.triu(Mp, 1).T
+        assert np.abs(M - Mp).max() < 1e-10
+        assert np.abs(d.qfrc_bias - pin.computeGeneralizedGravity(pm, pd, q)).max() < 1e-10

@@ -212,3 +212,44 @@ def test_an_arm_without_a_flange_is_refused_by_name(tmp_path):
                     '<geom size="0.1"/></body></worldbody></mujoco>')  # fmt: skip
     with pytest.raises(ModelFileError, match="flange"):
         arm_spec(str(bare))
+
+
+def test_nested_frames_fold_into_their_bodies():
+    """A body inside two frames (each turned and moved): folded into the body's own
+    placement, MuJoCo puts it where it was, to 1e-12."""
+    import mujoco
+
+    from ddarm.plant.compose import _flatten_frames
+
+    outer = '<frame pos="0.1 0.2 0.3" quat="0.9238795 0.3826834 0 0">'
+    inner = '<frame pos="0 0.5 0" quat="0.7071068 0 0 0.7071068">'
+    body = '<body name="b" pos="0.1 0 0"><joint name="j1"/><geom size="0.1"/></body>'
+    xml = f"<mujoco><worldbody>{outer}{inner}{body}</frame></frame></worldbody></mujoco>"
+    flat = _flatten_frames(xml)
+    assert "<frame" not in flat
+    poses = []
+    for text in (xml, flat):
+        m = mujoco.MjModel.from_xml_string(text)
+        d = mujoco.MjData(m)
+        mujoco.mj_kinematics(m, d)
+        poses.append((d.xpos[1].copy(), d.xquat[1].copy()))
+    assert np.abs(poses[0][0] - poses[1][0]).max() < 1e-12
+    assert np.abs(poses[0][1] - poses[1][1]).max() < 1e-12
+
+
+def test_an_arm_with_the_sensors_names_or_relative_assets(tmp_path):
+    """An arm that already has a body named 'tool' is refused, naming it; an arm whose
+    compiler reads meshes from a folder of its own gets that folder absolute in the composed
+    file (which lives elsewhere)."""
+    from ddarm.plant.compose import arm_spec, composed_arm_file
+
+    body = '<body name="{b}"><joint name="j1"/><geom size="0.1"/><site name="flange"/></body>'
+    clash = tmp_path / "clash.xml"
+    clash.write_text(f"<mujoco><worldbody>{body.format(b='tool')}</worldbody></mujoco>")
+    with pytest.raises(ModelFileError, match="tool"):
+        arm_spec(str(clash))
+    meshes = tmp_path / "meshy.xml"
+    meshes.write_text('<mujoco><compiler meshdir="meshes"/><worldbody>'
+                      f"{body.format(b='link1')}</worldbody></mujoco>")  # fmt: skip
+    text = composed_arm_file(str(meshes)).read_text()
+    assert f'meshdir="{(tmp_path / "meshes").resolve()}' in text

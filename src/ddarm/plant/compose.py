@@ -170,6 +170,13 @@ def arm_spec(model_name: str = "ddarm2") -> mujoco.MjSpec:
         sensor = mujoco.MjSpec.from_file(str(sensor_path))
     except Exception as exc:
         raise ModelFileError(str(sensor_path), str(exc)) from exc
+    ours = {e.name for kind in (sensor.bodies, sensor.joints, sensor.geoms, sensor.sites)
+            for e in kind if e.name and e.name != "world"}  # fmt: skip
+    theirs = {e.name for kind in (spec.bodies, spec.joints, spec.geoms, spec.sites) for e in kind}
+    if clash := sorted(ours & theirs):
+        raise ModelFileError(str(path), (
+            f"names the composed force sensor and tool use ({sensor_path.name}): "
+            f"{', '.join(clash)}; rename them in the arm"))  # fmt: skip
     # attached under a prefix (MuJoCo warns that an empty one may not save), which its
     # bodies, joints, geoms and sites then drop: the sensor's names are the ones ddarm reads
     flange.attach_body(sensor.body(TOOL_BODY), _SENSOR_PREFIX, "")
@@ -187,7 +194,8 @@ _SENSOR_PREFIX = "force_sensor-"
 
 def _flatten_frames(xml: str) -> str:
     """``xml`` with each ``<frame>`` (what attaching at a site writes) replaced by its children,
-    the frame's placement composed into theirs: Pinocchio's MJCF reader skips frames."""
+    the frame's placement composed into theirs: Pinocchio's MJCF reader skips frames. Nested
+    frames go outermost first, a pass at a time."""
     import xml.etree.ElementTree as ET
 
     root = ET.fromstring(xml)
@@ -195,40 +203,115 @@ def _flatten_frames(xml: str) -> str:
     def floats(e: ET.Element, key: str, default: str) -> np.ndarray:
         return np.array([float(v) for v in e.get(key, default).split()])
 
-    for parent in list(root.iter()):
-        for i, frame in reversed(list(enumerate(list(parent)))):
-            if frame.tag != "frame":
-                continue
+    while True:
+        parents = {child: parent for parent in root.iter() for child in parent}
+        outer = [e for e in root.iter() if e.tag == "frame" and parents[e].tag != "frame"]
+        if not outer:
+            return ET.tostring(root, encoding="unicode")
+        for frame in outer:
             if set(frame.attrib) - {"pos", "quat", "name"}:
                 raise ModelFileError("composed arm", f"a frame with {sorted(frame.attrib)}")
+            parent = parents[frame]
+            at = list(parent).index(frame)
             fp, fq = floats(frame, "pos", "0 0 0"), floats(frame, "quat", "1 0 0 0")
+            fq = fq / np.linalg.norm(fq)  # as MuJoCo reads a quat: normalized
             R = np.zeros(9)
             mujoco.mju_quat2Mat(R, fq)
             parent.remove(frame)
             for j, child in enumerate(list(frame)):
                 cp, cq = floats(child, "pos", "0 0 0"), floats(child, "quat", "1 0 0 0")
+                cq = cq / np.linalg.norm(cq)
                 q = np.zeros(4)
                 mujoco.mju_mulQuat(q, fq, cq)
                 child.set("pos", " ".join(repr(float(v)) for v in fp + R.reshape(3, 3) @ cp))
                 child.set("quat", " ".join(repr(float(v)) for v in q))
-                parent.insert(i + j, child)
+                parent.insert(at + j, child)
+
+
+def _restore_precision(xml: str, sources: list[Path]) -> str:
+    """``xml`` (MuJoCo's ``to_xml``, which writes six significant digits) with the numbers
+    its sources gave, as they gave them: each named body's ``<inertial>`` whole, and the
+    attributes a named joint, or a default class's joint, shares with its source. Pinocchio
+    then reads the arm's own 4.970684 kg, not 4.97068."""
+    import xml.etree.ElementTree as ET
+
+    def named(tree: ET.Element) -> dict[tuple[str, str], ET.Element]:
+        out: dict[tuple[str, str], ET.Element] = {}
+        for e in tree.iter():
+            if e.tag in ("body", "joint") and e.get("name"):
+                out.setdefault((e.tag, e.get("name", "")), e)
+            elif e.tag == "default" and e.get("class"):
+                for j in e.findall("joint"):
+                    out.setdefault(("class", e.get("class", "")), j)
+        return out
+
+    raw: dict[tuple[str, str], ET.Element] = {}
+    for source in sources:
+        try:
+            raw = {**named(ET.parse(source).getroot()), **raw}
+        except (OSError, ET.ParseError):
+            continue  # an include or an unreadable part: its numbers stay MuJoCo's
+    root = ET.fromstring(xml)
+    composed = named(root)
+    for key, element in composed.items():
+        source_element = raw.get(key)
+        if source_element is None:
+            continue
+        if key[0] == "body":
+            inertial, original = element.find("inertial"), source_element.find("inertial")
+            if inertial is not None and original is not None:
+                inertial.attrib = dict(original.attrib)
+            continue
+        for attr in ("armature", "damping", "frictionloss", "stiffness", "range", "axis"):
+            if attr in element.attrib and attr in source_element.attrib:
+                element.set(attr, source_element.get(attr, ""))
+    for default in root.iter("default"):  # class names gain the sensor's prefix when attached
+        name = default.get("class", "").removeprefix(_SENSOR_PREFIX)
+        original = raw.get(("class", name))
+        for j in default.findall("joint"):
+            if original is not None:
+                for attr in ("armature", "damping", "frictionloss", "stiffness", "range"):
+                    if attr in j.attrib and attr in original.attrib:
+                        j.set(attr, original.get(attr, ""))
     return ET.tostring(root, encoding="unicode")
 
 
 def composed_arm_file(model_name: str = "ddarm2") -> Path:
     """The composed arm (:func:`arm_spec`) as an MJCF file, for Pinocchio, which reads files:
-    written once per content into the temporary folder (named by its SHA-256, replaced
-    atomically, so that processes share it)."""
-    xml = _flatten_frames(arm_spec(model_name).to_xml())
+    its frames folded into their children (:func:`_flatten_frames`), its numbers as the arm
+    and sensor files wrote them (:func:`_restore_precision`), asset folders absolute. Written
+    once per content into a folder of this user's under the temporary one (named by its
+    SHA-256, replaced atomically, so that processes share it)."""
+    path = model_path(model_name)
+    spec = arm_spec(model_name)
+    for attr in ("meshdir", "texturedir"):  # relative to the arm's folder, not the cache's
+        folder = getattr(spec, attr)
+        if folder and not Path(folder).is_absolute():
+            setattr(spec, attr, str((path.parent / folder).resolve()))
+    sources = [path, paths.find("sensor", FORCE_SENSOR)]
+    xml = _restore_precision(_flatten_frames(spec.to_xml()), sources)
     digest = hashlib.sha256(xml.encode()).hexdigest()[:16]
-    folder = Path(tempfile.gettempdir()) / "ddarm-models"
-    target = folder / f"{Path(str(model_name)).stem}-{digest}.xml"
-    if not target.is_file():
+    user = str(os.getuid()) if hasattr(os, "getuid") else os.environ.get("USERNAME", "user")
+    folder = Path(tempfile.gettempdir()) / f"ddarm-models-{user}"
+    target = folder / f"{path.stem}-{digest}.xml"
+    if target.is_file():
+        return target
+    try:
         folder.mkdir(parents=True, exist_ok=True)
         fd, tmp = tempfile.mkstemp(dir=folder, suffix=".xml")
-        with os.fdopen(fd, "w", encoding="utf-8") as f:
-            f.write(xml)
-        os.replace(tmp, target)
+        try:
+            with os.fdopen(fd, "w", encoding="utf-8") as f:
+                f.write(xml)
+            os.chmod(tmp, 0o644)
+            os.replace(tmp, target)
+        finally:
+            if os.path.exists(tmp):
+                os.remove(tmp)
+    except OSError as exc:
+        if not target.is_file():  # another process may have written it meanwhile
+            raise ModelFileError(
+                str(path), f"cannot write its composed model to {folder}: {exc}"
+            ) from None
     return target
 
 
