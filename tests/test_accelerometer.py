@@ -104,22 +104,31 @@ def test_ideal_sensors_read_the_acceleration_without_noise():
     assert np.max(np.abs(xdd[1:] - _exact(log, ArmModel())[1:, 2])) < 1e-9
 
 
-def test_at_the_arms_own_inertia_the_two_impedance_laws_are_one():
-    """With M = Λ_zz (and the force axis z alone) the acceleration term vanishes and the law
-    is the force-feedback one at mass ratio 1: f = C Δẋ + K Δx, whatever the acceleration or
-    the force measured."""
-    arm = ArmModel()
-    q = np.array([0.3, 1.2, 0.1, 0.0, 0.0, 0.0])
-    lam = float(arm.arm_inertia(q)[2, 2])
-    acc = AccelerationImpedanceController(AccelerationImpedanceGains(target_mass_kg=lam), arm=arm)
-    imp = ImpedanceController(ImpedanceGains(mass_ratio=1.0))
+#: A pose of the arm, and a tick pressing at it: 20 N commanded along −z, 17 N measured, the
+#: tool a millimetre below its reference, moving at 1 cm/s, accelerating (0.5, −0.2, 3) m/s².
+Q_PRESS = np.array([0.3, 1.2, 0.1, 0.0, 0.0, 0.0])
+
+
+def _pressing(q: np.ndarray) -> tuple[ReferenceSample, Observation, np.ndarray]:
     axes = np.array([0.0, 0.0, 1.0])
     ref = ReferenceSample(0.0, 20.0, np.array([0.0, 0.0, -1.0]), axes, np.array([0.4, 0.3, 0.1]),
                           np.zeros(3), np.zeros(3))  # fmt: skip
     obs = Observation(0.0, q, np.zeros(6), np.array([0.4, 0.3, 0.099]), np.array([0, 0, 0.01]),
                       np.array([0.0, 0.0, 17.0]), 0.0, None,  # type: ignore[arg-type]
                       np.array([0.5, -0.2, 3.0]))  # fmt: skip
-    f_c = ref.force_N * ref.force_direction_world
+    return ref, obs, ref.force_N * ref.force_direction_world
+
+
+def test_at_the_arms_own_inertia_the_two_impedance_laws_are_one():
+    """With M = Λ_zz (and the force axis z alone) the acceleration term vanishes and the law
+    is the force-feedback one at mass ratio 1: f = C Δẋ + K Δx, whatever the acceleration or
+    the force measured."""
+    arm = ArmModel()
+    q = Q_PRESS
+    lam = float(arm.arm_inertia(q)[2, 2])
+    acc = AccelerationImpedanceController(AccelerationImpedanceGains(target_mass_kg=lam), arm=arm)
+    imp = ImpedanceController(ImpedanceGains(mass_ratio=1.0))
+    ref, obs, f_c = _pressing(q)
     a = acc.force_command(obs, ref, f_c)
     b = imp.force_command(obs, ref, f_c)
     assert a[2] == pytest.approx(b[2], abs=1e-12)
@@ -130,19 +139,13 @@ def test_the_acceleration_term_adds_the_difference_of_the_inertias():
     acceleration of 3 m/s² along z, f_z = the spring's + (Λ_zz − 4) × 3 (the off-axis
     accelerations are not selected), so a sign slip in the term fails here."""
     arm = ArmModel()
-    q = np.array([0.3, 1.2, 0.1, 0.0, 0.0, 0.0])
+    q = Q_PRESS
     lam = arm.arm_inertia(q)
     acc = AccelerationImpedanceController(AccelerationImpedanceGains(target_mass_kg=4.0), arm=arm)
     same = AccelerationImpedanceController(
         AccelerationImpedanceGains(target_mass_kg=float(lam[2, 2])), arm=arm
     )
-    axes = np.array([0.0, 0.0, 1.0])
-    ref = ReferenceSample(0.0, 20.0, np.array([0.0, 0.0, -1.0]), axes, np.array([0.4, 0.3, 0.1]),
-                          np.zeros(3), np.zeros(3))  # fmt: skip
-    obs = Observation(0.0, q, np.zeros(6), np.array([0.4, 0.3, 0.099]), np.array([0, 0, 0.01]),
-                      np.array([0.0, 0.0, 17.0]), 0.0, None,  # type: ignore[arg-type]
-                      np.array([0.5, -0.2, 3.0]))  # fmt: skip
-    f_c = ref.force_N * ref.force_direction_world
+    ref, obs, f_c = _pressing(q)
     spring = same.force_command(obs, ref, f_c)[2]  # M = Λ_zz: the spring and damper alone
     assert acc.force_command(obs, ref, f_c)[2] == pytest.approx(
         spring + (lam[2, 2] - 4.0) * 3.0, abs=1e-12

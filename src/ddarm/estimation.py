@@ -181,7 +181,7 @@ class EnvironmentRLS:
 
     def _rest_step(self, phi: np.ndarray, f_N: float) -> None:
         """Stage 1: a least-squares step on f = k (p − p_ref) + f_0 (no forgetting); at
-        ``rest_samples``, the rest point p_0 = p_ref − f_0 / k, and k seeds stage 2."""
+        ``rest_samples``, once the force has risen, the rest point p_0 = p_ref − f_0 / k."""
         P = self._rest_P
         Pphi = P @ phi
         gain = Pphi / (1.0 + phi @ Pphi)

@@ -25,8 +25,6 @@ from ddarm import paths
 from ddarm.errors import ModelFileError, UnknownNameError
 from ddarm.plant import environments as envs
 
-#: The DD Arm II's joints; an arm's are j1, j2, … as far as they go (:func:`arm_joints`).
-ARM_JOINTS = ("j1", "j2", "j3", "j4", "j5", "j6")
 #: The arm's site the force sensor is composed onto, and the sensor's file (on the search path).
 FLANGE_SITE = "flange"
 FORCE_SENSOR = "force_sensor"
@@ -187,6 +185,9 @@ def arm_spec(model_name: str = "ddarm2") -> mujoco.MjSpec:
     return spec
 
 
+#: A joint's attributes whose numbers the composed file takes from its source as written.
+_EXACT_JOINT_ATTRIBUTES = ("armature", "damping", "frictionloss", "stiffness", "range", "axis")
+
 #: The prefix the sensor's parts are attached under (and then lose); its default classes keep
 #: it (``force_sensor-sensor``).
 _SENSOR_PREFIX = "force_sensor-"
@@ -252,27 +253,25 @@ def _restore_precision(xml: str, sources: list[Path]) -> str:
         except (OSError, ET.ParseError):
             continue  # an include or an unreadable part: its numbers stay MuJoCo's
     root = ET.fromstring(xml)
-    composed = named(root)
-    for key, element in composed.items():
-        source_element = raw.get(key)
-        if source_element is None:
-            continue
+
+    def restore(element: ET.Element, original: ET.Element | None) -> None:
+        for attr in _EXACT_JOINT_ATTRIBUTES:
+            if original is not None and attr in element.attrib and attr in original.attrib:
+                element.set(attr, original.get(attr, ""))
+
+    for key, element in named(root).items():
         if key[0] == "body":
-            inertial, original = element.find("inertial"), source_element.find("inertial")
+            written = raw.get(key)
+            inertial = element.find("inertial")
+            original = written.find("inertial") if written is not None else None
             if inertial is not None and original is not None:
                 inertial.attrib = dict(original.attrib)
-            continue
-        for attr in ("armature", "damping", "frictionloss", "stiffness", "range", "axis"):
-            if attr in element.attrib and attr in source_element.attrib:
-                element.set(attr, source_element.get(attr, ""))
+        elif key[0] == "joint":
+            restore(element, raw.get(key))
     for default in root.iter("default"):  # class names gain the sensor's prefix when attached
         name = default.get("class", "").removeprefix(_SENSOR_PREFIX)
-        original = raw.get(("class", name))
-        for j in default.findall("joint"):
-            if original is not None:
-                for attr in ("armature", "damping", "frictionloss", "stiffness", "range"):
-                    if attr in j.attrib and attr in original.attrib:
-                        j.set(attr, original.get(attr, ""))
+        for joint in default.findall("joint"):
+            restore(joint, raw.get(("class", name)))
     return ET.tostring(root, encoding="unicode")
 
 
