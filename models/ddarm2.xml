@@ -17,6 +17,11 @@
       <joint armature="0.02" damping="0.05"/>
     </default>
   </default>
+  <custom>
+    <!-- the Cartesian force drives joints 1-3 (through J_v transpose); the laws hold the wrist,
+         joints 4-6, in joint space (section 6.1) -->
+    <numeric name="ddarm_force_joints" data="3"/>
+  </custom>
   <worldbody>
     <light pos="0 0 3" dir="0 0 -1"/>
     <geom name="base" type="cylinder" size="0.12 0.35" pos="0 0 0.35" rgba="0.3 0.3 0.35 1"/>

@@ -1,4 +1,4 @@
-"""The geared seven-joint arm (issue 16, part 5, a first step): models/geared/panda_arm.xml,
+"""The geared seven-joint arm (issue 16, part 5, a first step): models/panda.xml,
 written from published parameters, against its own definition. Its kinematics are the
 manufacturer's modified Denavit-Hartenberg table; MuJoCo and Pinocchio, both built from the
 file, agree on its mass matrix (reflected rotor inertia included) and gravity torques."""
@@ -12,7 +12,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-ARM = Path(__file__).resolve().parents[1] / "models" / "geared" / "panda_arm.xml"
+ARM = Path(__file__).resolve().parents[1] / "models" / "panda.xml"
 #: (a [m], d [m], alpha [rad]) per joint, then the flange: Craig's modified DH convention
 DH = [(0, 0.333, 0), (0, 0, -np.pi / 2), (0, 0.316, np.pi / 2), (0.0825, 0, np.pi / 2),
       (-0.0825, 0.384, -np.pi / 2), (0, 0, np.pi / 2), (0.088, 0, np.pi / 2)]  # fmt: skip
@@ -132,19 +132,38 @@ def test_the_dd_arm_only_settings_are_refused_on_the_geared_arm():
         compose_model(str(ARM), z_joint_damping_Ns_per_m=4.0)
 
 
-def test_the_layout_finds_all_seven_joints_and_the_loop_says_what_it_lacks():
+def test_the_layout_finds_all_seven_joints_and_whom_the_force_drives():
     """The plant's layout takes the arm's joints as far as j1, j2, … go (seven here, with
-    one motor each in order), where it once took j1..j6 and would have left j7 unpowered;
-    the controller's model refuses the arm by name until the loop runs other structures."""
+    one motor each in order), where it once took j1..j6 and would have left j7 unpowered.
+    The Panda's file declares no ``ddarm_force_joints``: the force drives all seven and none
+    is held in joint space; the DD Arm II's declares 3 (its wrist, 4-6, held). The
+    controller's model has the seven joints."""
     from ddarm.dynamics import ArmModel
-    from ddarm.errors import ModelFileError
     from ddarm.plant import compose_model
     from ddarm.plant.compose import ArmLayout
 
     lay = ArmLayout.of(compose_model(str(ARM)))
     assert lay.n_arm == 7 and lay.dof_names[:7] == tuple(f"j{i}" for i in range(1, 8))
-    with pytest.raises(ModelFileError, match="7 arm joints"):
-        ArmModel(str(ARM))
+    assert (lay.force_joints, lay.held_joints) == (7, 0)
+    dd = ArmLayout.of(compose_model("ddarm2"))
+    assert (dd.force_joints, dd.held_joints) == (3, 3)
+    assert ArmModel(str(ARM)).n_joints == 7
+
+
+@pytest.mark.parametrize(("data", "match"), [("2", r"in \[3, 7\]"), ("5", "leaves 2 of 7 joints"),
+                                             ("3 3", "one whole number")])  # fmt: skip
+def test_a_bad_force_joint_count_is_refused_by_name(tmp_path, data, match):
+    """``ddarm_force_joints`` must leave the laws a three-joint wrist or nothing to hold."""
+    from ddarm.errors import ModelFileError
+    from ddarm.plant import compose_model
+    from ddarm.plant.compose import ArmLayout
+
+    bad = tmp_path / "bad.xml"
+    bad.write_text(ARM.read_text().replace(
+        "<worldbody>", f'<custom><numeric name="ddarm_force_joints" data="{data}"/></custom>'
+        "<worldbody>", 1))  # fmt: skip
+    with pytest.raises(ModelFileError, match=match):
+        ArmLayout.of(compose_model(str(bad)))
 
 
 def test_motors_out_of_order_are_refused(tmp_path):

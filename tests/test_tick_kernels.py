@@ -112,7 +112,7 @@ def test_command_torque_maps_clamps_and_records(rng):
     for _ in range(300):
         tau_j, g, f, J = _torque_case(rng, rng.choice([1.0, 100.0]))
         k = int(rng.integers(4))
-        status = command_torque(tau_j, g, f, J, limit, ctrl, k, tau_rec, f_rec)
+        status = command_torque(tau_j, g, f, J, limit, 3, ctrl, k, tau_rec, f_rec)
         expected = joint_torque(tau_j, g, f, J)
         clamped = np.clip(expected, -limit, limit)
         np.testing.assert_allclose(tau_rec[k], clamped, rtol=0, atol=1e-12 * 1e3)
@@ -129,12 +129,12 @@ def test_command_torque_refuses_non_finite_torque(rng, joint):
     tau_j, g, f, J = _torque_case(rng, 1.0)
     tau_j[joint] = np.nan
     ctrl, tau_rec, f_rec = np.full(6, 7.0), np.zeros((1, 6)), np.zeros((1, 3))
-    status = command_torque(tau_j, g, f, J, np.full(6, 1e3), ctrl, 0, tau_rec, f_rec)
+    status = command_torque(tau_j, g, f, J, np.full(6, 1e3), 3, ctrl, 0, tau_rec, f_rec)
     assert status == -1 - joint
     np.testing.assert_array_equal(ctrl, np.full(6, 7.0))
     f[1] = np.inf  # through J_vᵀ f: the first of joints 1-3 with a non-zero J entry
     tau_j[joint] = 0.0
-    assert command_torque(tau_j, g, f, J, np.full(6, 1e3), ctrl, 0, tau_rec, f_rec) == -1
+    assert command_torque(tau_j, g, f, J, np.full(6, 1e3), 3, ctrl, 0, tau_rec, f_rec) == -1
 
 
 def test_pd_law_equals_its_formula(rng):

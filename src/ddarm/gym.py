@@ -58,18 +58,25 @@ from ddarm.runlog import RunLog
 from ddarm.scenario import ResolvedScenario, load_scenario
 from ddarm.sensing import Observation
 
-#: The observation vector's fields: (name, length, unit).
-OBSERVATION_FIELDS: tuple[tuple[str, int, str], ...] = (
-    ("q", 6, "rad, rad, m, rad, rad, rad"),
-    ("qd", 6, "rad/s or m/s"),
-    ("x_tool_world_m", 3, "m"),
-    ("xd_tool_world_m_s", 3, "m/s"),
-    ("f_world_N", 3, "N"),
-    ("force_age_s", 1, "s"),
-    ("force_ref_N", 1, "N"),
-    ("force_direction_world", 3, "-"),
-    ("x_ref_world_m", 3, "m"),
-)
+
+def observation_fields(n_joints: int = 6) -> tuple[tuple[str, int, str], ...]:
+    """The observation vector's fields for an arm of ``n_joints``: (name, length, unit)."""
+    units = "rad, rad, m, rad, rad, rad" if n_joints == 6 else "rad"
+    return (
+        ("q", n_joints, units),
+        ("qd", n_joints, "rad/s or m/s" if n_joints == 6 else "rad/s"),
+        ("x_tool_world_m", 3, "m"),
+        ("xd_tool_world_m_s", 3, "m/s"),
+        ("f_world_N", 3, "N"),
+        ("force_age_s", 1, "s"),
+        ("force_ref_N", 1, "N"),
+        ("force_direction_world", 3, "-"),
+        ("x_ref_world_m", 3, "m"),
+    )
+
+
+#: The observation vector's fields on the DD Arm II (an env's own: ``env.observation_fields``).
+OBSERVATION_FIELDS = observation_fields(6)
 OBSERVATION_SIZE = sum(n for _, n, _ in OBSERVATION_FIELDS)
 
 Reward = Callable[[Observation, ReferenceSample], float]
@@ -102,6 +109,9 @@ class DdarmForceEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         axes = (force.axes or force.direction[1]) if force is not None else "z"
         self.axes = np.array(["xyz".index(a) for a in sorted(axes)])
         self.sim = Simulation(resolved)
+        #: this arm's observation fields (:func:`observation_fields`; seven joints: 31 values)
+        self.observation_fields = observation_fields(self.sim.plant.layout.n_arm)
+        size = sum(n for _, n, _ in self.observation_fields)
         position = getattr(resolved.gains, "position", None)
         self._position = PositionLaw(
             position if isinstance(position, PositionGains) else PositionGains()
@@ -113,11 +123,9 @@ class DdarmForceEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         self.action_space = spaces.Box(
             -self.max_force_N, self.max_force_N, shape=(len(self.axes),), dtype=np.float64
         )
-        self.observation_space = spaces.Box(
-            -np.inf, np.inf, shape=(OBSERVATION_SIZE,), dtype=np.float64
-        )
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(size,), dtype=np.float64)
         self._obs: Observation | None = None
-        self._last = np.zeros(OBSERVATION_SIZE)
+        self._last = np.zeros(size)
 
     def _ref(self) -> ReferenceSample:
         return self.sim.reference_schedule.sample(self.sim.tick)

@@ -19,6 +19,7 @@ import numpy as np
 
 from ddarm import toollogs
 from ddarm.control import Command, Controller, Mode
+from ddarm.control.posture import PostureGains, PostureHold
 from ddarm.dynamics import ArmModel
 from ddarm.errors import (
     ControllerFailedError,
@@ -29,13 +30,14 @@ from ddarm.errors import (
 )
 from ddarm.faults import PlantFaults
 from ddarm.plant import EnvironmentSpec, Plant, compose_model
+from ddarm.plant.compose import arm_posture
 from ddarm.plant.environments import environment_provenance
 from ddarm.reference import DIRECTIONS, ForceProfile, PositionPath, References, ReferenceSchedule
 from ddarm.runlog import Recorder, RunContext, RunLog
 from ddarm.scenario import ResolvedScenario
 from ddarm.sensing import SENSOR_MODELS, Observation, SensorFactory, SensorModel, SensorSetup
 
-_FORCE_SHAPE, _TAU_SHAPE = (3,), (6,)
+_FORCE_SHAPE = (3,)
 
 
 def _check_telemetry(values: object, names: tuple[str, ...]) -> None:
@@ -52,10 +54,10 @@ def _check_telemetry(values: object, names: tuple[str, ...]) -> None:
         )
 
 
-def _bad(cmd: object) -> str:
-    """What is wrong with a command that is not Command(force (3,), tau (6,))."""
+def _bad(cmd: object, tau_shape: tuple[int]) -> str:
+    """What is wrong with a command that is not Command(force (3,), tau (one per joint,))."""
     parts = []
-    for name, shape in (("force_world_N", _FORCE_SHAPE), ("tau_joint_Nm", _TAU_SHAPE)):
+    for name, shape in (("force_world_N", _FORCE_SHAPE), ("tau_joint_Nm", tau_shape)):
         value = getattr(cmd, name, None)
         got = getattr(value, "shape", None)
         if got != shape:
@@ -160,12 +162,7 @@ class Simulation:
             tool_mass_error_kg=tool_mass_error + faults.model_tool_mass_error_kg,
             inertia_scale=1.0 + faults.model_inertia_error,
         )
-        try:
-            self.q0 = self.arm.inverse_kinematics(
-                np.array(sc.start.tool_world_m), np.array(sc.start.wrist_rad)
-            )
-        except ValueError as exc:
-            raise ScenarioError(resolved.source, [("start.tool_world_m", str(exc))]) from None
+        self.q0, self.posture = self._start_pose()
         self.period_s = 1.0 / sc.loop.rate_hz
         self.substeps = round(self.period_s / resolved.timestep_s)
         self.n_ticks = round(sc.duration_s / self.period_s)
@@ -239,9 +236,32 @@ class Simulation:
         return References(
             force,
             PositionPath(waypoints, r.path.speed_m_per_s, r.path.accel_m_per_s2),
-            np.array(sc.start.wrist_rad),
+            np.array(sc.start.wrist_rad) if self.posture is None else np.zeros(0),
             r.force.axes if r.force is not None else None,
         )
+
+    def _start_pose(self) -> tuple[np.ndarray, PostureHold | None]:
+        """The arm's start joints, and the posture hold of an arm whose every joint the
+        Cartesian force drives (None for one whose laws hold a wrist, the DD Arm II)."""
+        rs, lay = self.resolved, self.plant.layout
+        sc = rs.scenario
+        n, held = lay.n_arm, lay.held_joints  # the keys fit the arm: checked at load
+        x0 = np.array(sc.start.tool_world_m)
+        try:
+            if held:
+                return self.arm.inverse_kinematics(x0, np.array(sc.start.wrist_rad)), None
+            rest = (
+                np.array(sc.start.posture_rad)
+                if sc.start.posture_rad is not None
+                else arm_posture(self.plant.model, n)
+            )
+            if rest is None:
+                rest = np.zeros(n)
+            R0 = self.arm.tool_pose(rest)[1]  # the tool keeps the posture's orientation
+            q0 = self.arm.inverse_kinematics_pose(x0, R0, rest)
+        except ValueError as exc:
+            raise ScenarioError(rs.source, [("start.tool_world_m", str(exc))]) from None
+        return q0, PostureHold(PostureGains(**sc.posture.model_dump()), R0, q0)
 
     def _disturbances(self) -> list[tuple[int, int, int, np.ndarray]]:
         """(first tick, last tick + 1, body, force) of each disturbance."""
@@ -295,7 +315,7 @@ class Simulation:
             qpos[lay.arm_qpos], qvel[lay.arm_dof], qpos[lay.sensor_qpos], n
         )
         self._recorder = Recorder(
-            n, plant.model.nq, plant.model.nv, readings, self.controller.telemetry
+            n, plant.model.nq, plant.model.nv, readings, self.controller.telemetry, lay.n_arm
         )
         self._tick = self._make_tick()
         self._k = 0
@@ -374,6 +394,8 @@ class Simulation:
         )
 
         law = ctrl.law
+        tau_shape = (plant.layout.n_arm,)
+        hold = self.posture
 
         def tick(k: int, obs: Observation, command: Command | None) -> Observation | None:
             t = k * period
@@ -392,19 +414,19 @@ class Simulation:
             else:
                 cmd = command
             try:
-                ok = (
-                    cmd.force_world_N.shape == _FORCE_SHAPE and cmd.tau_joint_Nm.shape == _TAU_SHAPE
-                )
+                ok = cmd.force_world_N.shape == _FORCE_SHAPE and cmd.tau_joint_Nm.shape == tau_shape
             except AttributeError:
                 ok = False
             if not ok:
                 raise ControllerFailedError(
-                    t, law if command is None else "outside agent", _bad(cmd)
+                    t, law if command is None else "outside agent", _bad(cmd, tau_shape)
                 )
             kin = obs.kin
+            tau = cmd.tau_joint_Nm
+            if hold is not None:  # an arm whose force drives every joint: its orientation, posture
+                tau = tau + hold(obs.q, obs.qd, kin.R_tool_world, kin.J_tool_world)
             actuate(
-                cmd.tau_joint_Nm, cmd.force_world_N, kin.gravity_Nm, kin.J_tool_world, k, rec_tau,
-                rec_f,
+                tau, cmd.force_world_N, kin.gravity_Nm, kin.J_tool_world, k, rec_tau, rec_f
             )  # fmt: skip
             if faulty is not None:
                 faulty(t)

@@ -30,13 +30,18 @@ STEADY_WINDOW_S = 0.5
 #: with telemetry (Controller.telemetry) adds its own (n,) columns, law_NAME.
 ARRAYS: dict[str, tuple[str, str, str, str]] = {
     "t_s": ("(n,)", "s", "-", "tick time"),
-    "q": ("(n, 6)", "rad, rad, m, rad, rad, rad", "joint", "true arm joint positions j1-j6"),
-    "qd": ("(n, 6)", "rad/s or m/s", "joint", "true arm joint velocities"),
+    "q": (
+        "(n, joints)",
+        "rad, rad, m, rad, rad, rad",
+        "joint",
+        "true arm joint positions j1-j6 (the Panda: j1-j7, rad)",
+    ),
+    "qd": ("(n, joints)", "rad/s or m/s", "joint", "true arm joint velocities"),
     "qpos": ("(n, nq)", "mixed", "MuJoCo", "full MuJoCo qpos (arm, sensor slides, environment)"),
     "qvel": ("(n, nv)", "mixed", "MuJoCo", "full MuJoCo qvel"),
-    "q_meas": ("(n, 6)", "rad / m", "joint", "resolver readings the controller saw"),
+    "q_meas": ("(n, joints)", "rad / m", "joint", "resolver readings the controller saw"),
     "qd_meas": (
-        "(n, 6)",
+        "(n, joints)",
         "rad/s or m/s",
         "joint",
         "averaged velocities the controller saw (eq. 6.11)",
@@ -69,7 +74,7 @@ ARRAYS: dict[str, tuple[str, str, str, str]] = {
     "force_ref_N": ("(n,)", "N", "along force direction", "reference force magnitude"),
     "force_age_s": ("(n,)", "s", "-", "age of the held force sample (< 1/400 s)"),
     "force_cmd_world_N": ("(n, 3)", "N", "world", "Cartesian force the controller commanded"),
-    "tau_Nm": ("(n, 6)", "N·m or N", "joint", "torques sent to the motors, after clamping"),
+    "tau_Nm": ("(n, joints)", "N·m or N", "joint", "torques sent to the motors, after clamping"),
     "x_tool_world_m": ("(n, 3)", "m", "world", "true tool-tip position"),
     "xd_tool_world_m_s": ("(n, 3)", "m/s", "world", "true tool-tip velocity"),
     "x_tool_meas_world_m": ("(n, 3)", "m", "world", "tool-tip position the controller computed"),
@@ -112,7 +117,13 @@ class Recorder:
     wrote during the run."""
 
     def __init__(
-        self, n: int, nq: int, nv: int, readings: SensorColumns, telemetry: Sequence[str] = ()
+        self,
+        n: int,
+        nq: int,
+        nv: int,
+        readings: SensorColumns,
+        telemetry: Sequence[str] = (),
+        n_arm: int = 6,
     ) -> None:
         self.n = n
         z = np.zeros
@@ -120,7 +131,7 @@ class Recorder:
         self.qvel = z((n, nv))
         self.readings = readings
         self.force_cmd_world_N = z((n, 3))
-        self.tau_Nm = z((n, 6))
+        self.tau_Nm = z((n, n_arm))  # one column per motor
         self.mode: list[int] = []  # per tick; lists are the cheapest columns for scalars
         self.contacts: list[int] = []  # MuJoCo's contact count (ncon) per tick
         #: the law's telemetry (Controller.telemetry), one column per name: law_<name>

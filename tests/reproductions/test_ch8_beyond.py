@@ -75,7 +75,32 @@ def test_acceleration_feedback_claims(name):
     assert c.passed, f"{c.figure} {c.claim}: simulated {c.simulated}"
 
 
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["panda_tracking", "panda_impact", "panda_stability_map"])
+def test_second_arm_claims(name):
+    """A geared seven-joint arm beside the DD Arm II (see each claim's docstring): it tracks
+    the chapter-6 reference, keeps contact at a 0.5 m/s impact with K_v raised for its mass
+    (not with the DD Arm II's), and its K_fi limit is the lower on every surface."""
+    _, fn = ch8.CLAIMS[name]
+    c = fn()
+    assert c.passed, f"{c.figure} {c.claim}: simulated {c.simulated}"
+
+
+@pytest.mark.slow
+def test_the_geared_arms_limits_and_its_scalar_model():
+    """What the map found: on the soft surface the two arms' limits are close (the Panda's
+    25-28 against 28-32), on the stiff one the Panda's is about 60 % of the DD Arm II's; the
+    scalar sampled-data model, right on the DD Arm II, is 2.3 times low on the Panda at 13 000
+    N/m (its friction and coupled PDs, see the claim). Were that to turn, this says what was
+    obtained."""
+    dd, panda = ch8.arm_limits(ch8.DD_TRACKING), ch8.arm_limits(ch8.PANDA_TRACKING)
+    soft, stiff = panda[0], panda[-1]
+    assert 20 < soft.stable_k_fi < 35 and soft.model_k_fi is not None, soft
+    assert 1.8 < soft.stable_k_fi / soft.model_k_fi < 3.0, soft
+    assert 0.45 < stiff.stable_k_fi / dd[-1].stable_k_fi < 0.75, (stiff, dd[-1])
+
+
 def test_chapter8_selects_by_chapter():
     from ddarm.reproduce import count_claims
 
-    assert count_claims("ch8") == len(ch8.CLAIMS) == 6
+    assert count_claims("ch8") == len(ch8.CLAIMS) == 9

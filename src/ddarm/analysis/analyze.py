@@ -67,6 +67,15 @@ def resolve_plant(
         ) from None
 
 
+def _holds_a_wrist(plant: str, scen_sets: list[str]) -> bool:
+    """Whether scenario ``plant``'s arm holds a wrist (the DD Arm II), where the one-axis
+    model describes the force axis."""
+    from ddarm.plant.compose import arm_structure
+    from ddarm.scenario import load_scenario
+
+    return arm_structure(load_scenario(plant, scen_sets).scenario.plant.model).held_joints > 0
+
+
 def analyze(
     plant: str,
     law: str,
@@ -113,6 +122,13 @@ def analyze(
             for g, row in zip(grid, loci, strict=True)
         ],
     }
+    if plant not in PRESETS and not _holds_a_wrist(plant, scen_sets):
+        result["caveat"] = (
+            "this arm's force drives every joint: the one-axis model reads its mass along the "
+            "force, but its coupled axes and joint friction damp what the model does not see, "
+            "and its limits are low (the Panda's: 2.3 times on the soft surface; ddarm "
+            "reproduce ch8, panda_stability_map). --simulate measures the limit"
+        )
     if linearize:
         result["linearization"] = _linearize(plant, scen_sets, params)
     if simulate:

@@ -54,7 +54,10 @@ def _ideal_torque(
     obs = sensors.read(qpos[lay.arm_qpos], qvel[lay.arm_dof], qpos[lay.sensor_qpos], ref.t_s)
     cmd = sim.controller.compute(obs, ref)
     kin = obs.kin
-    return sim.plant.torque(cmd.tau_joint_Nm, cmd.force_world_N, kin.gravity_Nm, kin.J_tool_world)
+    tau = cmd.tau_joint_Nm
+    if sim.posture is not None:  # the loop's hold of an arm whose force drives every joint
+        tau = tau + sim.posture(obs.q, obs.qd, kin.R_tool_world, kin.J_tool_world)
+    return sim.plant.torque(tau, cmd.force_world_N, kin.gravity_Nm, kin.J_tool_world)
 
 
 def linearize_in_contact(
@@ -62,7 +65,16 @@ def linearize_in_contact(
     settle_s: float = 2.0,
     axis_dofs: tuple[str, ...] = ("j3", "sensor_z", "env_normal"),
 ) -> ContactLinearization:
-    """Settle ``sim``'s plant under the ideal law at its t = 0 references, then linearize."""
+    """Settle ``sim``'s plant under the ideal law at its t = 0 references, then linearize.
+    ``axis_dofs`` name the force axis' dofs (the DD Arm II's z slide j3, the sensor's z
+    slide, the surface): an arm without a z slide is refused."""
+    from ddarm.errors import ScenarioError
+
+    lay = sim.plant.layout
+    if "j3" in axis_dofs and not lay.held_joints:
+        raise ScenarioError(sim.resolved.source, [("plant.model", (
+            "the contact linearization reads the force axis off the DD Arm II's z slide (j3); "
+            "this arm's force drives every joint, and no one joint is its axis"))])  # fmt: skip
     m, d = sim.plant.model, sim.plant.data
     ref = sim.references.at(0.0)
     ideal = ideal_sensors(sim.sensor_setup())

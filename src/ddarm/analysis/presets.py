@@ -6,6 +6,7 @@ from dataclasses import replace
 from typing import TYPE_CHECKING
 
 import mujoco
+import numpy as np
 
 from ddarm.analysis.fourth_order import FIRST_ESTIMATE_2_7_4, MODIFIED_2_7_5, FourthOrderParams
 from ddarm.errors import ScenarioError
@@ -40,12 +41,16 @@ def fourth_order_of(sim: Simulation) -> FourthOrderParams:
     if lay.env_dof < 0:
         raise ScenarioError(rs.source, [("plant.environment", "analysis needs an environment")])
     quill = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "quill"))
-    if quill < 0:  # m_A is what moves with the DD Arm II's z slide, its body "quill"
+    m_tool = float(m.body_subtreemass[lay.tool_body])
+    if quill >= 0 and lay.held_joints:  # the DD Arm II: what moves with its z slide
+        mA = float(m.body_subtreemass[quill]) - m_tool
+    elif not lay.held_joints:  # an arm whose force drives every joint: its inertia along n
+        mA = arm_mass_along_force(sim) - m_tool
+    else:
         raise ScenarioError(rs.source, [("plant.model", (
             "the fourth-order model reads m_A from the DD Arm II's body 'quill' (what moves with "
-            "its z slide); this arm has none"))])  # fmt: skip
-    m_tool = float(m.body_subtreemass[lay.tool_body])
-    mA = float(m.body_subtreemass[quill]) - m_tool
+            "its z slide), or from the inertia of an arm whose force drives every joint; this "
+            "arm holds a wrist and has no 'quill'"))])  # fmt: skip
     mB = m_tool + float(m.body_subtreemass[lay.env_body])
     sensor_z = lay.sensor_dof.start + 2
     env_j = int(m.dof_jntid[lay.env_dof])
@@ -62,6 +67,43 @@ def fourth_order_of(sim: Simulation) -> FourthOrderParams:
         c2=float(m.dof_damping[sensor_z]),
         c3=float(m.dof_damping[lay.env_dof]),
     )
+
+
+def arm_mass_along_force(sim: Simulation) -> float:
+    """The mass [kg] the Cartesian force moves along the scenario's force direction n, at the
+    start configuration, for an arm whose force drives every joint (its tool frame held by
+    the posture hold's orientation PD, :mod:`ddarm.control.posture`): 1 / (nᵀ J_v M⁻¹ J_vᵀ n),
+    the tool's free-orientation mass, tool included, of the plant itself (MuJoCo's M and
+    tool-tip Jacobian at the start, the sensor slides at rest: not the controller's model,
+    which has its modelling errors). The orientation PD is slow beside the contact's ring, so
+    the tool turns nearly freely at the ring's frequencies; the rigid-orientation mass
+    nᵀ Λ_vv n is the other bound (tests/test_panda.py compares both with the simulation)."""
+    n = force_direction(sim)
+    M, Jv = plant_arm_inertia(sim)
+    return float(1.0 / (n @ Jv @ np.linalg.solve(M, Jv.T) @ n))
+
+
+def force_direction(sim: Simulation) -> np.ndarray:
+    """The scenario's force direction n (3,) in world (−z without a force reference)."""
+    from ddarm.reference import DIRECTIONS
+
+    force = sim.resolved.scenario.reference.force
+    return np.asarray(DIRECTIONS[force.direction] if force is not None else (0.0, 0.0, -1.0))
+
+
+def plant_arm_inertia(sim: Simulation) -> tuple[np.ndarray, np.ndarray]:
+    """The plant's arm mass matrix (joints, joints) and tool-tip linear Jacobian (3, joints)
+    at the start configuration, with the sensor slides rigid (MuJoCo's, of the true arm)."""
+    m, lay = sim.plant.model, sim.plant.layout
+    d = mujoco.MjData(m)
+    d.qpos[lay.arm_qpos] = sim.q0
+    mujoco.mj_forward(m, d)
+    full = np.zeros((m.nv, m.nv))
+    mujoco.mj_fullM(m, d, full)
+    jacp = np.zeros((3, m.nv))
+    mujoco.mj_jacSite(m, d, jacp, None, lay.tool_site)
+    arm = lay.arm_dof
+    return full[arm, arm], jacp[:, arm]
 
 
 def with_overrides(p: FourthOrderParams, values: dict[str, float]) -> FourthOrderParams:

@@ -328,6 +328,7 @@ def loop_model(sim: Simulation) -> SampledLoop:
 
     from ddarm.analysis.presets import fourth_order_of
     from ddarm.control.filters import DiscreteFilter
+    from ddarm.sensing.velocity import velocity_cycles
 
     rs = sim.resolved
     sc = rs.scenario
@@ -339,16 +340,34 @@ def loop_model(sim: Simulation) -> SampledLoop:
     ticks = loop_hz // gcd(loop_hz, sensor_hz) if loop_hz == sc.loop.rate_hz else 1
     steps, _times = sim.sensors.force_schedule(ticks, T, sim.plant.dt_s)
     offsets = tuple(None if j < 0 else j * sim.plant.dt_s for j in steps)
-    z_joint = lay.arm_dof.start + 2 if isinstance(lay.arm_dof, slice) else 2
     kv = getattr(rs.gains, "kv_Ns_per_m", 10.0)
     core = getattr(sim.controller, "core", None)  # an explicit force law's: its own filter
-    n = int(sc.sensors.velocity_cycles[2])
-    # the sensors' own 1 / (n T) per joint (joint 3 is z); a model without a window: 1 / (n T)
+    cycles = velocity_cycles(sc.sensors.velocity_cycles, lay)
+    # The joint whose window the force axis' velocity has: the DD Arm II's z slide (joint 3);
+    # on an arm whose force drives every joint, its longest window among them (the slowest
+    # lag: the same on all seven of the Panda's scenarios)
+    z = 2 if lay.held_joints else int(np.argmax(cycles[: lay.force_joints]))
+    n = int(cycles[z])
+    # the plant's viscous damping along the force: the DD Arm II's z slide's; on an arm whose
+    # force drives every joint, its joints' damping D seen at the tool along n, through the
+    # inertia-weighted inverse of m_A's (presets.arm_mass_along_force): nᵀ J̄ᵀ D J̄ n with
+    # J̄ = M⁻¹ J_vᵀ (J_v M⁻¹ J_vᵀ)⁻¹ (the Panda's is zero: its joints have Coulomb friction,
+    # which no linear model holds)
+    if lay.held_joints:
+        c1_plant = float(m.dof_damping[lay.arm_dof.start + 2])
+    else:
+        from ddarm.analysis.presets import force_direction, plant_arm_inertia
+
+        M, Jv = plant_arm_inertia(sim)
+        MinvJt = np.linalg.solve(M, Jv.T)
+        u = MinvJt @ np.linalg.solve(Jv @ MinvJt, force_direction(sim))
+        c1_plant = float(u @ (m.dof_damping[lay.arm_dof] * u))
+    # the sensors' own 1 / (n T) per joint; a model without a window: 1 / (n T)
     inv_span = getattr(getattr(sim.sensors, "velocity", None), "inv_span_s", None)
     integrator = getattr(core, "_integrator", None) or DiscreteFilter([1.0], [1.0, 0.0], T)
     return SampledLoop(
         plant=params,
-        c1_plant_Ns_per_m=float(m.dof_damping[z_joint]),
+        c1_plant_Ns_per_m=c1_plant,
         period_s=T,
         sample_offsets_s=offsets,
         velocity_cycles=n,
@@ -356,7 +375,7 @@ def loop_model(sim: Simulation) -> SampledLoop:
         kv_Ns_per_m=float(kv),
         integrator_b=tuple(float(v) for v in integrator.b),
         integrator_a=tuple(float(v) for v in integrator.a),
-        velocity_gain_per_s=float(inv_span[2]) if inv_span is not None else 1.0 / (n * T),
+        velocity_gain_per_s=float(inv_span[z]) if inv_span is not None else 1.0 / (n * T),
         k_fd_s=float(getattr(rs.gains, "k_fd", 0.0)),
         filter_a_rad_s=float(getattr(rs.gains, "filter_a_rad_s", 10.0)),
     )

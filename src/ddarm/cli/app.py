@@ -932,7 +932,8 @@ def reproduce(
         typer.Option(
             "--set",
             help="override KEY=VALUE in every arm run and model the claims make (before "
-            'their own), e.g. plant.variant="as_measured"; the planar arms of ch. 7 take none',
+            'their own), e.g. plant.variant="as_measured"; the planar arms of ch. 7 take none, '
+            "and a DD Arm II variant does not fit ch. 8's seven-joint arm (its claims fail)",
         ),
     ] = None,
 ) -> None:
@@ -1081,6 +1082,8 @@ def analyze(
     if "simulated" in result:
         t.add_row("simulated first unstable gain", str(result["simulated"]["first_unstable_gain"]))
     err.print(t)
+    if "caveat" in result:
+        err.print(f"[yellow]note:[/yellow] {result['caveat']}")
     if out is not None:
         err.print(f"figures in {out}/")
 

@@ -33,7 +33,7 @@ class Command(NamedTuple):
     """
 
     force_world_N: np.ndarray  # (3,) force the arm applies at the tool tip [N]
-    tau_joint_Nm: np.ndarray  # (6,) joint-space torques added to it [N·m or N]
+    tau_joint_Nm: np.ndarray  # (joints,) joint-space torques added to it [N·m or N]
 
 
 class Controller(ABC):

@@ -233,10 +233,11 @@ class ExplicitForceController(HybridController):
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
         """:meth:`HybridController.compute` with :meth:`force_command`, in one compiled call
         (:func:`explicit_hybrid`)."""
-        gains, kw_qw = self._position.operands(ref)
+        n = len(obs.q)
+        gains, kw_qw = self._position.operands(ref, n)
         c = self.core
         integ = c._integrator
-        f, tau = np.empty(3), np.empty(6)
+        f, tau = np.empty(3), np.empty(n)
         explicit_hybrid(
             gains, kw_qw, ref.x_world_m, obs.x_tool_world_m, ref.xd_world_m_s,
             obs.xd_tool_world_m_s, obs.q, obs.qd, ref.force_axes, ref.force_N,

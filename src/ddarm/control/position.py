@@ -57,32 +57,59 @@ def pd_law(
 
 
 class PositionLaw:
-    """The PD law's Cartesian force (3,) and wrist torques (6,), shared by hybrid laws.
+    """The PD law's Cartesian force (3,) and wrist torques (one per joint), shared by hybrid
+    laws.
 
     The gains are held as one block so the 300 Hz tick does no conversions and passes one
     array to :func:`pd_law`: rows K_p [N/m] and K_d [N·s/m] (x, y, z in the first three
-    columns), K_w [N·m/rad] and D_w [N·m·s/rad] (zero on joints 1-3).
+    columns), K_w [N·m/rad] and D_w [N·m·s/rad] on the wrist, the last joints, as many as the
+    reference's ``wrist_rad`` holds (the DD Arm II's 4-6; none on an arm whose every joint
+    the Cartesian force drives, whose orientation and posture the loop holds,
+    :mod:`ddarm.control.posture`). :attr:`gains` is the DD Arm II's block (4, 6).
     """
 
     def __init__(self, g: PositionGains) -> None:
-        self.gains = np.zeros((4, 6))
-        self.gains[0, :3] = g.kp_N_per_m
-        self.gains[1, :3] = g.kd_Ns_per_m
-        self.gains[2, 3:] = g.wrist_kp_Nm_per_rad
-        self.gains[3, 3:] = g.wrist_kd_Nms_per_rad
+        self._position_gains = g
+        self.gains = self._block(6, 3)
         self._wrist_src: np.ndarray | None = None
+        self._n = 6
+        self._block_n = self.gains
         self._kw_qw = np.zeros(6)  # K_w q_w,d, zero on joints 1-3
 
-    def operands(self, ref: ReferenceSample) -> tuple[np.ndarray, np.ndarray]:
-        """The gains as :func:`pd_law` takes them: the block and K_w q_w,d."""
-        if ref.wrist_rad is not self._wrist_src:  # the wrist reference rarely changes
-            self._wrist_src = ref.wrist_rad
-            self._kw_qw[3:] = self.gains[2, 3:] * ref.wrist_rad
-        return self.gains, self._kw_qw
+    def _block(self, n: int, wrist: int) -> np.ndarray:
+        g = self._position_gains
+        block = np.zeros((4, n))
+        block[0, :3] = g.kp_N_per_m
+        block[1, :3] = g.kd_Ns_per_m
+        if wrist:
+            if wrist != 3 or n < 6:
+                raise ValueError(
+                    f"the wrist gains hold three joints; the reference holds {wrist} of {n}"
+                )
+            block[2, n - 3 :] = g.wrist_kp_Nm_per_rad
+            block[3, n - 3 :] = g.wrist_kd_Nms_per_rad
+        return block
+
+    def operands(self, ref: ReferenceSample, n_joints: int = 6) -> tuple[np.ndarray, np.ndarray]:
+        """The gains as :func:`pd_law` takes them for an arm of ``n_joints``: the block and
+        K_w q_w,d."""
+        if ref.wrist_rad is not self._wrist_src or n_joints != self._n:  # rarely changes
+            self._wrist_src, self._n = ref.wrist_rad, n_joints
+            wrist = len(ref.wrist_rad)
+            self._block_n = (
+                self.gains if (n_joints, wrist) == (6, 3) else self._block(n_joints, wrist)
+            )
+            self._kw_qw = np.zeros(n_joints)
+            if wrist:
+                self._kw_qw[n_joints - wrist :] = self._block_n[2, n_joints - wrist :] * (
+                    ref.wrist_rad
+                )
+        return self._block_n, self._kw_qw
 
     def __call__(self, obs: Observation, ref: ReferenceSample) -> tuple[np.ndarray, np.ndarray]:
-        f, tau = np.empty(3), np.empty(6)
-        gains, kw_qw = self.operands(ref)
+        n = len(obs.q)
+        f, tau = np.empty(3), np.empty(n)
+        gains, kw_qw = self.operands(ref, n)
         pd_law(
             gains, kw_qw, ref.x_world_m, obs.x_tool_world_m, ref.xd_world_m_s,
             obs.xd_tool_world_m_s, obs.q, obs.qd, f, tau,

@@ -109,7 +109,12 @@ class PotentialFieldController(Controller):
             self.fused and self.well is not None and all(o.metric == "superquadric" for o in every)
         )
         if self._fused:
-            rows = [(o._params, o.alpha, o.beta, *o._point_args[-3:]) for o in every]
+            # (shape, α, β, and the energy's three: the last of its point arguments)
+            rows = [
+                (o._params, o.alpha, o.beta, o._point_args[-3], o._point_args[-2],
+                 o._point_args[-1])
+                for o in every
+            ]  # fmt: skip
             self._F, self._I = compiled.pack(rows)
             self._fused_warm = np.full(len(every), -1.0)
             self._moving_rows = [

@@ -14,6 +14,7 @@ import numpy as np
 import pinocchio as pin
 
 from ddarm import paths
+from ddarm.dynamics.pose import orientation_error
 from ddarm.errors import ModelFileError
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -27,8 +28,8 @@ class Kinematics(NamedTuple):
 
     x_tool_world_m: np.ndarray  # (3,) tool-tip position [m]
     R_tool_world: np.ndarray  # (3, 3) tool frame orientation in world
-    J_tool_world: np.ndarray  # (6, 6) [linear m/rad or m/m; angular rad/rad] world-aligned
-    gravity_Nm: np.ndarray  # (6,) joint torques that hold the arm against gravity [N·m or N]
+    J_tool_world: np.ndarray  # (6, joints) [linear m/rad or m/m; angular rad/rad] world-aligned
+    gravity_Nm: np.ndarray  # (joints,) joint torques that hold the arm against gravity [N·m or N]
 
 
 class ArmModel:
@@ -49,7 +50,7 @@ class ArmModel:
         tool_mass_error_kg: float = 0.0,
         inertia_scale: float = 1.0,
     ) -> None:
-        from ddarm.plant.compose import composed_arm_file
+        from ddarm.plant.compose import arm_structure, composed_arm_file
 
         path = paths.find("model", model_name)
         self.path = Path(path)
@@ -68,11 +69,8 @@ class ArmModel:
             raise ModelFileError(str(path), "no sensor joints found to lock")
         self.full_model = full
         self.model = pin.buildReducedModel(full, lock, pin.neutral(full))
-        if self.model.nq != 6:  # the controllers hold a SCARA's wrist on joints 4-6
-            raise ModelFileError(str(path), (
-                f"{self.model.nq} arm joints: ddarm's loop and laws run six-joint arms with "
-                "the DD Arm II's structure (a vertical slide, a wrist on joints 4-6) for now"
-            ))  # fmt: skip
+        #: the leading joints the Cartesian force drives (the DD Arm II's 1-3; all on the Panda)
+        self.force_joints = arm_structure(str(path)).force_joints
         self.tool_frame_id = self.model.getFrameId(self.TOOL_FRAME)
         if not 0 < inertia_scale < np.inf:
             raise ValueError(f"inertia_scale must be > 0, got {inertia_scale}")
@@ -95,13 +93,13 @@ class ArmModel:
 
     # -- per-tick quantities ---------------------------------------------------------------------
     def kinematics(self, q: np.ndarray) -> Kinematics:
-        """Tool pose, Jacobian and gravity torques at ``q`` (6,)."""
+        """Tool pose, Jacobian and gravity torques at ``q`` (joints,)."""
         J, g, H = self.evaluate(q)
         return Kinematics(H[:3, 3], H[:3, :3], J, g.copy())
 
     def evaluate(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The loop's three Pinocchio calls at ``q`` (6,): the tool Jacobian J (6, 6), the
-        gravity torques g (6,) and the tool pose H (4, 4) in world. J and H are new arrays;
+        """The loop's three Pinocchio calls at ``q`` (joints,): the tool Jacobian J (6, joints), the
+        gravity torques g (joints,) and the tool pose H (4, 4) in world. J and H are new arrays;
         g is a view into the model's data, overwritten by the next evaluation."""
         m, d = self.model, self.data
         J = pin.computeFrameJacobian(m, d, q, self.tool_frame_id, _LWA)  # also places the frame
@@ -115,20 +113,20 @@ class ArmModel:
         return self.data.oMf[self.tool_frame_id].translation.copy()
 
     def jacobian(self, q: np.ndarray) -> np.ndarray:
-        """Tool Jacobian (6, 6) in the world-aligned frame at the tool tip."""
+        """Tool Jacobian (6, joints) in the world-aligned frame at the tool tip."""
         return pin.computeFrameJacobian(self.model, self.data, q, self.tool_frame_id, _LWA).copy()
 
     def mass_matrix(self, q: np.ndarray) -> np.ndarray:
-        """Joint-space mass matrix M(q) (6, 6) [kg, kg·m, kg·m²]."""
+        """Joint-space mass matrix M(q) (joints, joints) [kg, kg·m, kg·m²]."""
         M = pin.crba(self.model, self.data, q)
         return np.triu(M) + np.triu(M, 1).T
 
     def gravity(self, q: np.ndarray) -> np.ndarray:
-        """Gravity torques g(q) (6,)."""
+        """Gravity torques g(q) (joints,)."""
         return pin.computeGeneralizedGravity(self.model, self.data, q).copy()
 
     def bias(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """Bias torques C(q, q̇) q̇ + g(q) (6,)."""
+        """Bias torques C(q, q̇) q̇ + g(q) (joints,)."""
         return pin.nonLinearEffects(self.model, self.data, q, qd).copy()
 
     def cartesian_inertia(self, q: np.ndarray) -> np.ndarray:
@@ -143,15 +141,70 @@ class ArmModel:
         return np.linalg.inv(Jv @ np.linalg.solve(M, Jv.T))
 
     def arm_inertia(self, q: np.ndarray) -> np.ndarray:
-        """Cartesian inertia of the tool tip driven by joints 1-3 with the wrist held rigid,
-        Λ₁₋₃ = (J₁₋₃ M₁₋₃⁻¹ J₁₋₃ᵀ)⁻¹ (3, 3) [kg]: the mass the loop's force mapping moves."""
-        J = self.jacobian(q)[:3, :3]
-        M = self.mass_matrix(q)[:3, :3]
+        """Cartesian inertia of the tool tip driven by the joints the force drives, the others
+        held rigid, Λ_f = (J_f M_f⁻¹ J_fᵀ)⁻¹ (3, 3) [kg]: the mass the loop's force mapping
+        moves (the DD Arm II: joints 1-3, the wrist rigid; the Panda: all seven joints)."""
+        f = self.force_joints
+        J = self.jacobian(q)[:3, :f]
+        M = self.mass_matrix(q)[:f, :f]
         return np.linalg.inv(J @ np.linalg.solve(M, J.T))
 
     def coriolis(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
-        """Coriolis and centrifugal torques C(q, q̇) q̇ (6,) (bias without gravity)."""
+        """Coriolis and centrifugal torques C(q, q̇) q̇ (joints,) (bias without gravity)."""
         return self.bias(q, qd) - self.gravity(q)
+
+    @property
+    def n_joints(self) -> int:
+        """The arm's joints (6 on the DD Arm II, 7 on the Panda)."""
+        return int(self.model.nq)
+
+    def tool_pose(self, q: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The tool tip's position (3,) [m] and frame (3, 3) in world at ``q``."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        H = self.data.oMf[self.tool_frame_id]
+        return H.translation.copy(), H.rotation.copy()
+
+    def inverse_kinematics_pose(
+        self,
+        x_tool_world_m: np.ndarray,
+        R_tool_world: np.ndarray,
+        q_rest: np.ndarray,
+    ) -> np.ndarray:
+        """Joints (n,) that put the tool tip at ``x_tool_world_m`` with the tool frame
+        ``R_tool_world`` (3, 3), nearest the posture ``q_rest`` (n,): damped least squares on
+        the six-dimensional pose error from ``q_rest``, the self-motion pulled toward it in the
+        Jacobian's null space (the posture law's rest point). Raises ValueError when the pose
+        is out of reach or its joints out of their ranges (naming them)."""
+        q = np.array(q_rest, dtype=float)
+        target = np.asarray(x_tool_world_m, dtype=float)
+        for _ in range(500):
+            x, R = self.tool_pose(q)
+            err = np.concatenate([target - x, orientation_error(R, R_tool_world)])
+            if np.linalg.norm(err) < 1e-13:
+                break
+            J = self.jacobian(q)
+            J_pinv = np.linalg.pinv(J, rcond=1e-6)
+            pull = 0.2 * (q_rest - q)  # toward the posture, in the null space (exactly)
+            q += J_pinv @ err + pull - J_pinv @ (J @ pull)
+        x, R = self.tool_pose(q)
+        miss = max(np.linalg.norm(target - x), np.linalg.norm(orientation_error(R, R_tool_world)))
+        if miss > 1e-6:
+            raise ValueError(
+                f"tool position {target.tolist()} with the start's orientation is out of the "
+                "arm's reach"
+            )
+        lo, hi = self.model.lowerPositionLimit, self.model.upperPositionLimit
+        outside = [
+            f"{name} {v:.4g} rad outside [{a:.4g}, {b:.4g}]"
+            for name, v, a, b in zip(self.joint_names, q, lo, hi, strict=True)
+            if not a <= v <= b
+        ]
+        if outside:
+            raise ValueError(
+                f"tool position {target.tolist()} needs joints out of their ranges: "
+                f"{'; '.join(outside)} (move the start, or start.posture_rad)"
+            )
+        return q
 
     def inverse_kinematics(
         self,
@@ -159,8 +212,9 @@ class ArmModel:
         wrist_rad: np.ndarray | None = None,
         q_guess: np.ndarray | None = None,
     ) -> np.ndarray:
-        """Joints (6,) that put the tool tip at ``x_tool_world_m`` with the wrist at
-        ``wrist_rad`` (3,), by damped least squares on joints 1-3 from ``q_guess``."""
+        """Joints (6,) of a six-joint arm with a held wrist (the DD Arm II) that put the tool
+        tip at ``x_tool_world_m`` with the wrist at ``wrist_rad`` (3,), by damped least squares
+        on joints 1-3 from ``q_guess``."""
         q = np.array(q_guess if q_guess is not None else [0.0, np.pi / 2, 0.0, 0.0, 0.0, 0.0])
         q[3:] = wrist_rad if wrist_rad is not None else 0.0
         target = np.asarray(x_tool_world_m, dtype=float)

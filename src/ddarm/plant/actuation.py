@@ -23,14 +23,16 @@ def command_torque(
     force_world_N: np.ndarray,
     J_tool_world: np.ndarray,
     limit_Nm: np.ndarray,
+    force_joints: int,
     ctrl: np.ndarray,
     k: int,
     tau_out: np.ndarray,
     force_out: np.ndarray,
 ) -> int:
-    """τ = τ_joint + g + J_vᵀ f, with the Cartesian force acting through joints 1-3 only (the
-    wrist is held in joint space), clamped to ±``limit_Nm`` and written to ``ctrl`` and to
-    row ``k`` of ``tau_out`` (n, 6); the force is recorded in row ``k`` of ``force_out``.
+    """τ = τ_joint + g + J_vᵀ f, with the Cartesian force acting through the first
+    ``force_joints`` joints only (on the DD Arm II joints 1-3: the wrist is held in joint
+    space), clamped to ±``limit_Nm`` and written to ``ctrl`` and to row ``k`` of ``tau_out``
+    (n, joints); the force is recorded in row ``k`` of ``force_out``.
 
     Returns :data:`WITHIN_LIMITS` or :data:`CLAMPED`; or −1 − j when τ_j is NaN or infinite,
     in which case nothing reaches ``ctrl`` (a non-finite torque never reaches the motors) and
@@ -40,7 +42,7 @@ def command_torque(
     status = WITHIN_LIMITS
     for j in range(n):
         t = tau_joint_Nm[j] + gravity_Nm[j]
-        if j < 3:
+        if j < force_joints:
             s = force_world_N[0] * J_tool_world[0, j] + force_world_N[1] * J_tool_world[1, j]
             t += s + force_world_N[2] * J_tool_world[2, j]
         if not np.isfinite(t):

@@ -16,6 +16,7 @@ import hashlib
 import os
 import tempfile
 from dataclasses import dataclass
+from functools import lru_cache
 from pathlib import Path
 
 import mujoco
@@ -32,6 +33,14 @@ SENSOR_JOINTS = ("sensor_x", "sensor_y", "sensor_z")  # the force sensor's slide
 TOOL_BODY = "tool"
 TOOL_SITE = "tool_tip"
 ENV_PREFIX = "env_"
+#: The arm file's custom numeric that says how many of its leading joints the Cartesian force
+#: drives (through J_vᵀ); the laws hold the rest in joint space (the DD Arm II: 3, its wrist
+#: held). Without it, the force drives every joint, and the loop holds the tool's orientation
+#: and the arm's posture (:mod:`ddarm.control.posture`).
+FORCE_JOINTS_NUMERIC = "ddarm_force_joints"
+#: The arm file's custom numeric holding its start posture (one angle per joint), for an arm
+#: whose force drives every joint: the scenario's ``start.posture_rad`` when it sets none.
+POSTURE_NUMERIC = "ddarm_posture"
 
 
 def available_models() -> list[str]:
@@ -74,11 +83,19 @@ class ArmLayout:
     env_dof: int
     env_axis_world: np.ndarray  # (3,) direction of the environment's slide joint
     dof_names: tuple[str, ...]
+    #: the leading arm joints the Cartesian force drives (:data:`FORCE_JOINTS_NUMERIC`)
+    force_joints: int = 0
 
     @property
     def n_arm(self) -> int:
         """The number of arm joints (6 on the DD Arm II)."""
         return self.arm_dof.stop - self.arm_dof.start
+
+    @property
+    def held_joints(self) -> int:
+        """The arm joints the laws hold in joint space (the DD Arm II's wrist: 3; 0 on an arm
+        whose every joint the Cartesian force drives)."""
+        return self.n_arm - self.force_joints
 
     @staticmethod
     def of(model: mujoco.MjModel) -> ArmLayout:
@@ -128,7 +145,87 @@ class ArmLayout:
             env_dof=int(model.jnt_dofadr[env_j]) if env_j >= 0 else -1,
             env_axis_world=env_axis,
             dof_names=tuple(names),
+            force_joints=force_joints(model, len(arm), where),
         )
+
+
+def force_joints(model: mujoco.MjModel, n_arm: int, where: str = "model") -> int:
+    """How many leading arm joints the Cartesian force drives: the arm file's
+    :data:`FORCE_JOINTS_NUMERIC`, or all ``n_arm`` without one."""
+    i = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, FORCE_JOINTS_NUMERIC))
+    if i < 0:
+        return n_arm
+    size = int(model.numeric_size[i])
+    data = model.numeric_data[model.numeric_adr[i] : model.numeric_adr[i] + size]
+    n = float(data[0]) if size == 1 else float("nan")
+    if not (np.isfinite(n) and n == round(n) and 3 <= n <= n_arm):
+        raise ModelFileError(where, (
+            f"custom numeric {FORCE_JOINTS_NUMERIC!r} must be one whole number of joints in "
+            f"[3, {n_arm}] (the leading joints the Cartesian force drives), got {data.tolist()}"
+        ))  # fmt: skip
+    held = n_arm - int(n)
+    if held and (held, n_arm) != (3, 6):
+        raise ModelFileError(where, (
+            f"{FORCE_JOINTS_NUMERIC!r} = {int(n)} leaves {held} of {n_arm} joints to hold in "
+            "joint space: the laws hold the wrist of a six-joint arm with the DD Arm II's "
+            "structure (joints 4-6), or none"
+        ))  # fmt: skip
+    return int(n)
+
+
+@dataclass(frozen=True)
+class ArmStructure:
+    """What a scenario's keys must fit in an arm file: its joints, how many the Cartesian
+    force drives, and its default posture (:data:`POSTURE_NUMERIC`, or None)."""
+
+    n_arm: int
+    force_joints: int
+    posture: tuple[float, ...] | None
+    ranges: tuple[tuple[float, float], ...]  # each arm joint's range (−inf, inf: unlimited)
+
+    @property
+    def held_joints(self) -> int:
+        return self.n_arm - self.force_joints
+
+
+def arm_structure(model_name: str) -> ArmStructure:
+    """The :class:`ArmStructure` of the arm ``model_name`` (composed with its sensor),
+    cached per file and modification time."""
+    path = model_path(model_name)
+    return _structure(str(path), path.stat().st_mtime_ns)
+
+
+@lru_cache(maxsize=32)
+def _structure(path: str, _mtime_ns: int) -> ArmStructure:
+    try:
+        model = arm_spec(path).compile()
+    except ModelFileError:
+        raise
+    except Exception as exc:
+        raise ModelFileError(path, str(exc)) from exc
+    joints = [model.joint(name) for name in arm_joints(model)]
+    n = len(joints)
+    posture = arm_posture(model, n, path)
+    ranges = tuple(
+        (float(j.range[0]), float(j.range[1])) if j.limited[0] else (-np.inf, np.inf)
+        for j in joints
+    )
+    return ArmStructure(
+        n, force_joints(model, n, path), tuple(posture) if posture is not None else None, ranges
+    )
+
+
+def arm_posture(model: mujoco.MjModel, n_arm: int, where: str = "model") -> np.ndarray | None:
+    """The arm file's :data:`POSTURE_NUMERIC` (n_arm,), or None without one."""
+    i = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, POSTURE_NUMERIC))
+    if i < 0:
+        return None
+    data = model.numeric_data[model.numeric_adr[i] : model.numeric_adr[i] + model.numeric_size[i]]
+    if len(data) != n_arm:
+        raise ModelFileError(where, (
+            f"custom numeric {POSTURE_NUMERIC!r} needs {n_arm} angles, one per arm joint; got "
+            f"{len(data)}"))  # fmt: skip
+    return np.array(data, dtype=float)
 
 
 def arm_joints(model: mujoco.MjModel) -> tuple[str, ...]:

@@ -13,7 +13,7 @@ from ddarm.plant.actuation import CLAMPED, command_torque
 from ddarm.plant.compose import ArmLayout
 from ddarm.toollogs import first_bad_state
 
-_ZERO3, _ZERO6, _ZERO66 = np.zeros(3), np.zeros(6), np.zeros((6, 6))
+_ZERO3 = np.zeros(3)
 _count_nonzero = np.count_nonzero
 
 _BAD_STATE_WARNINGS = (
@@ -35,7 +35,10 @@ class Plant:
         self.data = mujoco.MjData(model)
         self.layout = ArmLayout.of(model)
         self.dt_s = float(model.opt.timestep)
-        self.torque_limit_Nm = model.actuator_ctrlrange[:, 1].copy()  # (6,) [N·m or N]
+        self.torque_limit_Nm = model.actuator_ctrlrange[:, 1].copy()  # (joints,) [N·m or N]
+        self._force_joints = self.layout.force_joints
+        n = self.layout.n_arm
+        self._zero_gravity, self._zero_jacobian = np.zeros(n), np.zeros((6, n))
         self.clamp_count = 0
         self._warn_counts = np.zeros(len(_BAD_STATE_WARNINGS), dtype=np.int64)
         self._bind_warnings()
@@ -50,8 +53,8 @@ class Plant:
 
     # -- state ------------------------------------------------------------------------------
     def set_arm(self, q_arm: np.ndarray) -> None:
-        """Place the arm at joint angles ``q_arm`` (6,), at rest, with every spring at its
-        static equilibrium under gravity (sensor sag, environment sag)."""
+        """Place the arm at joint angles ``q_arm`` (one per joint), at rest, with every spring
+        at its static equilibrium under gravity (sensor sag, environment sag)."""
         m, d, lay = self.model, self.data, self.layout
         mujoco.mj_resetData(m, d)
         d.qpos[lay.arm_qpos] = q_arm
@@ -87,9 +90,10 @@ class Plant:
         tau_rows: np.ndarray,
         force_rows: np.ndarray,
     ) -> None:
-        """Send a command to the motors: τ = τ_joint + g + J_vᵀ f (the force through joints
-        1-3), clamped to the motor limits, written to ``data.ctrl`` and to row ``k`` of
-        ``tau_rows`` (n, 6); the force is recorded in row ``k`` of ``force_rows`` (n, 3).
+        """Send a command to the motors: τ = τ_joint + g + J_vᵀ f (the force through the
+        layout's ``force_joints``: joints 1-3 on the DD Arm II), clamped to the motor limits,
+        written to ``data.ctrl`` and to row ``k`` of ``tau_rows`` (n, joints); the force is
+        recorded in row ``k`` of ``force_rows`` (n, 3).
 
         One compiled call (:func:`~ddarm.plant.actuation.command_torque`). A clamp is counted
         (:attr:`clamp_count`); a NaN or infinite torque raises
@@ -97,7 +101,7 @@ class Plant:
         """
         status = command_torque(
             tau_joint_Nm, gravity_Nm, force_world_N, J_tool_world, self.torque_limit_Nm,
-            self._ctrl, k, tau_rows, force_rows,
+            self._force_joints, self._ctrl, k, tau_rows, force_rows,
         )  # fmt: skip
         if status == CLAMPED:
             self.clamp_count += 1
@@ -111,12 +115,12 @@ class Plant:
         gravity_Nm: np.ndarray,
         J_tool_world: np.ndarray,
     ) -> np.ndarray:
-        """The clamped motor torques (6,) :meth:`actuate` would send for this command, without
-        sending them (for the linearization)."""
-        tau, f = np.zeros((1, 6)), np.zeros((1, 3))
+        """The clamped motor torques (one per motor) :meth:`actuate` would send for this
+        command, without sending them (for the linearization)."""
+        tau, f = np.zeros((1, len(self._ctrl))), np.zeros((1, 3))
         status = command_torque(
             tau_joint_Nm, gravity_Nm, force_world_N, J_tool_world, self.torque_limit_Nm,
-            np.zeros(len(self._ctrl)), 0, tau, f,
+            self._force_joints, np.zeros(len(self._ctrl)), 0, tau, f,
         )  # fmt: skip
         if status < 0:
             self._refuse(status, tau[0])
@@ -129,11 +133,17 @@ class Plant:
         raise NonFiniteTorqueError(self.time_s, self.model.actuator(j).name, float(tau_row[j]))
 
     def set_torque(self, tau_Nm: np.ndarray) -> np.ndarray:
-        """Send joint torques (6,) to the motors, clamped to their limits (no gravity
+        """Send joint torques (one per motor) to the motors, clamped to their limits (no gravity
         compensation, no Cartesian force); returns the torque actually commanded."""
         out = np.zeros((1, len(self._ctrl)))
         self.actuate(
-            np.asarray(tau_Nm, dtype=float), _ZERO3, _ZERO6, _ZERO66, 0, out, np.zeros((1, 3))
+            np.asarray(tau_Nm, dtype=float),
+            _ZERO3,
+            self._zero_gravity,
+            self._zero_jacobian,
+            0,
+            out,
+            np.zeros((1, 3)),
         )
         return out[0]
 

@@ -5,6 +5,9 @@
   half the sampled-data model's limit there, beside a fixed K_fi.
 - Impedance control with acceleration feedback instead of force feedback: an accelerometer
   at the tool; its bound on the target mass, tracking and impact beside force feedback.
+- A second arm with a different drive system: a geared seven-joint arm (the Panda) tracks
+  the chapter-6 reference and takes an impact at 0.5 m/s; its K_fi limit against k3 beside
+  the DD Arm II's.
 - A soft force sensor: "does PD control work better with this sensor?" P, PD (the derivative
   by differencing, eq. 3.4, as §6.2.3 proposes for a soft sensor) and I on the stock sensor
   (k2 = 5e5 N/m) and on covers of 5e4 and 2e4 N/m: the sampled-data loop model's stability
@@ -14,6 +17,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -479,8 +483,147 @@ def acceleration_impact() -> Claim:
                  "cannot", "best Λ M⁻¹ ≈ 0.25 at impact (Fig. 6.12)", said, ok)  # fmt: skip
 
 
+# -- a second arm, geared (the Panda) ------------------------------------------------------
+
+PANDA_TRACKING = "ch8_panda_tracking"
+PANDA_IMPACT = "ch8_panda_impact"
+DD_TRACKING = "ch6_fig6_2_integral"
+DD_IMPACT = "ch6_fig6_13_impact_transition"
+#: The surfaces of the stability map [N/m]: the soft one, between, and the stiff one of the
+#: adaptive claims.
+MAP_STIFFNESSES_N_PER_M = (13000.0, 40000.0, 100000.0)
+#: A hold of 20 N for 2 s at each point of the map (a ring grows or dies within it).
+_MAP_HOLD = ("duration_s=2.0", "reference.force.segments=[{start_s=0.0,force_N=20.0}]")
+#: Bisection steps on K_fi per stiffness, from [_MAP_LOW, _MAP_HIGH] (a bracket of 1/32 of it).
+_MAP_STEPS, _MAP_LOW, _MAP_HIGH = 5, 4.0, 260.0
+
+
+@dataclass(frozen=True)
+class ArmLimit:
+    """One arm's integral-force stability limit at a surface stiffness: the simulation's
+    bracket (stable at ``stable_k_fi``, not at ``unstable_k_fi``) and the scalar
+    sampled-data model's limit (its m_A the arm's mass along the force)."""
+
+    k3_N_per_m: float
+    stable_k_fi: float
+    unstable_k_fi: float
+    model_k_fi: float | None
+
+
+def _holds(scenario: str, k3: float, k_fi: float) -> bool:
+    log = run_cached(scenario, *_MAP_HOLD, f"plant.environment_params.stiffness_N_per_m={k3}",
+                     f"controller.gains.k_fi={k_fi:.6g}")  # fmt: skip
+    return bool(log.metrics["stable"]) and log.metrics["contact_losses"] == 0
+
+
+def arm_limits(scenario: str) -> list[ArmLimit]:
+    """K_fi's limit on each of :data:`MAP_STIFFNESSES_N_PER_M` for ``scenario``'s arm, by
+    bisection on the simulation (geometric: the limit spans decades), beside the model's."""
+    from ddarm import loop
+    from ddarm.analysis.sampled import loop_model
+    from ddarm.scenario import load_scenario
+
+    out = []
+    for k3 in MAP_STIFFNESSES_N_PER_M:
+        lo, hi = _MAP_LOW, _MAP_HIGH
+        for _ in range(_MAP_STEPS):
+            mid = float(np.sqrt(lo * hi))
+            lo, hi = (mid, hi) if _holds(scenario, k3, mid) else (lo, mid)
+        sets = overlaid(*_MAP_HOLD, f"plant.environment_params.stiffness_N_per_m={k3}")
+        model = loop_model(loop.build(load_scenario(scenario, sets)))
+        out.append(ArmLimit(k3, lo, hi, model.stability_limit_gain("integral")))
+    return out
+
+
+@CLAIMS.claim("panda_stability_map", "§8.3")
+def panda_stability_map() -> Claim:
+    """K_fi's stability limit against k3 on both arms: the geared arm, heavier along z
+    (3.8 kg beside 1.6), has the lower limit on every surface, and both limits rise with k3
+    (§6.5: "a stiffer environment again permits higher gains"). The scalar
+    sampled-data model (m_A the arm's mass along z) brackets the DD Arm II's limit; on the
+    geared arm it is conservative (asserted only below the simulation): two things it lacks
+    damp the ring there, the joints' Coulomb friction (frictionless, the simulated limit on
+    the soft surface falls from 25-28 to 17.6-18.1) and the x, y and orientation PDs, which
+    the inertia's coupling (Λ is not diagonal on the Panda) brings into the force axis."""
+    dd, panda = arm_limits(DD_TRACKING), arm_limits(PANDA_TRACKING)
+    lower = all(p.unstable_k_fi <= d.stable_k_fi * 1.01 for d, p in zip(dd, panda, strict=True))
+    rising = all(a.stable_k_fi < b.stable_k_fi for arm in (dd, panda) for a, b in pairwise(arm))
+    dd_model = all(
+        d.model_k_fi is not None and 0.7 * d.stable_k_fi <= d.model_k_fi <= 1.4 * d.unstable_k_fi
+        for d in dd
+    )
+    conservative = all(p.model_k_fi is not None and p.model_k_fi < p.unstable_k_fi for p in panda)
+
+    def row(limits: list[ArmLimit]) -> str:
+        return ", ".join(
+            f"k3 {x.k3_N_per_m:.0f}: {x.stable_k_fi:.1f}-{x.unstable_k_fi:.1f} (model "
+            f"{x.model_k_fi:.1f})"
+            if x.model_k_fi is not None
+            else f"k3 {x.k3_N_per_m:.0f}: –"
+            for x in limits
+        )
+
+    said = f"K_fi limit, simulated (scalar model): DD Arm II {row(dd)}; Panda {row(panda)}"
+    return Claim("§8.3", "a geared arm, heavier along the force, has the lower K_fi limit on "
+                 "every surface", "different manipulators having different drive systems",
+                 said, lower and rising and dd_model and conservative)  # fmt: skip
+
+
+@CLAIMS.claim("panda_tracking", "§8.3")
+def panda_tracking() -> Claim:
+    """The chapter-6 force-tracking reference (Fig. 6.2: 10 N, 20 N, a 5 N/s ramp, 30 N)
+    under integral control K_fi = 15 on both arms: the geared arm tracks it too, steps to
+    within 0.1 N steady, the ramp with a constant lag (type 1, §6.2.2), no contact lost; its
+    joint friction (Coulomb, up to 0.64 N·m) is what the integral removes."""
+    panda = run_cached(PANDA_TRACKING)
+    dd = run_cached(DD_TRACKING)
+
+    p, d = panda.metrics["segments"], dd.metrics["segments"]
+    steps_ok = all(abs(s["steady_error_N"]) < 0.1 for s in p if s["kind"] == "hold")
+    ok = bool(panda.metrics["stable"]) and panda.metrics["contact_losses"] == 0 and steps_ok
+    said = (
+        "steady errors per segment [N], Panda "
+        + ", ".join(f"{s['steady_error_N']:+.3f}" for s in p)
+        + "; DD Arm II "
+        + ", ".join(f"{s['steady_error_N']:+.3f}" for s in d)
+        + f"; RMS error {panda.metrics['force_rms_error_true_N']:.2f} N against "
+        f"{dd.metrics['force_rms_error_true_N']:.2f} N; Panda contact losses "
+        f"{panda.metrics['contact_losses']}"
+    )
+    return Claim("§8.3", "integral force control tracks the chapter-6 reference on a geared "
+                 "arm too", "Fig. 6.2: integral control tracks best", said, ok)  # fmt: skip
+
+
+@CLAIMS.claim("panda_impact", "§8.3")
+def panda_impact() -> Claim:
+    """Impact at 0.5 m/s, impact control K_fp = −0.75 (ch. 5). The DD Arm II keeps contact
+    at K_v = 10; the geared arm, 2.4 times heavier along z, does not: the impact's damping
+    ratio (K_v + c3) / 2√(m k3 (1 + K_fp)) falls from 0.24 to 0.16 and it bounces off once.
+    With K_v = 40 (its scenario's) it keeps contact. A more negative K_fp does not help (it
+    chatters): it softens the contact's spring but adds no damping."""
+    panda = run_cached(PANDA_IMPACT).metrics
+    panda10 = run_cached(PANDA_IMPACT, "controller.gains.impact_gains.kv_Ns_per_m=10.0").metrics
+    dd = run_cached(DD_IMPACT, "reference.path.speed_m_per_s=0.5").metrics
+    ok = (
+        panda["contact_losses"] == 0
+        and bool(panda["stable"])
+        and panda10["contact_losses"] >= 1
+        and dd["contact_losses"] == 0
+    )
+    said = (
+        f"contact losses: Panda K_v = 40 {panda['contact_losses']} (peak "
+        f"{panda['peak_impact_force_N']:.0f} N), K_v = 10 {panda10['contact_losses']} (peak "
+        f"{panda10['peak_impact_force_N']:.0f} N); DD Arm II K_v = 10 {dd['contact_losses']} "
+        f"(peak {dd['peak_impact_force_N']:.0f} N)"
+    )
+    return Claim("§8.3", "impact control keeps a geared arm on the surface at 0.5 m/s, with "
+                 "K_v raised for its mass", "K_fp = −0.75: no contact loss (Fig. 6.13)",
+                 said, ok)  # fmt: skip
+
+
 def chapter8_figures(out_dir: Path) -> list[Path]:
-    """The identification figure (both changing surfaces) and the soft sensor's limits."""
+    """The identification figure (both changing surfaces), the soft sensor's limits and the
+    two arms' K_fi limits against k3."""
     from ddarm import loop
     from ddarm.adaptive import AdaptiveIntegralController
     from ddarm.scenario import load_scenario
@@ -498,7 +641,40 @@ def chapter8_figures(out_dir: Path) -> list[Path]:
     paths = [identification_figure(panels, _true_stiffness, margin,
                                    out_dir / "ch8_adaptive_identification.png")]  # fmt: skip
     paths.append(_soft_sensor_figure(out_dir / "ch8_soft_sensor_limits.png"))
+    paths.append(_arm_map_figure(out_dir / "ch8_panda_stability_map.png"))
     return paths
+
+
+def _arm_map_figure(path: Path) -> Path:
+    """K_fi's limit against k3 on both arms: the simulation's brackets and the scalar
+    sampled-data model's limits (:func:`arm_limits`)."""
+    import ddarm.viz.backend  # noqa: F401
+
+    # isort: split
+    import matplotlib.pyplot as plt
+
+    from ddarm.viz.plots import save_figure
+
+    fig, ax = plt.subplots(figsize=(7, 4.5))
+    for i, (scenario, label) in enumerate(
+        ((DD_TRACKING, "DD Arm II (direct drive)"), (PANDA_TRACKING, "Panda (geared, 7 joints)"))
+    ):
+        limits = arm_limits(scenario)
+        k3 = np.array([x.k3_N_per_m for x in limits])
+        lo = np.array([x.stable_k_fi for x in limits])
+        hi = np.array([x.unstable_k_fi for x in limits])
+        ax.fill_between(k3, lo, hi, color=f"C{i}", alpha=0.3)
+        ax.plot(k3, np.sqrt(lo * hi), "o-", color=f"C{i}", label=f"{label}: simulated")
+        model = [x.model_k_fi if x.model_k_fi is not None else np.nan for x in limits]
+        ax.plot(k3, model, "s--", color=f"C{i}", alpha=0.8, label=f"{label}: scalar model")
+    ax.set_xscale("log")
+    ax.set_yscale("log")
+    ax.set_xlabel("surface stiffness k3 [N/m]")
+    ax.set_ylabel("K_fi stability limit [1/s]")
+    ax.set_title("Integral force control's limit on two arms (stable below the band)", fontsize=10)
+    ax.grid(alpha=0.3, which="both")
+    ax.legend(fontsize=8)
+    return save_figure(fig, path)
 
 
 def _soft_sensor_figure(path: Path) -> Path:
@@ -536,8 +712,10 @@ __all__ = [
     "CLAIMS",
     "SENSORS",
     "AdaptiveRun",
+    "ArmLimit",
     "SoftSensorLaw",
     "adaptive_run",
+    "arm_limits",
     "chapter8_figures",
     "derivative_gain",
     "soft_sensor_table",

@@ -273,6 +273,8 @@ def validate_scenario(
     except ValidationError as exc:
         raise ScenarioError(source, _problems(exc, Scenario)) from None
     scenario = _fill_timestep(scenario, source)
+    if problems := _arm_problems(scenario):
+        raise ScenarioError(source, problems)
     c = scenario.controller
     if c.law is not None:
         try:
@@ -302,6 +304,71 @@ def validate_scenario(
     if problems:
         raise ScenarioError(source, problems)
     return ResolvedScenario(scenario, source, ref, gains, preset_name)
+
+
+def _arm_problems(scenario: Scenario) -> list[tuple[str, str]]:
+    """The keys that do not fit the scenario's arm: one velocity window per joint; a wrist
+    angle for an arm whose laws hold a wrist (the DD Arm II), a posture and ``[posture]``
+    for one whose force drives every joint (the Panda)."""
+    from ddarm.plant.compose import arm_structure
+
+    model = scenario.plant.model
+    try:
+        arm = arm_structure(model)
+    except InputError as exc:
+        return [("plant.model", str(exc))]
+    n, problems = arm.n_arm, []
+    cycles = scenario.sensors.velocity_cycles
+    if cycles is not None and len(cycles) != n:
+        problems.append(("sensors.velocity_cycles", (
+            f"needs {n} cycle counts, one per joint of {model!r}; got {len(cycles)}")))  # fmt: skip
+    start = scenario.start
+    if arm.held_joints:
+        if start.posture_rad is not None:
+            problems.append(("start.posture_rad", (
+                f"{model!r} holds its wrist in joint space (start.wrist_rad): a posture is for "
+                "an arm whose every joint the force drives")))  # fmt: skip
+        if "posture" in scenario.model_fields_set:
+            problems.append(("posture", (
+                f"{model!r} holds its wrist in joint space (the laws' wrist gains): the "
+                "[posture] hold is for an arm whose every joint the force drives")))  # fmt: skip
+    else:
+        if any(start.wrist_rad):
+            problems.append(("start.wrist_rad", (
+                f"{model!r} holds no wrist in joint space: its force drives every joint; set "
+                "its start with start.posture_rad")))  # fmt: skip
+        if start.posture_rad is not None and len(start.posture_rad) != n:
+            problems.append(("start.posture_rad", (
+                f"needs {n} angles, one per joint of {model!r}; got "
+                f"{len(start.posture_rad)}")))  # fmt: skip
+        elif start.posture_rad is not None:
+            outside = [
+                f"j{j + 1} {v:g} rad outside [{lo:.4g}, {hi:.4g}]"
+                for j, (v, (lo, hi)) in enumerate(zip(start.posture_rad, arm.ranges, strict=True))
+                if not lo <= v <= hi
+            ]
+            if outside:
+                problems.append(("start.posture_rad", (
+                    f"outside the joints' ranges of {model!r}: {'; '.join(outside)}")))  # fmt: skip
+        no_wrist = (
+            f"{model!r} holds no wrist in joint space: wrist gains have no effect on it; its "
+            "orientation and posture are held by [posture]"
+        )
+        problems += [
+            (f"controller.gains.{key}", no_wrist) for key in _wrist_keys(scenario.controller.gains)
+        ]
+    return problems
+
+
+def _wrist_keys(gains: dict[str, Any], prefix: str = "") -> list[str]:
+    """The dotted keys of ``gains`` (nested tables included) that set wrist gains."""
+    out = []
+    for key, value in gains.items():
+        if isinstance(value, dict):
+            out += _wrist_keys(value, f"{prefix}{key}.")
+        elif key.startswith("wrist_"):
+            out.append(prefix + key)
+    return out
 
 
 def _looks_like_a_path(value: str, suffix: str) -> bool:

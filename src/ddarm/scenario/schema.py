@@ -140,14 +140,18 @@ class SensorConfig(_Strict):
     accelerometer: bool = False
     #: the accelerometer's noise, standard deviation per reading per axis [m/s²]
     accelerometer_noise_m_s2: float = Field(0.02, ge=0, le=100)
-    #: the velocity estimate's averaging window per joint, in 300 Hz cycles (eq. 6.11)
-    velocity_cycles: Annotated[tuple[int, int, int, int, int, int], BeforeValidator(_array)] = (
-        5, 5, 5, 3, 3, 3,
-    )  # fmt: skip
+    #: the velocity estimate's averaging window per joint, in 300 Hz cycles (eq. 6.11), one
+    #: per arm joint; unset: 5 on the joints the Cartesian force drives and 3 on a held wrist
+    #: (the DD Arm II's 5, 5, 5, 3, 3, 3; a seven-joint Panda's 5 on all seven)
+    velocity_cycles: Annotated[tuple[int, ...], BeforeValidator(_array)] | None = None
 
     @field_validator("velocity_cycles")
     @classmethod
-    def _cycles(cls, v: tuple[int, ...]) -> tuple[int, ...]:
+    def _cycles(cls, v: tuple[int, ...] | None) -> tuple[int, ...] | None:
+        if v is None:
+            return v
+        if not 1 <= len(v) <= 32:
+            raise ValueError(f"one cycle count per arm joint, got {len(v)}")
         if any(n < 1 or n > 100 for n in v):
             raise ValueError(f"each cycle count must be in [1, 100], got {list(v)}")
         return v
@@ -168,7 +172,22 @@ class LoopConfig(_Strict):
 
 class StartConfig(_Strict):
     tool_world_m: Vec3 = (0.4, 0.35, 0.30)  # the tool tip's start, in the world frame
-    wrist_rad: Vec3 = (0.0, 0.0, 0.0)  # joints j4-j6 at the start
+    wrist_rad: Vec3 = (0.0, 0.0, 0.0)  # joints j4-j6 at the start (an arm with a held wrist)
+    #: an arm whose every joint the force drives (the Panda): the posture its tool's
+    #: orientation is taken from, the inverse kinematics starts from and the null-space
+    #: posture law holds nearest to (one angle per joint; unset: the arm file's
+    #: ``ddarm_posture``, else every joint at zero)
+    posture_rad: Annotated[tuple[float, ...], BeforeValidator(_array)] | None = None
+
+
+class PostureConfig(_Strict):
+    """The hold of an arm whose every joint the force drives (ddarm.control.posture's
+    PostureGains): the tool's orientation PD and the null-space posture PD."""
+
+    orientation_kp_Nm_per_rad: float = Field(40.0, ge=0, le=1e4)
+    orientation_kd_Nms_per_rad: float = Field(2.0, ge=0, le=1e3)
+    null_kp_Nm_per_rad: float = Field(10.0, ge=0, le=1e4)
+    null_kd_Nms_per_rad: float = Field(2.0, ge=0, le=1e3)
 
 
 class ForceSegment(_Strict):
@@ -329,6 +348,9 @@ class Scenario(_Strict):
     sensors: SensorConfig = SensorConfig()
     loop: LoopConfig = LoopConfig()
     start: StartConfig = StartConfig()
+    #: the orientation and null-space posture hold of an arm whose every joint the force
+    #: drives (ddarm.control.posture); no effect on an arm that holds its wrist (DD Arm II)
+    posture: PostureConfig = PostureConfig()
     controller: ControllerConfig = ControllerConfig()
     reference: ReferenceConfig = ReferenceConfig()
     disturbances: list[Disturbance] = []

@@ -40,7 +40,7 @@ class Accelerometer:
         self._v_prev = np.zeros(3)
 
     def bind(self, q_true: np.ndarray, qd_true: np.ndarray, column: np.ndarray) -> None:
-        """Read the views ``q_true``, ``qd_true`` (6,) into ``column`` (n, 3); the noise of
+        """Read the views ``q_true``, ``qd_true`` (joints,) into ``column`` (n, 3); the noise of
         every reading is drawn now, from the run's seed."""
         self._q, self._qd, self._column = q_true, qd_true, column
         self._noise = self._rng.normal(0.0, self.noise_m_s2, size=column.shape)

@@ -46,7 +46,7 @@ class IdealSensors:
         self, q_true: np.ndarray, qd_true: np.ndarray, deflection_m: np.ndarray, n_ticks: int
     ) -> SensorColumns:
         self._views = (q_true, qd_true, deflection_m)
-        self._columns = SensorColumns.zeros(n_ticks)
+        self._columns = SensorColumns.zeros(n_ticks, len(q_true))
         if self.accelerometer is not None:
             assert self._columns.xdd_tool_world_m_s2 is not None
             self.accelerometer.bind(q_true, qd_true, self._columns.xdd_tool_world_m_s2)
@@ -63,7 +63,7 @@ class IdealSensors:
     ) -> Observation:
         """The observation of the state (``q``, ``qd``, ``deflection_m``); into row ``k`` of
         ``columns`` (or of scratch columns)."""
-        c = columns if columns is not None else SensorColumns.zeros(1)
+        c = columns if columns is not None else SensorColumns.zeros(1, len(q))
         if columns is None:
             k = 0
         c.q[k] = q

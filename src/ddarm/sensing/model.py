@@ -72,7 +72,7 @@ class SensorModel(Protocol):
 
 
 def slide_spans(model: mujoco.MjModel, layout: Any) -> np.ndarray:
-    """Each arm joint's resolver span (6,): one turn for a hinge, the travel for a slide."""
+    """Each arm joint's resolver span (joints,): one turn for a hinge, the travel for a slide."""
     return np.array(
         [
             (model.jnt_range[j, 1] - model.jnt_range[j, 0])

@@ -18,8 +18,8 @@ class Observation(NamedTuple):
     """
 
     t_s: float
-    q: np.ndarray  # (6,) resolver readings [rad, rad, m, rad, rad, rad]
-    qd: np.ndarray  # (6,) averaged joint velocities (eq. 6.11)
+    q: np.ndarray  # (joints,) resolver readings [rad, rad, m, rad, rad, rad]
+    qd: np.ndarray  # (joints,) averaged joint velocities (eq. 6.11)
     x_tool_world_m: np.ndarray  # (3,) from the model's kinematics at q
     xd_tool_world_m_s: np.ndarray  # (3,) J_v(q) qd
     f_world_N: np.ndarray  # (3,) held force sample, rotated to world, weight-compensated
@@ -35,18 +35,19 @@ class SensorColumns:
     """What the sensors reported at every tick of a run: one row per tick, written by
     the sensors' ``observe``. The observation of tick k holds views of row k."""
 
-    q: np.ndarray  # (n, 6) resolver readings
-    qd: np.ndarray  # (n, 6) averaged joint velocities
+    q: np.ndarray  # (n, joints) resolver readings
+    qd: np.ndarray  # (n, joints) averaged joint velocities
     x_tool_world_m: np.ndarray  # (n, 3)
     xd_tool_world_m_s: np.ndarray  # (n, 3)
     f_world_N: np.ndarray  # (n, 3)
     force_age_s: np.ndarray  # (n,)
-    gravity_Nm: np.ndarray  # (n, 6) the model's gravity torques at the readings
+    gravity_Nm: np.ndarray  # (n, joints) the model's gravity torques at the readings
     #: (n, 3) the accelerometer's readings (zeros without one)
     xdd_tool_world_m_s2: np.ndarray | None = None
 
     @classmethod
-    def zeros(cls, n: int) -> SensorColumns:
+    def zeros(cls, n: int, n_arm: int = 6) -> SensorColumns:
+        """Columns of ``n`` ticks for an arm of ``n_arm`` joints."""
         z = np.zeros
-        return cls(z((n, 6)), z((n, 6)), z((n, 3)), z((n, 3)), z((n, 3)), z(n), z((n, 6)),
-                   z((n, 3)))  # fmt: skip
+        return cls(z((n, n_arm)), z((n, n_arm)), z((n, 3)), z((n, 3)), z((n, 3)), z(n),
+                   z((n, n_arm)), z((n, 3)))  # fmt: skip

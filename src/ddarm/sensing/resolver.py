@@ -19,7 +19,7 @@ def quantize(
     k: int,
 ) -> bool:
     """The resolvers' kernel: q = rint(q_true / resolution) · resolution into ``q_out[k]``
-    (no ``fastmath``: it rounds as numpy does). ``last`` (6,) holds the previous reading and
+    (no ``fastmath``: it rounds as numpy does). ``last`` (joints,) holds the previous reading and
     is updated; returns whether any reading differs from it."""
     changed = False
     for j in range(q_true.shape[0]):
@@ -43,14 +43,14 @@ class Resolvers:
 
     def __init__(self, spans: np.ndarray, bits: int = 16) -> None:
         self.bits = bits
-        self.resolution = np.asarray(spans, dtype=float) / float(2**bits)  # (6,) [rad or m]
-        self.inv_resolution = 1.0 / self.resolution  # (6,) [1/rad or 1/m]
-        self.last = np.zeros(len(self.resolution))  # (6,) the previous reading
+        self.resolution = np.asarray(spans, dtype=float) / float(2**bits)  # (joints,) [rad or m]
+        self.inv_resolution = 1.0 / self.resolution  # (joints,) [1/rad or 1/m]
+        self.last = np.zeros(len(self.resolution))  # (joints,) the previous reading
         #: Read tick k into the bound columns; whether a reading changed (set by bind()).
         self.tick: Callable[[int], bool] = self._unbound
 
     def read(self, q: np.ndarray) -> np.ndarray:
-        """Quantized reading of the true joint positions ``q`` (6,)."""
+        """Quantized reading of the true joint positions ``q`` (joints,)."""
         r = q * self.inv_resolution
         np.rint(r, out=r)
         r *= self.resolution
@@ -62,7 +62,7 @@ class Resolvers:
         return self.last.copy()
 
     def bind(self, q_true: np.ndarray, q_out: np.ndarray) -> None:
-        """Read from now on the view ``q_true`` (6,) into the rows of ``q_out`` (n, 6):
+        """Read from now on the view ``q_true`` (joints,) into the rows of ``q_out`` (n, joints):
         ``tick(k)`` reads into row k."""
         self.tick = partial(
             quantize, q_true, self.inv_resolution, self.resolution, self.last, q_out

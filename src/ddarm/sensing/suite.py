@@ -14,7 +14,7 @@ from ddarm.sensing.model import SensorSetup, slide_spans
 from ddarm.sensing.observation import Observation, SensorColumns
 from ddarm.sensing.resolver import Resolvers
 from ddarm.sensing.tick import read_tool
-from ddarm.sensing.velocity import AveragedVelocity
+from ddarm.sensing.velocity import AveragedVelocity, velocity_cycles
 
 
 class SensorSuite:
@@ -66,11 +66,11 @@ class SensorSuite:
     def start(
         self, q_true: np.ndarray, qd_true: np.ndarray, deflection_m: np.ndarray, n_ticks: int
     ) -> SensorColumns:
-        """Read from now on the views ``q_true`` (6,) and ``deflection_m`` (3,) of the plant's
-        state (the true velocity ``qd_true`` is not measured), into fresh columns of
+        """Read from now on the views ``q_true`` (one per arm joint) and ``deflection_m`` (3,)
+        of the plant's state (the true velocity ``qd_true`` is not measured), into fresh columns of
         ``n_ticks`` rows, which are returned."""
         self._deflection = deflection_m
-        c = SensorColumns.zeros(n_ticks)
+        c = SensorColumns.zeros(n_ticks, len(q_true))
         self.resolvers.bind(q_true, c.q)
         self.velocity.bind(c.q, c.qd)
         if self.accelerometer is not None:
@@ -187,7 +187,7 @@ def dd_arm_sensors(setup: SensorSetup) -> SensorSuite:
     suite = SensorSuite(
         setup.arm,
         Resolvers(slide_spans(setup.model, setup.layout), bits),
-        AveragedVelocity(s.velocity_cycles, setup.period_s),
+        AveragedVelocity(velocity_cycles(s.velocity_cycles, setup.layout), setup.period_s),
         dd_arm_force_sensor(setup),
         setup.model.opt.gravity.copy(),
     )

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from functools import partial
+from typing import Any
 
 import numba
 import numpy as np
@@ -19,7 +20,7 @@ def difference(
     k: int,
 ) -> None:
     """The averaged velocity's kernel (eq. 6.11): reading ``q_in[k]`` goes to slot k mod depth
-    of the ``ring`` (depth, 6) and qd = (q − ring[past[slot]]) / (n T) into ``qd_out[k]``,
+    of the ``ring`` (depth, joints) and qd = (q − ring[past[slot]]) / (n T) into ``qd_out[k]``,
     with ``past[slot, j]`` the slot of joint j's reading n_j ticks ago and ``inv_span_s`` =
     1/(n T)."""
     slot = k % ring.shape[0]
@@ -44,12 +45,12 @@ class AveragedVelocity:
     """
 
     def __init__(self, cycles: tuple[int, ...], period_s: float) -> None:
-        self.cycles = np.asarray(cycles, dtype=np.int64)  # (6,)
+        self.cycles = np.asarray(cycles, dtype=np.int64)  # (joints,)
         self.period_s = period_s
         self.depth = int(self.cycles.max()) + 1
-        self.ring = np.zeros((self.depth, len(cycles)))  # (depth, 6) past readings
+        self.ring = np.zeros((self.depth, len(cycles)))  # (depth, joints) past readings
         self.past_slot = (np.arange(self.depth)[:, None] - self.cycles[None, :]) % self.depth
-        self.inv_span_s = 1.0 / (self.cycles * period_s)  # (6,) 1 / (n T) [1/s]
+        self.inv_span_s = 1.0 / (self.cycles * period_s)  # (joints,) 1 / (n T) [1/s]
         self._cols = np.arange(len(cycles))
         self._k = 0
         #: The velocity of tick k from the bound readings (set by bind()).
@@ -61,17 +62,33 @@ class AveragedVelocity:
         self._k = 0
 
     def update(self, q: np.ndarray) -> np.ndarray:
-        """Push this cycle's position (6,) and return the averaged velocity (6,)."""
+        """Push this cycle's position (joints,) and return the averaged velocity (joints,)."""
         s = self._k % self.depth
         self._k += 1
         self.ring[s] = q
         return (q - self.ring[self.past_slot[s], self._cols]) * self.inv_span_s
 
     def bind(self, q_in: np.ndarray, qd_out: np.ndarray) -> None:
-        """Difference from now on the rows of ``q_in`` (n, 6) into those of ``qd_out``:
+        """Difference from now on the rows of ``q_in`` (n, joints) into those of ``qd_out``:
         ``tick(k)`` computes row k from reading ``q_in[k]``."""
         self.tick = partial(difference, q_in, self.ring, self.past_slot, self.inv_span_s, qd_out)
 
     @staticmethod
     def _unbound(k: int) -> None:
         raise RuntimeError("AveragedVelocity.tick before bind()")
+
+
+#: The averaging windows of :func:`velocity_cycles` when a scenario sets none [cycles]: on the
+#: joints the Cartesian force drives, and on a wrist held in joint space (§6.7.1).
+FORCE_JOINT_CYCLES, HELD_JOINT_CYCLES = 5, 3
+
+
+def velocity_cycles(configured: tuple[int, ...] | None, layout: Any) -> tuple[int, ...]:
+    """A run's window per arm joint: the scenario's ``sensors.velocity_cycles``, or unset
+    :data:`FORCE_JOINT_CYCLES` on the joints the force drives and :data:`HELD_JOINT_CYCLES`
+    on the held ones (the DD Arm II's 5, 5, 5, 3, 3, 3)."""
+    if configured is not None:
+        return tuple(configured)
+    return (FORCE_JOINT_CYCLES,) * layout.force_joints + (HELD_JOINT_CYCLES,) * (
+        layout.n_arm - layout.force_joints
+    )

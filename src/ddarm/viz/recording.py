@@ -99,7 +99,7 @@ def blueprint(view: Framing = DEFAULT_FRAMING, law_signals: tuple[str, ...] = ()
     timeline, each tall enough to read its axis; a law's own signals (``law_signals``, its
     telemetry), one tab each, under the torques. Side panels collapsed."""
     law_views = [rrb.TimeSeriesView(origin=f"/law/{name}", name=name) for name in law_signals]
-    torques = rrb.TimeSeriesView(origin="/torque", name="joint torques [N·m; j3: N]")
+    torques = rrb.TimeSeriesView(origin="/torque", name="joint torques [N·m; DD Arm II j3: N]")
     return rrb.Blueprint(
         rrb.Horizontal(
             rrb.Vertical(
@@ -225,7 +225,8 @@ def _series(rec: rr.RecordingStream, log: RunLog) -> None:
             _style(rec, entity, ax, _AXIS_COLOURS[i])
             _scalar(rec, entity, t, a[key][:, i])
     for j in range(a["tau_Nm"].shape[1]):
-        unit = "N" if j == 2 else "N·m"  # j3 is the prismatic z joint
+        n_joints = a["tau_Nm"].shape[1]
+        unit = "N" if j == 2 and n_joints == 6 else "N·m"  # the DD Arm II's j3 is its z slide
         _style(rec, f"/torque/j{j + 1}", f"j{j + 1} [{unit}]", _JOINT_COLOURS[j % 6])
         _scalar(rec, f"/torque/j{j + 1}", t, a["tau_Nm"][:, j])
     for key in (k for k in a if k.startswith("law_")):  # the law's telemetry, NaN gaps kept

@@ -1,5 +1,5 @@
 <!-- ddarm: a geared seven-joint arm after the Franka Emika Panda, written from published
-     parameters (issue 16, part 5; nothing is downloaded). The arm alone, without a force
+     parameters (shipped with ddarm: nothing is downloaded). The arm alone, without a force
      sensor or tool: ddarm composes those onto its flange (the site "flange") as for the DD Arm II.
 
      Kinematics: the manufacturer's modified Denavit-Hartenberg table (Craig's convention),
@@ -26,7 +26,7 @@
      the reflected rotor inertia N^2 J_rotor is taken as 0.1 kg m^2 on joints 1-4 (N = 100, a
      1e-5 kg m^2 rotor) and 0.03 on joints 5-7 (the smaller motors), as armature.
      Position and torque limits: the manufacturer's datasheet. Units: m, kg, s, N, rad. -->
-<mujoco model="panda_arm">
+<mujoco model="panda">
   <compiler angle="radian" autolimits="true" inertiafromgeom="false"/>
   <option timestep="0.000333333333333" integrator="implicitfast" gravity="0 0 -9.81"/>
   <default>
@@ -39,6 +39,13 @@
       <joint armature="0.03"/>
     </default>
   </default>
+  <custom>
+    <!-- the posture a scenario starts from unless it sets start.posture_rad: the tool's
+         orientation is this posture's, the start's inverse kinematics begins here, and the
+         null-space posture law holds the self-motion nearest it (the manufacturer's "ready"
+         posture, the flange facing down). No ddarm_force_joints: the force drives all seven. -->
+    <numeric name="ddarm_posture" data="0 -0.785 0 -2.356 0 1.571 0.785"/>
+  </custom>
   <worldbody>
     <light pos="0 0 3" dir="0 0 -1"/>
     <geom name="link0" type="cylinder" size="0.07 0.07" pos="0 0 0.07" rgba="0.3 0.3 0.35 1"/>
