@@ -30,7 +30,7 @@ from ddarm.errors import (
 )
 from ddarm.faults import PlantFaults
 from ddarm.plant import EnvironmentSpec, Plant, compose_model
-from ddarm.plant.compose import arm_posture
+from ddarm.plant.compose import arm_structure
 from ddarm.plant.environments import environment_provenance
 from ddarm.reference import DIRECTIONS, ForceProfile, PositionPath, References, ReferenceSchedule
 from ddarm.runlog import Recorder, RunContext, RunLog
@@ -250,13 +250,8 @@ class Simulation:
         try:
             if held:
                 return self.arm.inverse_kinematics(x0, np.array(sc.start.wrist_rad)), None
-            rest = (
-                np.array(sc.start.posture_rad)
-                if sc.start.posture_rad is not None
-                else arm_posture(self.plant.model, n)
-            )
-            if rest is None:
-                rest = np.zeros(n)
+            posture = sc.start.posture_rad or arm_structure(sc.plant.model).posture
+            rest = np.array(posture) if posture is not None else np.zeros(n)
             R0 = self.arm.tool_pose(rest)[1]  # the tool keeps the posture's orientation
             q0 = self.arm.inverse_kinematics_pose(x0, R0, rest)
         except ValueError as exc:

@@ -73,7 +73,8 @@ def _holds_a_wrist(plant: str, scen_sets: list[str]) -> bool:
     from ddarm.plant.compose import arm_structure
     from ddarm.scenario import load_scenario
 
-    return arm_structure(load_scenario(plant, scen_sets).scenario.plant.model).held_joints > 0
+    model = load_scenario(plant, scen_sets).scenario.plant.model
+    return arm_structure(model).layout.held_joints > 0
 
 
 def analyze(

@@ -78,17 +78,9 @@ def arm_mass_along_force(sim: Simulation) -> float:
     which has its modelling errors). The orientation PD is slow beside the contact's ring, so
     the tool turns nearly freely at the ring's frequencies; the rigid-orientation mass
     nᵀ Λ_vv n is the other bound (tests/test_panda.py compares both with the simulation)."""
-    n = force_direction(sim)
+    n = sim.references.at(0.0).force_direction_world  # −z without a force reference
     M, Jv = plant_arm_inertia(sim)
     return float(1.0 / (n @ Jv @ np.linalg.solve(M, Jv.T) @ n))
-
-
-def force_direction(sim: Simulation) -> np.ndarray:
-    """The scenario's force direction n (3,) in world (−z without a force reference)."""
-    from ddarm.reference import DIRECTIONS
-
-    force = sim.resolved.scenario.reference.force
-    return np.asarray(DIRECTIONS[force.direction] if force is not None else (0.0, 0.0, -1.0))
 
 
 def plant_arm_inertia(sim: Simulation) -> tuple[np.ndarray, np.ndarray]:

@@ -356,11 +356,11 @@ def loop_model(sim: Simulation) -> SampledLoop:
     if lay.held_joints:
         c1_plant = float(m.dof_damping[lay.arm_dof.start + 2])
     else:
-        from ddarm.analysis.presets import force_direction, plant_arm_inertia
+        from ddarm.analysis.presets import plant_arm_inertia
 
         M, Jv = plant_arm_inertia(sim)
         MinvJt = np.linalg.solve(M, Jv.T)
-        u = MinvJt @ np.linalg.solve(Jv @ MinvJt, force_direction(sim))
+        u = MinvJt @ np.linalg.solve(Jv @ MinvJt, sim.references.at(0.0).force_direction_world)
         c1_plant = float(u @ (m.dof_damping[lay.arm_dof] * u))
     # the sensors' own 1 / (n T) per joint; a model without a window: 1 / (n T)
     inv_span = getattr(getattr(sim.sensors, "velocity", None), "inv_span_s", None)

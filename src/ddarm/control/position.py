@@ -71,10 +71,10 @@ class PositionLaw:
     def __init__(self, g: PositionGains) -> None:
         self._position_gains = g
         self.gains = self._block(6, 3)
-        self._wrist_src: np.ndarray | None = None
-        self._n = 6
+        self._wrist_src: np.ndarray | None = None  # the reference the operands were made for
+        self._n = 0
         self._block_n = self.gains
-        self._kw_qw = np.zeros(6)  # K_w q_w,d, zero on joints 1-3
+        self._kw_qw = np.zeros(6)  # K_w q_w,d, zero on the joints the force drives
 
     def _block(self, n: int, wrist: int) -> np.ndarray:
         g = self._position_gains
@@ -96,9 +96,7 @@ class PositionLaw:
         if ref.wrist_rad is not self._wrist_src or n_joints != self._n:  # rarely changes
             self._wrist_src, self._n = ref.wrist_rad, n_joints
             wrist = len(ref.wrist_rad)
-            self._block_n = (
-                self.gains if (n_joints, wrist) == (6, 3) else self._block(n_joints, wrist)
-            )
+            self._block_n = self._block(n_joints, wrist)
             self._kw_qw = np.zeros(n_joints)
             if wrist:
                 self._kw_qw[n_joints - wrist :] = self._block_n[2, n_joints - wrist :] * (

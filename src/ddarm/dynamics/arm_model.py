@@ -70,7 +70,7 @@ class ArmModel:
         self.full_model = full
         self.model = pin.buildReducedModel(full, lock, pin.neutral(full))
         #: the leading joints the Cartesian force drives (the DD Arm II's 1-3; all on the Panda)
-        self.force_joints = arm_structure(str(path)).force_joints
+        self.force_joints = arm_structure(str(path)).layout.force_joints
         self.tool_frame_id = self.model.getFrameId(self.TOOL_FRAME)
         if not 0 < inertia_scale < np.inf:
             raise ValueError(f"inertia_scale must be > 0, got {inertia_scale}")

@@ -149,15 +149,22 @@ class ArmLayout:
         )
 
 
+def _numeric(model: mujoco.MjModel, name: str) -> np.ndarray | None:
+    """The data of the model's custom numeric ``name`` (a copy), or None without one."""
+    i = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, name))
+    if i < 0:
+        return None
+    adr = int(model.numeric_adr[i])
+    return np.array(model.numeric_data[adr : adr + int(model.numeric_size[i])], dtype=float)
+
+
 def force_joints(model: mujoco.MjModel, n_arm: int, where: str = "model") -> int:
     """How many leading arm joints the Cartesian force drives: the arm file's
     :data:`FORCE_JOINTS_NUMERIC`, or all ``n_arm`` without one."""
-    i = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, FORCE_JOINTS_NUMERIC))
-    if i < 0:
+    data = _numeric(model, FORCE_JOINTS_NUMERIC)
+    if data is None:
         return n_arm
-    size = int(model.numeric_size[i])
-    data = model.numeric_data[model.numeric_adr[i] : model.numeric_adr[i] + size]
-    n = float(data[0]) if size == 1 else float("nan")
+    n = float(data[0]) if len(data) == 1 else float("nan")
     if not (np.isfinite(n) and n == round(n) and 3 <= n <= n_arm):
         raise ModelFileError(where, (
             f"custom numeric {FORCE_JOINTS_NUMERIC!r} must be one whole number of joints in "
@@ -175,17 +182,13 @@ def force_joints(model: mujoco.MjModel, n_arm: int, where: str = "model") -> int
 
 @dataclass(frozen=True)
 class ArmStructure:
-    """What a scenario's keys must fit in an arm file: its joints, how many the Cartesian
-    force drives, and its default posture (:data:`POSTURE_NUMERIC`, or None)."""
+    """What a scenario's keys must fit in an arm file: the layout of the arm with its sensor
+    (its joints, how many the Cartesian force drives), its default posture
+    (:data:`POSTURE_NUMERIC`, or None) and its joints' ranges."""
 
-    n_arm: int
-    force_joints: int
+    layout: ArmLayout
     posture: tuple[float, ...] | None
     ranges: tuple[tuple[float, float], ...]  # each arm joint's range (−inf, inf: unlimited)
-
-    @property
-    def held_joints(self) -> int:
-        return self.n_arm - self.force_joints
 
 
 def arm_structure(model_name: str) -> ArmStructure:
@@ -203,29 +206,23 @@ def _structure(path: str, _mtime_ns: int) -> ArmStructure:
         raise
     except Exception as exc:
         raise ModelFileError(path, str(exc)) from exc
-    joints = [model.joint(name) for name in arm_joints(model)]
-    n = len(joints)
-    posture = arm_posture(model, n, path)
+    layout = ArmLayout.of(model)
+    posture = arm_posture(model, layout.n_arm, path)
     ranges = tuple(
         (float(j.range[0]), float(j.range[1])) if j.limited[0] else (-np.inf, np.inf)
-        for j in joints
+        for j in (model.joint(name) for name in arm_joints(model))
     )
-    return ArmStructure(
-        n, force_joints(model, n, path), tuple(posture) if posture is not None else None, ranges
-    )
+    return ArmStructure(layout, tuple(posture) if posture is not None else None, ranges)
 
 
 def arm_posture(model: mujoco.MjModel, n_arm: int, where: str = "model") -> np.ndarray | None:
     """The arm file's :data:`POSTURE_NUMERIC` (n_arm,), or None without one."""
-    i = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_NUMERIC, POSTURE_NUMERIC))
-    if i < 0:
-        return None
-    data = model.numeric_data[model.numeric_adr[i] : model.numeric_adr[i] + model.numeric_size[i]]
-    if len(data) != n_arm:
+    data = _numeric(model, POSTURE_NUMERIC)
+    if data is not None and len(data) != n_arm:
         raise ModelFileError(where, (
             f"custom numeric {POSTURE_NUMERIC!r} needs {n_arm} angles, one per arm joint; got "
             f"{len(data)}"))  # fmt: skip
-    return np.array(data, dtype=float)
+    return data
 
 
 def arm_joints(model: mujoco.MjModel) -> tuple[str, ...]:

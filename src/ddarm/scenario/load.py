@@ -317,13 +317,13 @@ def _arm_problems(scenario: Scenario) -> list[tuple[str, str]]:
         arm = arm_structure(model)
     except InputError as exc:
         return [("plant.model", str(exc))]
-    n, problems = arm.n_arm, []
+    n, held, problems = arm.layout.n_arm, arm.layout.held_joints, []
     cycles = scenario.sensors.velocity_cycles
     if cycles is not None and len(cycles) != n:
         problems.append(("sensors.velocity_cycles", (
             f"needs {n} cycle counts, one per joint of {model!r}; got {len(cycles)}")))  # fmt: skip
     start = scenario.start
-    if arm.held_joints:
+    if held:
         if start.posture_rad is not None:
             problems.append(("start.posture_rad", (
                 f"{model!r} holds its wrist in joint space (start.wrist_rad): a posture is for "
