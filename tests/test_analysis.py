@@ -98,6 +98,7 @@ def test_cli_analyze_json_and_figures(tmp_path):
         assert key in d
     assert len(d["poles"]) == 4 and abs(d["gain_margin"] - 1.2055) < 1e-3
     assert {p.name for p in tmp_path.iterdir()} == {
+        ".ddarm-manifest.json",  # the files ddarm wrote there (ddarm.outputs)
         "root_locus.png",
         "root_locus_enlarged.png",
         "bode.png",

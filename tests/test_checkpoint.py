@@ -74,8 +74,8 @@ def test_a_killed_run_keeps_every_chunk_but_the_last_and_recovers(tmp_path, refe
     """A run killed (SIGKILL) at a random moment after its first chunks: every chunk seen on
     disk before the kill is there, whole; together they are the uninterrupted run's first
     ticks, bit for bit; each recording chunk verifies; ``ddarm recover`` writes the outputs of
-    those ticks (status failed, saying so) with a readable recording, and removes the
-    checkpoint."""
+    those ticks (status failed, saying so) with a readable recording, and keeps the checkpoint
+    until ``--clean``."""
     rng = random.Random(attempt)
     proc = _start(tmp_path)
     folder = tmp_path / "out" / "press_soft.checkpoint"
@@ -117,6 +117,12 @@ def test_a_killed_run_keeps_every_chunk_but_the_last_and_recovers(tmp_path, refe
     saved = RunLog.load(tmp_path / "out" / "press_soft")
     assert np.array_equal(saved.arrays["force_meas_N"], cp.arrays["force_meas_N"])
     _verify(tmp_path / "out" / "press_soft" / "recording.rrd")
+    assert checkpoint.read(folder).ticks == cp.ticks  # never deleted unasked
+    rec = subprocess.run(
+        [sys.executable, "-m", "ddarm", "recover", str(folder), "--clean"],
+        cwd=tmp_path, capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    assert rec.returncode == 0 and "removed the checkpoint" in rec.stderr, rec.stderr
     assert not folder.exists()
 
 
@@ -134,7 +140,7 @@ def test_a_finished_run_leaves_no_checkpoint_and_short_runs_write_none(tmp_path,
         checkpoint.Checkpointer, "start", lambda self: (calls.append(1), real(self))[1]
     )
     r = runner.invoke(app, ["run", "press_soft", "--set", "duration_s=0.5", "--no-plots"])
-    assert r.exit_code == 0 and calls == []  # shorter than a chunk (10 s): no checkpoint
+    assert r.exit_code == 0 and calls == []  # at most 1 s (MIN_RUN_S): no checkpoint
 
 
 @pytest.mark.parametrize("value", ["-1", "nan", "inf"])
@@ -152,7 +158,8 @@ def test_recover_refuses_a_scenario_that_changed_and_a_folder_that_is_no_checkpo
     inv = checkpoint.Invocation("press_soft", ("duration_s=1.0",), str(tmp_path), "out/x")
     cp = checkpoint.Checkpointer(folder, sim, 100, inv)
     cp.start()
-    sim.run(on_chunk=cp.chunk, chunk_ticks=100)
+    sim.run(on_chunk=cp.chunk, chunk_ticks=cp.boundaries)
+    cp.close()  # as a kill would: the lock goes with the process
     assert checkpoint.read(folder).ticks == 300
     meta = json.loads((folder / "meta.json").read_text())
     meta["invocation"]["sets"] = ["duration_s=1.0", "seed=99"]
@@ -176,7 +183,8 @@ def test_a_stale_checkpoint_blocks_every_run_and_recover_never_replaces_a_newer_
     inv = checkpoint.Invocation("press_soft", ("duration_s=1.0",), str(tmp_path), "out/press_soft")
     cp = checkpoint.Checkpointer(folder, sim, 150, inv)
     cp.start()
-    log = sim.run(on_chunk=cp.chunk, chunk_ticks=150)
+    log = sim.run(on_chunk=cp.chunk, chunk_ticks=cp.boundaries)
+    cp.close()  # as a kill would: the lock goes with the process
     runner = CliRunner()
     for extra in ([], ["--checkpoint-s", "0"]):
         r = runner.invoke(app, ["run", "press_soft", "--set", "duration_s=0.2", *extra])

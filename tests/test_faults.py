@@ -283,6 +283,19 @@ def test_robustness_runs_the_suite_and_writes_its_table_and_plot(tmp_path, monke
     assert png.startswith(b"\x89PNG") and len(png) > 10_000
     bad = CliRunner().invoke(app, ["robustness", "ch6_fig6_2_integral", "--workers", "0"])
     assert bad.exit_code == 2
+    # ddarm deletes only what it wrote (issue 25): a user's folder is refused before anything
+    # runs; a user's file in ddarm's own folder survives the next suite's outputs
+    (tmp_path / "paper").mkdir()
+    (tmp_path / "paper" / "thesis.tex").write_text("mine")
+    bad = CliRunner().invoke(app, ["robustness", "ch6_fig6_2_integral", "--out", "paper"])
+    assert bad.exit_code == 2 and "did not write" in bad.output
+    assert [p.name for p in (tmp_path / "paper").iterdir()] == ["thesis.tex"]
+    (tmp_path / "out" / "robustness" / "notes.md").write_text("mine")
+    monkeypatch.setattr(rb, "run", lambda *a, **k: rows)
+    again = CliRunner().invoke(app, ["robustness", "ch6_fig6_2_integral", *SETS])
+    assert again.exit_code == 0, again.output
+    assert (tmp_path / "out" / "robustness" / "notes.md").read_text() == "mine"
+    assert (tmp_path / "out" / "robustness" / "robustness.png").read_bytes().startswith(b"\x89PNG")
     bad = CliRunner().invoke(
         app, ["robustness", "ch6_fig6_2_integral", "--set", "faults.force_bias_N=1"]
     )  # the baseline would not be fault-free

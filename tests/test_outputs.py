@@ -20,7 +20,14 @@ import pytest
 from ddarm.runlog import ARRAYS
 
 RUN = [sys.executable, "-m", "ddarm", "run", "press_soft", "--set", "duration_s=0.3"]
-FILES = {"run.npz", "summary.json", "plots/force.png", "plots/position.png", "plots/velocity.png"}
+FILES = {
+    ".ddarm-manifest.json",
+    "run.npz",
+    "summary.json",
+    "plots/force.png",
+    "plots/position.png",
+    "plots/velocity.png",
+}
 PNG = b"\x89PNG\r\n\x1a\n"
 
 
@@ -95,7 +102,7 @@ def test_a_rerun_leaves_no_stale_file(tmp_path: Path):
     assert _run(out, 1, "--rrd", str(out / "rec.rrd")).returncode == 0
     assert (out / "rec.rrd").is_file() and (out / "plots").is_dir()
     assert _run(out, 1, "--no-plots").returncode == 0
-    assert _files(out) == {"run.npz", "summary.json"}
+    assert _files(out) == {".ddarm-manifest.json", "run.npz", "summary.json"}
 
 
 def test_a_full_disk_exits_1_in_one_line_and_keeps_the_previous_result(

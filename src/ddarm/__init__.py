@@ -114,6 +114,7 @@ def simulate(
     *,
     controller: Controller | type[Controller] | str | None = None,
     out: str | os.PathLike[str] | None = None,
+    force: bool = False,
 ) -> RunLog:
     """Run ``scenario`` to the end and return its log.
 
@@ -123,8 +124,10 @@ def simulate(
     (``"integral"``: the thesis' gains) or a law spec (``"package.module:Class"``,
     ``"path/to/file.py:Class"``, relative to the current folder). The log's provenance names
     the law that ran. With ``out``, ``run.npz`` and ``summary.json`` are written there (a
-    failed run's partial log too); a failed run's log carries the error in ``RunLog.error``
-    (it is not raised).
+    failed run's partial log too, beside a complete result as ``NAME.failed``, never over it);
+    a folder holding files ddarm did not write is refused before the run
+    (:class:`~ddarm.errors.InputError`) unless ``force`` (:mod:`ddarm.outputs`). A failed
+    run's log carries the error in ``RunLog.error`` (it is not raised).
     """
     from pathlib import Path
 
@@ -142,7 +145,11 @@ def simulate(
         resolved = resolved.with_controller(*resolve_controller(controller, Path.cwd()))
     elif controller is not None:
         resolved = resolved.with_controller(*resolve_law_class(controller))
+    if out is not None:
+        from ddarm.outputs import claim
+
+        claim(Path(out), force)  # before the run
     log = _Simulation(resolved, instance).run()
     if out is not None:
-        log.save(out)
+        log.save(out, force)
     return log

@@ -1,54 +1,79 @@
-"""Checkpoints of a long run (issue 13): its columns, and its recording, written in chunks
-while it runs, so that a ``kill -9`` loses at most the last chunk.
+"""Checkpoints of a run (issues 13 and 25): its columns, and its recording, written in chunks
+while it runs, so that a ``kill -9`` loses at most the chunk in progress.
 
-``ddarm run`` checkpoints a run longer than one chunk (``--checkpoint-s``, 10 s of simulated
-time by default) into ``<out>.checkpoint/`` beside its output folder:
+``ddarm run`` checkpoints a run longer than :data:`MIN_RUN_S` into ``<out>.checkpoint/``
+beside its output folder. The chunks grow from :data:`FIRST_CHUNK_S` (a run killed after
+2 s simulated keeps at least its first second), doubling up to the lesser of ``--checkpoint-s``
+(10 s by default) and a tenth of the run, so that a kill loses at most the lesser of 10 s
+simulated and 10 % of the run (:func:`schedule`). The last chunk ends at the run's last tick:
+a run killed while writing its outputs is recovered whole.
 
 - ``meta.json``: how the run was invoked (scenario, ``--set`` values, folder), its scenario
-  hash, chunk length, loop period and output paths; written first;
-- ``columns-NNNNN.npz``: the log's columns (:data:`ddarm.runlog.COLUMNS`) of chunk N, ticks
-  ``N × chunk`` to ``(N + 1) × chunk``, with the switches and clamp count so far;
+  hash, the chunks' boundaries, loop period and output paths; written first;
+- ``columns-NNNNN.npz``: the log's columns (:data:`ddarm.runlog.COLUMNS`) of chunk N, with
+  its first and last tick and the switches and clamp count so far;
 - ``recording-NNNNN.rrd``: that chunk's rerun recording (when the run writes one), a
   complete recording of its own under the run's recording id: the viewer merges the chunks
-  (``ddarm view <out>.checkpoint``).
+  (``ddarm view <out>.checkpoint``);
+- ``lock``: held (``flock``) by the running process, so that ``ddarm recover`` and other runs
+  can tell a live run from a killed one.
 
 Every file goes through a temporary sibling and ``os.replace``: each chunk on disk is whole.
 The folder is removed once the run's outputs are in place. After a kill,
-``ddarm recover <out>.checkpoint`` turns the chunks into the run's output folder (status
-``failed``, the error saying how many ticks survived).
+``ddarm recover <out>.checkpoint`` turns the chunks into the run's output folder: every whole
+chunk, those after a missing or damaged one too, with the missing ticks named; it never
+deletes the checkpoint unless asked (``--clean``, after a successful recovery).
 """
 
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
+import math
 import os
 import re
-import shutil
 import types
-from collections.abc import Sequence
-from dataclasses import dataclass, replace
+import zipfile
+import zlib
+from collections.abc import Iterator, Sequence
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from ddarm import outputs
 from ddarm.errors import InputError, RunFailedError
 from ddarm.jsonsafe import dumps
 from ddarm.outputs import replace_file
 
+try:
+    import fcntl
+except ImportError:  # pragma: no cover - not on Linux or macOS: the writer's pid is checked
+    fcntl = None  # type: ignore[assignment]
+
 if TYPE_CHECKING:
     from ddarm.loop import Simulation
     from ddarm.runlog import RunLog
 
-#: Default chunk length [s of simulated time].
+#: Default longest chunk [s of simulated time] (``--checkpoint-s``).
 CHECKPOINT_S = 10.0
+#: The first chunk's length [s]: a run killed after twice this keeps at least this.
+FIRST_CHUNK_S = 1.0
+#: A chunk is at most this fraction of the run.
+MAX_CHUNK_FRACTION = 0.1
+#: Runs of at most this many seconds simulated are not checkpointed: a tenth of them is a few
+#: ticks, and their whole run takes about as long as writing chunks would.
+MIN_RUN_S = 1.0
 SUFFIX = ".checkpoint"
-_FORMAT = 1
+LOCK = "lock"
+RECOVERED = "recovered.json"  # where a recovery went (written by ddarm recover)
+_FORMAT = 2
 _COLUMNS = re.compile(r"^columns-(\d{5})\.npz$")
 _RECORDING = re.compile(r"^recording-(\d{5})\.rrd$")
-_META = "_checkpoint_meta"  # the npz entry holding a chunk's switches and counts
+_META = "_checkpoint_meta"  # the npz entry holding a chunk's ticks, switches and counts
 
 
 def folder_for(out_dir: Path) -> Path:
@@ -57,15 +82,39 @@ def folder_for(out_dir: Path) -> Path:
     return out_dir.parent / (out_dir.name + SUFFIX)
 
 
+def schedule(n_ticks: int, rate_hz: float, longest_s: float = CHECKPOINT_S) -> list[int]:
+    """The ticks at which a run of ``n_ticks`` at ``rate_hz`` ends its chunks (the last is
+    ``n_ticks``): the first after :data:`FIRST_CHUNK_S`, each next twice as long, none longer
+    than the lesser of ``longest_s`` and a tenth of the run. Empty where the run is not
+    checkpointed (``longest_s`` 0, or a run of at most :data:`MIN_RUN_S`)."""
+    if longest_s <= 0 or n_ticks <= round(MIN_RUN_S * rate_hz):
+        return []
+    cap = max(1, min(round(longest_s * rate_hz), math.floor(MAX_CHUNK_FRACTION * n_ticks)))
+    size = max(1, min(round(FIRST_CHUNK_S * rate_hz), cap))
+    out, k = [], 0
+    while k + size < n_ticks:
+        k += size
+        out.append(k)
+        size = min(2 * size, cap)
+    out.append(n_ticks)
+    return out
+
+
 class KilledRunError(RunFailedError):
     """A run killed before its end, recovered from its checkpoint: the ticks of its whole
-    chunks are kept."""
+    chunks are kept, and those missing are named."""
 
-    def __init__(self, ticks: int, of: int, sim_time_s: float) -> None:
-        self.sim_time_s = sim_time_s
+    def __init__(
+        self, ticks: int, of: int, period_s: float, missing: Sequence[tuple[int, int]] = ()
+    ) -> None:
+        self.ticks = ticks
+        self.missing = tuple(missing)
+        self.sim_time_s = ticks * period_s
+        gaps = "; ".join(f"{a}-{b - 1} (t = {a * period_s:.4f}-{b * period_s:.4f} s)"
+                         for a, b in self.missing)  # fmt: skip
         super().__init__(
-            f"killed before its end; recovered {ticks} of {of} ticks (t < {sim_time_s:.4f} s) "
-            "from its checkpoint"
+            f"killed before its end; recovered {ticks} of {of} ticks from its checkpoint"
+            + (f"; missing ticks {gaps}" if gaps else "")
         )
 
 
@@ -82,38 +131,165 @@ class Invocation:
     plots: bool = True
 
 
+class _InvocationSchema(BaseModel):
+    model_config = ConfigDict(extra="forbid", strict=True)
+    scenario: str
+    sets: list[str]
+    cwd: str
+    out_dir: str
+    rrd: str | None = None
+    force_arrow_m_per_N: float = Field(0.01, gt=0, allow_inf_nan=False)
+    plots: bool = True
+
+
+class _MetaSchema(BaseModel):
+    """What ``meta.json`` must hold."""
+
+    model_config = ConfigDict(extra="ignore", strict=True)
+    format: int
+    pid: int
+    invocation: _InvocationSchema
+    scenario_name: str
+    scenario_hash: str
+    boundaries: list[int] = Field(min_length=1)
+    period_s: float = Field(gt=0, allow_inf_nan=False)
+    n_ticks: int = Field(ge=1)
+
+
+class _ChunkSchema(BaseModel):
+    """What a chunk's ``_checkpoint_meta`` entry must hold."""
+
+    model_config = ConfigDict(extra="ignore", strict=True)
+    k0: int = Field(ge=0)
+    k1: int = Field(ge=1)
+    sha256: str
+    torque_clamp_ticks: int = Field(ge=0)
+    switches: list[dict[str, Any]]
+    wall_time_s: float = Field(ge=0, allow_inf_nan=False)
+
+
+def _error_text(exc: ValidationError) -> str:
+    e = exc.errors()[0]
+    where = ".".join(str(x) for x in e["loc"])
+    return f"{where}: {e['msg']}" + (
+        f" (and {len(exc.errors()) - 1} more)" if len(exc.errors()) > 1 else ""
+    )
+
+
+# --- the lock -------------------------------------------------------------------------------
+
+
+def _try_lock(folder: Path) -> int | None:
+    """An open, exclusively locked descriptor of ``folder``'s lock file; None where another
+    process holds it (a live run)."""
+    path = folder / LOCK
+    fd = os.open(path, os.O_RDWR | os.O_CREAT, 0o644)
+    if fcntl is None:  # pragma: no cover
+        return fd
+    try:
+        fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+    except OSError:
+        os.close(fd)
+        return None
+    return fd
+
+
+def _unlock(fd: int | None) -> None:
+    if fd is not None:
+        with contextlib.suppress(OSError):
+            os.close(fd)  # closing releases the flock
+
+
+def live(folder: Path) -> bool:
+    """A running process holds ``folder``'s lock (its run is in progress)."""
+    folder = Path(folder)
+    if not (folder / LOCK).is_file():
+        pid = _writer(folder)  # a checkpoint from before the lock: its writer's pid
+        return pid is not None and pid != os.getpid() and outputs.process_alive(pid)
+    try:
+        fd = _try_lock(folder)
+    except OSError:
+        return False
+    _unlock(fd)
+    return fd is None
+
+
+@contextlib.contextmanager
+def locked(folder: Path) -> Iterator[None]:
+    """Hold ``folder``'s lock for the block; :class:`InputError` where a live run holds it."""
+    folder = Path(folder)
+    if fcntl is None and live(folder):  # pragma: no cover
+        raise _in_progress(folder)
+    try:
+        fd = _try_lock(folder)
+    except OSError as exc:
+        raise InputError(f"{folder}: cannot open its lock ({exc.strerror or exc})") from None
+    if fd is None:
+        raise _in_progress(folder)
+    try:
+        yield
+    finally:
+        _unlock(fd)
+
+
+def _in_progress(folder: Path) -> InputError:
+    pid = _writer(folder)
+    who = f" (process {pid})" if pid is not None else ""
+    return InputError(
+        f"{folder}: a run in progress{who} is writing this checkpoint; wait for it to end, or "
+        "stop it first (it is recovered after a kill)"
+    )
+
+
+# --- writing --------------------------------------------------------------------------------
+
+
 class Checkpointer:
     """Writes a running :class:`~ddarm.loop.Simulation`'s chunks into ``folder``: call
-    :meth:`start` before the run, pass :meth:`chunk` to ``Simulation.run(on_chunk=…)``, and
-    :meth:`discard` once the outputs are in place."""
+    :meth:`start` before the run, pass :meth:`chunk` to ``Simulation.run(on_chunk=…)`` with
+    :attr:`boundaries` as its ``chunk_ticks``, and :meth:`discard` once the outputs are in
+    place. ``chunk_ticks`` is a length (every chunk as long) or the chunks' end ticks."""
 
     def __init__(
-        self, folder: Path, sim: Simulation, chunk_ticks: int, invocation: Invocation
+        self,
+        folder: Path,
+        sim: Simulation,
+        chunk_ticks: int | Sequence[int],
+        invocation: Invocation,
     ) -> None:
-        if chunk_ticks < 1:
-            raise ValueError(f"chunk_ticks must be at least 1, got {chunk_ticks}")
+        if isinstance(chunk_ticks, int):
+            if chunk_ticks < 1:
+                raise ValueError(f"chunk_ticks must be at least 1, got {chunk_ticks}")
+            ends = list(range(chunk_ticks, sim.n_ticks + 1, chunk_ticks))
+        else:
+            ends = list(chunk_ticks)
+        if not ends or any(b <= a for a, b in zip([0, *ends], ends, strict=False)):
+            raise ValueError(f"chunk ends must increase from above 0, got {ends[:5]}")
         self.folder = Path(folder)
         self.sim = sim
-        self.chunk_ticks = chunk_ticks
+        self.boundaries = ends
         self.invocation = invocation
         self.written = 0  # chunks on disk
+        self._lock: int | None = None
 
     def start(self) -> None:
-        """Create the folder and write ``meta.json``. A folder left by a killed run is not
-        overwritten (:func:`refuse_stale`)."""
+        """Create the folder, take its lock and write ``meta.json``. A folder left by a killed
+        run is not overwritten (:func:`refuse_stale`)."""
         _refuse(self.folder)
         try:
             self.folder.mkdir(parents=True)
+            self._lock = _try_lock(self.folder)
         except OSError as exc:
             raise InputError(f"{self.folder}: cannot write there ({exc.strerror or exc})") from None
+        outputs.own_file(self.folder / LOCK)
         sim = self.sim
         meta = {
             "format": _FORMAT,
             "pid": os.getpid(),
-            "invocation": self.invocation.__dict__,
+            "invocation": {**self.invocation.__dict__, "sets": list(self.invocation.sets)},
             "scenario_name": sim.resolved.scenario.name,
             "scenario_hash": sim.resolved.hash(),
-            "chunk_ticks": self.chunk_ticks,
+            "boundaries": self.boundaries,
             "period_s": sim.period_s,
             "n_ticks": sim.n_ticks,
         }
@@ -127,11 +303,12 @@ class Checkpointer:
         meta = {
             "k0": k0,
             "k1": k1,
+            "sha256": _digest(columns),
             "torque_clamp_ticks": ctx.torque_clamp_ticks,
             "switches": [s._asdict() for s in ctx.switches],
             "wall_time_s": sim.wall_time_s,
         }
-        i = k0 // self.chunk_ticks
+        i = self.boundaries.index(k1)
         replace_file(
             self.folder / f"columns-{i:05d}.npz",
             lambda p: _save_npz(p, {**columns, _META: np.array(dumps(meta))}),
@@ -149,8 +326,36 @@ class Checkpointer:
         self.written = i + 1
 
     def discard(self) -> None:
-        """Remove the folder (the run's outputs are in place)."""
-        shutil.rmtree(self.folder, ignore_errors=True)
+        """Remove the folder's files (the run's outputs are in place) and release its lock."""
+        remove(self.folder)
+        self.close()
+
+    def close(self) -> None:
+        """Release the folder's lock and keep its files (the run stopped without outputs:
+        ``ddarm recover`` may take them)."""
+        _unlock(self._lock)
+        self._lock = None
+
+
+def remove(folder: Path) -> None:
+    """Remove what ddarm wrote in a checkpoint ``folder``, and the folder if that empties it
+    (a file a user put there stays)."""
+    folder = Path(folder)
+    try:
+        m = outputs.read_manifest(folder)
+    except InputError:
+        m = None
+    names = set(m.files) if m is not None else set()
+    names |= {
+        p.name for p in folder.glob("*") if _COLUMNS.match(p.name) or _RECORDING.match(p.name)
+    }
+    names |= {"meta.json", LOCK, RECOVERED, outputs.MANIFEST}
+    for name in names:
+        with contextlib.suppress(OSError):
+            (folder / name).unlink()
+    outputs.sweep_stale(folder)
+    with contextlib.suppress(OSError):
+        folder.rmdir()
 
 
 def refuse_stale(out_dir: Path) -> None:
@@ -163,24 +368,36 @@ def refuse_stale(out_dir: Path) -> None:
 def _refuse(folder: Path) -> None:
     if not folder.exists():
         return
-    pid = _writer(folder)
-    if pid is not None and pid != os.getpid() and outputs.process_alive(pid):
+    if live(folder):
+        pid = _writer(folder)
         raise InputError(
-            f"{folder}: a run in progress (process {pid}) is writing there; choose another "
-            "output folder with --out"
+            f"{folder}: a run in progress{f' (process {pid})' if pid else ''} is writing "
+            "there; choose another output folder with --out"
         )
     raise InputError(
         f"{folder}: holds the checkpoint of an earlier run that did not finish; recover it "
-        f"(ddarm recover {folder}) or remove it (rm -r {folder})"
+        f"(ddarm recover {folder}), then remove it (ddarm recover {folder} --clean)"
     )
 
 
 def _writer(folder: Path) -> int | None:
     """The process that wrote a checkpoint folder's meta.json, if it says."""
     try:
-        return int(json.loads((folder / "meta.json").read_text())["pid"])
+        pid = json.loads((folder / "meta.json").read_text())["pid"]
     except (OSError, ValueError, KeyError, TypeError):
         return None
+    return pid if isinstance(pid, int) and pid > 0 else None
+
+
+def _digest(columns: dict[str, np.ndarray]) -> str:
+    """The SHA-256 of a chunk's columns (names, shapes, types and bytes): damage that the zip
+    container does not catch, such as overwritten bytes, is caught by this."""
+    h = hashlib.sha256()
+    for k in sorted(columns):
+        a = np.ascontiguousarray(columns[k])
+        h.update(f"{k}:{a.dtype.str}:{a.shape};".encode())
+        h.update(a.tobytes())
+    return h.hexdigest()
 
 
 def _save_npz(path: Path, arrays: dict[str, np.ndarray]) -> None:
@@ -188,83 +405,217 @@ def _save_npz(path: Path, arrays: dict[str, np.ndarray]) -> None:
         np.savez(fh, **arrays)  # type: ignore[arg-type]
 
 
+# --- reading --------------------------------------------------------------------------------
+
+
 @dataclass(frozen=True)
 class Checkpoint:
-    """A checkpoint folder as read back: its ``meta.json``, the columns of its whole
-    contiguous chunks from tick 0, the last chunk's switches and counts, and its recordings."""
+    """A checkpoint folder as read back: its ``meta.json``, the columns of every whole chunk
+    placed at their ticks (the ticks of missing or damaged chunks filled: NaN, mode -1, no
+    contact), the last chunk's switches and counts, its recordings, and what is missing."""
 
     folder: Path
     meta: dict[str, Any]
     arrays: dict[str, np.ndarray]
     last: dict[str, Any]
     recordings: tuple[Path, ...]
+    present: tuple[int, ...] = ()  # the chunks read whole
+    damaged: tuple[tuple[int, str], ...] = ()  # (chunk, why) of those on disk but unreadable
+    missing: tuple[tuple[int, int], ...] = field(default=())  # tick ranges [k0, k1) not recovered
 
     @property
     def ticks(self) -> int:
+        """The ticks recovered (those of the whole chunks)."""
+        return len(self.arrays["t_s"]) - sum(b - a for a, b in self.missing) if self.arrays else 0
+
+    @property
+    def span(self) -> int:
+        """The ticks the recovered columns span, from tick 0 to the last whole chunk's end."""
         return len(self.arrays["t_s"]) if self.arrays else 0
 
     @property
+    def whole(self) -> bool:
+        """Every tick of the run was recovered."""
+        return self.arrays != {} and not self.missing and self.span == self.meta["n_ticks"]
+
+    @property
     def invocation(self) -> Invocation:
-        return Invocation(
-            **{**self.meta["invocation"], "sets": tuple(self.meta["invocation"]["sets"])}
-        )
+        inv = self.meta["invocation"]
+        return Invocation(**{**inv, "sets": tuple(inv["sets"])})
 
 
-def read(folder: str | os.PathLike[str]) -> Checkpoint:
-    """Read a checkpoint folder: the chunks from 0 up to the first missing or unreadable one.
-    :class:`InputError` where it is no checkpoint."""
+def read_meta(folder: Path) -> dict[str, Any]:
+    """A checkpoint folder's ``meta.json``, checked: :class:`InputError` naming the file and
+    what is wrong."""
     folder = Path(folder)
     meta_path = folder / "meta.json"
     if not meta_path.is_file():
         raise InputError(f"{folder}: not a checkpoint folder (no meta.json)")
     try:
-        meta = json.loads(meta_path.read_text())
+        raw = json.loads(meta_path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:
         raise InputError(f"{meta_path}: cannot read it: {exc}") from None
-    if meta.get("format") != _FORMAT:
-        raise InputError(f"{meta_path}: checkpoint format {meta.get('format')!r}, expected 1")
-    chunk_ticks = int(meta["chunk_ticks"])
-    found = sorted(int(m.group(1)) for p in folder.iterdir() if (m := _COLUMNS.match(p.name)))
-    parts: list[dict[str, np.ndarray]] = []
-    last: dict[str, Any] = {"switches": [], "torque_clamp_ticks": 0, "wall_time_s": 0.0}
-    for i in found:
-        if i != len(parts):
-            break  # a gap: what follows it cannot be placed
+    if not isinstance(raw, dict):
+        raise InputError(f"{meta_path}: expected a JSON object, got {type(raw).__name__}")
+    if raw.get("format") != _FORMAT:
+        raise InputError(
+            f"{meta_path}: checkpoint format {raw.get('format')!r}, expected {_FORMAT} (written "
+            "by another version of ddarm)"
+        )
+    try:
+        meta = _MetaSchema.model_validate(raw)
+    except ValidationError as exc:
+        raise InputError(f"{meta_path}: {_error_text(exc)}") from None
+    b = meta.boundaries
+    if any(y <= x for x, y in zip([0, *b], b, strict=False)) or b[-1] != meta.n_ticks:
+        raise InputError(
+            f"{meta_path}: boundaries: expected increasing ticks ending at n_ticks "
+            f"({meta.n_ticks}), got {b[:5]}{' …' if len(b) > 5 else ''}"
+        )
+    return {**raw, **meta.model_dump()}
+
+
+def _read_chunk(path: Path, k0: int, k1: int) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
+    """One chunk's columns and its meta; ValueError saying why it cannot be used."""
+    try:
+        with open(path, "rb") as fh, np.load(fh, allow_pickle=False) as z:
+            part = {k: z[k] for k in z.files}
+    except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile, zlib.error) as exc:
+        raise ValueError(f"unreadable ({type(exc).__name__}: {exc})") from None
+    if _META not in part:
+        raise ValueError("no chunk record in it")
+    try:
+        info = _ChunkSchema.model_validate(json.loads(str(part.pop(_META)))).model_dump()
+    except (ValueError, ValidationError) as exc:
+        raise ValueError(f"its chunk record is damaged ({exc})") from None
+    if (info["k0"], info["k1"]) != (k0, k1):
+        raise ValueError(f"holds ticks {info['k0']}-{info['k1']}, expected {k0}-{k1}")
+    from ddarm.runlog import ARRAYS
+
+    absent = sorted(set(ARRAYS) - set(part))
+    if absent:
+        raise ValueError(f"lacks the columns {', '.join(absent[:4])}")
+    bad = [k for k in ARRAYS if part[k].ndim < 1 or len(part[k]) != k1 - k0]
+    if bad:
+        raise ValueError(f"the column {bad[0]} holds {len(part[bad[0]])} rows, expected {k1 - k0}")
+    if _digest(part) != info["sha256"]:  # every column the chunk holds (its meta popped)
+        raise ValueError("its columns do not match their checksum (bytes overwritten)")
+    return {k: part[k] for k in ARRAYS}, info
+
+
+def read(folder: str | os.PathLike[str]) -> Checkpoint:
+    """Read a checkpoint folder: every whole chunk, placed at its ticks, including those after
+    a missing or damaged one. :class:`InputError` where it is no checkpoint or its
+    ``meta.json`` is damaged."""
+    folder = Path(folder)
+    meta = read_meta(folder)
+    ends = meta["boundaries"]
+    starts = [0, *ends[:-1]]
+    parts: dict[int, dict[str, np.ndarray]] = {}
+    infos: dict[int, dict[str, Any]] = {}
+    damaged: list[tuple[int, str]] = []
+    on_disk = {int(m.group(1)) for p in folder.iterdir() if (m := _COLUMNS.match(p.name))}
+    for i in sorted(on_disk):
+        if i >= len(ends):
+            damaged.append((i, f"beyond the run's {len(ends)} chunks"))
+            continue
         try:
-            with np.load(folder / f"columns-{i:05d}.npz") as z:
-                part = {k: z[k] for k in z.files}
-        except (OSError, ValueError) as exc:  # pragma: no cover - files are written whole
-            raise InputError(f"{folder}: chunk {i} is unreadable ({exc})") from None
-        info = json.loads(str(part.pop(_META)))
-        if info["k0"] != i * chunk_ticks:
-            break
-        parts.append(part)
-        last = info
-    arrays = {k: np.concatenate([p[k] for p in parts]) for k in parts[0]} if parts else {}
+            parts[i], infos[i] = _read_chunk(folder / f"columns-{i:05d}.npz", starts[i], ends[i])
+        except ValueError as exc:
+            damaged.append((i, str(exc)))
+    shapes = {}
+    if parts:  # every chunk must have the first's columns' shapes beyond the rows
+        first = parts[min(parts)]
+        shapes = {k: (v.shape[1:], v.dtype) for k, v in first.items()}
+        for i in sorted(parts):
+            off = [k for k, v in parts[i].items() if (v.shape[1:], v.dtype) != shapes[k]]
+            if off:
+                damaged.append((i, f"its column {off[0]} has another shape or type"))
+                del parts[i], infos[i]
+    if not parts:
+        return Checkpoint(folder, meta, {}, _empty_last(), (), (), tuple(damaged), ())
+    last_i = max(parts)
+    span = ends[last_i]
+    arrays: dict[str, np.ndarray] = {}
+    for k, (tail, dtype) in shapes.items():
+        fill: Any = np.nan if dtype.kind == "f" else (-1 if dtype.kind in "iu" else False)
+        arrays[k] = np.full((span, *tail), fill, dtype=dtype)
+    arrays["t_s"][:] = np.arange(span) * meta["period_s"]  # every tick's time, known or not
+    missing: list[tuple[int, int]] = []
+    for i in range(last_i + 1):
+        if i in parts:
+            for k, v in parts[i].items():
+                arrays[k][starts[i] : ends[i]] = v
+        elif missing and missing[-1][1] == starts[i]:
+            missing[-1] = (missing[-1][0], ends[i])
+        else:
+            missing.append((starts[i], ends[i]))
     recordings = tuple(
         sorted(
             folder / p.name
             for p in folder.iterdir()
-            if (m := _RECORDING.match(p.name)) and int(m.group(1)) < len(parts)
+            if (m := _RECORDING.match(p.name)) and int(m.group(1)) in parts
         )
     )
-    return Checkpoint(folder, meta, arrays, last, recordings)
+    return Checkpoint(
+        folder, meta, arrays, infos[last_i], recordings, tuple(sorted(parts)), tuple(damaged),
+        tuple(missing),
+    )  # fmt: skip
 
 
-def recover(folder: str | os.PathLike[str], out_dir: Path | None = None) -> tuple[RunLog, Path]:
-    """The killed run of a checkpoint as a :class:`~ddarm.runlog.RunLog` of its whole chunks
-    (its error a :class:`KilledRunError`), written as its output folder (``out_dir``, default
-    the run's own) with its plots and recording, whole or not at all; the checkpoint is removed
-    after. The scenario is resolved again as the run was invoked, and must be unchanged."""
+def _empty_last() -> dict[str, Any]:
+    return {"switches": [], "torque_clamp_ticks": 0, "wall_time_s": 0.0}
+
+
+# --- recovering -----------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Recovery:
+    """What ``ddarm recover`` did: the log, where its outputs went, and what was read."""
+
+    log: RunLog
+    out_dir: Path
+    rrd: Path | None
+    checkpoint: Checkpoint
+    beside: bool  # written beside a complete result (NAME.failed) instead of in its place
+    cleaned: bool
+
+
+def recover(
+    folder: str | os.PathLike[str],
+    out_dir: Path | None = None,
+    rrd: Path | None = None,
+    clean: bool = False,
+    force: bool = False,
+) -> Recovery:
+    """The killed run of a checkpoint as a :class:`~ddarm.runlog.RunLog` of its whole chunks,
+    written as its output folder (``out_dir``, default the run's own) with its plots and
+    recording (``rrd``, default where the run put it; inside ``out_dir`` where ``out_dir`` is
+    given), whole or not at all. A run recovered whole has the status it would have had;
+    otherwise its error (a :class:`KilledRunError`) names the missing ticks, and where the
+    folder holds a complete result it goes beside it (``NAME.failed``). The checkpoint is kept
+    unless ``clean``; a live run's is refused. The scenario is resolved again as the run was
+    invoked, and must be unchanged."""
+    folder = Path(folder)
+    read_meta(folder)  # no checkpoint, or a damaged meta.json: refused before the lock
+    with locked(folder):
+        return _recover(folder, out_dir, rrd, clean, force)
+
+
+def _recover(
+    folder: Path, out_dir: Path | None, rrd: Path | None, clean: bool, force: bool
+) -> Recovery:
     from ddarm.loop import Simulation
     from ddarm.runlog import log_of
     from ddarm.scenario import load_scenario
 
     cp = read(folder)
     if cp.ticks == 0:
+        why = "; ".join(f"chunk {i}: {w}" for i, w in cp.damaged[:3])
         raise InputError(
             f"{cp.folder}: no whole chunk was written before the run stopped: nothing to "
-            f"recover; remove it (rm -r {cp.folder})"
+            f"recover{f' ({why})' if why else ''}; remove it (rm -r {cp.folder})"
         )
     inv = cp.invocation
     try:
@@ -282,30 +633,75 @@ def recover(folder: str | os.PathLike[str], out_dir: Path | None = None) -> tupl
             f"{cp.folder}/columns-*.npz and its recordings beside them"
         )
     sim = Simulation(resolved)
+    if sim.n_ticks != cp.meta["n_ticks"] or not math.isclose(sim.period_s, cp.meta["period_s"]):
+        raise InputError(f"{cp.folder}/meta.json: its ticks and period do not match its scenario")
     switches = [types.SimpleNamespace(**s) for s in cp.last["switches"]]
     ctx = replace(
         sim.context(), switches=switches, torque_clamp_ticks=cp.last["torque_clamp_ticks"]
     )
-    error = KilledRunError(cp.ticks, int(cp.meta["n_ticks"]), cp.ticks * sim.period_s)
+    error = None if cp.whole else KilledRunError(
+        cp.ticks, int(cp.meta["n_ticks"]), sim.period_s, cp.missing
+    )  # fmt: skip
     log = log_of(dict(cp.arrays), ctx, float(cp.last["wall_time_s"]), error)
+    explicit = out_dir is not None
     final = Path(out_dir) if out_dir is not None else Path(inv.cwd) / inv.out_dir
-    summary = final / "summary.json"
-    if summary.is_file() and summary.stat().st_mtime > (cp.folder / "meta.json").stat().st_mtime:
+    beside = False
+    if error is not None and outputs.holds_complete_result(final):
+        final, beside = outputs.failed_folder(final, force), True
+    elif error is None and _newer(final, cp.folder) and not _recovered_into(cp.folder, final):
         raise InputError(
             f"{final}: holds a run newer than the checkpoint's; recover into another folder "
             f"(ddarm recover {cp.folder} --out OTHER)"
         )
-    with outputs.output_folder(final) as staged:
+    rec: Path | None
+    if rrd is not None:
+        rec = Path(rrd)
+        inv = replace(inv, rrd=str(rec.resolve()))
+    elif inv.rrd is not None and (explicit or beside):  # everything goes where it was sent
+        rec = final / Path(inv.rrd).name
+        inv = replace(inv, rrd=str(rec.resolve()))
+    else:
+        rec = None if inv.rrd is None else Path(inv.cwd) / inv.rrd
+    if rec is not None and rec.is_dir():
+        raise InputError(f"--rrd {rec}: is a folder (a recording file goes there)")
+    outside = outside_recording(inv, final)
+    if outside is not None:
+        outputs.claim_file(outside, force)
+    with outputs.output_folder(final, force) as staged:
         write_outputs(log, sim, staged, final, inv)
-    cp_rrd = outside_recording(inv, final)
-    if cp_rrd is not None:
+    if outside is not None:
         from ddarm.viz.recording import write_recording
 
         outputs.replace_file(
-            cp_rrd, lambda p: write_recording(log, sim, p, inv.force_arrow_m_per_N)
+            outside, lambda p: write_recording(log, sim, p, inv.force_arrow_m_per_N), force
         )
-    shutil.rmtree(cp.folder, ignore_errors=True)
-    return log, final
+    if clean:
+        remove(cp.folder)
+    else:  # where it went: recovering again into the same folder replaces that recovery
+        note = {"out_dir": str(final.resolve()), "ticks": cp.ticks}
+        replace_file(cp.folder / RECOVERED, lambda p: p.write_text(dumps(note)))
+    return Recovery(log, final, rec, cp, beside, clean)
+
+
+def _recovered_into(folder: Path, final: Path) -> bool:
+    """``final`` holds this checkpoint's own earlier recovery (nothing newer since)."""
+    note = folder / RECOVERED
+    try:
+        said = json.loads(note.read_text())
+        summary = (final / "summary.json").stat().st_mtime
+        return bool(said["out_dir"] == str(final.resolve()) and summary <= note.stat().st_mtime)
+    except (OSError, ValueError, KeyError, TypeError):
+        return False
+
+
+def _newer(final: Path, folder: Path) -> bool:
+    summary = final / "summary.json"
+    try:
+        return (
+            summary.is_file() and summary.stat().st_mtime > (folder / "meta.json").stat().st_mtime
+        )
+    except OSError:
+        return False
 
 
 def outside_recording(inv: Invocation, final: Path) -> Path | None:

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import os
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import replace
 
 import numpy as np
@@ -482,7 +482,7 @@ class Simulation:
         self,
         progress: Callable[[int, int], None] | None = None,
         on_chunk: Callable[[int, int], None] | None = None,
-        chunk_ticks: int = 0,
+        chunk_ticks: int | Sequence[int] = 0,
     ) -> RunLog:
         """Run to the end, or to the tick where it fails, and return the log (a failed run's
         log holds every tick up to the failure and carries the error in ``RunLog.error``).
@@ -490,13 +490,20 @@ class Simulation:
         the ticks done, with a :class:`~ddarm.errors.RunInterruptedError`.
 
         ``progress(k, n)`` is called about a hundred times; ``on_chunk(k0, k1)`` each time
-        ``chunk_ticks`` more ticks are done (a checkpoint: :mod:`ddarm.checkpoint`)."""
+        ``chunk_ticks`` more ticks are done, or, where ``chunk_ticks`` is a sequence, at each
+        tick count it names (a checkpoint: :mod:`ddarm.checkpoint`)."""
         self._ensure_started()
         n = self.n_ticks
         every = max(1, n // 100)
-        if on_chunk is not None and chunk_ticks < 1:
-            raise ValueError(f"chunk_ticks must be at least 1 with on_chunk, got {chunk_ticks}")
-        chunk = chunk_ticks if on_chunk is not None else n + 1
+        if on_chunk is None:
+            ends: list[int] = []
+        elif isinstance(chunk_ticks, int):
+            if chunk_ticks < 1:
+                raise ValueError(f"chunk_ticks must be at least 1 with on_chunk, got {chunk_ticks}")
+            ends = list(range(chunk_ticks, n + 1, chunk_ticks))
+        else:
+            ends = sorted(int(b) for b in chunk_ticks if 0 < b <= n)
+        chunk = iter([*ends, -1])
         tick, obs = self._tick, self._obs
         wall0 = time.perf_counter()
         with toollogs.mujoco_messages() as mujoco_said:  # summarized, not streamed
@@ -513,21 +520,26 @@ class Simulation:
         obs: Observation | None,
         n: int,
         every: int,
-        chunk: int,
+        chunk: Iterator[int],
         progress: Callable[[int, int], None] | None,
         on_chunk: Callable[[int, int], None] | None,
         wall0: float,
     ) -> None:
         """The loop of :meth:`run`."""
+        k_first = self._k if self.error is None else n
+        start, end = 0, next(chunk)
+        while 0 <= end <= k_first:  # chunks already done (a resumed simulation)
+            start, end = end, next(chunk)
         try:
-            for k in range(self._k if self.error is None else n, n):
+            for k in range(k_first, n):
                 obs = tick(k, obs, None)  # None only after the last
                 self._k = k + 1
                 if progress is not None and k % every == 0:
                     progress(k, n)
-                if (k + 1) % chunk == 0:
+                if k + 1 == end:
                     self.wall_time_s += time.perf_counter() - wall0  # writing is not run time
-                    on_chunk(k + 1 - chunk, k + 1)  # type: ignore[misc]  # set with chunk
+                    on_chunk(start, end)  # type: ignore[misc]  # set with the chunk ends
+                    start, end = end, next(chunk)
                     wall0 = time.perf_counter()
         except RunFailedError as exc:
             self.error = exc

@@ -1,16 +1,36 @@
-"""Output folders written whole or not at all (issue 13).
+"""Output folders that ddarm owns, written whole or not at all (issues 13 and 25).
 
-A run's outputs (``run.npz``, ``summary.json``, ``plots/``, a recording inside the folder)
-are written into a hidden staging folder beside the destination, then put in its place in one
-step: on Linux by exchanging the two folders atomically (``renameat2`` with
-``RENAME_EXCHANGE``), elsewhere, and where the destination does not exist yet, by renames.
-The old folder is removed after the exchange. A ``kill -9`` at any instant therefore leaves
-the destination holding either the previous complete result or the new complete one, never a
-mix, a truncated file or an empty PNG; no file of an older run survives beside a new one.
-A staging folder that a killed process left behind is removed by the next write there.
+**Ownership.** Every folder ddarm writes into carries a manifest, ``.ddarm-manifest.json``,
+listing the files ddarm wrote there (relative paths). ddarm deletes and overwrites only the
+files its manifest lists:
 
-A file written outside a folder (``--rrd elsewhere.rrd``) goes through a temporary sibling
-and ``os.replace``.
+- a folder that does not exist, or is empty, is ddarm's to create;
+- a folder with a manifest is ddarm's to write into; what else is in it (a user's notes, a
+  subfolder) is left as it is;
+- a folder that holds files and no manifest is refused (:class:`ForeignFolderError`, exit 2)
+  unless ``force``: then ddarm writes its files beside the others, replacing only files of
+  the names it writes, and deletes nothing;
+- a single file (``--rrd elsewhere.rrd``, a sweep's figure) may be created anywhere, and
+  replaces an existing file only where that folder's manifest lists it (or ``force``).
+
+**Atomicity.** A result is written into a hidden staging folder beside its destination, then
+put in place:
+
+- where the destination holds nothing but ddarm's files (the usual case), by exchanging the
+  two folders in one step (Linux ``renameat2`` with ``RENAME_EXCHANGE``; elsewhere, and where
+  the destination does not exist yet, by renames): a ``kill -9`` at any instant leaves the
+  previous complete result or the new one, never a mix;
+- where it also holds a user's files, file by file, each with ``os.replace`` (never a
+  truncated file); the manifest says ``"state": "writing"`` until the last file is in place,
+  so that a kill part-way is seen as such by readers (:func:`check_complete`) and repaired
+  by the next write.
+
+In ``merge`` mode (reproduce, analyze, identify, map: folders that collect outputs over
+several commands) the new files join those already there; otherwise they replace ddarm's
+earlier files.
+
+Staging folders and temporary files left by a killed process are removed by the next command
+that writes into the same folder, and listed by ``ddarm list --stale``.
 """
 
 from __future__ import annotations
@@ -19,15 +39,24 @@ import contextlib
 import ctypes
 import ctypes.util
 import errno
+import json
 import os
+import re
 import shutil
 import uuid
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 from ddarm.errors import InputError, RunFailedError
 
+MANIFEST = ".ddarm-manifest.json"
+_MANIFEST_FORMAT = 1
 _STAGE = ".{name}.partial-"
+_STAGE_MARK = ".ddarm-staging"  # inside every staging folder: only such folders are swept
+# a staging folder or temporary file: .NAME.partial-PID-HEX[.ext]
+_PARTIAL = re.compile(r"^\.(?P<name>.+)\.partial-(?P<pid>\d+)-(?P<tag>[0-9a-f]{8}|old)(\.\w+)?$")
 _RENAME_EXCHANGE = 2  # linux/fs.h
 
 
@@ -39,6 +68,139 @@ class OutputError(RunFailedError):
         self.path = path
         reason = exc.strerror or str(exc)
         super().__init__(f"cannot write the outputs to {path}: {reason}")
+
+
+class ForeignFolderError(InputError):
+    """A folder ddarm would write into holds files it did not write (exit 2)."""
+
+    def __init__(self, folder: Path, names: list[str], what: str = "holds files") -> None:
+        self.folder = folder
+        self.names = names
+        shown = ", ".join(names[:5]) + (f" and {len(names) - 5} more" if len(names) > 5 else "")
+        super().__init__(
+            f"{folder}: {what} that ddarm did not write ({shown}); ddarm never deletes or "
+            "overwrites them. Choose a new or empty folder with --out, or pass --force to "
+            "write ddarm's files beside them (only files of the names ddarm writes are "
+            "replaced; nothing is deleted)"
+        )
+
+
+# --- the manifest ---------------------------------------------------------------------------
+
+
+@dataclass(frozen=True)
+class Manifest:
+    """What a folder's manifest says: the files ddarm wrote there, and whether the last write
+    finished (``state`` ``"complete"``) or was interrupted part-way (``"writing"``)."""
+
+    files: frozenset[str]
+    state: str = "complete"
+
+
+def read_manifest(folder: Path) -> Manifest | None:
+    """The manifest of ``folder``; None where it has none. A damaged manifest is
+    :class:`InputError` naming it (ddarm can no longer tell its files from a user's)."""
+    path = Path(folder) / MANIFEST
+    if not path.is_file():
+        return None
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+        files = data["files"]
+        state = data.get("state", "complete")
+        if (
+            not isinstance(files, list)
+            or not all(isinstance(f, str) and _safe_relative(f) for f in files)
+            or state not in ("complete", "writing")
+        ):
+            raise ValueError("expected files: a list of relative paths, state: complete|writing")
+    except (OSError, ValueError, KeyError, TypeError) as exc:
+        raise InputError(
+            f"{path}: ddarm's list of the files it wrote there is damaged ({exc}); ddarm "
+            "cannot tell its files from others there: remove that file, or write elsewhere"
+        ) from None
+    return Manifest(frozenset(files), state)
+
+
+def _safe_relative(name: str) -> bool:
+    p = Path(name)
+    return bool(name) and not p.is_absolute() and ".." not in p.parts and name != MANIFEST
+
+
+def _write_manifest(folder: Path, files: Iterable[str], state: str = "complete") -> None:
+    data = {
+        "format": _MANIFEST_FORMAT,
+        "written_by": "ddarm",
+        "state": state,
+        "files": sorted(set(files)),
+    }
+    tmp = folder / f".{MANIFEST}.partial-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+    with open(tmp, "w", encoding="utf-8") as fh:
+        fh.write(json.dumps(data, indent=1) + "\n")
+        fh.flush()
+        os.fsync(fh.fileno())
+    os.replace(tmp, folder / MANIFEST)
+
+
+def check_complete(folder: Path) -> None:
+    """:class:`InputError` where ``folder``'s last write was interrupted part-way (its files
+    may be a mix of two results)."""
+    m = read_manifest(Path(folder))
+    if m is not None and m.state != "complete":
+        raise InputError(
+            f"{folder}: ddarm was stopped while writing this folder, so its files may mix two "
+            "results; run the command that wrote it again"
+        )
+
+
+def _entries(folder: Path) -> list[str]:
+    """Every file (and empty folder) under ``folder``, relative, but the manifest and ddarm's
+    leftovers of killed processes."""
+    out: list[str] = []
+    for root, dirs, files in os.walk(folder):
+        rel = Path(root).relative_to(folder)
+        dirs[:] = [d for d in dirs if not _is_partial(d)]
+        for name in files:
+            if rel == Path(".") and (name == MANIFEST or _is_partial(name)):
+                continue
+            out.append(str(rel / name) if rel != Path(".") else name)
+        if not files and not dirs and rel != Path("."):
+            out.append(str(rel) + "/")
+    return sorted(out)
+
+
+def _is_partial(name: str) -> bool:
+    return _PARTIAL.match(name) is not None
+
+
+def foreign_entries(folder: Path) -> list[str]:
+    """The entries of an existing ``folder`` that ddarm did not write (none where it does not
+    exist)."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        return []
+    m = read_manifest(folder)
+    owned = m.files if m is not None else frozenset()
+    return [e for e in _entries(folder) if e not in owned]
+
+
+def claim(folder: Path, force: bool = False) -> None:
+    """Check, before anything runs, that ddarm may write its outputs into ``folder`` (see the
+    module): :class:`ForeignFolderError` where it holds files and no manifest, unless
+    ``force``; :class:`InputError` where it is a file."""
+    folder = Path(folder)
+    if folder.exists() and not folder.is_dir():
+        raise InputError(f"{folder}: exists and is not a folder (the output folder goes there)")
+    if force or not folder.is_dir():
+        if folder.is_dir():
+            read_manifest(folder)  # a damaged one is still refused
+        return
+    if read_manifest(folder) is None:
+        names = _entries(folder)
+        if names:
+            raise ForeignFolderError(folder, names)
+
+
+# --- staging and committing -----------------------------------------------------------------
 
 
 def _exchange(a: Path, b: Path) -> bool:
@@ -60,17 +222,6 @@ def _exchange(a: Path, b: Path) -> bool:
     raise OSError(err, os.strerror(err), str(b))
 
 
-def _sweep_stale(final: Path) -> None:
-    """Staging folders of ``final`` left by killed processes."""
-    prefix = _STAGE.format(name=final.name)
-    with contextlib.suppress(OSError):
-        for p in final.parent.iterdir():
-            if p.name.startswith(prefix) and p.is_dir():
-                pid = p.name[len(prefix) :].split("-", 1)[0]
-                if not (pid.isdigit() and process_alive(int(pid))):
-                    shutil.rmtree(p, ignore_errors=True)
-
-
 def process_alive(pid: int) -> bool:
     """A process ``pid`` runs (this one included): the owner of a staging or checkpoint
     folder."""
@@ -85,81 +236,251 @@ def process_alive(pid: int) -> bool:
     return True
 
 
-def stage(final: Path) -> Path:
+@dataclass(frozen=True)
+class Leftover:
+    """A staging folder or temporary file that a killed ddarm process left."""
+
+    path: Path
+    pid: int
+    size_bytes: int
+
+
+def stale(parent: Path) -> list[Leftover]:
+    """The leftovers of killed ddarm processes directly in ``parent``: staging folders that
+    carry ddarm's mark, and temporary files, whose process is gone."""
+    out: list[Leftover] = []
+    with contextlib.suppress(OSError):
+        for p in Path(parent).iterdir():
+            m = _PARTIAL.match(p.name)
+            if m is None or process_alive(int(m.group("pid"))):
+                continue
+            if p.is_dir() and not p.is_symlink():
+                if not (p / _STAGE_MARK).is_file():
+                    continue  # not a folder ddarm staged
+                size = sum(f.stat().st_size for f in p.rglob("*") if f.is_file())
+            elif p.is_file() and not p.is_symlink():
+                size = p.stat().st_size
+            else:
+                continue
+            out.append(Leftover(p, int(m.group("pid")), size))
+    return sorted(out, key=lambda x: x.path.name)
+
+
+def sweep_stale(parent: Path) -> list[Leftover]:
+    """Remove the leftovers of killed processes in ``parent`` (:func:`stale`); return them."""
+    gone = stale(parent)
+    for x in gone:
+        if x.path.is_dir():
+            shutil.rmtree(x.path, ignore_errors=True)
+        else:
+            with contextlib.suppress(OSError):
+                x.path.unlink()
+    return gone
+
+
+def stage(final: Path, force: bool = False) -> Path:
     """A new, empty staging folder for ``final`` (beside it, on the same file system), its
-    parent created. A destination that cannot be written is bad input: :class:`InputError`
-    naming it, before anything runs."""
+    parent created, after :func:`claim`. A destination that cannot be written is bad input:
+    :class:`InputError` naming it, before anything runs."""
     final = Path(final)
-    if final.exists() and not final.is_dir():
-        raise InputError(f"{final}: exists and is not a folder (the output folder goes there)")
+    claim(final, force)
     try:
         final.parent.mkdir(parents=True, exist_ok=True)
-        _sweep_stale(final)
+        sweep_stale(final.parent)
         path = final.parent / (
             _STAGE.format(name=final.name) + f"{os.getpid()}-{uuid.uuid4().hex[:8]}"
         )
         path.mkdir()
+        (path / _STAGE_MARK).touch()
     except OSError as exc:
         raise InputError(f"{final}: cannot write there ({exc.strerror or exc})") from None
     return path
 
 
-def commit(staged: Path, final: Path) -> None:
-    """Put the complete ``staged`` folder at ``final`` in one step (see the module), and
-    remove what was there. Files are flushed to disk first, so that a crash after the swap
-    cannot leave them empty."""
-    for root, _dirs, files in os.walk(staged):
-        for name in files:
-            with open(os.path.join(root, name), "rb+") as fh:
-                os.fsync(fh.fileno())
+def _staged_files(staged: Path) -> list[str]:
+    return [e for e in _entries(staged) if e != _STAGE_MARK and not e.endswith("/")]
+
+
+def _fsync_all(staged: Path, files: list[str]) -> None:
+    for name in files:
+        with open(staged / name, "rb+") as fh:
+            os.fsync(fh.fileno())
+
+
+def _remove_files(folder: Path, files: Iterable[str]) -> None:
+    """Remove ``files`` (relative) from ``folder`` and then the folders they leave empty."""
+    parents: set[Path] = set()
+    for name in files:
+        p = folder / name
+        with contextlib.suppress(FileNotFoundError, IsADirectoryError, NotADirectoryError):
+            p.unlink()
+        parents.update(q for q in p.parents if q != folder and folder in q.parents)
+    for d in sorted(parents, key=lambda q: len(q.parts), reverse=True):
+        with contextlib.suppress(OSError):
+            d.rmdir()  # only an empty one goes
+
+
+def commit(staged: Path, final: Path, force: bool = False, merge: bool = False) -> Path:
+    """Put the complete ``staged`` folder's files at ``final`` (see the module) and remove
+    the staging folder; return ``final``. Files are flushed to disk first, so that a crash
+    after the swap cannot leave them empty."""
+    staged, final = Path(staged), Path(final)
+    new = _staged_files(staged)
+    _fsync_all(staged, new)
+    (staged / _STAGE_MARK).unlink()
     if not final.exists():
+        _write_manifest(staged, new)
         os.rename(staged, final)
-        return
-    if _exchange(staged, final):
-        shutil.rmtree(staged, ignore_errors=True)  # it now holds the old result
-        return
-    old = final.parent / (_STAGE.format(name=final.name) + f"{os.getpid()}-old")
-    os.rename(final, old)
-    os.rename(staged, final)
-    shutil.rmtree(old, ignore_errors=True)
+        return final
+    old = read_manifest(final)
+    owned = old.files if old is not None else frozenset()
+    present = _entries(final)
+    foreign = [e for e in present if e not in owned]
+    clash = sorted(set(new) & set(foreign))
+    if clash and not force:
+        (staged / _STAGE_MARK).touch()
+        raise ForeignFolderError(final, clash, "already holds files of the names it writes")
+    if not foreign and not merge:
+        _write_manifest(staged, new)
+        if _exchange(staged, final):
+            _settle_old(staged, final, owned)
+            return final
+    keep = set(owned) if merge else set()
+    _write_manifest(final, set(owned) | set(new), "writing")
+    for name in new:
+        (final / name).parent.mkdir(parents=True, exist_ok=True)
+        os.replace(staged / name, final / name)
+    _remove_files(final, set(owned) - set(new) - keep)
+    _write_manifest(final, set(new) | keep)
+    shutil.rmtree(staged, ignore_errors=True)
+    return final
+
+
+def _settle_old(old_dir: Path, final: Path, owned: frozenset[str]) -> None:
+    """After an exchange ``old_dir`` holds the earlier result: remove ddarm's files from it;
+    anything else (a file a user put there a moment before the swap) goes back to ``final``."""
+    _remove_files(old_dir, owned)
+    with contextlib.suppress(FileNotFoundError):
+        (old_dir / MANIFEST).unlink()
+    for p in list(old_dir.iterdir()) if old_dir.is_dir() else []:
+        target = final / p.name
+        if not target.exists():
+            os.rename(p, target)
+    with contextlib.suppress(OSError):
+        old_dir.rmdir()
+    if old_dir.exists():  # a name taken on both sides: keep it, marked for a person to look
+        os.rename(old_dir, final.parent / f".{final.name}.kept-{uuid.uuid4().hex[:8]}")
+
+
+def discard(staged: Path) -> None:
+    """Remove a staging folder (nothing of it is put in place)."""
+    shutil.rmtree(staged, ignore_errors=True)
 
 
 @contextlib.contextmanager
-def output_folder(final: Path) -> Iterator[Path]:
-    """Write into the staging folder this yields; on a clean exit it becomes ``final`` at
-    once. An :class:`OSError` while writing (a full disk) removes the staging folder, leaves
-    ``final`` as it was and raises :class:`OutputError` (exit 1)."""
+def output_folder(final: Path, force: bool = False, merge: bool = False) -> Iterator[Path]:
+    """Write into the staging folder this yields; on a clean exit its files are put at
+    ``final`` (:func:`commit`). An :class:`OSError` while writing (a full disk) removes the
+    staging folder, leaves ``final`` as it was and raises :class:`OutputError` (exit 1)."""
     final = Path(final)
-    staged = stage(final)
+    staged = stage(final, force)
     try:
         yield staged
-        commit(staged, final)
+        commit(staged, final, force, merge)
     except OSError as exc:
-        shutil.rmtree(staged, ignore_errors=True)
+        discard(staged)
         raise OutputError(final, exc) from None
     except BaseException:
-        shutil.rmtree(staged, ignore_errors=True)
+        discard(staged)
         raise
 
 
-def replace_file(final: Path, write: Callable[[Path], object]) -> Path:
-    """Write one file through a temporary sibling and ``os.replace``: ``write(tmp_path)``
-    writes it; a reader never sees it half written."""
+def holds_complete_result(folder: Path) -> bool:
+    """``folder`` is ddarm's and holds a run that completed (summary status ok)."""
+    folder = Path(folder)
+    try:
+        m = read_manifest(folder)
+    except InputError:
+        return False
+    if m is None or m.state != "complete" or "summary.json" not in m.files:
+        return False
+    try:
+        summary: Any = json.loads((folder / "summary.json").read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return False
+    return isinstance(summary, dict) and summary.get("status") == "ok"
+
+
+def failed_folder(final: Path, force: bool = False) -> Path:
+    """Where a failed or interrupted run goes when ``final`` holds a complete result, so that
+    it never replaces it: ``NAME.failed`` beside it (``NAME.failed-2``, … where that is a
+    folder ddarm may not write)."""
+    final = Path(final)
+    for i in range(1, 100):
+        cand = final.parent / (f"{final.name}.failed" + (f"-{i}" if i > 1 else ""))
+        try:
+            claim(cand, force)
+        except InputError:
+            continue
+        return cand
+    raise InputError(f"{final}: no free NAME.failed folder beside it for the failed run")
+
+
+# --- single files ---------------------------------------------------------------------------
+
+
+def claim_file(final: Path, force: bool = False) -> None:
+    """Check, before anything runs, that ddarm may write the file ``final``: it is not a folder
+    and, where it exists, ddarm wrote it (its folder's manifest lists it), unless ``force``."""
     final = Path(final)
     if final.is_dir():
         raise InputError(f"{final}: is a folder (a file goes there)")
+    if final.exists() and not force and not owns_file(final):
+        raise ForeignFolderError(final.parent, [final.name], "already holds a file")
+
+
+def replace_file(final: Path, write: Callable[[Path], object], force: bool = False) -> Path:
+    """Write one file through a temporary sibling and ``os.replace``, and list it in its
+    folder's manifest: ``write(tmp_path)`` writes it; a reader never sees it half written. An
+    existing file that ddarm did not write there is not replaced (:class:`ForeignFolderError`)
+    unless ``force``."""
+    final = Path(final)
+    if final.is_dir():
+        raise InputError(f"{final}: is a folder (a file goes there)")
+    folder = final.parent
     try:
-        final.parent.mkdir(parents=True, exist_ok=True)
+        folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError(f"{final}: cannot write there ({exc.strerror or exc})") from None
-    tmp = final.parent / f".{final.name}.partial-{os.getpid()}-{uuid.uuid4().hex[:8]}{final.suffix}"
+    claim_file(final, force)
+    sweep_stale(folder)
+    tmp = folder / f".{final.name}.partial-{os.getpid()}-{uuid.uuid4().hex[:8]}{final.suffix}"
     try:
         write(tmp)
         with open(tmp, "rb+") as fh:
             os.fsync(fh.fileno())
         os.replace(tmp, final)
+        m = read_manifest(folder)  # again: another writer may have added to it meanwhile
+        _write_manifest(folder, (m.files if m is not None else frozenset()) | {final.name})
     except OSError as exc:
         with contextlib.suppress(OSError):
             tmp.unlink()
         raise OutputError(final, exc) from None
     return final
+
+
+def own_file(path: Path) -> None:
+    """List ``path`` in its folder's manifest (a file ddarm creates and appends to itself,
+    such as a sweep's rows)."""
+    path = Path(path)
+    m = read_manifest(path.parent)
+    files = m.files if m is not None else frozenset()
+    if path.name not in files:
+        _write_manifest(path.parent, files | {path.name})
+
+
+def owns_file(path: Path) -> bool:
+    """``path`` is listed in its folder's manifest."""
+    path = Path(path)
+    m = read_manifest(path.parent)
+    return m is not None and path.name in m.files

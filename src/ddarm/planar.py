@@ -322,12 +322,21 @@ def summary(sc: PlanarScenario, run: PlanarRun) -> dict[str, object]:
     return out
 
 
-def save(sc: PlanarScenario, run: PlanarRun, out_dir: Path) -> dict[str, Path]:
-    """run.npz (t_s, q_rad, joints_xy) and summary.json; the plot is the viz layer's
+def save(sc: PlanarScenario, run: PlanarRun, out_dir: Path, force: bool = False) -> dict[str, Path]:
+    """run.npz (t_s, q_rad, joints_xy) and summary.json as the folder ``out_dir``, whole or
+    not at all (:mod:`ddarm.outputs`); the plot is the viz layer's
     (:func:`ddarm.viz.planar_plots.write_planar_plots`)."""
+    from ddarm.outputs import output_folder
+
+    with output_folder(Path(out_dir), force) as staged:
+        write_into(sc, run, staged)
+    return {"npz": Path(out_dir) / "run.npz", "summary": Path(out_dir) / "summary.json"}
+
+
+def write_into(sc: PlanarScenario, run: PlanarRun, out_dir: Path) -> dict[str, Path]:
+    """run.npz and summary.json into an existing folder (a staging folder)."""
     from ddarm.jsonsafe import dumps
 
-    out_dir.mkdir(parents=True, exist_ok=True)
     paths = {"npz": out_dir / "run.npz", "summary": out_dir / "summary.json"}
     np.savez_compressed(paths["npz"], t_s=run.t_s, q_rad=run.q_rad, joints_xy=run.joints_xy)
     paths["summary"].write_text(dumps(summary(sc, run), indent=2) + "\n")

@@ -595,14 +595,19 @@ class RunLog:
             "resolved_scenario": self.scenario,
         }
 
-    def save(self, out_dir: str | os.PathLike[str]) -> dict[str, Path]:
+    def save(self, out_dir: str | os.PathLike[str], force: bool = False) -> dict[str, Path]:
         """Write ``run.npz`` and ``summary.json`` as the folder ``out_dir``, whole or not at
-        all (:mod:`ddarm.outputs`: what was there is replaced in one step); return their
-        paths."""
-        from ddarm.outputs import output_folder
+        all (:mod:`ddarm.outputs`: ddarm's earlier files there are replaced in one step,
+        anything else is left; a folder of someone else's files is refused unless
+        ``force``); return their paths. A failed run never replaces a complete result: it
+        goes beside it, as ``NAME.failed`` (the paths say where)."""
+        from ddarm import outputs
 
         final = Path(out_dir)
-        with output_folder(final) as staged:
+        outputs.claim(final, force)
+        if self.error is not None and outputs.holds_complete_result(final):
+            final = outputs.failed_folder(final, force)
+        with outputs.output_folder(final, force) as staged:
             self.write_into(staged)
         return {"npz": final / "run.npz", "summary": final / "summary.json"}
 

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from ddarm import outputs
 from ddarm.cluster import call_job
 from ddarm.errors import InputError, ScenarioError
 from ddarm.jsonsafe import dumps
@@ -190,6 +191,7 @@ class Results:
                             fh.write(b"\n")
             # kept open across appends, closed by close()
             self._fh = open(self.path, "w" if fresh else "a", encoding="utf-8")  # noqa: SIM115
+            outputs.own_file(self.path)  # ddarm's to append to, and to start again
         except OSError as exc:
             raise InputError(
                 f"{self.path}: cannot write the results there ({exc.strerror})"

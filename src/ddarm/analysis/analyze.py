@@ -87,11 +87,17 @@ def analyze(
     simulate: bool = False,
     out: Path | None = None,
     discrete: bool = False,
+    force: bool = False,
 ) -> dict[str, Any]:
     """The analysis of ``law`` on ``plant`` as one JSON-ready dict (its keys:
-    docs/guide/analysis.md)."""
+    docs/guide/analysis.md); with ``out``, its figures join that folder (``force``: one that
+    holds files ddarm did not write, :mod:`ddarm.outputs`)."""
+    from ddarm import outputs
+
     if law not in LAW_GAINS:
         raise UnknownNameError("law", law, LAW_GAINS)
+    if out is not None:
+        outputs.claim(Path(out), force)  # before any work
     plant_sets, law_sets, scen_sets = parse_sets(sets or [])
     params, model = resolve_plant(plant, plant_sets, scen_sets)
     G = params.tf_fourth_order() if model == "fourth" else params.tf_second_order()
@@ -142,7 +148,9 @@ def analyze(
             )
         result["discrete"] = _discrete(plant, law, grid, scen_sets, lp)
     if out is not None:
-        result["figures"] = [str(p) for p in _figures(result, law, G, lp, grid, out, scen_sets)]
+        with outputs.output_folder(Path(out), force, merge=True) as staged:
+            written = _figures(result, law, G, lp, grid, staged, scen_sets)
+        result["figures"] = [str(Path(out) / Path(p).relative_to(staged)) for p in written]
     return result
 
 

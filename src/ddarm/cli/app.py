@@ -9,7 +9,6 @@ import contextlib
 import math
 import os
 import re
-import shutil
 import sys
 import warnings
 from collections.abc import Callable, Iterator
@@ -34,6 +33,16 @@ if TYPE_CHECKING:
 
 app = typer.Typer(add_completion=True, help=__doc__, rich_markup_mode="markdown")
 err = Console(stderr=True)
+
+#: Writing into a folder that holds files ddarm did not write (ddarm.outputs).
+ForceOption = Annotated[
+    bool,
+    typer.Option(
+        "--force",
+        help="write into an output folder that holds files ddarm did not write: ddarm's files "
+        "go beside them, replacing only files of the names it writes; nothing is deleted",
+    ),
+]
 
 
 def _versions() -> str:
@@ -125,6 +134,11 @@ def _fail(exc: DdarmError) -> typer.Exit:
     return typer.Exit(code)
 
 
+def _say(text: str) -> None:
+    """One line of text to the terminal as written: no markup, highlighting or emoji."""
+    err.print(text, markup=False, highlight=False, emoji=False, soft_wrap=True)
+
+
 @app.command()
 def run(
     scenario: Annotated[str, typer.Argument(help="scenario file or name (see `ddarm list`)")],
@@ -171,12 +185,13 @@ def run(
     checkpoint_s: Annotated[
         float,
         typer.Option(
-            help="a run longer than this (seconds of simulated time) writes its columns (and "
-            "recording) in "
-            "chunks of it to OUT.checkpoint/ as it goes; a killed run loses at most the last "
-            "chunk (ddarm recover); 0: no checkpoints"
+            help="the longest checkpoint chunk (seconds of simulated time): a run longer than "
+            "1 s writes its columns (and recording) to OUT.checkpoint/ as it goes, in chunks "
+            "from 1 s up to the lesser of this and a tenth of the run, so a killed run loses "
+            "at most one chunk (ddarm recover); 0: no checkpoints"
         ),
     ] = 10.0,
+    force: ForceOption = False,
 ) -> None:
     """Run a scenario; write run.npz, summary.json and plots/ into the output folder (and a
     rerun recording with --rrd or --view)."""
@@ -201,7 +216,7 @@ def run(
                     f"--controller {controller}: {scenario} is a planar-arm scenario "
                     "(chapter 7), whose potentials are its controller; it takes no law"
                 )
-            return _run_planar(scenario, set_ or [], out, json_, plots)
+            return _run_planar(scenario, set_ or [], out, json_, plots, force)
         sets = [*(controller_override(controller) if controller else []), *(set_ or [])]
         with _ddarm_warnings():
             resolved = load_scenario(scenario, sets)
@@ -215,19 +230,22 @@ def run(
         scenario, tuple(sets), os.getcwd(), str(out_dir), None if rrd is None else str(rrd),
         force_arrow, plots,
     )  # fmt: skip
-    chunk_ticks = round(checkpoint_s * resolved.scenario.loop.rate_hz)
+    ends = checkpoint.schedule(sim.n_ticks, resolved.scenario.loop.rate_hz, checkpoint_s)
     cp = None
-    try:  # where the outputs go must be writable before anything runs
+    try:  # where the outputs go must be writable, and ddarm's, before anything runs
         if rrd is not None and rrd.is_dir():
             raise InputError(f"--rrd {rrd}: is a folder (a recording file goes there)")
         checkpoint.refuse_stale(out_dir)  # a killed run's chunks are never overwritten
-        staged = outputs.stage(out_dir)
-        if chunk_ticks >= 1 and sim.n_ticks > chunk_ticks:
-            cp = checkpoint.Checkpointer(checkpoint.folder_for(out_dir), sim, chunk_ticks, inv)
+        outside = checkpoint.outside_recording(inv, out_dir)
+        if outside is not None:
+            outputs.claim_file(outside, force)
+        staged = outputs.stage(out_dir, force)
+        if ends:
+            cp = checkpoint.Checkpointer(checkpoint.folder_for(out_dir), sim, ends, inv)
             try:
                 cp.start()
             except InputError:
-                shutil.rmtree(staged, ignore_errors=True)
+                outputs.discard(staged)
                 raise
     except InputError as exc:
         raise _fail(exc) from None
@@ -244,26 +262,35 @@ def run(
         ) as bar:
             task = bar.add_task("run", total=sim.n_ticks)
             log = _run_keeping_ticks(
-                sim, lambda k, n: bar.update(task, completed=k), on_chunk, chunk_ticks
+                sim, lambda k, n: bar.update(task, completed=k), on_chunk, ends
             )
     else:
-        log = _run_keeping_ticks(sim, None, on_chunk, chunk_ticks)
+        log = _run_keeping_ticks(sim, None, on_chunk, ends)
+    final = out_dir
+    try:  # a failed run never replaces a complete result: it goes beside it
+        if log.error is not None and outputs.holds_complete_result(out_dir):
+            final = outputs.failed_folder(out_dir, force)
+            if rrd is not None and outside is None:  # its recording goes with it
+                rrd = final / rrd.name
+                inv = checkpoint.Invocation(**{**inv.__dict__, "rrd": str(rrd)})
+    except InputError as exc:
+        outputs.discard(staged)
+        raise _fail(exc) from None
     try:  # everything into the staging folder, then in place at once (ddarm.outputs)
         with err.status("writing the outputs …") if rrd is not None else contextlib.nullcontext():
-            checkpoint.write_outputs(log, sim, staged, out_dir, inv)
-            outside = checkpoint.outside_recording(inv, out_dir)
+            checkpoint.write_outputs(log, sim, staged, final, inv)
             if outside is not None:
                 from ddarm.viz.recording import write_recording
 
                 outputs.replace_file(
-                    outside, lambda tmp: write_recording(log, sim, tmp, force_arrow)
+                    outside, lambda tmp: write_recording(log, sim, tmp, force_arrow), force
                 )
-        outputs.commit(staged, out_dir)
+        outputs.commit(staged, final, force)
     except OSError as exc:
-        shutil.rmtree(staged, ignore_errors=True)
-        raise _fail(outputs.OutputError(out_dir, exc)) from None
+        outputs.discard(staged)
+        raise _fail(outputs.OutputError(final, exc)) from None
     except DdarmError as exc:
-        shutil.rmtree(staged, ignore_errors=True)
+        outputs.discard(staged)
         raise _fail(exc) from None
     if cp is not None:
         cp.discard()
@@ -273,7 +300,10 @@ def run(
     if json_:
         sys.stdout.write(dumps(summary) + "\n")
     else:
-        _print_summary(summary, out_dir)
+        _print_summary(summary, final)
+    if final != out_dir:
+        _say(f"the run did not complete, so its outputs went to {final}/; the complete result "
+             f"in {out_dir}/ is kept")  # fmt: skip
     for said in log.tool_messages:  # MuJoCo's warnings, one line (ddarm.toollogs)
         err.print(said, markup=False, highlight=False, soft_wrap=True)
     if view and rrd is not None:
@@ -320,7 +350,7 @@ def _run_keeping_ticks(
     sim: Simulation,
     progress: Callable[[int, int], None] | None,
     on_chunk: Callable[[int, int], None] | None = None,
-    chunk_ticks: int = 0,
+    chunk_ticks: int | list[int] = 0,
 ) -> RunLog:
     """`sim.run(progress, …)`; on Ctrl-C the log of the ticks done (its error says where)."""
     try:
@@ -494,44 +524,76 @@ def recover(
     folder: Annotated[
         Path, typer.Argument(help="a killed run's checkpoint folder (OUT.checkpoint)")
     ],
-    out: Annotated[Path | None, typer.Option(help="output folder (default: the run's own)")] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option(help="output folder (default: the run's own); the recording goes in it too"),
+    ] = None,
+    rrd: Annotated[
+        Path | None, typer.Option(help="write the recording here (default: where the run did)")
+    ] = None,
+    clean: Annotated[
+        bool,
+        typer.Option(help="remove the checkpoint after a successful recovery (kept otherwise)"),
+    ] = False,
     json_: Annotated[
         bool, typer.Option("--json", help="print the summary as JSON on stdout")
     ] = False,
+    force: ForceOption = False,
 ) -> None:
-    """Turn a killed run's checkpoint into its output folder: run.npz, summary.json (status
-    failed, the error saying how many ticks survived), plots and recording, from the chunks
-    that were written whole. The scenario is resolved again as the run was invoked."""
+    """Turn a killed run's checkpoint into its output folder: run.npz, summary.json, plots and
+    recording, from every chunk that was written whole (those after a missing or damaged chunk
+    too; the missing ticks are named). A run recovered whole has the status it would have had;
+    a partial one is failed, and goes beside a complete result (NAME.failed) rather than
+    replacing it. The scenario is resolved again as the run was invoked. The checkpoint is
+    kept unless --clean; a running run's checkpoint is refused."""
     try:
         with _ddarm_warnings():
-            log, final = checkpoint.recover(folder, out)
+            r = checkpoint.recover(folder, out, rrd, clean, force)
     except OSError as exc:
         raise _fail(outputs.OutputError(out or folder, exc)) from None
     except DdarmError as exc:
         raise _fail(exc) from None
-    summary = log.summary()
+    summary = r.log.summary()
     if json_:
         sys.stdout.write(dumps(summary) + "\n")
     else:
-        _print_summary(summary, final)
-    err.print(f"recovered: {log.error}")
+        _print_summary(summary, r.out_dir)
+    cp = r.checkpoint
+    for i, why in cp.damaged:
+        _say(f"chunk {i} of {folder} was not used: {why}")
+    if r.log.error is not None:
+        _say(f"recovered: {r.log.error}")
+    else:
+        _say(f"recovered whole: all {cp.ticks} ticks (status {summary['status']})")
+    if r.beside:
+        _say(f"written beside the complete result it would have replaced: {r.out_dir}/")
+    if r.rrd is not None:
+        _say(f"recording: {r.rrd}")
+    if r.cleaned:
+        _say(f"removed the checkpoint {folder}")
+    else:
+        _say(f"the checkpoint is kept; remove it with: ddarm recover {folder} --clean")
 
 
-def _run_planar(scenario: str, sets: list[str], out: Path | None, json_: bool, plots: bool) -> None:
+def _run_planar(
+    scenario: str, sets: list[str], out: Path | None, json_: bool, plots: bool, force: bool
+) -> None:
     """A chapter-7 planar-arm scenario: run.npz (t_s, q_rad, joints_xy), summary.json and
     plots/path.png."""
     from ddarm import planar
     from ddarm.scenario import load_planar_scenario
 
     sc = load_planar_scenario(scenario, sets)
+    out_dir = out or Path("out") / sc.name
+    outputs.claim(out_dir, force)  # before the run
     with err.status(f"{sc.name} …"):
         run = planar.run_scenario(sc)
-    out_dir = out or Path("out") / sc.name
-    planar.save(sc, run, out_dir)
-    if plots:
-        from ddarm.viz.planar_plots import write_planar_plots
+    with outputs.output_folder(out_dir, force) as staged:
+        planar.write_into(sc, run, staged)
+        if plots:
+            from ddarm.viz.planar_plots import write_planar_plots
 
-        write_planar_plots(sc, run, out_dir / "plots")
+            write_planar_plots(sc, run, staged / "plots")
     summary = planar.summary(sc, run)
     if json_:
         sys.stdout.write(dumps(summary) + "\n")
@@ -646,6 +708,7 @@ def robustness(
     json_: Annotated[bool, typer.Option("--json", help="print the rows as a JSON list")] = False,
     backend: BackendOption = "local",
     address: AddressOption = None,
+    force: ForceOption = False,
 ) -> None:
     """Run each scenario without faults and under every fault of the suite (force dropout,
     latency, bias, drift, noise, calibration, resolvers, torque ripple and saturation, model
@@ -669,7 +732,7 @@ def robustness(
         )
     out_dir = out or Path("out") / "robustness"
     try:
-        staged = outputs.stage(out_dir)
+        staged = outputs.stage(out_dir, force)
     except InputError as exc:
         raise _fail(exc) from None
     try:
@@ -678,15 +741,15 @@ def robustness(
             rows = rb.run(scenarios, set_ or [], workers, progress, on)
         (staged / "robustness.json").write_text(dumps(rows, indent=2) + "\n")
         rb.plot(rows, staged / "robustness.png")
-        outputs.commit(staged, out_dir)
+        outputs.commit(staged, out_dir, force)
     except OSError as exc:
-        shutil.rmtree(staged, ignore_errors=True)
+        outputs.discard(staged)
         raise _fail(outputs.OutputError(out_dir, exc)) from None
     except DdarmError as exc:
-        shutil.rmtree(staged, ignore_errors=True)
+        outputs.discard(staged)
         raise _fail(exc) from None
     except BaseException:
-        shutil.rmtree(staged, ignore_errors=True)
+        outputs.discard(staged)
         raise
     if json_:
         sys.stdout.write(dumps(rows) + "\n")
@@ -718,6 +781,7 @@ def map_(
     json_: Annotated[bool, typer.Option("--json", help="print the rows as a JSON list")] = False,
     backend: BackendOption = "local",
     address: AddressOption = None,
+    force: ForceOption = False,
 ) -> None:
     """Simulate a scenario over a grid of two keys and draw a metric as a heat map (map.png,
     with the points in map.csv and map-DIGEST.jsonl). Where x is the law's gain and y a plant
@@ -741,17 +805,19 @@ def map_(
             from ddarm.scenario import load_scenario
 
             load_scenario(scenario, sets)
+        outputs.claim(out_dir, force)
         out_dir.mkdir(parents=True, exist_ok=True)
         store = out_dir / results_name("map", scenario, [gy, gx], sets)
+        outputs.claim_file(store, force)
         with _counting("map", len(gx[1]) * len(gy[1])) as progress:
             m = sm.run_map(scenario, gx, gy, sets, workers, store, resume, fresh, progress, on)
         boundary = sm.continuous_boundary(scenario, gx[0], gy[0], gy[1], sets)
         sampled = sm.sampled_boundary(scenario, gx[0], gy[0], gy[1], sets)
         for r in m.rows:
             r.pop("_trace", None)
-        outputs.replace_file(out_dir / "map.csv", lambda p: sm.write_table(m, p))
+        outputs.replace_file(out_dir / "map.csv", lambda p: sm.write_table(m, p), force)
         outputs.replace_file(
-            out_dir / "map.png", lambda p: sm.plot(m, metric, p, boundary, sampled)
+            out_dir / "map.png", lambda p: sm.plot(m, metric, p, boundary, sampled), force
         )
     except OSError as exc:
         raise _fail(outputs.OutputError(out_dir, exc)) from None
@@ -806,6 +872,7 @@ def sweep(
     ] = False,
     backend: BackendOption = "local",
     address: AddressOption = None,
+    force: ForceOption = False,
 ) -> None:
     """Run a scenario over a grid of overrides in parallel; one row of metrics per point,
     appended to the results file as each finishes (a killed sweep keeps them: --resume), and
@@ -822,6 +889,9 @@ def sweep(
         grids = [parse_grid(g) for g in grid]
         sets = [*(controller_override(controller) if controller else []), *(set_ or [])]
         results = results or Path("out") / results_name(f"sweep_{name}", scenario, grids, sets)
+        outputs.claim_file(results, force)
+        if figures:
+            outputs.claim_file(figure or Path("out") / f"sweep_{name}.png", force)
         n = 1
         for _, values in grids:
             n *= len(values)
@@ -870,7 +940,10 @@ def sweep(
             if tr is not None  # a resumed or failed point has no traces here
         ]
         title = f"sweep of {name}" + (f" under {controller}" if controller else "")
-        panel_figure(panels, title, path)
+        try:
+            outputs.replace_file(path, lambda p: panel_figure(panels, title, p), force)
+        except DdarmError as exc:
+            raise _fail(exc) from None
         err.print(f"figure: {path}")
     unstable = [r for r in rows if not r.get("stable", False)]
     if json_:
@@ -936,6 +1009,7 @@ def reproduce(
             "and a DD Arm II variant does not fit ch. 8's seven-joint arm (its claims fail)",
         ),
     ] = None,
+    force: ForceOption = False,
 ) -> None:
     """Reproduce the thesis' experiments: a table of claim, thesis, simulation, pass/fail.
 
@@ -955,6 +1029,12 @@ def reproduce(
             load_scenario("press_soft", list(set_))  # a bad value: exit 2 before any claim
         except DdarmError as exc:
             raise _fail(exc) from None
+    staged = None
+    if figures:  # the folder must be ddarm's before the claims run; its files join it at the end
+        try:
+            staged = outputs.stage(out, force)
+        except InputError as exc:
+            raise _fail(exc) from None
     drawn = figure_scenarios(target) if figures else []
     total = count_claims(target) + len(drawn) + (1 if figures else 0)
     with _counting(f"reproduce {target}", total) as progress, overlay(*(set_ or [])):
@@ -967,13 +1047,20 @@ def reproduce(
 
         claims = run_claims(target, step)
         written = []
-        for n in drawn:
-            written.append(write_figure(n, out))
-            step()
-        if figures:
-            written += analysis_figures(target, out)
-            step()
+        try:
+            for n in drawn:
+                written.append(write_figure(n, staged))  # type: ignore[arg-type]
+                step()
+            if staged is not None:
+                written += analysis_figures(target, staged)
+                step()
+        except BaseException:
+            if staged is not None:
+                outputs.discard(staged)
+            raise
     if not claims:
+        if staged is not None:
+            outputs.discard(staged)
         raise _fail(
             InputError(
                 f"no claims for {target!r}; expected all, ch2, ch3, ch4, ch5, ch6, ch7, ch8 or "
@@ -992,11 +1079,19 @@ def reproduce(
         err.print(table)
         if written:
             err.print(f"figures in {out}/ ({len(written)} files)")
-    if figures:
+    if staged is not None:
         from ddarm.reproduce.gallery import write_gallery
 
-        md, page = write_gallery(claims, written, out)
-        err.print(f"gallery: {page} (and {md.name})")
+        try:
+            md, page = write_gallery(claims, written, staged)
+            outputs.commit(staged, out, force, merge=True)
+        except OSError as exc:
+            outputs.discard(staged)
+            raise _fail(outputs.OutputError(out, exc)) from None
+        except DdarmError as exc:
+            outputs.discard(staged)
+            raise _fail(exc) from None
+        err.print(f"gallery: {out / page.name} (and {md.name})")
     if not all(c.passed for c in claims):
         raise typer.Exit(1)
 
@@ -1033,6 +1128,7 @@ def analyze(
     ] = False,
     out: Annotated[Path | None, typer.Option(help="write root locus and Bode figures here")] = None,
     json_: Annotated[bool, typer.Option("--json", help="print the result as JSON")] = False,
+    force: ForceOption = False,
 ) -> None:
     """Margins, crossover frequencies, stability-limit gain and poles of a chapter-3 law."""
     import numpy as np
@@ -1043,7 +1139,7 @@ def analyze(
     try:
         grid = np.array(parse_grid(f"gain={gains}")[1], dtype=float) if gains else None
         result = run_analysis(
-            plant, law, gain, grid, set_ or [], linearize, simulate, out, discrete
+            plant, law, gain, grid, set_ or [], linearize, simulate, out, discrete, force
         )
     except DdarmError as exc:
         raise _fail(exc) from None
@@ -1095,6 +1191,7 @@ def identify(
     ],
     out: Annotated[Path | None, typer.Option(help="write the hysteresis figures here")] = None,
     json_: Annotated[bool, typer.Option("--json", help="print the result as JSON")] = False,
+    force: ForceOption = False,
     set_: Annotated[
         list[str] | None,
         typer.Option("--set", help="override KEY=VALUE of a scenario (not of a saved run)"),
@@ -1107,6 +1204,8 @@ def identify(
     from ddarm.viz.analysis_plots import hysteresis_figures
 
     try:
+        if out is not None:
+            outputs.claim(out, force)  # before any work
         with _ddarm_warnings():
             log = _load_run_or_scenario(run, set_)
         model = None
@@ -1123,7 +1222,12 @@ def identify(
         raise _fail(exc) from None
     if out is not None:
         dx, dxd, df = ident.window
-        hysteresis_figures(dx, dxd, df, ident.K_prime_N_per_m, ident.C_prime_Ns_per_m, out)
+        K, C = ident.K_prime_N_per_m, ident.C_prime_Ns_per_m
+        try:
+            with outputs.output_folder(out, force, merge=True) as staged:
+                hysteresis_figures(dx, dxd, df, K, C, staged)
+        except DdarmError as exc:
+            raise _fail(exc) from None
     d = ident.as_dict()
     if json_:
         sys.stdout.write(dumps(d) + "\n")
@@ -1166,10 +1270,25 @@ def _load_run_or_scenario(run: str, sets: list[str] | None = None) -> RunLog:
 @app.command("list")
 def list_(
     json_: Annotated[bool, typer.Option("--json", help="print as JSON on stdout")] = False,
+    stale: Annotated[
+        Path | None,
+        typer.Option(
+            help="instead: list what killed ddarm processes left under this folder (staging "
+            "folders, temporary files, checkpoints of runs that did not finish), e.g. out"
+        ),
+    ] = None,
+    clean: Annotated[
+        bool, typer.Option(help="with --stale: remove the staging folders and temporary files")
+    ] = False,
 ) -> None:
     """List scenarios, controller presets, laws, models and environments, with where each
     comes from (the current folder, DDARM_PATH, an installed package, or packaged with ddarm)."""
     import tomllib
+
+    if stale is not None:
+        return _list_stale(stale, clean, json_)
+    if clean:
+        raise _fail(InputError("--clean goes with --stale FOLDER"))
 
     from ddarm import paths
     from ddarm.control import available_laws, resolve_law
@@ -1236,6 +1355,38 @@ def list_(
         for name, e in entries.items():
             table.add_row(f"[bold]{name}", str(e["description"]), f"[dim]{e['origin']}")
         err.print(table)
+
+
+def _list_stale(folder: Path, clean: bool, json_: bool) -> None:
+    """`ddarm list --stale FOLDER`: the leftovers of killed processes under ``folder`` (three
+    levels down), and checkpoints no live run holds (they are recovered, not removed, here)."""
+    if not folder.is_dir():
+        raise _fail(InputError(f"--stale {folder}: no such folder"))
+    found: list[dict[str, Any]] = []
+    folders = [folder, *(p for p in folder.glob("*/") if p.is_dir())]
+    folders += [p for d in folders[1:] for p in d.glob("*/") if p.is_dir()]
+    for d in folders:
+        for x in outputs.stale(d):
+            found.append({"kind": "staging", "path": str(x.path), "bytes": x.size_bytes,
+                          "process": x.pid})  # fmt: skip
+        left = d.name.endswith(checkpoint.SUFFIX) and (d / "meta.json").is_file()
+        if left and not checkpoint.live(d):
+            size = sum(f.stat().st_size for f in d.rglob("*") if f.is_file())
+            found.append({"kind": "checkpoint", "path": str(d), "bytes": size})
+    if clean:
+        for d in folders:
+            outputs.sweep_stale(d)
+    if json_:
+        sys.stdout.write(dumps(found) + "\n")
+        return
+    for f in found:
+        what = "removed" if clean and f["kind"] == "staging" else f["kind"]
+        hint = f"  (ddarm recover {f['path']})" if f["kind"] == "checkpoint" else ""
+        _say(f"{what:10s} {f['bytes'] / 1e6:8.2f} MB  {f['path']}{hint}")
+    n = sum(f["kind"] == "staging" for f in found)
+    _say(f"{len(found)} left by killed runs under {folder}/"
+         + (f"; {n} removed" if clean else (f"; remove the {n} staging leftovers with --clean"
+                                            if n else "")))  # fmt: skip
 
 
 def _model_description(path: Path) -> str:
