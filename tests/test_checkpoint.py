@@ -95,7 +95,8 @@ def test_a_killed_run_keeps_every_chunk_but_the_last_and_recovers(tmp_path, refe
     assert cp.ticks % chunk == 0 and cp.ticks < round(DURATION_S * 300)
     for key in ARRAYS:
         assert np.array_equal(cp.arrays[key], reference.arrays[key][: cp.ticks]), key
-    assert len(cp.recordings) >= cp.ticks // chunk - 1  # a recording follows its columns
+    # a recording follows its columns, spanning at least RECORDING_MIN_S (3 chunks here)
+    assert len(cp.recordings) >= cp.ticks // chunk // 3 - 1
     for rrd in cp.recordings:
         _verify(rrd)
     assert not (tmp_path / "out" / "press_soft").exists()  # nothing half written in place

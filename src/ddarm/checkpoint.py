@@ -12,8 +12,9 @@ a run killed while writing its outputs is recovered whole.
   hash, the chunks' boundaries, loop period and output paths; written first;
 - ``columns-NNNNN.npz``: the log's columns (:data:`ddarm.runlog.COLUMNS`) of chunk N, with
   its first and last tick and the switches and clamp count so far;
-- ``recording-NNNNN.rrd``: that chunk's rerun recording (when the run writes one), a
-  complete recording of its own under the run's recording id: the viewer merges the chunks
+- ``recording-NNNNN.rrd``: the rerun recording of the ticks since the last one, written with
+  chunk N once they span :data:`RECORDING_MIN_S` (when the run writes a recording), each a
+  complete recording of its own under the run's recording id: the viewer merges them
   (``ddarm view <out>.checkpoint``);
 - ``lock``: held (``flock``) by the running process, so that ``ddarm recover`` and other runs
   can tell a live run from a killed one.
@@ -64,6 +65,10 @@ CHECKPOINT_S = 10.0
 FIRST_CHUNK_S = 1.0
 #: A chunk is at most this fraction of the run.
 MAX_CHUNK_FRACTION = 0.1
+#: A recording chunk spans at least this [s simulated] (and the last ends at the run's end):
+#: a recording costs 0.1-0.25 s to write whatever its length, and only the viewer of a killed
+#: run reads them (``recover`` records the run anew from its columns).
+RECORDING_MIN_S = 3.0
 #: Runs of at most this many seconds simulated are not checkpointed: a tenth of them is a few
 #: ticks, and their whole run takes about as long as writing chunks would.
 MIN_RUN_S = 1.0
@@ -270,6 +275,7 @@ class Checkpointer:
         self.boundaries = ends
         self.invocation = invocation
         self.written = 0  # chunks on disk
+        self._recorded = 0  # the ticks before this have a recording chunk
         self._lock: int | None = None
 
     def start(self) -> None:
@@ -314,15 +320,17 @@ class Checkpointer:
             lambda p: _save_npz(p, {**columns, _META: np.array(dumps(meta))}),
         )
         inv = self.invocation
-        if inv.rrd is not None:
+        span = round(RECORDING_MIN_S / sim.period_s)
+        if inv.rrd is not None and (k1 - self._recorded >= span or k1 == self.boundaries[-1]):
             from ddarm.runlog import log_of
             from ddarm.viz.recording import write_recording
 
-            log = log_of(dict(columns), ctx, sim.wall_time_s, None)
+            log = log_of(sim.columns(self._recorded, k1), ctx, sim.wall_time_s, None)
             replace_file(
                 self.folder / f"recording-{i:05d}.rrd",
                 lambda p: write_recording(log, sim, p, inv.force_arrow_m_per_N),
             )
+            self._recorded = k1
         self.written = i + 1
 
     def discard(self) -> None:
@@ -554,7 +562,7 @@ def read(folder: str | os.PathLike[str]) -> Checkpoint:
         sorted(
             folder / p.name
             for p in folder.iterdir()
-            if (m := _RECORDING.match(p.name)) and int(m.group(1)) in parts
+            if (m := _RECORDING.match(p.name)) and int(m.group(1)) <= last_i
         )
     )
     return Checkpoint(
