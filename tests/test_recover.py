@@ -109,7 +109,8 @@ def _recover(*args: str, cwd: Path | None = None):
 
 
 def test_every_whole_chunk_is_recovered_around_missing_and_damaged_ones(tmp_path, reference):
-    """Chunk 1 deleted, chunk 3 truncated, chunk 4 overwritten in the middle: the others are
+    """Chunk 1 deleted, chunk 3 truncated, chunk 4 overwritten in the middle, chunk 6 empty,
+    chunk 7's record of its ticks of the wrong type: the others are
     recovered at their own ticks, bit for bit; the gaps hold NaN; the message names the
     missing ticks and why each damaged chunk was not used; the checkpoint is untouched."""
     folder = _checkpointed(tmp_path)
@@ -122,15 +123,25 @@ def test_every_whole_chunk_is_recovered_around_missing_and_damaged_ones(tmp_path
     data = bytearray(c4.read_bytes())
     data[len(data) // 2 : len(data) // 2 + 64] = b"\xa5" * 64
     c4.write_bytes(bytes(data))
+    (folder / "columns-00006.npz").write_bytes(b"")
+    c7 = folder / "columns-00007.npz"
+    with np.load(c7) as z:
+        parts = {k: z[k] for k in z.files}
+    record = json.loads(str(parts["_checkpoint_meta"]))
+    record["k0"] = str(record["k0"])
+    parts["_checkpoint_meta"] = np.array(json.dumps(record))
+    with open(c7, "wb") as fh:
+        np.savez(fh, **parts)
     before = _digest(folder)
     r = _recover(str(folder), "--json", cwd=tmp_path)
     assert r.exit_code == 0, r.output
     summary = json.loads(r.stdout)
     starts = [0, *ends[:-1]]
-    gaps = [(starts[1], ends[1]), (starts[3], ends[4])]
+    gaps = [(starts[1], ends[1]), (starts[3], ends[4]), (starts[6], ends[7])]
     for a, b in gaps:
         assert f"{a}-{b - 1}" in summary["error"], summary["error"]
-    assert "chunk 3" in r.output and "chunk 4" in r.output
+    for i in (3, 4, 6, 7):
+        assert f"chunk {i} of" in r.output, r.output
     log = RunLog.load(tmp_path / "out" / "press_soft")
     present = np.ones(len(log.arrays["t_s"]), bool)
     for a, b in gaps:
