@@ -21,6 +21,10 @@ class InputError(DdarmError):
     """Bad input: a file, key, type or value the user supplied (exit code 2)."""
 
 
+#: The problems a :class:`ScenarioError`'s message lists; the others are counted.
+MAX_PROBLEMS_SHOWN = 20
+
+
 class ScenarioError(InputError):
     """A scenario or controller file (or a ``--set`` override) failed validation.
 
@@ -30,7 +34,10 @@ class ScenarioError(InputError):
     def __init__(self, file: str, problems: Iterable[tuple[str, str]]) -> None:
         self.file = file
         self.problems = list(problems)
-        lines = [f"{file}: invalid scenario"] + [f"  {key}: {msg}" for key, msg in self.problems]
+        shown = self.problems[:MAX_PROBLEMS_SHOWN]
+        lines = [f"{file}: invalid scenario"] + [f"  {key}: {msg}" for key, msg in shown]
+        if len(self.problems) > len(shown):
+            lines.append(f"  ... and {len(self.problems) - len(shown)} more problems")
         super().__init__("\n".join(lines))
 
 

@@ -5,9 +5,10 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+from typing import Annotated
 
 import numpy as np
-from pydantic import ConfigDict
+from pydantic import ConfigDict, Field
 
 from ddarm.control.controller import Command, Controller, Mode, vector3
 from ddarm.control.gains import check_positive
@@ -16,7 +17,7 @@ from ddarm.dynamics import ArmModel
 from ddarm.potentials import compiled
 from ddarm.potentials.energies import WELLS, ConicalWell, make_well
 from ddarm.potentials.moving import MovingObstacle
-from ddarm.potentials.spec import ObstacleSpec, build_field, build_obstacle
+from ddarm.potentials.spec import MAX_OBSTACLES, ObstacleSpec, build_field, build_obstacle
 from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
 
@@ -39,7 +40,8 @@ class PotentialFieldGains:
     well_s_m: float = 0.1
     damping_Ns_per_m: tuple[float, float, float] = (150.0, 150.0, 150.0)
     max_force_N: float = 60.0
-    obstacles: tuple[ObstacleSpec, ...] = ()
+    #: at most MAX_OBSTACLES (ddarm.potentials.spec)
+    obstacles: Annotated[tuple[ObstacleSpec, ...], Field(max_length=MAX_OBSTACLES)] = ()
     position: PositionGains = field(default_factory=PositionGains)
 
     def __post_init__(self) -> None:

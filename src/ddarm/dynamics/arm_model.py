@@ -193,17 +193,7 @@ class ArmModel:
                 f"tool position {target.tolist()} with the start's orientation is out of the "
                 "arm's reach"
             )
-        lo, hi = self.model.lowerPositionLimit, self.model.upperPositionLimit
-        outside = [
-            f"{name} {v:.4g} rad outside [{a:.4g}, {b:.4g}]"
-            for name, v, a, b in zip(self.joint_names, q, lo, hi, strict=True)
-            if not a <= v <= b
-        ]
-        if outside:
-            raise ValueError(
-                f"tool position {target.tolist()} needs joints out of their ranges: "
-                f"{'; '.join(outside)} (move the start, or start.posture_rad)"
-            )
+        self._check_ranges(q, target, "move the start, or start.posture_rad")
         return q
 
     def inverse_kinematics(
@@ -226,4 +216,21 @@ class ArmModel:
             q[:3] += np.linalg.solve(J.T @ J + 1e-9 * np.eye(3), J.T @ err)
         if np.linalg.norm(target - self.tool_position(q)) > 1e-6:
             raise ValueError(f"tool position {target.tolist()} is out of the arm's reach")
+        self._check_ranges(q, target, "move the start into the arm's workspace")
         return q
+
+    def _check_ranges(self, q: np.ndarray, target: np.ndarray, hint: str) -> None:
+        """Raise ValueError, naming them, where joints ``q`` (n,) that reach ``target`` [m]
+        are out of their ranges."""
+        lo, hi = self.model.lowerPositionLimit, self.model.upperPositionLimit
+        units = ["m" if "P" in j.shortname() else "rad" for j in list(self.model.joints)[1:]]
+        outside = [
+            f"{name} {v:.4g} {unit} outside [{a:.4g}, {b:.4g}]"
+            for name, v, a, b, unit in zip(self.joint_names, q, lo, hi, units, strict=True)
+            if not a <= v <= b
+        ]
+        if outside:
+            raise ValueError(
+                f"tool position {target.tolist()} needs joints out of their ranges: "
+                f"{'; '.join(outside)} ({hint})"
+            )

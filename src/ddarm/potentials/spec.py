@@ -237,6 +237,13 @@ class ObstacleMotion:
         return np.array([np.interp(t_s, w[:, 0], w[:, 1 + i]) for i in range(w.shape[1] - 1)])
 
 
+#: The most obstacles a field may hold (a potential-field law's gains, a planar scenario): the
+#: compiled superquadric K costs about 25 µs per obstacle per point evaluated, so 100 obstacles
+#: take 2.5 ms of each 300 Hz tick (a run then goes at about real time, 0.75 s a simulated
+#: second); far more would not finish a sweep.
+MAX_OBSTACLES = 100
+
+
 @dataclass(frozen=True)
 class ObstacleSpec:
     """One obstacle: a 3D shape (``box``, ``wedge``, ``pyramid``, ``cone``, ``ellipsoid``,

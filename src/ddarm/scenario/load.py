@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import copy
 import os
+import re
 import tomllib
 import warnings
 from collections.abc import Mapping, Sequence
@@ -127,11 +128,59 @@ def available_controllers() -> dict[str, Path]:
     return {k: v.path for k, v in paths.available("controller").items()}
 
 
+#: The largest scenario or controller file [bytes]: 1 MiB holds the schema's longest lists
+#: (:data:`~ddarm.scenario.schema.MAX_SEGMENTS` force segments take about 620 kB), 700 times
+#: the largest shipped file (1.4 kB); a larger one is refused before it is read whole.
+MAX_FILE_BYTES = 1 << 20
+#: The deepest nesting of tables and arrays a scenario may hold: the deepest key of the
+#: schema (``controller.gains.approach_gains.obstacles.1.dimensions.width``) is 7 levels;
+#: 32 keeps every reader of the tables (tomllib, pydantic, the merges) far from Python's
+#: recursion limit.
+MAX_DEPTH = 32
+
+# what TOML's brackets can hide in: strings (multi-line first) and comments
+_NOT_BRACKETS = re.compile(
+    r'"""(?:\\.|[^\\])*?"""|\'\'\'.*?\'\'\'|"(?:\\.|[^"\\\n])*"|\'[^\'\n]*\'|#[^\n]*',
+    re.DOTALL,
+)
+
+
+def check_nesting(text: str, source: str, key: str = "(file)") -> None:
+    """Refuse TOML ``text`` whose arrays and inline tables nest deeper than
+    :data:`MAX_DEPTH`, before a parser recurses into them."""
+    depth = deepest = 0
+    for m in re.finditer(r"[\[\]{}]", _NOT_BRACKETS.sub("", text)):
+        depth += 1 if m.group() in "[{" else -1
+        deepest = max(deepest, depth)
+        if deepest > MAX_DEPTH:
+            why = f"arrays and inline tables nested deeper than {MAX_DEPTH} levels, the limit"
+            raise ScenarioError(source, [(key, why)])
+
+
+def check_depth(data: Any, source: str, key: str = "(file)") -> None:
+    """Refuse parsed ``data`` nested deeper than :data:`MAX_DEPTH` (dotted keys and table
+    headers nest without brackets), without recursing."""
+    todo: list[tuple[Any, int]] = [(data, 0)]
+    while todo:
+        node, depth = todo.pop()
+        if depth > MAX_DEPTH:
+            why = f"tables and arrays nested deeper than {MAX_DEPTH} levels, the limit"
+            raise ScenarioError(source, [(key, why)])
+        children = node.values() if isinstance(node, dict) else node
+        if not isinstance(children, list | type({}.values())):
+            continue
+        todo += [(c, depth + 1) for c in children if isinstance(c, dict | list)]
+
+
 def _read_toml(path: Path) -> dict[str, Any]:
     try:
-        data = path.read_bytes()
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_FILE_BYTES + 1)
     except OSError as exc:
         raise ScenarioError(str(path), [("(file)", f"cannot be read: {exc.strerror}")]) from None
+    if len(data) > MAX_FILE_BYTES:
+        why = f"larger than {MAX_FILE_BYTES} bytes (1 MiB), the limit on a scenario file"
+        raise ScenarioError(str(path), [("(file)", why)])
     try:
         text = data.decode("utf-8")
     except UnicodeDecodeError as exc:
@@ -139,10 +188,13 @@ def _read_toml(path: Path) -> dict[str, Any]:
         raise ScenarioError(
             str(path), [("(file)", f"{what} (byte {exc.start}): a scenario is a TOML text file")]
         ) from None
+    check_nesting(text, str(path))
     try:
-        return tomllib.loads(text)
+        raw = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         raise ScenarioError(str(path), [("(file)", f"not valid TOML: {exc}")]) from None
+    check_depth(raw, str(path))
+    return raw
 
 
 def resolve_path(name_or_path: str | os.PathLike[str], kind: str) -> Path:
@@ -197,10 +249,14 @@ def parse_override(text: str) -> tuple[list[str], Any]:
         raise ScenarioError(
             "--set", [(text, "expected a dotted key such as duration_s or loop.rate_hz")]
         )
+    if len(key.split(".")) > MAX_DEPTH:
+        raise ScenarioError("--set", [(text[:60], f"a key of at most {MAX_DEPTH} parts")])
+    check_nesting(value, "--set", key)
     try:
         parsed = tomllib.loads(f"v = {value}")["v"]
     except tomllib.TOMLDecodeError:
         parsed = value
+    check_depth(parsed, "--set", key)
     return key.split("."), parsed
 
 
@@ -324,6 +380,15 @@ def _arm_problems(scenario: Scenario) -> list[tuple[str, str]]:
             f"needs {n} cycle counts, one per joint of {model!r}; got {len(cycles)}")))  # fmt: skip
     start = scenario.start
     if held:
+        wrist = list(zip(start.wrist_rad, arm.ranges[n - held :], strict=False))
+        outside = [
+            f"j{n - held + j + 1} {v:g} rad outside [{lo:.4g}, {hi:.4g}]"
+            for j, (v, (lo, hi)) in enumerate(wrist)
+            if not lo <= v <= hi
+        ]
+        if outside:
+            problems.append(("start.wrist_rad", (
+                f"outside the joints' ranges of {model!r}: {'; '.join(outside)}")))  # fmt: skip
         if start.posture_rad is not None:
             problems.append(("start.posture_rad", (
                 f"{model!r} holds its wrist in joint space (start.wrist_rad): a posture is for "

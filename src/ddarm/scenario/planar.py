@@ -23,7 +23,7 @@ from typing import Any, Literal
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator
 
 from ddarm.errors import ScenarioError
-from ddarm.potentials.spec import SHAPES_2D, ObstacleSpec
+from ddarm.potentials.spec import MAX_OBSTACLES, SHAPES_2D, ObstacleSpec
 from ddarm.scenario.schema import Scenario
 
 _ARM_LINKS = {"planar2": 2, "planar3": 3}
@@ -57,7 +57,7 @@ class PlanarScenario(_Strict):
     link_interaction: bool = True
     goal_tolerance: float = Field(default=0.25, gt=0)
     well: WellConfig = WellConfig()
-    obstacles: tuple[ObstacleSpec, ...] = ()
+    obstacles: tuple[ObstacleSpec, ...] = Field((), max_length=MAX_OBSTACLES)
     approach: ApproachConfig = ApproachConfig()
 
     @field_validator("name")

@@ -31,6 +31,33 @@ def _array(value: Any) -> Any:
 
 Vec3 = Annotated[tuple[float, float, float], BeforeValidator(_array)]
 
+#: The most a scenario's lists may hold, and the longest description: each bound is far
+#: beyond what a run can use, and keeps what the scenario costs (its copy in summary.json, in
+#: every sweep row's hash, its validation) small next to the run. 10 000 force segments is one
+#: per tick of a 33 s run at 300 Hz; 10 000 waypoints one every 0.1 mm of a 1 m path; 1000
+#: disturbances one tap every 10 ms for 10 s; 1000 characters is a paragraph, where the key is
+#: one line that `ddarm list` prints. (The obstacles' bound is
+#: :data:`ddarm.potentials.spec.MAX_OBSTACLES`.)
+MAX_SEGMENTS = 10_000
+MAX_WAYPOINTS = 10_000
+MAX_DISTURBANCES = 1_000
+MAX_DESCRIPTION = 1_000
+
+#: The farthest a start or waypoint may be from the world's origin on any axis [m]: no arm the
+#: simulator composes reaches 10 m; within it the inverse kinematics checks the arm's own reach
+#: and joint ranges. A start beyond it is refused before any arithmetic on it can overflow.
+MAX_POSITION_M = 10.0
+
+#: A position in the world frame [m], each coordinate within ±MAX_POSITION_M.
+Position3 = Annotated[
+    tuple[
+        Annotated[float, Field(ge=-MAX_POSITION_M, le=MAX_POSITION_M)],
+        Annotated[float, Field(ge=-MAX_POSITION_M, le=MAX_POSITION_M)],
+        Annotated[float, Field(ge=-MAX_POSITION_M, le=MAX_POSITION_M)],
+    ],
+    BeforeValidator(_array),
+]
+
 
 #: A scenario's name: letters, digits, "_", "-" and "." from a letter or digit, at most 100
 #: characters (no "/", no "..", nothing absolute).
@@ -43,6 +70,13 @@ class _Strict(BaseModel):
     # so "3" for a number or "yes" for a boolean is refused, not coerced (an integer is a
     # number; arrays are taken for tuples)
     model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False, strict=True)
+
+    @field_validator("*", mode="after")
+    @classmethod
+    def _no_negative_zero(cls, v: Any) -> Any:
+        # −0.0 is 0 (it passes "≥ 0"), but numpy's random draws refuse a scale whose sign bit
+        # is set: every float is stored as +0.0 for zero, so a run cannot meet it
+        return v + 0.0 if type(v) is float and v == 0.0 else v
 
 
 class EnvironmentParams(_Strict):
@@ -171,8 +205,9 @@ class LoopConfig(_Strict):
 
 
 class StartConfig(_Strict):
-    tool_world_m: Vec3 = (0.4, 0.35, 0.30)  # the tool tip's start, in the world frame
-    wrist_rad: Vec3 = (0.0, 0.0, 0.0)  # joints j4-j6 at the start (an arm with a held wrist)
+    tool_world_m: Position3 = (0.4, 0.35, 0.30)  # the tool tip's start, in the world frame
+    #: joints j4-j6 at the start (an arm with a held wrist), each within its joint's range
+    wrist_rad: Vec3 = (0.0, 0.0, 0.0)
     #: an arm whose every joint the force drives (the Panda): the posture its tool's
     #: orientation is taken from, the inverse kinematics starts from and the null-space
     #: posture law holds nearest to (one angle per joint; unset: the arm file's
@@ -199,7 +234,8 @@ class ForceSegment(_Strict):
 class ForceReference(_Strict):
     direction: str = "-z"  # the world axis the force pushes along, with its sign
     axes: str | None = None  # force-controlled world axes, e.g. "z" or "xz"; default: direction's
-    segments: list[ForceSegment] = Field(min_length=1)  # steps and ramps, in time order
+    #: steps and ramps, in time order (at most MAX_SEGMENTS)
+    segments: list[ForceSegment] = Field(min_length=1, max_length=MAX_SEGMENTS)
 
     @model_validator(mode="after")
     def _axes_hold_direction(self) -> ForceReference:
@@ -233,7 +269,8 @@ class ForceReference(_Strict):
 
 
 class PathReference(_Strict):
-    waypoints_world_m: list[Vec3] = []  # the tool's path after the start point
+    #: the tool's path after the start point (at most MAX_WAYPOINTS)
+    waypoints_world_m: list[Position3] = Field([], max_length=MAX_WAYPOINTS)
     speed_m_per_s: float = Field(0.05, gt=0, le=5)  # cruise speed along the path
     #: each segment's acceleration (a trapezoidal speed profile); unset: constant speed
     accel_m_per_s2: float | None = Field(None, gt=0, le=100)
@@ -339,7 +376,8 @@ class FaultConfig(_Strict):
 class Scenario(_Strict):
     kind: Literal["arm"] = "arm"  # "planar" files are read by ddarm.scenario.planar
     name: str  # an identifier (NAME_PATTERN): the default output folder out/<name> stays in out/
-    description: str = ""  # one line: what the run shows (ddarm list prints it)
+    #: one line: what the run shows (ddarm list prints it; at most MAX_DESCRIPTION characters)
+    description: str = Field("", max_length=MAX_DESCRIPTION)
     # no fixed cap: a run whose log would not fit in memory is refused before it starts
     # (ddarm.loop.check_memory); 1e6 s (11.6 days) bounds only what a float can sensibly mean
     duration_s: float = Field(gt=0, le=1e6)
@@ -353,7 +391,7 @@ class Scenario(_Strict):
     posture: PostureConfig = PostureConfig()
     controller: ControllerConfig = ControllerConfig()
     reference: ReferenceConfig = ReferenceConfig()
-    disturbances: list[Disturbance] = []
+    disturbances: list[Disturbance] = Field([], max_length=MAX_DISTURBANCES)
     faults: FaultConfig = FaultConfig()
     figure: FigureSpec | None = None
 
