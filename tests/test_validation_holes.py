@@ -4,10 +4,12 @@ broke a run (a traceback, a wrong exit code, a silent exit, an emoji) is refused
 from __future__ import annotations
 
 import os
+import re
 import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 
 from ddarm import loop
@@ -62,9 +64,13 @@ def test_a_scenario_nested_too_deep_is_refused_naming_the_limit(tmp_path, body):
         load_scenario(_scenario(tmp_path, body))
 
 
-def test_brackets_in_strings_and_comments_are_not_nesting(tmp_path):
-    """Brackets inside strings and comments do not count toward the nesting limit."""
-    deep = "[" * (2 * MAX_DEPTH)
+def test_the_nesting_limit_counts_arrays_not_brackets_in_strings_or_comments(tmp_path):
+    """Arrays one level past the limit are refused; as many brackets in strings and comments
+    are not nesting."""
+    deep = "[" * (MAX_DEPTH + 1)
+    body = f"x = {deep}{']' * (MAX_DEPTH + 1)}\n"
+    with pytest.raises(ScenarioError, match="the limit"):
+        load_scenario(_scenario(tmp_path, body, "deep.toml"))
     body = f"description = \"{deep}\"  # {deep}\n[plant]\nmodel = 'ddarm2' # {deep}\n"
     assert load_scenario(_scenario(tmp_path, body)).scenario.description == deep
 
@@ -138,3 +144,144 @@ def test_a_start_beyond_the_workspace_or_the_joints_ranges_is_bad_input(tmp_path
                "--no-plots", "--out", str(tmp_path / "o"), cwd=tmp_path)  # fmt: skip
     assert r.returncode == 2, r.stderr
     assert words in " ".join(r.stderr.split()) and "Traceback" not in r.stderr
+
+
+@pytest.mark.parametrize(
+    ("args", "words"),
+    [
+        (["--gain", "nan"], "--gain nan: expected a finite gain > 0"),
+        (["--gain", "inf"], "--gain inf: expected a finite gain > 0"),
+        (["--set", "mA=nan"], "mA: expected a finite number, got nan"),
+        (["--set", "mA=-1"], "mA: expected a number > 0, got -1"),
+        (["--set", "k2=0"], "k2: expected a number > 0, got 0"),
+        (["--set", "c3=-5"], "c3: expected a number >= 0, got -5"),
+        (["--set", "filter_a_rad_s=inf"], "filter_a_rad_s: expected a finite number"),
+    ],
+)
+def test_analyze_refuses_non_finite_and_non_physical_values(args, words):
+    """analyze refuses a non-finite gain and non-finite or non-physical parameters (exit 2)."""
+    from typer.testing import CliRunner
+
+    from ddarm.cli.app import app
+
+    r = CliRunner().invoke(app, ["analyze", "--law", "integral", *args, "--json"])
+    assert r.exit_code == 2, r.output
+    assert words in " ".join(r.output.split()) and "Traceback" not in r.output
+
+
+LAWS = """
+import sys
+from dataclasses import dataclass
+
+import numpy as np
+
+import ddarm
+
+
+@dataclass(frozen=True)
+class G:
+    pass
+
+
+class Strings(ddarm.Controller):
+    law = "strings"
+    Gains = G
+
+    def compute(self, obs, ref):
+        return ddarm.Command(np.array(["a", "b", "c"]), np.array(["x"] * len(obs.q)))
+
+
+class Triple(ddarm.Controller):
+    law = "triple"
+    Gains = G
+
+    def compute(self, obs, ref):
+        return (np.zeros(3), np.zeros(len(obs.q)), 0.0)
+
+
+class Exits(ddarm.Controller):
+    law = "exits"
+    Gains = G
+
+    def compute(self, obs, ref):
+        sys.exit(0)
+
+
+class Integers(ddarm.Controller):
+    law = "integers"
+    Gains = G
+
+    def compute(self, obs, ref):
+        return ddarm.Command(np.zeros(3, dtype=int), np.zeros(len(obs.q), dtype=np.float32))
+"""
+
+
+@pytest.fixture
+def laws(tmp_path: Path) -> Path:
+    (tmp_path / "laws.py").write_text(LAWS)
+    return tmp_path
+
+
+@pytest.mark.parametrize(
+    ("cls", "words"),
+    [
+        ("Strings", "force_world_N must be an array of real numbers (float64), got dtype <U1"),
+        ("Triple", "expected a ddarm.Command(force_world_N, tau_joint_Nm), got a tuple of 3"),
+        ("Exits", "SystemExit: 0"),
+    ],
+)
+def test_a_law_whose_output_is_no_command_or_that_exits_fails_the_run(laws, cls, words):
+    """A law returning strings or a 3-tuple, or calling sys.exit(0), fails its run (exit 1)
+    naming the law, its partial log written."""
+    r = _ddarm("run", "press_soft", "--controller", f"laws.py:{cls}", "--set", SHORT[0],
+               "--json", "--no-plots", "--out", str(laws / cls), cwd=laws)  # fmt: skip
+    said = " ".join(r.stderr.split())
+    assert r.returncode == 1, r.stderr
+    assert f"the controller {cls.lower()!r} failed at t = 0 s" in said and words in said
+    assert "Traceback" not in r.stderr and (laws / cls / "summary.json").is_file()
+
+
+def test_a_commands_dtype_is_checked_and_real_arrays_are_taken(laws):
+    """A command of strings fails the run as the law's failure; one of integers or float32
+    runs, its arrays taken as float64."""
+    from ddarm.errors import ControllerFailedError
+    from ddarm.scenario.load import resolve_controller
+
+    base = load_scenario("press_soft", SHORT)
+    for cls in ("Strings", "Integers"):
+        law, gains, _ = resolve_controller(f"laws.py:{cls}", laws)
+        log = loop.run(loop.build(base.with_controller(law, gains)))
+        if cls == "Strings":
+            assert isinstance(log.error, ControllerFailedError), log.error
+        else:
+            assert log.ok, log.error
+
+
+@pytest.fixture(scope="module")
+def env():
+    from ddarm.gym import DdarmForceEnv
+
+    e = DdarmForceEnv("ch6_fig6_2_integral", {"duration_s": 0.05})
+    e.reset(seed=0)
+    return e
+
+
+@pytest.mark.parametrize(
+    ("action", "words"),
+    [
+        ("1", "expected real numbers (float64)"),
+        (1 + 2j, "expected real numbers (float64)"),
+        (True, "expected real numbers (float64)"),
+        (np.array([True]), "expected real numbers (float64)"),
+        (np.zeros(2), "expected shape (1,) (the force on axes z)"),
+        (1.0, "expected shape (1,)"),
+        ([[1.0], [2.0, 3.0]], "expected an array in Box"),
+    ],
+)
+def test_a_gym_action_outside_the_action_space_is_a_clear_value_error(env, action, words):
+    """An action of the wrong shape or of strings, complex numbers or booleans is refused
+    with a ValueError naming the action space; the episode goes on."""
+    with pytest.raises(ValueError, match=re.escape(words)):
+        env.step(action)
+    _, _, terminated, _, _ = env.step(np.array([-5.0]))
+    assert not terminated

@@ -152,11 +152,36 @@ class DdarmForceEnv(gymnasium.Env[np.ndarray, np.ndarray]):
         self._last = self.flatten(self._obs, self._ref())
         return self._last.copy(), {"t_s": 0.0}
 
+    def check_action(self, action: Any) -> np.ndarray:
+        """``action`` as the action space's float64 array; a ValueError naming the space
+        where it is not one (a wrong shape, strings, complex numbers, booleans). Values
+        beyond ±``max_force_N`` are clipped, not refused (an agent's exploration)."""
+        space = self.action_space
+        try:
+            a = np.asarray(action)
+        except Exception as exc:  # ragged nesting, an object numpy cannot read
+            raise ValueError(
+                f"action: expected an array in {space}, got {action!r}: {exc}"
+            ) from None
+        if a.dtype.kind not in "iuf":
+            raise ValueError(
+                f"action: expected real numbers (float64) in {space}, got dtype {a.dtype} "
+                f"({action!r})"
+            )
+        if a.shape != space.shape:
+            raise ValueError(
+                f"action: expected shape {space.shape} (the force on axes "
+                f"{''.join('xyz'[i] for i in self.axes)}) in {space}, got shape {a.shape}"
+            )
+        return a.astype(np.float64)  # a NaN passes: the loop ends the episode on it
+
     def command(self, action: np.ndarray, obs: Observation, ref: ReferenceSample) -> Command:
-        """The loop's command for ``action``: the force on the force axes, PD elsewhere."""
+        """The loop's command for ``action`` (:meth:`check_action`): the force on the force
+        axes, PD elsewhere."""
+        a = self.check_action(action)
         f_pos, tau = self._position(obs, ref)
         f = f_pos.copy()
-        f[self.axes] = np.clip(np.asarray(action, dtype=float), -self.max_force_N, self.max_force_N)
+        f[self.axes] = np.clip(a, -self.max_force_N, self.max_force_N)
         return Command(f, tau)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:

@@ -54,16 +54,34 @@ def _check_telemetry(values: object, names: tuple[str, ...]) -> None:
         )
 
 
-def _bad(cmd: object, tau_shape: tuple[int]) -> str:
-    """What is wrong with a command that is not Command(force (3,), tau (one per joint,))."""
-    parts = []
+_F64 = np.dtype(np.float64)
+
+
+def _as_command(cmd: object, tau_shape: tuple[int], t: float, law: str) -> Command:
+    """A command that is not Command(force (3,), tau (one per joint,)) of float64 arrays:
+    the same with its real arrays (integers, float32) as float64, else the law's failure
+    saying what is wrong (a tuple of another length, an array of strings, a wrong shape)."""
+    if not (isinstance(cmd, tuple) and hasattr(cmd, "force_world_N")):
+        what = f"a tuple of {len(cmd)} items" if isinstance(cmd, tuple) else type(cmd).__name__
+        raise ControllerFailedError(
+            t, law, f"expected a ddarm.Command(force_world_N, tau_joint_Nm), got {what}"
+        )
+    parts, arrays = [], []
     for name, shape in (("force_world_N", _FORCE_SHAPE), ("tau_joint_Nm", tau_shape)):
         value = getattr(cmd, name, None)
-        got = getattr(value, "shape", None)
-        if got != shape:
-            what = f"shape {got}" if got is not None else type(value).__name__
-            parts.append(f"{name} must be an array of shape {shape}, got {what}")
-    return "; ".join(parts) or f"expected a ddarm.Command, got {type(cmd).__name__}"
+        got, dtype = getattr(value, "shape", None), getattr(value, "dtype", None)
+        if got is None or dtype is None:
+            parts.append(f"{name} must be a float array of shape {shape}, got "
+                         f"{type(value).__name__}")  # fmt: skip
+        elif got != shape:
+            parts.append(f"{name} must be an array of shape {shape}, got shape {got}")
+        elif dtype.kind not in "iuf":
+            parts.append(f"{name} must be an array of real numbers (float64), got dtype {dtype}")
+        else:
+            arrays.append(np.asarray(value, dtype=np.float64))
+    if parts:
+        raise ControllerFailedError(t, law, "; ".join(parts))
+    return Command(arrays[0], arrays[1])
 
 
 #: One tick: (k, the observation of tick k, an outside command or None) -> the observation
@@ -404,18 +422,23 @@ class Simulation:
                         rec_law[k] = values
                 except RunFailedError:
                     raise
-                except Exception as exc:  # a law's bug: the run stops here, its log is kept
+                except (Exception, SystemExit) as exc:  # a law's bug (or its exit): the run
+                    # stops here, its log is kept
                     raise ControllerFailedError(t, law, f"{type(exc).__name__}: {exc}") from exc
             else:
                 cmd = command
             try:
-                ok = cmd.force_world_N.shape == _FORCE_SHAPE and cmd.tau_joint_Nm.shape == tau_shape
+                f, tq = cmd.force_world_N, cmd.tau_joint_Nm
+                ok = (
+                    f.shape == _FORCE_SHAPE
+                    and tq.shape == tau_shape
+                    and f.dtype is _F64  # numpy's one float64 dtype: no comparison per tick
+                    and tq.dtype is _F64
+                )
             except AttributeError:
                 ok = False
             if not ok:
-                raise ControllerFailedError(
-                    t, law if command is None else "outside agent", _bad(cmd, tau_shape)
-                )
+                cmd = _as_command(cmd, tau_shape, t, law if command is None else "outside agent")
             kin = obs.kin
             tau = cmd.tau_joint_Nm
             if hold is not None:  # an arm whose force drives every joint: its orientation, posture

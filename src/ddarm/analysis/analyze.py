@@ -20,7 +20,7 @@ from ddarm.analysis.laws import (
 )
 from ddarm.analysis.laws import root_locus as locus
 from ddarm.analysis.presets import PRESETS, params_from_scenario, with_overrides
-from ddarm.errors import ScenarioError, UnknownNameError
+from ddarm.errors import InputError, ScenarioError, UnknownNameError
 
 #: The scenario key of each law's gain, for ``--simulate``.
 SCENARIO_GAIN_KEYS = {
@@ -29,6 +29,25 @@ SCENARIO_GAIN_KEYS = {
     "low_pass": "controller.gains.k_fp",
 }
 _LAW_PARAM_KEYS = {"k_fi", "k_fd", "filter_a_rad_s"}
+#: What each ``--set`` parameter of the one-axis model and of the laws may be: (lowest, whether
+#: the lowest itself is allowed). Masses and the sensor's stiffness k2 (without it the sensor
+#: measures nothing) are positive, the other stiffness and the dampings non-negative, a
+#: filter's pole positive; every value finite.
+_PARAM_LOWEST = {
+    "mA": (0.0, False), "mB": (0.0, False), "k2": (0.0, False), "k3": (0.0, True),
+    "c1": (0.0, True), "c2": (0.0, True), "c3": (0.0, True),
+    "k_fi": (0.0, True), "k_fd": (0.0, True), "filter_a_rad_s": (0.0, False),
+}  # fmt: skip
+
+
+def _physical(key: str, v: float) -> str | None:
+    """What is wrong with parameter ``key`` = ``v`` (None: nothing)."""
+    lowest, allowed = _PARAM_LOWEST[key]
+    if not np.isfinite(v):
+        return f"expected a finite number, got {v}"
+    if v < lowest or (v == lowest and not allowed):
+        return f"expected a number {'>=' if allowed else '>'} {lowest:g}, got {v:g}"
+    return None
 
 
 def parse_sets(sets: list[str]) -> tuple[dict[str, float], dict[str, float], list[str]]:
@@ -43,6 +62,8 @@ def parse_sets(sets: list[str]) -> tuple[dict[str, float], dict[str, float], lis
                 v = float(value)
             except ValueError:
                 raise ScenarioError("--set", [(key, f"expected a number, got {value!r}")]) from None
+            if problem := _physical(key, v):
+                raise ScenarioError("--set", [(key, problem)])
             (plant if key not in _LAW_PARAM_KEYS else law)[key] = v
         else:
             scen.append(s)
@@ -92,6 +113,11 @@ def analyze(
     docs/guide/analysis.md)."""
     if law not in LAW_GAINS:
         raise UnknownNameError("law", law, LAW_GAINS)
+    if gain is not None and not (np.isfinite(gain) and gain > 0):
+        raise InputError(f"--gain {gain}: expected a finite gain > 0")
+    if gains is not None and not (np.all(np.isfinite(gains)) and np.all(np.asarray(gains) >= 0)):
+        shown = ", ".join(f"{g:g}" for g in np.asarray(gains)[:5])
+        raise InputError(f"--gains: expected finite gains >= 0, got {shown}, ...")
     plant_sets, law_sets, scen_sets = parse_sets(sets or [])
     params, model = resolve_plant(plant, plant_sets, scen_sets)
     G = params.tf_fourth_order() if model == "fourth" else params.tf_second_order()
