@@ -285,3 +285,98 @@ def test_a_gym_action_outside_the_action_space_is_a_clear_value_error(env, actio
         env.step(action)
     _, _, terminated, _, _ = env.step(np.array([-5.0]))
     assert not terminated
+
+
+RAISES = """
+from dataclasses import dataclass
+
+import ddarm
+
+
+@dataclass(frozen=True)
+class G:
+    k: float = 0.0
+
+
+class RaisesAbove1(ddarm.Controller):
+    law = "raises_above_1"
+    Gains = G
+
+    def compute(self, obs, ref):
+        if self.gains.k > 1:
+            raise RuntimeError("a bug at k > 1")
+        return ddarm.Command(obs.f_world_N * 0.0, obs.q * 0.0)
+"""
+
+
+def test_a_sweep_with_failed_points_exits_1_and_says_how_many(tmp_path):
+    """A sweep whose points failed (a law that raised) exits 1, saying how many of how many."""
+    (tmp_path / "raises.py").write_text(RAISES)
+    r = _ddarm("sweep", "press_soft", "--controller", "raises.py:RaisesAbove1",
+               "--grid", "controller.gains.k=0,2,3", "--set", SHORT[0], "--workers", "1",
+               "--no-figures", "--results", str(tmp_path / "r.jsonl"), cwd=tmp_path)  # fmt: skip
+    assert r.returncode == 1, r.stderr
+    said = " ".join(r.stderr.split())
+    assert "error: 2 of 3 points failed: k = 2 (" in said and "a bug at k > 1" in said
+
+
+def _cli(*args: str):
+    from typer.testing import CliRunner
+
+    from ddarm.cli.app import app
+
+    return CliRunner().invoke(app, list(args))
+
+
+def test_map_names_its_own_options_in_its_errors(tmp_path):
+    """map's grid errors name --x or --y, not --grid, and its size bound names both."""
+    out = ["--out", str(tmp_path / "m"), "--set", SHORT[0]]
+    r = _cli("map", "press_soft", "--x", "controller.gains.k_fp=1:2:x", "--y", "seed=0,1", *out)
+    assert r.exit_code == 2 and "--x: invalid" in r.output and "--grid" not in r.output
+    r = _cli("map", "press_soft", "--x", "controller.gains.k_fp=1:2:2", "--y", "seed=a:b:2", *out)
+    assert r.exit_code == 2 and "--y: invalid" in r.output and "--grid" not in r.output
+    r = _cli("map", "press_soft", "--x", "controller.gains.k_fp=1:2:101",
+             "--y", "plant.environment_params.mass_kg=1:2:100", *out)  # fmt: skip
+    assert r.exit_code == 2
+    assert "101 x 100 = 10100 points; a map has at most 10000" in " ".join(r.output.split())
+
+
+class _Started(BaseException):
+    """Stops a sweep at its first run."""
+
+
+def test_a_sweep_of_the_largest_size_starts_within_2_s_and_still_refuses_bad_values(monkeypatch):
+    """A 100 x 100 sweep (the most points allowed) hands out its first run within 2 s; a grid
+    whose highest value is out of range is still refused before any run."""
+    import time
+
+    from ddarm import sweep as sw
+
+    def first_run(*_: object) -> dict[str, object]:
+        raise _Started
+
+    monkeypatch.setattr(sw, "run_point", first_run)
+    grids = [sw.parse_grid("controller.gains.k_fi=1:100:100"),
+             sw.parse_grid("faults.force_bias_N=-1:1:100")]  # fmt: skip
+    assert len(sw.grid_points(grids)) == sw.MAX_POINTS
+    t0 = time.perf_counter()
+    with pytest.raises(_Started):
+        sw.sweep("ch6_fig6_2_integral", grids, SHORT, workers=1)
+    assert time.perf_counter() - t0 < 2.0
+    grids[1] = sw.parse_grid("plant.imperfections.torque_scale=0.9:2.0:100")
+    with pytest.raises(ScenarioError, match="torque_scale"):  # not _Started: nothing ran
+        sw.sweep("ch6_fig6_2_integral", grids, SHORT, workers=1)
+
+
+def test_messages_print_without_emoji_or_markup(tmp_path):
+    """A message's ':abc:' prints as written (no emoji), and a description's '[/]' as text."""
+    r = _cli("sweep", "press_soft", "--grid", "duration_s=0.05", "--backend", "ray",
+             "--address", "127.0.0.1:abc", "--results", str(tmp_path / "r.jsonl"))  # fmt: skip
+    assert r.exit_code == 2 and "--address 127.0.0.1:abc: expected HOST:PORT" in r.output
+    (tmp_path / "scenarios").mkdir()
+    (tmp_path / "scenarios" / "marked.toml").write_text(
+        'name = "marked"\nduration_s = 0.05\ndescription = "[/]:abc:[red]"\n'
+    )
+    listed = _ddarm("list", cwd=tmp_path)
+    assert listed.returncode == 0, listed.stderr
+    assert "[/]:abc:[red]" in listed.stderr

@@ -172,16 +172,17 @@ def grouped(rows: Sequence[dict[str, Any]]) -> tuple[list[str], list[tuple[str, 
 
 def table(rows: Sequence[dict[str, Any]]) -> Any:
     """A rich table: one line per fault level, one column per scenario (its law)."""
+    from rich.markup import escape
     from rich.table import Table
 
     scenarios, groups = grouped(rows)
     laws = {r["scenario"]: r["law"] for r in rows}
     t = Table(title="robustness: true-force RMS error once force control is engaged")
     t.add_column("fault", overflow="fold")
-    for sc in scenarios:
-        t.add_column(f"{laws[sc]}\n{sc}", justify="right", overflow="fold")
+    for sc in scenarios:  # names as written, not rich markup
+        t.add_column(escape(f"{laws[sc]}\n{sc}"), justify="right", overflow="fold")
     for label, per in groups:
-        t.add_row(label, *(cell(r) for r in per))
+        t.add_row(escape(label), *(cell(r) for r in per))
     return t
 
 

@@ -18,7 +18,7 @@ from typing import Any
 import numpy as np
 
 from ddarm.errors import InputError
-from ddarm.sweep import Backend, _override, sweep
+from ddarm.sweep import MAX_POINTS, Backend, _override, sweep
 
 #: The metrics a map draws: name → (the row's key, its label with its unit).
 METRICS: dict[str, tuple[str, str]] = {
@@ -84,6 +84,12 @@ def run_map(
             raise InputError(f"{flag} {key}: a map's axes are numbers, got {values}")
         if len(set(values)) != len(values):
             raise InputError(f"{flag} {key}: a value is given twice ({values})")
+    n = len(x[1]) * len(y[1])
+    if n > MAX_POINTS:
+        raise InputError(
+            f"--x {x[0]} and --y {y[0]}: {len(x[1])} x {len(y[1])} = {n} points; a map has at "
+            f"most {MAX_POINTS} (the bound on a sweep: ddarm.sweep.MAX_POINTS)"
+        )
     x = (x[0], sorted(x[1]))
     y = (y[0], sorted(y[1]))
     rows = sweep(

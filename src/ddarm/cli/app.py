@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Annotated, Any
 
 import typer
 from rich.console import Console
+from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
@@ -33,7 +34,8 @@ if TYPE_CHECKING:
     from ddarm.sweep import Backend
 
 app = typer.Typer(add_completion=True, help=__doc__, rich_markup_mode="markdown")
-err = Console(stderr=True)
+# emoji off: ":abc:" in a message (an address, a key) prints as written, never as an emoji
+err = Console(stderr=True, emoji=False)
 
 
 def _versions() -> str:
@@ -87,7 +89,8 @@ def _ddarm_warnings() -> Iterator[None]:
     for w in ours:
         if str(w.message) not in seen:
             seen.add(str(w.message))
-            err.print(f"[bold yellow]warning:[/] {w.message}", highlight=False, soft_wrap=True)
+            err.print(f"[bold yellow]warning:[/] {escape(str(w.message))}", highlight=False,
+                      soft_wrap=True)  # fmt: skip
 
 
 def controller_override(spec: str) -> list[str]:
@@ -268,7 +271,7 @@ def run(
     if cp is not None:
         cp.discard()
     if rrd is not None:
-        err.print(f"recording: {rrd}  (open it with: ddarm view {rrd})")
+        err.print(f"recording: {rrd}  (open it with: ddarm view {rrd})", markup=False)
     summary = log.summary()
     if json_:
         sys.stdout.write(dumps(summary) + "\n")
@@ -447,7 +450,7 @@ def _open_viewer(path: Path, web: bool, port: int, bind: str = "127.0.0.1") -> N
 
     for sig in (signal.SIGTERM, signal.SIGHUP):
         signal.signal(sig, stop)
-    err.print(f"web viewer: {url}  (Ctrl-C to stop)")
+    err.print(f"web viewer: {url}  (Ctrl-C to stop)", markup=False)
     sys.stderr.flush()
     try:
         proc.wait()
@@ -514,7 +517,7 @@ def recover(
         sys.stdout.write(dumps(summary) + "\n")
     else:
         _print_summary(summary, final)
-    err.print(f"recovered: {log.error}")
+    err.print(f"recovered: {log.error}", markup=False)
 
 
 def _run_planar(scenario: str, sets: list[str], out: Path | None, json_: bool, plots: bool) -> None:
@@ -537,7 +540,7 @@ def _run_planar(scenario: str, sets: list[str], out: Path | None, json_: bool, p
         sys.stdout.write(dumps(summary) + "\n")
         return
     _print_table(f"{sc.name} (planar)", [], summary)
-    err.print(_written(out_dir))
+    err.print(_written(out_dir), markup=False)
 
 
 def _written(out_dir: Path) -> str:
@@ -557,7 +560,7 @@ def _print_summary(summary: dict, out_dir: Path) -> None:
         ("real-time factor", f"{rtf:.1f}" if rtf else "–"),
     ]
     _print_table(f"{summary['scenario']} ({summary['status']})", head, summary["metrics"])
-    err.print(_written(out_dir))
+    err.print(_written(out_dir), markup=False)
 
 
 def _print_table(title: str, head: list[tuple[str, str]], values: dict) -> None:
@@ -567,7 +570,7 @@ def _print_table(title: str, head: list[tuple[str, str]], values: dict) -> None:
 
     from ddarm.cli.tables import is_records, records, text
 
-    t = Table(title=title, show_header=False)
+    t = Table(title=escape(title), show_header=False)
     for k, v in head:
         t.add_row(k, v)
     nested = []
@@ -693,8 +696,8 @@ def robustness(
         return
     err.print(rb.table(rows))
     for line in rb.summary_line(rows):
-        err.print(line, highlight=False)
-    err.print(f"outputs in {out_dir}/ (robustness.json, robustness.png)")
+        err.print(line, highlight=False, markup=False)
+    err.print(f"outputs in {out_dir}/ (robustness.json, robustness.png)", markup=False)
 
 
 @app.command("map")
@@ -735,7 +738,7 @@ def map_(
             raise InputError("--resume and --fresh: choose one")
         check_workers(workers)
         on = _backend(backend, address)
-        gx, gy = parse_grid(x), parse_grid(y)
+        gx, gy = parse_grid(x, "--x"), parse_grid(y, "--y")
         sets = list(set_ or [])
         with _ddarm_warnings():
             from ddarm.scenario import load_scenario
@@ -761,10 +764,32 @@ def map_(
         sys.stdout.write(dumps(m.rows) + "\n")
         return
     unstable = sum(not r.get("stable") for r in m.rows)
-    err.print(f"{unstable} of {len(m.rows)} points unstable", highlight=False)
+    err.print(f"{unstable} of {len(m.rows)} points unstable", highlight=False, markup=False)
     if boundary is None:
         err.print("no continuous boundary: x is not the law's gain or y not a plant parameter")
-    err.print(f"outputs in {out_dir}/ (map.png, map.csv, {store.name})", highlight=False)
+    err.print(f"outputs in {out_dir}/ (map.png, map.csv, {store.name})", highlight=False,
+              markup=False)  # fmt: skip
+    _exit_on_failures(m.rows, [gx[0], gy[0]], False)
+
+
+def _exit_on_failures(rows: list[dict[str, Any]], keys: list[str], require_stable: bool) -> None:
+    """Exit 1 where points failed other than by going unstable (a law that raised, a worker
+    that died), saying how many; else 3 where, under --require-stable, points are unstable."""
+    from ddarm.sweep import failures
+
+    _, failed = failures(rows)
+    if failed:
+        where = "; ".join(
+            ", ".join(f"{k.rsplit('.', 1)[-1]} = {r.get(k)}" for k in keys)
+            + (f" ({r['error']})" if r.get("error") else "")
+            for r in failed[:20]
+        )
+        more = f"; and {len(failed) - 20} more" if len(failed) > 20 else ""
+        err.print(f"error: {len(failed)} of {len(rows)} points failed: {where}{more}",
+                  highlight=False, markup=False, emoji=False, soft_wrap=True)  # fmt: skip
+        raise typer.Exit(1)
+    if require_stable and any(not r.get("stable", False) for r in rows):
+        raise typer.Exit(EXIT_UNSTABLE)
 
 
 @app.command()
@@ -871,7 +896,7 @@ def sweep(
         ]
         title = f"sweep of {name}" + (f" under {controller}" if controller else "")
         panel_figure(panels, title, path)
-        err.print(f"figure: {path}")
+        err.print(f"figure: {path}", markup=False)
     unstable = [r for r in rows if not r.get("stable", False)]
     if json_:
         sys.stdout.write(dumps(rows) + "\n")
@@ -886,17 +911,7 @@ def sweep(
         markup=False,
         soft_wrap=True,
     )
-    failed = [r for r in rows if r.get("status") != "ok"]
-    if failed:
-        where = "; ".join(
-            ", ".join(f"{k.rsplit('.', 1)[-1]} = {r[k]}" for k in keys)
-            + (f" ({r['error']})" if r.get("error") else "")
-            for r in failed
-        )
-        err.print(f"{len(failed)} of {len(rows)} points failed: {where}", highlight=False,
-                  markup=False, soft_wrap=True)  # fmt: skip
-    if require_stable and unstable:
-        raise typer.Exit(EXIT_UNSTABLE)
+    _exit_on_failures(rows, keys, require_stable)
 
 
 def _sweep_table(scenario: str, keys: list[str], rows: list[dict[str, Any]]) -> None:
@@ -905,7 +920,7 @@ def _sweep_table(scenario: str, keys: list[str], rows: list[dict[str, Any]]) -> 
     from ddarm.cli.tables import text
 
     shown = [*keys, "stable", "contact_losses", "peak_force_meas_N", "dominant_freq_rad_s"]
-    table = Table(title=f"sweep of {scenario}")
+    table = Table(title=escape(f"sweep of {scenario}"))
     for k in shown:  # the whole key: its table path over its name, wrapped but never cut
         path, dot, name = k.rpartition(".")
         table.add_column(f"{path}{dot}\n{name}" if path else k, overflow="fold")
@@ -983,7 +998,7 @@ def reproduce(
     if json_:
         sys.stdout.write(dumps([asdict(c) for c in claims]) + "\n")
     else:
-        table = Table(title=f"reproduce {target}")
+        table = Table(title=escape(f"reproduce {target}"))
         for col in ("fig.", "claim", "thesis", "simulated", ""):
             table.add_column(col)
         for c in claims:
@@ -991,12 +1006,12 @@ def reproduce(
             table.add_row(*(escape(x) for x in (c.figure, c.claim, c.thesis, c.simulated)), mark)
         err.print(table)
         if written:
-            err.print(f"figures in {out}/ ({len(written)} files)")
+            err.print(f"figures in {out}/ ({len(written)} files)", markup=False)
     if figures:
         from ddarm.reproduce.gallery import write_gallery
 
         md, page = write_gallery(claims, written, out)
-        err.print(f"gallery: {page} (and {md.name})")
+        err.print(f"gallery: {page} (and {md.name})", markup=False)
     if not all(c.passed for c in claims):
         raise typer.Exit(1)
 
@@ -1050,7 +1065,7 @@ def analyze(
     if json_:
         sys.stdout.write(dumps(result) + "\n")
         return
-    t = Table(title=f"{law} on {plant} ({result['model']}-order model)", show_header=False)
+    t = Table(title=escape(f"{law} on {plant} ({result['model']}-order model)"), show_header=False)
     for k in (
         "gain",
         "gain_margin",
@@ -1083,9 +1098,9 @@ def analyze(
         t.add_row("simulated first unstable gain", str(result["simulated"]["first_unstable_gain"]))
     err.print(t)
     if "caveat" in result:
-        err.print(f"[yellow]note:[/yellow] {result['caveat']}")
+        err.print(f"[yellow]note:[/yellow] {escape(result['caveat'])}")
     if out is not None:
-        err.print(f"figures in {out}/")
+        err.print(f"figures in {out}/", markup=False)
 
 
 @app.command()
@@ -1128,7 +1143,7 @@ def identify(
     if json_:
         sys.stdout.write(dumps(d) + "\n")
         return
-    t = Table(title=f"tap-test identification of {log.scenario_name}")
+    t = Table(title=escape(f"tap-test identification of {log.scenario_name}"))
     for col in ("quantity", "ddarm", "thesis"):
         t.add_column(col)
     for k, v in THESIS_TAP.items():
@@ -1234,7 +1249,8 @@ def list_(
         table.add_column(overflow="fold")  # wrapped whole, never cut
         table.add_column(no_wrap=True)
         for name, e in entries.items():
-            table.add_row(f"[bold]{name}", str(e["description"]), f"[dim]{e['origin']}")
+            origin = escape(str(e["origin"]))
+            table.add_row(f"[bold]{escape(name)}", escape(str(e["description"])), f"[dim]{origin}")
         err.print(table)
 
 
