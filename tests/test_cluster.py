@@ -154,29 +154,56 @@ def test_a_wrong_address_is_an_error_at_once(tmp_path):
     assert not (tmp_path / "r.jsonl").exists()
 
 
-def test_a_port_that_answers_but_is_no_ray_head_fails_within_the_deadline(tmp_path):
-    """An HTTP server where the head should be: it takes the TCP connection, but Ray would
-    retry it for minutes; the sweep fails at the deadline (DDARM_CLUSTER_CONNECT_S) with exit
-    1 and says so, and nothing is written."""
-    import http.server
-    import threading
+def _sweep_at(port: int, tmp_path: Path) -> tuple[subprocess.CompletedProcess[str], float]:
     import time
 
-    server = http.server.HTTPServer(("127.0.0.1", 0), http.server.BaseHTTPRequestHandler)
+    env = {**os.environ, "DDARM_CLUSTER_CONNECT_S": "3", "RAY_AUTH_TOKEN": "0" * 32}
+    t0 = time.monotonic()
+    r = subprocess.run(
+        [sys.executable, "-m", "ddarm", "sweep", SCENARIO, "--grid", GRID, *SETS,
+         "--no-figures", "--results", str(tmp_path / "r.jsonl"), "--backend", "ray",
+         "--address", f"127.0.0.1:{port}"],
+        capture_output=True, text=True, timeout=120, env=env,
+    )  # fmt: skip
+    return r, time.monotonic() - t0
+
+
+def test_a_port_where_no_ray_head_listens_is_named_as_such(tmp_path):
+    """An HTTP server where the head should be is said to be no Ray cluster (it does not
+    answer HTTP/2's greeting as a Ray head's gRPC port does), not blamed on authentication:
+    exit 1 at once, nothing written."""
+    import http.server
+    import threading
+
+    class Quiet(http.server.BaseHTTPRequestHandler):
+        def log_message(self, *args: object) -> None:
+            pass
+
+    server = http.server.HTTPServer(("127.0.0.1", 0), Quiet)
     threading.Thread(target=server.serve_forever, daemon=True).start()
     try:
-        env = {**os.environ, "DDARM_CLUSTER_CONNECT_S": "3", "RAY_AUTH_TOKEN": "0" * 32}
-        t0 = time.monotonic()
-        r = subprocess.run(
-            [sys.executable, "-m", "ddarm", "sweep", SCENARIO, "--grid", GRID, *SETS,
-             "--no-figures", "--results", str(tmp_path / "r.jsonl"), "--backend", "ray",
-             "--address", f"127.0.0.1:{server.server_port}"],
-            capture_output=True, text=True, timeout=120, env=env,
-        )  # fmt: skip
-        took = time.monotonic() - t0
+        r, took = _sweep_at(server.server_port, tmp_path)
     finally:
         server.shutdown()
         server.server_close()
+    said = " ".join(r.stderr.split())
+    assert r.returncode == 1, r.stderr
+    assert "something listens there, but it is not a Ray cluster" in said
+    assert "token" not in said and "authenticat" not in said
+    assert took < 30
+    assert not (tmp_path / "r.jsonl").exists() or not (tmp_path / "r.jsonl").read_text()
+
+
+def test_a_silent_listener_fails_within_the_deadline(tmp_path):
+    """A listener that takes the TCP connection and says nothing (Ray would retry it for
+    minutes): the sweep fails at the deadline (DDARM_CLUSTER_CONNECT_S) with exit 1 and says
+    so, and nothing is written."""
+    import socket
+
+    with socket.socket() as listener:
+        listener.bind(("127.0.0.1", 0))
+        listener.listen(16)
+        r, took = _sweep_at(listener.getsockname()[1], tmp_path)
     assert r.returncode == 1, r.stderr
     assert "did not take the connection in 3 s" in " ".join(r.stderr.split())
     assert took < 60

@@ -151,13 +151,59 @@ def _reachable(address: str, source: str = "--address") -> None:
     if not host or not (port.isascii() and port.isdigit()) or not 0 < int(port) < 65536:
         raise InputError(f"{source} {address}: expected HOST:PORT (the cluster head's GCS port)")
     try:
-        with socket.create_connection((host.strip("[]"), int(port)), timeout=CONNECT_TIMEOUT_S):
-            pass
+        with socket.create_connection(
+            (host.strip("[]"), int(port)), timeout=CONNECT_TIMEOUT_S
+        ) as conn:
+            reply = _http2_reply(conn)
     except OSError as exc:
         raise ClusterError(
             f"{address} ({source}): no Ray cluster answers there ({exc.strerror or exc}); "
             "start one with `ray start --head`, or give its head's address with --address"
         ) from None
+    if reply is not None and not _is_http2_settings(reply):
+        shown = reply[:40].decode("ascii", errors="replace").splitlines()
+        said = f"it answered {shown[0]!r}" if shown and shown[0].strip() else "it hung up"
+        raise ClusterError(
+            f"{address} ({source}): something listens there, but it is not a Ray cluster: "
+            f"a Ray head's GCS port speaks gRPC (HTTP/2), and {said}; give the head's GCS "
+            "port (`ray start --head` prints it, 6379 by default) with --address"
+        )
+
+
+#: How long a listener may take to answer the HTTP/2 greeting before it is left to Ray [s].
+PROBE_TIMEOUT_S = 3.0
+#: HTTP/2's client connection preface and an empty SETTINGS frame (RFC 9113 §3.4, §6.5).
+_HTTP2_GREETING = b"PRI * HTTP/2.0\r\n\r\nSM\r\n\r\n" + b"\x00\x00\x00\x04\x00\x00\x00\x00\x00"
+
+
+def _http2_reply(conn: Any) -> bytes | None:
+    """What the listener on ``conn`` answers HTTP/2's greeting with (b"": it hung up), or
+    None where it is silent or the check does not apply (Ray over TLS answers a handshake,
+    not a greeting): a gRPC server (a Ray head's GCS) answers with its SETTINGS frame."""
+    import os
+
+    if os.environ.get("RAY_USE_TLS", "").strip() not in ("", "0"):
+        return None
+    conn.settimeout(PROBE_TIMEOUT_S)
+    got = b""
+    try:
+        conn.sendall(_HTTP2_GREETING)
+        while len(got) < 9:
+            chunk = conn.recv(9 - len(got))
+            if not chunk:
+                break
+            got += chunk
+    except TimeoutError:
+        return got or None
+    except OSError:  # reset on the greeting: not a server that speaks HTTP/2
+        pass
+    return got
+
+
+def _is_http2_settings(reply: bytes) -> bool:
+    """Whether ``reply`` starts with an HTTP/2 frame header of a SETTINGS frame (type 4, on
+    stream 0)."""
+    return len(reply) == 9 and reply[3] == 0x04 and reply[5:9] == b"\x00\x00\x00\x00"
 
 
 def _versions() -> tuple[str, str]:
