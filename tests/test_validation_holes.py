@@ -156,6 +156,8 @@ def test_a_start_beyond_the_workspace_or_the_joints_ranges_is_bad_input(tmp_path
         (["--set", "k2=0"], "k2: expected a number > 0, got 0"),
         (["--set", "c3=-5"], "c3: expected a number >= 0, got -5"),
         (["--set", "filter_a_rad_s=inf"], "filter_a_rad_s: expected a finite number"),
+        (["--gains", "-1:1:3"], "--gains: expected finite gains >= 0, got -1, 0, 1"),
+        (["--gains", "1:2:x"], "--gains: invalid scenario gain: COUNT must be a whole number"),
     ],
 )
 def test_analyze_refuses_non_finite_and_non_physical_values(args, words):

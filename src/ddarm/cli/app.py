@@ -1056,7 +1056,7 @@ def analyze(
     from ddarm.sweep import parse_grid
 
     try:
-        grid = np.array(parse_grid(f"gain={gains}")[1], dtype=float) if gains else None
+        grid = np.array(parse_grid(f"gain={gains}", "--gains")[1], dtype=float) if gains else None
         result = run_analysis(
             plant, law, gain, grid, set_ or [], linearize, simulate, out, discrete
         )

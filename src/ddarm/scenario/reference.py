@@ -95,6 +95,8 @@ def range_of(field: FieldInfo) -> str:
             hi, hi_open = m.lt, True
         elif isinstance(m, annotated_types.MinLen):
             length.append(f"at least {m.min_length} entr{'y' if m.min_length == 1 else 'ies'}")
+        elif isinstance(m, annotated_types.MaxLen) and field.annotation is str:
+            length.append(f"at most {m.max_length} characters")
         elif isinstance(m, annotated_types.MaxLen):
             length.append(f"at most {m.max_length} entr{'y' if m.max_length == 1 else 'ies'}")
     if lo is not None and hi is not None:

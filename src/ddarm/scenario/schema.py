@@ -48,15 +48,9 @@ MAX_DESCRIPTION = 1_000
 #: and joint ranges. A start beyond it is refused before any arithmetic on it can overflow.
 MAX_POSITION_M = 10.0
 
+_Coordinate = Annotated[float, Field(ge=-MAX_POSITION_M, le=MAX_POSITION_M)]
 #: A position in the world frame [m], each coordinate within ±MAX_POSITION_M.
-Position3 = Annotated[
-    tuple[
-        Annotated[float, Field(ge=-MAX_POSITION_M, le=MAX_POSITION_M)],
-        Annotated[float, Field(ge=-MAX_POSITION_M, le=MAX_POSITION_M)],
-        Annotated[float, Field(ge=-MAX_POSITION_M, le=MAX_POSITION_M)],
-    ],
-    BeforeValidator(_array),
-]
+Position3 = Annotated[tuple[_Coordinate, _Coordinate, _Coordinate], BeforeValidator(_array)]
 
 
 #: A scenario's name: letters, digits, "_", "-" and "." from a letter or digit, at most 100
@@ -205,7 +199,9 @@ class LoopConfig(_Strict):
 
 
 class StartConfig(_Strict):
-    tool_world_m: Position3 = (0.4, 0.35, 0.30)  # the tool tip's start, in the world frame
+    #: the tool tip's start, in the world frame (each coordinate within ±10 m), where the
+    #: arm reaches it with its joints in their ranges
+    tool_world_m: Position3 = (0.4, 0.35, 0.30)
     #: joints j4-j6 at the start (an arm with a held wrist), each within its joint's range
     wrist_rad: Vec3 = (0.0, 0.0, 0.0)
     #: an arm whose every joint the force drives (the Panda): the posture its tool's
@@ -234,7 +230,7 @@ class ForceSegment(_Strict):
 class ForceReference(_Strict):
     direction: str = "-z"  # the world axis the force pushes along, with its sign
     axes: str | None = None  # force-controlled world axes, e.g. "z" or "xz"; default: direction's
-    #: steps and ramps, in time order (at most MAX_SEGMENTS)
+    #: steps and ramps, in time order
     segments: list[ForceSegment] = Field(min_length=1, max_length=MAX_SEGMENTS)
 
     @model_validator(mode="after")
@@ -269,7 +265,7 @@ class ForceReference(_Strict):
 
 
 class PathReference(_Strict):
-    #: the tool's path after the start point (at most MAX_WAYPOINTS)
+    #: the tool's path after the start point (each coordinate within ±10 m)
     waypoints_world_m: list[Position3] = Field([], max_length=MAX_WAYPOINTS)
     speed_m_per_s: float = Field(0.05, gt=0, le=5)  # cruise speed along the path
     #: each segment's acceleration (a trapezoidal speed profile); unset: constant speed
@@ -376,7 +372,7 @@ class FaultConfig(_Strict):
 class Scenario(_Strict):
     kind: Literal["arm"] = "arm"  # "planar" files are read by ddarm.scenario.planar
     name: str  # an identifier (NAME_PATTERN): the default output folder out/<name> stays in out/
-    #: one line: what the run shows (ddarm list prints it; at most MAX_DESCRIPTION characters)
+    #: one line: what the run shows (ddarm list prints it)
     description: str = Field("", max_length=MAX_DESCRIPTION)
     # no fixed cap: a run whose log would not fit in memory is refused before it starts
     # (ddarm.loop.check_memory); 1e6 s (11.6 days) bounds only what a float can sensibly mean
