@@ -13,6 +13,9 @@ Needs the optional extra ``ddarm[gym]`` (gymnasium). ::
 ±``max_force_N``. The other axes are held by the Cartesian PD of the scenario's law (its
 ``position`` gains, else the defaults), the wrist by its joint PD, and the loop adds gravity
 compensation, exactly as for a shipped force law (:class:`~ddarm.control.HybridController`).
+An action must be of the action space's shape and of real numbers: another shape, strings,
+complex numbers or booleans raise a ``ValueError`` naming the space (values beyond the bounds
+are clipped).
 
 **Observation**: what the controller sees (:class:`~ddarm.sensing.Observation`) and the
 reference at the tick, flattened into one float64 vector laid out by
