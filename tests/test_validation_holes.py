@@ -75,10 +75,15 @@ def test_the_nesting_limit_counts_arrays_not_brackets_in_strings_or_comments(tmp
     assert load_scenario(_scenario(tmp_path, body)).scenario.description == deep
 
 
-def test_a_set_value_nested_too_deep_is_refused():
-    """A --set value nested 600 deep is refused with the nesting limit."""
+def test_an_override_nested_too_deep_is_refused():
+    """A --set value, or a dict override, nested 600 deep is refused with the nesting limit."""
     with pytest.raises(ScenarioError, match="the limit"):
         load_scenario("press_soft", ["x=" + "[" * 600 + "]" * 600])
+    deep: object = 1
+    for _ in range(600):
+        deep = {"a": deep}
+    with pytest.raises(ScenarioError, match="the limit"):
+        load_scenario("press_soft", {"x": deep})
 
 
 def test_a_file_over_the_size_limit_is_refused_before_it_is_read(tmp_path):

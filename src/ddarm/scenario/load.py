@@ -265,6 +265,7 @@ def apply_overrides(raw: dict[str, Any], overrides: Overrides) -> dict[str, Any]
     dict of dotted keys to values."""
     out = copy.deepcopy(raw)
     for path, value, text in override_pairs(overrides):
+        check_depth(value, "--set", ".".join(path))  # a dict of overrides is no file to scan
         node = out
         for i, part in enumerate(path[:-1]):
             nxt = node.setdefault(part, {})
