@@ -129,8 +129,9 @@ def available_controllers() -> dict[str, Path]:
 
 
 #: The largest scenario or controller file [bytes]: 1 MiB holds the schema's longest lists
-#: (:data:`~ddarm.scenario.schema.MAX_SEGMENTS` force segments take about 620 kB), 700 times
-#: the largest shipped file (1.4 kB); a larger one is refused before it is read whole.
+#: (:data:`~ddarm.scenario.schema.MAX_WAYPOINTS` waypoints take about 250 kB, as many force
+#: segments as allowed 62 kB), 700 times the largest shipped file (1.4 kB); a larger one is
+#: refused before it is read whole.
 MAX_FILE_BYTES = 1 << 20
 #: The deepest nesting of tables and arrays a scenario may hold: the deepest key of the
 #: schema (``controller.gains.approach_gains.obstacles.1.dimensions.width``) is 7 levels;

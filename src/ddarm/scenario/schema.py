@@ -33,12 +33,14 @@ Vec3 = Annotated[tuple[float, float, float], BeforeValidator(_array)]
 
 #: The most a scenario's lists may hold, and the longest description: each bound is far
 #: beyond what a run can use, and keeps what the scenario costs (its copy in summary.json, in
-#: every sweep row's hash, its validation) small next to the run. 10 000 force segments is one
-#: per tick of a 33 s run at 300 Hz; 10 000 waypoints one every 0.1 mm of a 1 m path; 1000
+#: every sweep row's hash, its validation) small next to the run. 1000 force segments is a step
+#: or ramp every 10 ms of a 10 s run (each has its metrics in summary.json and two columns in a
+#: sweep's rows: for a 0.1 s run 1000 gave a 67 kB summary, 10 000 one of 6.7 MB in 4 s);
+#: 10 000 waypoints one every 0.1 mm of a 1 m path; 1000
 #: disturbances one tap every 10 ms for 10 s; 1000 characters is a paragraph, where the key is
 #: one line that `ddarm list` prints. (The obstacles' bound is
 #: :data:`ddarm.potentials.spec.MAX_OBSTACLES`.)
-MAX_SEGMENTS = 10_000
+MAX_SEGMENTS = 1_000
 MAX_WAYPOINTS = 10_000
 MAX_DISTURBANCES = 1_000
 MAX_DESCRIPTION = 1_000
