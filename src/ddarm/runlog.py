@@ -9,10 +9,11 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from functools import lru_cache
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import mujoco
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator, model_validator
 
 from ddarm.errors import InputError, RunFailedError
 from ddarm.jsonsafe import canonical_hash, dumps
@@ -620,24 +621,19 @@ class RunLog:
     def load(cls, folder: str | os.PathLike[str]) -> RunLog:
         """Read a run saved by :meth:`save`: a folder holding ``run.npz`` and
         ``summary.json`` (or the path of its ``run.npz``). A failed run's error comes back
-        as a :class:`~ddarm.errors.RunFailedError` with its message."""
-        import json
-
+        as a :class:`~ddarm.errors.RunFailedError` with its message. A file that is not what
+        :meth:`save` writes (cut short, overwritten, a key missing or of the wrong type) is
+        bad input naming the file and what is wrong (:func:`read_summary`,
+        :func:`read_arrays`)."""
         p = Path(folder)
         d = p.parent if p.is_file() else p
         npz, js = d / "run.npz", d / "summary.json"
         missing = [x.name for x in (npz, js) if not x.is_file()]
         if missing:
             raise InputError(f"{d}: not a saved run (no {' or '.join(missing)})")
-        try:
-            summary = json.loads(js.read_text())
-            with np.load(npz) as z:
-                arrays = {k: z[k] for k in z.files}
-        except (OSError, ValueError) as exc:
-            raise InputError(f"{d}: cannot read the saved run: {exc}") from None
-        for a in arrays.values():
-            a.flags.writeable = False
-        error = RunFailedError(summary["error"]) if summary.get("status") == "failed" else None
+        summary = read_summary(js)
+        arrays = read_arrays(npz)
+        error = RunFailedError(summary["error"]) if summary["status"] == "failed" else None
         return cls(
             arrays=arrays,
             metrics=summary["metrics"],
@@ -656,3 +652,192 @@ class RunLog:
             tool_messages=tuple(summary.get("tool_messages", ())),
             git_commit=summary.get("git_commit"),
         )
+
+
+class _Open(BaseModel):
+    """A table of summary.json of which only some keys are read back: those typed, the
+    others kept as they are."""
+
+    model_config = ConfigDict(extra="allow", strict=True, allow_inf_nan=False)
+
+
+class _Tap(_Open):
+    start_s: float
+    duration_s: float
+
+
+class _Force(_Open):
+    direction: str
+
+    @field_validator("direction")
+    @classmethod
+    def _known(cls, v: str) -> str:
+        from ddarm.reference import DIRECTIONS
+
+        if v not in DIRECTIONS:
+            raise ValueError(f"expected one of {', '.join(DIRECTIONS)}, got {v!r}")
+        return v
+
+
+class _Reference(_Open):
+    force: _Force | None = None
+
+
+class _Loop(_Open):
+    rate_hz: float = Field(gt=0)
+
+
+class _Plant(_Open):
+    timestep_s: float = Field(gt=0)
+
+
+class _Controller(_Open):
+    gains: dict[str, Any] | None = None
+
+
+class _Resolved(_Open):
+    """What a saved run's resolved scenario must hold for ddarm to read it back (the
+    summary's own keys, identify's tap and force direction, the law's damping)."""
+
+    duration_s: float
+    loop: _Loop
+    plant: _Plant
+    controller: _Controller = Field(default_factory=_Controller)
+    reference: _Reference = Field(default_factory=_Reference)
+    disturbances: list[_Tap] = Field(default_factory=list)
+
+
+class _Metrics(_Open):
+    ticks: int = Field(ge=0)
+    stable: bool
+
+
+class _Summary(_Open):
+    """The keys of ``summary.json`` that :meth:`RunLog.load` reads, with their types."""
+
+    scenario: str
+    source: str
+    scenario_hash: str
+    seed: int
+    status: Literal["ok", "failed"]
+    error: str | None
+    sim_time_s: float
+    wall_time_s: float
+    metrics: _Metrics
+    resolved_scenario: _Resolved
+    switches: list[dict[str, Any]] = Field(default_factory=list)
+    sensor_model: str = "dd_arm"
+    environment: dict[str, Any] = Field(default_factory=dict)
+    versions: dict[str, str] = Field(default_factory=dict)
+    tool_messages: list[str] = Field(default_factory=list)
+    git_commit: str | None = None
+
+    @model_validator(mode="after")
+    def _failed_says_why(self) -> _Summary:
+        if self.status == "failed" and self.error is None:
+            raise ValueError("status is 'failed' but error is null (a failed run says why)")
+        return self
+
+
+def problems_of(exc: ValidationError, most: int = 3) -> str:
+    """A pydantic validation error as one line: each problem's key path and message (the
+    first ``most`` of them, and how many more)."""
+    found = exc.errors()
+    said = []
+    for e in found[:most]:
+        key = ".".join(str(x) for x in e["loc"]) or "(the whole file)"
+        got = e.get("input")
+        shown = "" if isinstance(got, dict | list) else f" (got {got!r:.40})"
+        said.append(f"{key}: {e['msg'].removeprefix('Value error, ')}{shown}")
+    more = f"; and {len(found) - most} more" if len(found) > most else ""
+    return "; ".join(said) + more
+
+
+def read_summary(path: Path) -> dict[str, Any]:
+    """A saved run's ``summary.json`` as written, checked to hold what :meth:`RunLog.load` and
+    the commands reading a run use (:class:`_Summary`): bad input naming the file and the key
+    otherwise (not UTF-8, not JSON, cut short, a key missing or of the wrong type)."""
+    import json
+
+    try:
+        text = path.read_text(encoding="utf-8")
+    except UnicodeDecodeError as exc:
+        raise InputError(
+            f"{path}: not a run's summary: not UTF-8 text ({exc.reason} at byte {exc.start})"
+        ) from None
+    except OSError as exc:
+        raise InputError(f"{path}: cannot read it ({exc.strerror})") from None
+    if not text.strip():
+        raise InputError(f"{path}: not a run's summary: the file is empty")
+    try:
+        data = json.loads(text)
+    except ValueError as exc:
+        raise InputError(
+            f"{path}: not a run's summary: not valid JSON ({exc}; cut short or overwritten?)"
+        ) from None
+    except RecursionError:
+        raise InputError(f"{path}: not a run's summary: nested too deeply") from None
+    try:
+        _Summary.model_validate(data)
+    except ValidationError as exc:
+        raise InputError(f"{path}: not a run's summary: {problems_of(exc)}") from None
+    return dict(data)
+
+
+def read_arrays(path: Path) -> dict[str, np.ndarray]:
+    """A saved run's ``run.npz``, its arrays read-only, checked to be what a run writes: every
+    array of :data:`ARRAYS`, numbers (or booleans), one row per tick (``t_s``'s), the shapes
+    the table gives; bad input naming the file and the array otherwise (cut short,
+    overwritten, a member missing, no zip file at all)."""
+    if path.stat().st_size == 0:
+        raise InputError(f"{path}: not a run's arrays: the file is empty")
+    arrays: dict[str, Any] = {}
+    try:
+        z = np.load(path, allow_pickle=False)
+        if not isinstance(z, np.lib.npyio.NpzFile):
+            raise InputError(f"{path}: not a run's arrays: a single array, not an .npz archive")
+        with z:
+            for k in z.files:
+                arrays[k] = z[k]
+    except InputError:
+        raise
+    except Exception as exc:  # numpy's and zipfile's decoders raise a dozen kinds on damaged
+        # bytes (a bad CRC, a cut stream, a header that is not one, a compression method or a
+        # flag that is not there): only the file is read in this block
+        what = f"{type(exc).__name__}: {exc}" if str(exc) else type(exc).__name__
+        raise InputError(
+            f"{path}: not a whole run's arrays (cut short or overwritten?): {what}"
+        ) from None
+    missing = [k for k in ARRAYS if k not in arrays]
+    if missing:
+        raise InputError(
+            f"{path}: not a whole run's arrays: missing "
+            f"{', '.join(missing[:5])}"
+            + (f" and {len(missing) - 5} more" if len(missing) > 5 else "")
+        )
+    t = arrays["t_s"]
+    if t.ndim != 1:
+        raise InputError(f"{path}: t_s: expected one time per tick, (n,), got shape {t.shape}")
+    n = len(t)
+    joints: tuple[str, int] | None = None
+    for k, a in arrays.items():
+        if not isinstance(a, np.ndarray):
+            raise InputError(f"{path}: {k}: not an array (a member that is not .npy data)")
+        if a.dtype.kind not in "biuf":
+            raise InputError(f"{path}: {k}: expected numbers, got an array of {a.dtype}")
+        shape = ARRAYS[k][0] if k in ARRAYS else "(n,)"  # a law's telemetry: one per tick
+        cols = shape.removeprefix("(n").removesuffix(")").lstrip(", ")
+        ndim = 1 if not cols else 2
+        if a.ndim != ndim or a.shape[0] != n or (cols == "3" and a.shape[1] != 3):
+            raise InputError(
+                f"{path}: {k}: expected shape {shape.replace('n', str(n), 1)} "
+                f"(one row per tick of t_s), got {a.shape}"
+            )
+        if cols == "joints":
+            if joints is not None and a.shape[1] != joints[1]:
+                raise InputError(
+                    f"{path}: {k}: {a.shape[1]} joints, but {joints[0]} has {joints[1]}"
+                )
+            joints = (k, a.shape[1])
+        a.flags.writeable = False
+    return arrays
