@@ -346,8 +346,6 @@ def _rerun_binary() -> str | None:
     return str(exe) if exe.is_file() else None
 
 
-#: A rerun recording's first bytes (its stream header).
-RRD_MAGIC = b"RRF2"
 #: How long the viewer is given to fail at start (a port taken meanwhile) before its address
 #: is printed [s].
 VIEWER_START_S = 1.0
@@ -366,17 +364,30 @@ def _recordings(path: Path) -> list[Path]:
     return [path]
 
 
+def _check_recordings(path: Path) -> None:
+    """Read each recording `path` stands for through (:func:`ddarm.viz.rrdfile.
+    check_recording`): refuse, as bad input, one that is not a recording (empty, another
+    file's bytes, overwritten); warn of one cut short (a killed run's), which the viewer
+    shows up to its last whole message."""
+    from rich.markup import escape
+
+    from ddarm.viz.rrdfile import check_recording
+
+    for file in _recordings(path):
+        said = check_recording(file).warning()
+        if said:
+            err.print(f"[bold yellow]warning:[/] {escape(said)}", highlight=False, soft_wrap=True)
+
+
 def _check_viewer(path: Path, web: bool, port: int, bind: str) -> None:
     """Refuse, as bad input, what would make the viewer fail or serve something else: a file
-    that is not a rerun recording, a bind address that is not an IP address, a web port
-    whose data port (the next one) is out of range, or either port already taken there."""
+    that is not a rerun recording (or a damaged one), a bind address that is not an IP
+    address, a web port whose data port (the next one) is out of range, or either port
+    already taken there."""
     import ipaddress
     import socket
 
-    for file in _recordings(path):
-        with file.open("rb") as f:
-            if f.read(len(RRD_MAGIC)) != RRD_MAGIC:
-                raise InputError(f"{file}: not a rerun recording (write one with ddarm run --rrd)")
+    _check_recordings(path)
     if not web:
         return
     try:
@@ -479,11 +490,22 @@ def view(
         str,
         typer.Option(help="address the web viewer listens on (0.0.0.0: every interface)"),
     ] = "127.0.0.1",
+    check: Annotated[
+        bool,
+        typer.Option(
+            "--check", help="read the recording through and say what it holds; open no viewer"
+        ),
+    ] = False,
 ) -> None:
     """Open a recording in the rerun viewer; without a display, or with --web, serve the web
     viewer on this machine only (127.0.0.1, unless --bind says otherwise) and print its
-    address."""
+    address. A recording cut short (a killed run's) is shown up to its last whole message,
+    with a warning; a file that is not a recording is refused (exit 2)."""
     try:
+        if check:
+            _check_recordings(recording)
+            err.print(f"{recording}: a readable rerun recording", highlight=False)
+            return
         _open_viewer(recording, web=web or not _has_display(), port=port, bind=bind)
     except InputError as exc:
         raise _fail(exc) from None

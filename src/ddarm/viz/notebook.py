@@ -26,12 +26,22 @@ def _widget_available() -> bool:
 
 
 def recording_stream(path: str | os.PathLike[str]) -> Any:
-    """A rerun ``RecordingStream`` holding the recording in ``path`` (a ``.rrd`` file)."""
+    """A rerun ``RecordingStream`` holding the recording in ``path`` (a ``.rrd`` file), read
+    through first (:func:`ddarm.viz.rrdfile.check_recording`): one that is not a recording is
+    bad input, one cut short (a killed run's) is loaded with a warning."""
+    import warnings
+
     import rerun as rr
+
+    from ddarm.plant import DdarmWarning
+    from ddarm.viz.rrdfile import check_recording
 
     p = Path(path)
     if p.suffix != ".rrd" or not p.is_file():
         raise InputError(f"{p}: not a rerun recording (a .rrd file written by ddarm run --rrd)")
+    said = check_recording(p).warning()
+    if said:
+        warnings.warn(said, DdarmWarning, stacklevel=2)
     rec = rr.RecordingStream("ddarm", recording_id=p.stem)
     rec.log_file_from_path(p)
     rec.flush()
