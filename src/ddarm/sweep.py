@@ -4,16 +4,18 @@ from __future__ import annotations
 
 import itertools
 import json
+import math
 import os
 import pickle
-from collections.abc import Callable, Iterator, Mapping
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, model_validator
 
 from ddarm.cluster import call_job
 from ddarm.errors import InputError, ScenarioError
@@ -152,30 +154,110 @@ def resolve_point(scenario: str, overrides: list[str], point: dict[str, Any]) ->
 ATTEMPTS = 2
 
 
+class Row(BaseModel):
+    """A row of a results file as ``--resume`` takes it back: its point's values (any type,
+    matched against the grid's), its status and stability, its error if failed, and every
+    other key, a metric, a finite number or null (``ticks``, ``contact_losses`` and
+    ``torque_clamp_ticks`` whole numbers). The grid's keys come in the validation context
+    (``point_keys``)."""
+
+    model_config = ConfigDict(extra="allow", strict=True, allow_inf_nan=False)
+
+    scenario_hash: str = Field(pattern=r"^[0-9a-f]{64}$")
+    status: Literal["ok", "failed"]
+    stable: bool
+    law: str | None = None
+    error: str | None = None
+    error_kind: str | None = None
+    tool_messages: list[str] = Field(default_factory=list)
+    ticks: int | None = Field(default=None, ge=0)
+    contact_losses: int | None = Field(default=None, ge=0)
+    torque_clamp_ticks: int | None = Field(default=None, ge=0)
+
+    @model_validator(mode="after")
+    def _metrics_are_numbers(self, info: ValidationInfo) -> Row:
+        if self.status == "ok" and self.ticks is None:
+            raise ValueError("ticks: a finished point's row counts its ticks (missing)")
+        if self.status == "failed" and self.error is None:
+            raise ValueError("error: a failed point's row says why (missing)")
+        points = set((info.context or {}).get("point_keys", ()))
+        for k, v in (self.model_extra or {}).items():
+            if k in points or v is None:
+                continue
+            if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
+                raise ValueError(f"{k}: a metric is a finite number or null, got {v!r:.40}")
+        return self
+
+
+@dataclass(frozen=True)
+class ReadBack:
+    """A results file read back: its valid rows, and the lines dropped, (line number, why)."""
+
+    rows: list[dict[str, Any]]
+    dropped: list[tuple[int, str]]
+
+    def said(self, path: Path) -> str | None:
+        """The one line that tells of the rows dropped; None if none was."""
+        if not self.dropped:
+            return None
+        why = "; ".join(f"line {n}: {w}" for n, w in self.dropped[:3])
+        more = f"; and {len(self.dropped) - 3} more" if len(self.dropped) > 3 else ""
+        n = len(self.dropped)
+        return f"{path}: {n} row{'s' * (n != 1)} dropped, their points run again ({why}{more})"
+
+
 class Results:
     """A sweep's results file, JSON Lines: one row per finished point, appended and flushed to
     disk as it finishes, so that a killed sweep keeps every row it finished (a row cut by the
-    kill is the last line, and is ignored when the file is read). Each row carries its
-    point's ``scenario_hash``: ``--resume`` takes a row only for the identical run."""
+    kill is the last line, and is dropped when the file is read). Each row carries its
+    point's ``scenario_hash``: ``--resume`` takes a row only for the identical run, and only a
+    row that is one (:class:`Row`)."""
 
     def __init__(self, path: Path) -> None:
         self.path = Path(path)
         self._fh: Any = None
 
     def read(self) -> list[dict[str, Any]]:
-        """The whole rows of the file (none if there is no file)."""
+        """The whole, valid rows of the file (none if there is no file)."""
+        return self.read_back().rows
+
+    def read_back(self, point_keys: Sequence[str] = ()) -> ReadBack:
+        """The file's valid rows (:class:`Row`; ``point_keys``: the grid's keys, whatever
+        their values) and the lines dropped with why: not JSON (the last one: cut by a
+        kill), not a row, or a row that fails the schema."""
         if not self.path.is_file():
-            return []
-        rows = []
-        with open(self.path, encoding="utf-8", errors="replace") as fh:
-            for line in fh:
-                try:
-                    row = json.loads(line)
-                except ValueError:
-                    continue  # a row cut by a kill
-                if isinstance(row, dict) and "scenario_hash" in row:
-                    rows.append(row)
-        return rows
+            return ReadBack([], [])
+        rows: list[dict[str, Any]] = []
+        dropped: list[tuple[int, str]] = []
+        try:
+            data = self.path.read_bytes()
+        except OSError as exc:
+            raise InputError(f"{self.path}: cannot read the results ({exc.strerror})") from None
+        lines = data.split(b"\n")
+        for n, raw in enumerate(lines, 1):
+            if not raw.strip():
+                continue
+            try:
+                row = json.loads(raw.decode("utf-8"))
+            except (ValueError, RecursionError):
+                last = n == len(lines)  # no newline after it: the row a kill cut
+                dropped.append((n, "cut short (by a kill)" if last else "not JSON"))
+                continue
+            if not isinstance(row, dict):
+                dropped.append((n, f"not a row (a JSON {type(row).__name__})"))
+                continue
+            try:
+                Row.model_validate(row, context={"point_keys": list(point_keys)})
+            except ValidationError as exc:
+                e = exc.errors()[0]
+                key = ".".join(str(x) for x in e["loc"])
+                got = e.get("input")
+                shown = "" if isinstance(got, dict | list) else f" (got {got!r:.40})"
+                msg = e["msg"].removeprefix("Value error, ")
+                dropped.append((n, f"{key}: {msg}{shown}" if key else msg))
+                continue
+            rows.append(row)
+        return ReadBack(rows, dropped)
 
     def open(self, fresh: bool) -> None:
         """Start the file (``fresh``) or append to it."""
@@ -281,11 +363,19 @@ def sweep(
     store = Results(results) if results is not None else None
     if store is not None:
         keys = [k for k, _ in grids]
-        found = store.read()
+        back = store.read_back(keys)
+        found = back.rows
         old = {_key({k: r.get(k) for k in keys}, r["scenario_hash"]): r for r in found}
         wanted = [_key(p, h) for p, h in zip(points, hashes, strict=True)]
         if resume:  # the rows of identical points, as they were; a dead worker's run again
             rows = [_kept(old.get(w)) for w in wanted]
+            said = back.said(store.path)
+            if said:
+                import warnings
+
+                from ddarm.plant import DdarmWarning
+
+                warnings.warn(said, DdarmWarning, stacklevel=2)
         elif (
             not fresh
             and store.path.is_file()

@@ -765,7 +765,7 @@ def map_(
             load_scenario(scenario, sets)
         out_dir.mkdir(parents=True, exist_ok=True)
         store = out_dir / results_name("map", scenario, [gy, gx], sets)
-        with _counting("map", len(gx[1]) * len(gy[1])) as progress:
+        with _counting("map", len(gx[1]) * len(gy[1])) as progress, _ddarm_warnings():
             m = sm.run_map(scenario, gx, gy, sets, workers, store, resume, fresh, progress, on)
         boundary = sm.continuous_boundary(scenario, gx[0], gy[0], gy[1], sets)
         sampled = sm.sampled_boundary(scenario, gx[0], gy[0], gy[1], sets)
@@ -852,18 +852,19 @@ def sweep(
                 from ddarm.scenario import load_scenario
 
                 load_scenario(scenario, sets)  # its warnings once, before the points run
-            rows = run_sweep(
-                scenario,
-                grids,
-                sets,
-                workers,
-                progress,
-                traces=figures,
-                results=results,
-                resume=resume,
-                fresh=fresh,
-                backend=on,
-            )
+            with _ddarm_warnings():  # and the sweep's own (the rows --resume dropped)
+                rows = run_sweep(
+                    scenario,
+                    grids,
+                    sets,
+                    workers,
+                    progress,
+                    traces=figures,
+                    results=results,
+                    resume=resume,
+                    fresh=fresh,
+                    backend=on,
+                )
     except DdarmError as exc:
         raise _fail(exc) from None
     except KeyboardInterrupt:
