@@ -140,6 +140,8 @@ def test_fuzzing_the_resolved_scenario_gives_exit_0_1_or_2_only():
     from hypothesis import given, settings
     from hypothesis import strategies as st
 
+    base = _outcome("press_soft", ["duration_s=0.05"])
+    assert base == 0, f"the fuzzer's base scenario exits {base}: every example would test nothing"
     seen = {0: 0, 1: 0, 2: 0}
     values = st.one_of(
         st.floats(allow_nan=True, allow_infinity=True),
@@ -158,6 +160,135 @@ def test_fuzzing_the_resolved_scenario_gives_exit_0_1_or_2_only():
     fuzz()
     print(f"fuzzer outcomes: {seen}")
     assert sum(seen.values()) >= 100 and seen[2] > 0 and seen[0] + seen[1] > 0, seen
+
+
+@pytest.fixture(scope="module")
+def saved(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """A real run's run.npz and summary.json (a 0.2 s press) and a two-point sweep's rows."""
+    from ddarm import loop
+    from ddarm.sweep import sweep
+
+    root = tmp_path_factory.mktemp("saved")
+    loop.run(loop.build(load_scenario("press_soft", ["duration_s=0.2"]))).save(root / "run")
+    sweep("press_soft", [(ROW_KEY, [0.5, 1.0])], ["duration_s=0.2"], workers=1,
+          results=root / "rows.jsonl")  # fmt: skip
+    return root
+
+
+ROW_KEY = "controller.gains.k_ff"
+
+
+def _json_paths(node: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
+    """Every key path of a JSON document, its tables' keys and its lists' indices."""
+    items: Any = ()
+    if isinstance(node, dict):
+        items = node.items()
+    elif isinstance(node, list):
+        items = enumerate(node)
+    out: list[tuple[Any, ...]] = []
+    for k, v in items:
+        out.append((*prefix, k))
+        out += _json_paths(v, (*prefix, k))
+    return out
+
+
+def test_fuzzing_the_saved_files_gives_bad_input_or_what_was_written(saved: Path, tmp_path: Path):
+    """A bounded fuzzer of the readers of ddarm's files: a real run.npz, summary.json and sweep
+    rows file cut at a drawn offset, overwritten with drawn bytes at a drawn offset, or (the
+    JSON) a drawn key given a drawn value or deleted. RunLog.load and Results.read_back raise
+    InputError or RunFailedError or read it, nothing else; an npz read holds the arrays that
+    were written (its CRCs), every row taken back is a row (a boolean stable, a hash)."""
+    import json
+    import re
+    import shutil
+
+    import numpy as np
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    from ddarm.errors import RunFailedError
+    from ddarm.runlog import RunLog
+    from ddarm.sweep import Results
+
+    folder = tmp_path / "run"
+    shutil.copytree(saved / "run", folder)
+    files = {"npz": folder / "run.npz", "summary": folder / "summary.json",
+             "rows": tmp_path / "rows.jsonl"}  # fmt: skip
+    intact = {"npz": (saved / "run" / "run.npz").read_bytes(),
+              "summary": (saved / "run" / "summary.json").read_bytes(),
+              "rows": (saved / "rows.jsonl").read_bytes()}  # fmt: skip
+    with np.load(saved / "run" / "run.npz") as z:
+        arrays = {k: z[k] for k in z.files}
+    summary = json.loads(intact["summary"])
+    rows = [json.loads(line) for line in intact["rows"].splitlines()]
+    json_values = st.recursive(
+        st.none() | st.booleans() | st.integers() | st.floats() | st.text(max_size=8),
+        lambda inner: st.lists(inner, max_size=3) | st.dictionaries(st.text(max_size=5), inner,
+                                                                     max_size=3),
+        max_leaves=6,
+    )  # fmt: skip
+    seen: dict[str, int] = {}
+
+    def put(doc: Any, path: tuple[Any, ...], value: Any, delete: bool) -> Any:
+        doc = json.loads(json.dumps(doc))
+        node = doc
+        for k in path[:-1]:
+            node = node[k]
+        if delete:
+            del node[path[-1]]
+        else:
+            node[path[-1]] = value
+        return doc
+
+    @settings(max_examples=600, deadline=None, derandomize=True,
+              suppress_health_check=[HealthCheck.too_slow])  # fmt: skip
+    @given(st.data())
+    def fuzz(data: st.DataObject) -> None:
+        kind = data.draw(st.sampled_from(["npz", "summary", "rows"]))
+        how = data.draw(st.sampled_from(["cut", "overwrite"] + ["json"] * (kind != "npz")))
+        raw = intact[kind]
+        if how == "cut":
+            damaged = raw[: data.draw(st.integers(0, len(raw)))]
+        elif how == "overwrite":
+            at = data.draw(st.integers(0, len(raw) - 1))
+            new = data.draw(st.binary(min_size=1, max_size=64))
+            damaged = raw[:at] + new + raw[at + len(new) :]
+        elif kind == "summary":
+            path = data.draw(st.sampled_from(_json_paths(summary)))
+            doc = put(summary, path, data.draw(json_values), data.draw(st.booleans()))
+            damaged = json.dumps(doc).encode()
+        else:
+            i = data.draw(st.sampled_from(range(len(rows))))
+            path = data.draw(st.sampled_from(_json_paths(rows[i])))
+            row = put(rows[i], path, data.draw(json_values), data.draw(st.booleans()))
+            lines = [json.dumps(r) for r in rows]
+            lines[i] = json.dumps(row)
+            damaged = ("\n".join(lines) + "\n").encode()
+        for k, f in files.items():
+            f.write_bytes(damaged if k == kind else intact[k])
+        try:
+            if kind == "rows":
+                back = Results(files["rows"]).read_back([ROW_KEY])
+                for r in back.rows:  # a row taken back is one
+                    assert isinstance(r["stable"], bool) and r["status"] in ("ok", "failed")
+                    assert re.fullmatch("[0-9a-f]{64}", r["scenario_hash"])
+                outcome = f"rows: {len(back.rows)} taken"
+            else:
+                log = RunLog.load(folder)
+                if kind == "npz":  # what was read is what was written
+                    assert log.arrays.keys() == arrays.keys()
+                    assert all(np.array_equal(log.arrays[k], a) for k, a in arrays.items())
+                outcome = f"{kind}: read"
+        except (InputError, RunFailedError):
+            outcome = f"{kind}: refused"
+        seen[outcome] = seen.get(outcome, 0) + 1
+
+    fuzz()
+    print(f"damaged-file fuzzer outcomes: {seen}")
+    assert sum(seen.values()) >= 500, seen
+    assert all(seen.get(f"{k}: refused", 0) > 0 for k in ("npz", "summary")), seen
+    assert all(seen.get(f"{k}: read", 0) > 0 for k in ("npz", "summary")), seen
+    assert len([k for k in seen if k.startswith("rows")]) > 1, seen
 
 
 def _literal(v: float) -> str:

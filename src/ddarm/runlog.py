@@ -793,12 +793,13 @@ def read_arrays(path: Path) -> dict[str, np.ndarray]:
         raise InputError(f"{path}: not a run's arrays: the file is empty")
     arrays: dict[str, Any] = {}
     try:
-        z = np.load(path, allow_pickle=False)
-        if not isinstance(z, np.lib.npyio.NpzFile):
-            raise InputError(f"{path}: not a run's arrays: a single array, not an .npz archive")
-        with z:
-            for k in z.files:
-                arrays[k] = z[k]
+        with open(path, "rb") as fh:  # closed here, whatever numpy meets in it
+            z = np.load(fh, allow_pickle=False)
+            if not isinstance(z, np.lib.npyio.NpzFile):
+                raise InputError(f"{path}: not a run's arrays: one array, not an .npz archive")
+            with z:
+                for k in z.files:
+                    arrays[k] = z[k]
     except InputError:
         raise
     except Exception as exc:  # numpy's and zipfile's decoders raise a dozen kinds on damaged
