@@ -365,3 +365,22 @@ def test_damaged_files_through_the_installed_command(real, kind, damage, tmp_pat
         assert "stable: Input should be a valid boolean (got 'banana')" in r.stderr, r.stderr
     else:
         assert r.returncode == 2 and f"error: {target}" in r.stderr, r.stderr
+
+
+def test_map_resume_drops_a_bad_row_and_says_so(tmp_path):
+    """`ddarm map --resume` on its rows file with a row whose stable is "banana": the row is
+    dropped, said in one line naming the file, and its point runs again."""
+    runner = CliRunner()
+    args = ["map", SCENARIO, "--x", GRID, "--y", "seed=0", "--set", SET, "--workers", "1",
+            "--metric", "stable", "--out", str(tmp_path)]  # fmt: skip
+    r = runner.invoke(app, args)
+    assert r.exit_code == 0, r.output
+    (rows,) = tmp_path.glob("map-*.jsonl")
+    rows.write_bytes(row_set("stable", "banana")(rows.read_bytes()))
+    r = runner.invoke(app, [*args, "--resume"])
+    said = " ".join(r.output.split())
+    assert r.exit_code == 0 and "Traceback" not in said, said
+    assert f"{rows}: 1 row dropped (line 1: stable: Input should be a valid boolean" in said
+    assert "(got 'banana')); a point without a row runs again" in said, said
+    back = Results(rows).read_back([GRID_KEY, "seed"])  # the banana, and both points' rows
+    assert len(back.dropped) == 1 and {x[GRID_KEY] for x in back.rows} == {0.5, 1.0}

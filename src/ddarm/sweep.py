@@ -203,8 +203,10 @@ class ReadBack:
         why = "; ".join(f"line {n}: {w}" for n, w in self.dropped[:3])
         more = f"; and {len(self.dropped) - 3} more" if len(self.dropped) > 3 else ""
         n = len(self.dropped)
-        them = "1 row dropped, its point" if n == 1 else f"{n} rows dropped, their points"
-        return f"{path}: {them} run again ({why}{more})"
+        return (
+            f"{path}: {n} row{'s' * (n != 1)} dropped ({why}{more}); a point without a row "
+            "runs again"
+        )
 
 
 class Results:
