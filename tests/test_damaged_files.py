@@ -384,3 +384,47 @@ def test_map_resume_drops_a_bad_row_and_says_so(tmp_path):
     assert "(got 'banana')); a point without a row runs again" in said, said
     back = Results(rows).read_back([GRID_KEY, "seed"])  # the banana, and both points' rows
     assert len(back.dropped) == 1 and {x[GRID_KEY] for x in back.rows} == {0.5, 1.0}
+
+
+def test_view_warns_or_refuses_before_a_viewer_starts(real, tmp_path, monkeypatch):
+    """`ddarm view` itself (no --check), its viewer a script that marks that it started: a
+    recording cut short is warned of and then opened; an overwritten one is refused (exit 2)
+    and no viewer starts."""
+    import ddarm.cli.app as cli
+
+    mark = tmp_path / "started"
+    viewer = tmp_path / "viewer.sh"
+    viewer.write_text(f"#!/bin/sh\ntouch {mark}\n")
+    viewer.chmod(0o755)
+    monkeypatch.setattr(cli, "_has_display", lambda: True)
+    monkeypatch.setattr(cli, "_rerun_binary", lambda: str(viewer))
+    data = real["rrd"].read_bytes()
+    cut_short, damaged = tmp_path / "cut.rrd", tmp_path / "damaged.rrd"
+    cut_short.write_bytes(cut(0.5)(data))
+    damaged.write_bytes(overwrite(0.5, b"\xff")(data))
+    r = CliRunner().invoke(app, ["view", str(cut_short)])
+    assert r.exit_code == 0 and f"warning: {cut_short}: the recording is cut short" in r.output
+    assert mark.exists()
+    mark.unlink()
+    r = CliRunner().invoke(app, ["view", str(damaged)])
+    assert r.exit_code == 2 and f"error: {damaged}: a rerun recording that cannot be read" in (
+        " ".join(r.output.split())
+    )
+    assert not mark.exists()
+
+
+def test_the_notebook_helper_checks_the_recording(real, tmp_path):
+    """recording_stream warns (DdarmWarning) of a recording cut short and refuses an
+    overwritten one as bad input naming it."""
+    from ddarm.errors import InputError
+    from ddarm.plant import DdarmWarning
+    from ddarm.viz.notebook import recording_stream
+
+    data = real["rrd"].read_bytes()
+    cut_short, damaged = tmp_path / "cut.rrd", tmp_path / "damaged.rrd"
+    cut_short.write_bytes(cut(0.5)(data))
+    damaged.write_bytes(overwrite(0.5, b"\xff")(data))
+    with pytest.warns(DdarmWarning, match="the recording is cut short"):
+        recording_stream(cut_short)
+    with pytest.raises(InputError, match=re.escape(str(damaged))):
+        recording_stream(damaged)
