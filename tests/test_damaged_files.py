@@ -428,3 +428,18 @@ def test_the_notebook_helper_checks_the_recording(real, tmp_path):
         recording_stream(cut_short)
     with pytest.raises(InputError, match=re.escape(str(damaged))):
         recording_stream(damaged)
+
+
+def test_a_reader_that_crashes_on_a_recording_is_bad_input(real, monkeypatch):
+    """rerun's reader aborts its process on some damaged files (a Rust panic: one flipped bit
+    in an Arrow schema did it): it reads in a child, so a reader that aborts is exit 2 naming
+    the file and saying what the reader said, and ddarm goes on."""
+    import ddarm.viz.rrdfile as rrdfile
+
+    monkeypatch.setattr(rrdfile, "READER", "import os, sys\nprint('the last words', "
+                        "file=sys.stderr)\nos.abort()\n")  # fmt: skip
+    r = CliRunner().invoke(app, ["view", str(real["rrd"]), "--check"])
+    said = " ".join(r.output.split())
+    assert r.exit_code == 2 and "Traceback" not in said, said
+    assert f"error: {real['rrd']}: a rerun recording that cannot be read" in said, said
+    assert "rerun's reader crashed on it (exit -6): the last words" in said, said

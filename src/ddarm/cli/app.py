@@ -366,15 +366,15 @@ def _recordings(path: Path) -> list[Path]:
 
 def _check_recordings(path: Path) -> None:
     """Read each recording `path` stands for through (:func:`ddarm.viz.rrdfile.
-    check_recording`): refuse, as bad input, one that is not a recording (empty, another
+    check_recordings`): refuse, as bad input, one that is not a recording (empty, another
     file's bytes, overwritten); warn of one cut short (a killed run's), which the viewer
     shows up to its last whole message."""
     from rich.markup import escape
 
-    from ddarm.viz.rrdfile import check_recording
+    from ddarm.viz.rrdfile import check_recordings
 
-    for file in _recordings(path):
-        said = check_recording(file).warning()
+    for check in check_recordings(list(_recordings(path))):
+        said = check.warning()
         if said:
             err.print(f"[bold yellow]warning:[/] {escape(said)}", highlight=False, soft_wrap=True)
 
