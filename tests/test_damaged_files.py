@@ -327,9 +327,26 @@ def test_every_damaged_file_is_an_error_naming_it_never_a_traceback(real, case, 
         assert f"error: {target}" in said, said
 
 
+BOOM = '''
+from ddarm.control.proportional import ProportionalForceController
+
+
+class Boom(ProportionalForceController):
+    """Raises after 0.05 s: its run fails, and its sweep row says status = failed."""
+
+    law = "boom"
+
+    def compute(self, obs, ref):
+        if obs.t_s > 0.05:
+            raise ZeroDivisionError("a bug in the law")
+        return super().compute(obs, ref)
+'''
+
+
 def test_the_intact_outputs_pass_every_check(real, tmp_path):
     """The real files themselves: the run loads (identify then finds no tap, naming no file),
-    the recording is whole (no warning), and --resume takes both rows, dropping none."""
+    the recording is whole (no warning), and --resume takes both rows, dropping none; and the
+    row of a run that failed (its law raised) is taken back too, not run again."""
     from ddarm.runlog import RunLog
 
     runner = CliRunner()
@@ -344,6 +361,15 @@ def test_the_intact_outputs_pass_every_check(real, tmp_path):
     r = runner.invoke(app, _sweep_args(rows))
     said = " ".join(r.output.split())
     assert r.exit_code == 0 and "(2 of 2 points resumed)" in said and "dropped" not in said, said
+    (tmp_path / "boom.py").write_text(BOOM)
+    failed = tmp_path / "failed.jsonl"
+    args = ["sweep", "ch6_fig6_1_proportional", "--grid", "controller.gains.k_fp=0.25", "--set",
+            SET, "--set", f'controller.law="{tmp_path / "boom.py"}:Boom"', "--workers", "1",
+            "--no-figures", "--results", str(failed)]  # fmt: skip
+    assert runner.invoke(app, args).exit_code == 0
+    assert json.loads(failed.read_text())["status"] == "failed"
+    said = " ".join(runner.invoke(app, [*args, "--resume"]).output.split())
+    assert "(1 of 1 points resumed)" in said and "dropped" not in said, said
 
 
 @pytest.mark.parametrize(

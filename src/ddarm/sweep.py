@@ -156,7 +156,7 @@ ATTEMPTS = 2
 
 class Row(BaseModel):
     """A row of a results file as ``--resume`` takes it back: its point's values (any type,
-    matched against the grid's), its status and stability, its error if failed, and every
+    matched against the grid's), its status and stability, its error (a text, or none), and every
     other key, a metric, a finite number or null (``ticks``, ``contact_losses`` and
     ``torque_clamp_ticks`` whole numbers). The grid's keys come in the validation context
     (``point_keys``)."""
@@ -178,8 +178,6 @@ class Row(BaseModel):
     def _metrics_are_numbers(self, info: ValidationInfo) -> Row:
         if self.status == "ok" and self.ticks is None:
             raise ValueError("ticks: a finished point's row counts its ticks (missing)")
-        if self.status == "failed" and self.error is None:
-            raise ValueError("error: a failed point's row says why (missing)")
         points = set((info.context or {}).get("point_keys", ()))
         for k, v in (self.model_extra or {}).items():
             if k in points or v is None:
