@@ -257,6 +257,7 @@ def corpus() -> list[Case]:
         ("contact_losses", -1),
         ("tool_messages", "x"),
         ("error", 5),
+        ("status", "[/]"),  # said as text, not as rich's markup
     ):
         cases.append(Case("rows", f"wrong-{key}={value!r}", row_set(key, value), dropped=1,
                           resumed=1))  # fmt: skip
@@ -274,11 +275,11 @@ CORPUS = corpus()
 
 
 def test_the_corpus_is_large():
-    """The corpus holds 30 damaged run.npz, 48 summary.json, 17 recordings, 26 rows files."""
+    """The corpus holds 30 damaged run.npz, 48 summary.json, 17 recordings, 27 rows files."""
     kinds = [c.kind for c in CORPUS]
     counts = {k: kinds.count(k) for k in ("npz", "summary", "rrd", "rows")}
-    assert counts == {"npz": 30, "summary": 48, "rrd": 17, "rows": 26}, counts
-    assert len(CORPUS) == 121 and len({str(c) for c in CORPUS}) == len(CORPUS)
+    assert counts == {"npz": 30, "summary": 48, "rrd": 17, "rows": 27}, counts
+    assert len(CORPUS) == 122 and len({str(c) for c in CORPUS}) == len(CORPUS)
 
 
 def _damaged(real: dict[str, Path], case: Case, tmp_path: Path) -> Path:

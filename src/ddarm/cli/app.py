@@ -83,11 +83,15 @@ def _ddarm_warnings() -> Iterator[None]:
             for w in caught:
                 if w not in ours:
                     warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    from rich.markup import escape
+
     seen = set()
     for w in ours:
         if str(w.message) not in seen:
             seen.add(str(w.message))
-            err.print(f"[bold yellow]warning:[/] {w.message}", highlight=False, soft_wrap=True)
+            # text, not markup: a message may quote a file's "[/]" or a key's "[0]"
+            err.print(f"[bold yellow]warning:[/] {escape(str(w.message))}", highlight=False,
+                      soft_wrap=True)  # fmt: skip
 
 
 def controller_override(spec: str) -> list[str]:
