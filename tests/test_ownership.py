@@ -275,7 +275,7 @@ def test_a_write_interrupted_file_by_file_is_seen_and_repaired(tmp_path: Path, m
     monkeypatch.setattr(os, "replace", real)
     assert json.loads((out / outputs.MANIFEST).read_text())["state"] == "writing"
     with pytest.raises(InputError, match="stopped while writing"):
-        outputs.check_complete(out)
+        RunLog.load(out)
     assert _invoke("run", "press_soft", *SHORT, "--out", str(out)).exit_code == 0
     outputs.check_complete(out)
     assert (out / "mine.txt").read_text() == "x"
