@@ -25,7 +25,7 @@ def test_killing_a_sweep_and_its_resume_loses_no_row(tmp_path: Path):
     it, and a last resume completes the grid with rows equal to an uninterrupted sweep's."""
     path = tmp_path / "r.jsonl"
     base = [sys.executable, "-m", "ddarm", "sweep", SCENARIO, "--grid", f"{KEY}=0:0.75:6",
-            "--set", "duration_s=1", "--workers", "1", "--no-figures",
+            "--set", "duration_s=3", "--workers", "1", "--no-figures",
             "--results", str(path)]  # fmt: skip
     rng = random.Random(8)
     kept: list[float] = []
@@ -50,6 +50,6 @@ def test_killing_a_sweep_and_its_resume_loses_no_row(tmp_path: Path):
     assert done.returncode == 0, done.stderr
     rows = {r[KEY]: r for r in Results(path).read()}
     assert sorted(rows) == VALUES
-    full = sweep(SCENARIO, [(KEY, VALUES)], ["duration_s=1"], workers=1)
+    full = sweep(SCENARIO, [(KEY, VALUES)], ["duration_s=3"], workers=1)
     for r in full:
         assert {k: rows[r[KEY]][k] for k in SAME} == {k: r[k] for k in SAME}, r[KEY]

@@ -105,16 +105,79 @@ def test_force_writes_beside_and_replacing_swaps_only_ddarms_files(tmp_path: Pat
     assert RunLog.load(paper).ok
 
 
-def test_force_replaces_a_file_of_a_name_ddarm_writes_but_deletes_nothing(tmp_path: Path):
-    """--force onto a folder holding a file called run.npz: that one is replaced (the user
-    asked), the rest is kept."""
+def test_a_users_file_of_a_name_ddarm_writes_is_never_replaced(tmp_path: Path):
+    """A folder holding the user's own summary.json: refused without --force (a user's
+    folder) and with it (a name ddarm would write), exit 2 naming the file; nothing is
+    written, so nothing of theirs is replaced."""
     paper = tmp_path / "paper"
     before = _user_folder(paper)
-    (paper / "run.npz").write_bytes(b"not ddarm's")
-    assert _invoke("run", "press_soft", *SHORT, "--out", str(paper)).exit_code == 2
-    assert (paper / "run.npz").read_bytes() == b"not ddarm's"
-    assert _invoke("run", "press_soft", *SHORT, "--out", str(paper), "--force").exit_code == 0
-    assert RunLog.load(paper).ok and _mine(paper) == before
+    (paper / "summary.json").write_text("MY SUMMARY")
+    for extra in ([], ["--force"]):
+        r = _invoke("run", "press_soft", *SHORT, "--out", str(paper), *extra)
+        assert r.exit_code == 2 and "summary.json" in r.output, r.output
+    assert (paper / "summary.json").read_text() == "MY SUMMARY" and _mine(paper) == before
+    assert not (paper / "run.npz").exists() and not (paper / outputs.MANIFEST).exists()
+
+
+def test_the_folder_a_user_made_stays_the_same_folder(tmp_path: Path, monkeypatch):
+    """An empty folder of the user's, a link to one, and the current folder: ddarm writes into
+    them, so the folder keeps its identity (inode) and its permissions, a link stays a link,
+    and a shell sitting in the folder is not left in a deleted one."""
+    mine = tmp_path / "private"
+    mine.mkdir(mode=0o700)
+    inode = mine.stat().st_ino
+    for _ in range(2):  # the second: a folder ddarm has written, its result replaced
+        assert _invoke("run", "press_soft", *SHORT, "--out", str(mine)).exit_code == 0
+        assert mine.stat().st_ino == inode and (mine.stat().st_mode & 0o777) == 0o700
+    real = tmp_path / "real"
+    real.mkdir()
+    link = tmp_path / "link"
+    link.symlink_to(real)
+    for _ in range(2):
+        assert _invoke("run", "press_soft", *SHORT, "--out", str(link)).exit_code == 0
+        assert link.is_symlink() and RunLog.load(real).ok
+    monkeypatch.chdir(mine)
+    assert _invoke("run", "press_soft", *SHORT, "--out", ".").exit_code == 0
+    assert Path.cwd().stat().st_ino == inode and RunLog.load(Path.cwd()).ok
+    assert not [p for p in tmp_path.iterdir() if ".kept-" in p.name or ".partial-" in p.name]
+
+
+def test_a_ddarm_folder_is_swapped_whole_and_keeps_its_permissions(tmp_path: Path):
+    """A folder ddarm made and holds alone is put in place in one step (a new folder), with
+    the permissions the user gave it."""
+    out = tmp_path / "o"
+    assert _invoke("run", "press_soft", *SHORT, "--out", str(out)).exit_code == 0
+    out.chmod(0o750)
+    inode = out.stat().st_ino
+    assert _invoke("run", "press_soft", *SHORT, "--out", str(out)).exit_code == 0
+    assert out.stat().st_ino != inode and (out.stat().st_mode & 0o777) == 0o750
+
+
+def test_ctrl_c_while_the_outputs_are_written_keeps_what_was_there(tmp_path: Path, monkeypatch):
+    """Ctrl-C after a checkpointed run completed, while its outputs are written: exit 130,
+    no staging folder left, the earlier result as it was, and a message naming the
+    checkpoint, which holds every tick: recovered, it is the whole run, status ok."""
+    from ddarm import checkpoint
+
+    monkeypatch.chdir(tmp_path)
+    out = tmp_path / "o"
+    args = ["run", "press_soft", "--set", "duration_s=1.5", "--no-plots", "--out", str(out)]
+    assert _invoke(*args).exit_code == 0
+    before = (out / "summary.json").read_bytes()
+
+    def interrupted(*_a: object, **_k: object) -> None:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(checkpoint, "write_outputs", interrupted)
+    r = _invoke(*args)
+    assert r.exit_code == 130 and "ddarm recover" in r.output, r.output
+    assert (out / "summary.json").read_bytes() == before
+    assert not [p for p in tmp_path.iterdir() if ".partial-" in p.name]
+    monkeypatch.undo()
+    monkeypatch.chdir(tmp_path)
+    r = _invoke("recover", str(tmp_path / "o.checkpoint"), "--json", "--clean")
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["status"] == "ok" and RunLog.load(out).ok
 
 
 def test_a_user_file_added_to_a_run_folder_survives_the_next_run(tmp_path: Path):
@@ -283,8 +346,8 @@ def test_a_write_interrupted_file_by_file_is_seen_and_repaired(tmp_path: Path, m
 
 def test_a_killed_writers_staging_folder_is_listed_and_swept(tmp_path: Path):
     """A staging folder left by a dead process is listed by `ddarm list --stale` and removed
-    by the next command writing beside it; a folder of the same pattern without ddarm's mark,
-    or of a live process, is never touched."""
+    by the next command writing beside it; a folder of the same pattern without ddarm's mark
+    that holds something, or of a live process, is never touched."""
     out = tmp_path / "out"
     out.mkdir()
     dead = subprocess.run([sys.executable, "-c", "import os; print(os.getpid())"],
@@ -295,7 +358,8 @@ def test_a_killed_writers_staging_folder_is_listed_and_swept(tmp_path: Path):
     (left / ".ddarm-staging").touch()
     (left / "run.npz").write_bytes(b"x" * 1000)
     lookalike = out / f".mine.partial-{pid}-89abcdef"
-    lookalike.mkdir()  # no ddarm mark: not ddarm's
+    lookalike.mkdir()  # no ddarm mark, and a file in it: not ddarm's
+    (lookalike / "mine.txt").write_text("keep")
     alive = out / f".other.partial-{os.getpid()}-00000000"
     alive.mkdir()
     (alive / ".ddarm-staging").touch()
@@ -305,7 +369,8 @@ def test_a_killed_writers_staging_folder_is_listed_and_swept(tmp_path: Path):
     assert lookalike.name not in r.stderr and alive.name not in r.stderr
     r = _invoke("run", "press_soft", *SHORT, "--out", str(out / "x"))
     assert r.exit_code == 0, r.output
-    assert not left.exists() and lookalike.is_dir() and alive.is_dir()
+    assert not left.exists() and alive.is_dir()
+    assert (lookalike / "mine.txt").read_text() == "keep"
 
 
 def test_manifest_damage_is_bad_input(tmp_path: Path):

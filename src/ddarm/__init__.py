@@ -146,9 +146,9 @@ def simulate(
     elif controller is not None:
         resolved = resolved.with_controller(*resolve_law_class(controller))
     if out is not None:
-        from ddarm.outputs import claim
+        from ddarm.outputs import RUN_FILES, claim
 
-        claim(Path(out), force)  # before the run
+        claim(Path(out), force, RUN_FILES)  # before the run
     log = _Simulation(resolved, instance).run()
     if out is not None:
         log.save(out, force)

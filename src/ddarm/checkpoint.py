@@ -606,7 +606,15 @@ def recover(
     unless ``clean``; a live run's is refused. The scenario is resolved again as the run was
     invoked, and must be unchanged."""
     folder = Path(folder)
-    read_meta(folder)  # no checkpoint, or a damaged meta.json: refused before the lock
+    try:  # no checkpoint, or a damaged meta.json: refused before the lock
+        read_meta(folder)
+    except InputError as exc:
+        if not (folder / "meta.json").is_file():
+            raise
+        raise InputError(
+            f"{exc}; this checkpoint cannot be recovered (its chunks are as they were): "
+            f"remove it with rm -r {folder}"
+        ) from None
     with locked(folder):
         return _recover(folder, out_dir, rrd, clean, force)
 
@@ -674,14 +682,15 @@ def _recover(
         raise InputError(f"--rrd {rec}: is a folder (a recording file goes there)")
     outside = outside_recording(inv, final)
     if outside is not None:
-        outputs.claim_file(outside, force)
-    with outputs.output_folder(final, force) as staged:
+        outputs.claim_file(outside, "--rrd")
+    inside = [] if inv.rrd is None or outside is not None else [Path(inv.rrd).name]
+    with outputs.output_folder(final, force, names=[*outputs.RUN_FILES, *inside]) as staged:
         write_outputs(log, sim, staged, final, inv)
     if outside is not None:
         from ddarm.viz.recording import write_recording
 
         outputs.replace_file(
-            outside, lambda p: write_recording(log, sim, p, inv.force_arrow_m_per_N), force
+            outside, lambda p: write_recording(log, sim, p, inv.force_arrow_m_per_N), "--rrd"
         )
     if clean:
         remove(cp.folder)

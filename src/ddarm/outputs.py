@@ -8,22 +8,27 @@ files its manifest lists:
 - a folder with a manifest is ddarm's to write into; what else is in it (a user's notes, a
   subfolder) is left as it is;
 - a folder that holds files and no manifest is refused (:class:`ForeignFolderError`, exit 2)
-  unless ``force``: then ddarm writes its files beside the others, replacing only files of
-  the names it writes, and deletes nothing;
+  unless ``force``: then ddarm writes its files beside the others and replaces or deletes
+  none of them;
+- a file of a name ddarm writes that ddarm did not write is never replaced, ``force`` or not
+  (:class:`ClashError`, :class:`ForeignFileError`): the user renames it or writes elsewhere;
 - a single file (``--rrd elsewhere.rrd``, a sweep's figure) may be created anywhere, and
-  replaces an existing file only where that folder's manifest lists it (or ``force``).
+  replaces an existing file only where that folder's manifest lists it.
 
 **Atomicity.** A result is written into a hidden staging folder beside its destination, then
 put in place:
 
-- where the destination holds nothing but ddarm's files (the usual case), by exchanging the
-  two folders in one step (Linux ``renameat2`` with ``RENAME_EXCHANGE``; elsewhere, and where
-  the destination does not exist yet, by renames): a ``kill -9`` at any instant leaves the
-  previous complete result or the new one, never a mix;
-- where it also holds a user's files, file by file, each with ``os.replace`` (never a
-  truncated file); the manifest says ``"state": "writing"`` until the last file is in place,
-  so that a kill part-way is seen as such by readers (:func:`check_complete`) and repaired
-  by the next write.
+- where the destination does not exist, by renaming the staging folder;
+- where it is a folder ddarm made itself (its manifest says ``created``) and holds nothing
+  but ddarm's files (the usual case: ``out/NAME``), by
+  exchanging the two folders in one step (Linux ``renameat2`` with ``RENAME_EXCHANGE``), the
+  folder's permissions carried over: a ``kill -9`` at any instant leaves the previous complete
+  result or the new one, never a mix;
+- otherwise (it also holds a user's files; the user made it; it is a link, or the current
+  folder), file by file, each with ``os.replace`` (never a truncated file), so that the folder
+  itself stays as it is; the manifest says ``"state": "writing"`` until the last file is in
+  place, so that a kill part-way is seen as such by readers (:func:`check_complete`) and
+  repaired by the next write.
 
 In ``merge`` mode (reproduce, analyze, identify, map: folders that collect outputs over
 several commands) the new files join those already there; otherwise they replace ddarm's
@@ -43,6 +48,7 @@ import json
 import os
 import re
 import shutil
+import stat
 import uuid
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass
@@ -52,6 +58,8 @@ from typing import Any
 from ddarm.errors import InputError, RunFailedError
 
 MANIFEST = ".ddarm-manifest.json"
+#: What a run's folder holds (top level), besides a recording.
+RUN_FILES = ("run.npz", "summary.json", "plots")
 _MANIFEST_FORMAT = 1
 _STAGE = ".{name}.partial-"
 _STAGE_MARK = ".ddarm-staging"  # inside every staging folder: only such folders are swept
@@ -73,16 +81,48 @@ class OutputError(RunFailedError):
 class ForeignFolderError(InputError):
     """A folder ddarm would write into holds files it did not write (exit 2)."""
 
-    def __init__(self, folder: Path, names: list[str], what: str = "holds files") -> None:
+    def __init__(self, folder: Path, names: list[str]) -> None:
         self.folder = folder
         self.names = names
-        shown = ", ".join(names[:5]) + (f" and {len(names) - 5} more" if len(names) > 5 else "")
+        shown = _shown(names)
         super().__init__(
-            f"{folder}: {what} that ddarm did not write ({shown}); ddarm never deletes or "
-            "overwrites them. Choose a new or empty folder with --out, or pass --force to "
-            "write ddarm's files beside them (only files of the names ddarm writes are "
-            "replaced; nothing is deleted)"
+            f"{folder}: holds files that ddarm did not write ({shown}); ddarm never deletes or "
+            "overwrites them. Choose a new or empty output folder (--out; out= in the API), or "
+            "write ddarm's files beside them with --force (force=True): nothing of theirs is "
+            "replaced or deleted"
         )
+
+
+class ForeignFileError(InputError):
+    """A file ddarm would write exists, and ddarm did not write it (exit 2, even with
+    ``--force``: ddarm never overwrites what is not its own)."""
+
+    def __init__(self, path: Path, option: str | None = None) -> None:
+        self.path = path
+        where = f" {option}" if option else ""
+        super().__init__(
+            f"{path}: exists, and ddarm did not write it; ddarm never overwrites it. Rename or "
+            f"remove it, or choose another{where or ' output'} path"
+        )
+
+
+class ClashError(InputError):
+    """Files of names ddarm writes exist in a folder, and ddarm did not write them (exit 2,
+    even with ``--force``)."""
+
+    def __init__(self, folder: Path, names: list[str]) -> None:
+        self.folder = folder
+        self.names = names
+        super().__init__(
+            f"{folder}: already holds {_shown(names)}, of the names ddarm writes, and ddarm did "
+            "not write them; ddarm never overwrites them, --force or not. Rename or remove them, "
+            "or choose another output folder (--out; out= in the API)"
+        )
+
+
+def _shown(names: list[str]) -> str:
+    top = list(dict.fromkeys(n.split("/", 1)[0] + ("/" if "/" in n else "") for n in names))
+    return ", ".join(top[:5]) + (f" and {len(top) - 5} more" if len(top) > 5 else "")
 
 
 # --- the manifest ---------------------------------------------------------------------------
@@ -95,6 +135,7 @@ class Manifest:
 
     files: frozenset[str]
     state: str = "complete"
+    created: bool = False  # ddarm made the folder itself (it may swap it whole)
 
 
 def read_manifest(folder: Path) -> Manifest | None:
@@ -118,7 +159,7 @@ def read_manifest(folder: Path) -> Manifest | None:
             f"{path}: ddarm's list of the files it wrote there is damaged ({exc}); ddarm "
             "cannot tell its files from others there: remove that file, or write elsewhere"
         ) from None
-    return Manifest(frozenset(files), state)
+    return Manifest(frozenset(files), state, data.get("created") is True)
 
 
 def _safe_relative(name: str) -> bool:
@@ -126,11 +167,14 @@ def _safe_relative(name: str) -> bool:
     return bool(name) and not p.is_absolute() and ".." not in p.parts and name != MANIFEST
 
 
-def _write_manifest(folder: Path, files: Iterable[str], state: str = "complete") -> None:
+def _write_manifest(
+    folder: Path, files: Iterable[str], state: str = "complete", created: bool = False
+) -> None:
     data = {
         "format": _MANIFEST_FORMAT,
         "written_by": "ddarm",
         "state": state,
+        "created": created,
         "files": sorted(set(files)),
     }
     tmp = folder / f".{MANIFEST}.partial-{os.getpid()}-{uuid.uuid4().hex[:8]}"
@@ -183,21 +227,26 @@ def foreign_entries(folder: Path) -> list[str]:
     return [e for e in _entries(folder) if e not in owned]
 
 
-def claim(folder: Path, force: bool = False) -> None:
+def claim(folder: Path, force: bool = False, names: Iterable[str] = ()) -> None:
     """Check, before anything runs, that ddarm may write its outputs into ``folder`` (see the
     module): :class:`ForeignFolderError` where it holds files and no manifest, unless
-    ``force``; :class:`InputError` where it is a file."""
+    ``force``; :class:`ClashError` where a file or folder of one of ``names`` (what ddarm will
+    write there, top level) is there and not ddarm's, force or not; :class:`InputError` where
+    it is a file."""
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
         raise InputError(f"{folder}: exists and is not a folder (the output folder goes there)")
-    if force or not folder.is_dir():
-        if folder.is_dir():
-            read_manifest(folder)  # a damaged one is still refused
+    if not folder.is_dir():
         return
-    if read_manifest(folder) is None:
-        names = _entries(folder)
-        if names:
-            raise ForeignFolderError(folder, names)
+    m = read_manifest(folder)  # a damaged one is refused, force or not
+    if m is None and not force:
+        entries = _entries(folder)
+        if entries:
+            raise ForeignFolderError(folder, entries)
+    foreign = set(foreign_entries(folder))
+    clash = sorted(e for e in foreign for n in names if e == n or e.startswith(n.rstrip("/") + "/"))
+    if clash:
+        raise ClashError(folder, clash)
 
 
 # --- staging and committing -----------------------------------------------------------------
@@ -247,7 +296,8 @@ class Leftover:
 
 def stale(parent: Path) -> list[Leftover]:
     """The leftovers of killed ddarm processes directly in ``parent``: staging folders that
-    carry ddarm's mark, and temporary files, whose process is gone."""
+    carry ddarm's mark or manifest (or are empty), and temporary files, whose process is
+    gone."""
     out: list[Leftover] = []
     with contextlib.suppress(OSError):
         for p in Path(parent).iterdir():
@@ -255,8 +305,9 @@ def stale(parent: Path) -> list[Leftover]:
             if m is None or process_alive(int(m.group("pid"))):
                 continue
             if p.is_dir() and not p.is_symlink():
-                if not (p / _STAGE_MARK).is_file():
-                    continue  # not a folder ddarm staged
+                ours = (p / _STAGE_MARK).is_file() or (p / MANIFEST).is_file()
+                if not ours and any(p.iterdir()):
+                    continue  # not a folder ddarm staged (an empty one is harmless to remove)
                 size = sum(f.stat().st_size for f in p.rglob("*") if f.is_file())
             elif p.is_file() and not p.is_symlink():
                 size = p.stat().st_size
@@ -278,12 +329,13 @@ def sweep_stale(parent: Path) -> list[Leftover]:
     return gone
 
 
-def stage(final: Path, force: bool = False) -> Path:
+def stage(final: Path, force: bool = False, names: Iterable[str] = ()) -> Path:
     """A new, empty staging folder for ``final`` (beside it, on the same file system), its
-    parent created, after :func:`claim`. A destination that cannot be written is bad input:
-    :class:`InputError` naming it, before anything runs."""
+    parent created, after :func:`claim` (``names``: what will be written there). A destination
+    that cannot be written is bad input: :class:`InputError` naming it, before anything
+    runs."""
     final = Path(final)
-    claim(final, force)
+    claim(final, force, names)
     try:
         final.parent.mkdir(parents=True, exist_ok=True)
         sweep_stale(final.parent)
@@ -327,9 +379,9 @@ def commit(staged: Path, final: Path, force: bool = False, merge: bool = False) 
     staged, final = Path(staged), Path(final)
     new = _staged_files(staged)
     _fsync_all(staged, new)
-    (staged / _STAGE_MARK).unlink()
     if not final.exists():
-        _write_manifest(staged, new)
+        _write_manifest(staged, new, created=True)  # from here it marks the folder as ddarm's
+        (staged / _STAGE_MARK).unlink()
         os.rename(staged, final)
         return final
     old = read_manifest(final)
@@ -337,35 +389,55 @@ def commit(staged: Path, final: Path, force: bool = False, merge: bool = False) 
     present = _entries(final)
     foreign = [e for e in present if e not in owned]
     clash = sorted(set(new) & set(foreign))
-    if clash and not force:
-        (staged / _STAGE_MARK).touch()
-        raise ForeignFolderError(final, clash, "already holds files of the names it writes")
-    if not foreign and not merge:
-        _write_manifest(staged, new)
+    if clash:
+        raise ClashError(final, clash)
+    if not foreign and not merge and old is not None and old.created and _exchangeable(final):
+        _write_manifest(staged, new, created=True)
+        (staged / _STAGE_MARK).unlink()
+        with contextlib.suppress(OSError):  # the folder's permissions go with it
+            os.chmod(staged, stat.S_IMODE(final.stat().st_mode))
         if _exchange(staged, final):
             _settle_old(staged, final, owned)
             return final
+        (staged / _STAGE_MARK).touch()
     keep = set(owned) if merge else set()
-    _write_manifest(final, set(owned) | set(new), "writing")
+    created = old is not None and old.created
+    _write_manifest(final, set(owned) | set(new), "writing", created)
     for name in new:
         (final / name).parent.mkdir(parents=True, exist_ok=True)
         os.replace(staged / name, final / name)
     _remove_files(final, set(owned) - set(new) - keep)
-    _write_manifest(final, set(new) | keep)
+    _write_manifest(final, set(new) | keep, created=created)
     shutil.rmtree(staged, ignore_errors=True)
     return final
 
 
+def _exchangeable(final: Path) -> bool:
+    """``final`` may be swapped whole for its staging folder: a real folder (not a link, whose
+    target would be left behind) that is not the current folder or one above it (a shell sitting
+    in it would be left in a deleted folder)."""
+    if final.is_symlink():
+        return False
+    try:
+        here = Path.cwd().resolve()
+    except OSError:
+        return False
+    there = final.resolve()
+    return here != there and there not in here.parents
+
+
 def _settle_old(old_dir: Path, final: Path, owned: frozenset[str]) -> None:
     """After an exchange ``old_dir`` holds the earlier result: remove ddarm's files from it;
-    anything else (a file a user put there a moment before the swap) goes back to ``final``."""
+    anything else (a file a user put there a moment before the swap) goes back to ``final``.
+    Its manifest goes last: until then, a kill leaves a folder that :func:`stale` knows as
+    ddarm's."""
     _remove_files(old_dir, owned)
-    with contextlib.suppress(FileNotFoundError):
-        (old_dir / MANIFEST).unlink()
     for p in list(old_dir.iterdir()) if old_dir.is_dir() else []:
         target = final / p.name
-        if not target.exists():
+        if p.name != MANIFEST and not target.exists():
             os.rename(p, target)
+    with contextlib.suppress(FileNotFoundError):
+        (old_dir / MANIFEST).unlink()
     with contextlib.suppress(OSError):
         old_dir.rmdir()
     if old_dir.exists():  # a name taken on both sides: keep it, marked for a person to look
@@ -378,12 +450,14 @@ def discard(staged: Path) -> None:
 
 
 @contextlib.contextmanager
-def output_folder(final: Path, force: bool = False, merge: bool = False) -> Iterator[Path]:
+def output_folder(
+    final: Path, force: bool = False, merge: bool = False, names: Iterable[str] = ()
+) -> Iterator[Path]:
     """Write into the staging folder this yields; on a clean exit its files are put at
     ``final`` (:func:`commit`). An :class:`OSError` while writing (a full disk) removes the
     staging folder, leaves ``final`` as it was and raises :class:`OutputError` (exit 1)."""
     final = Path(final)
-    staged = stage(final, force)
+    staged = stage(final, force, names)
     try:
         yield staged
         commit(staged, final, force, merge)
@@ -419,7 +493,7 @@ def failed_folder(final: Path, force: bool = False) -> Path:
     for i in range(1, 100):
         cand = final.parent / (f"{final.name}.failed" + (f"-{i}" if i > 1 else ""))
         try:
-            claim(cand, force)
+            claim(cand, force, RUN_FILES)
         except InputError:
             continue
         return cand
@@ -429,21 +503,23 @@ def failed_folder(final: Path, force: bool = False) -> Path:
 # --- single files ---------------------------------------------------------------------------
 
 
-def claim_file(final: Path, force: bool = False) -> None:
+def claim_file(final: Path, option: str | None = None) -> None:
     """Check, before anything runs, that ddarm may write the file ``final``: it is not a folder
-    and, where it exists, ddarm wrote it (its folder's manifest lists it), unless ``force``."""
+    and, where it exists, ddarm wrote it (its folder's manifest lists it):
+    :class:`ForeignFileError` otherwise, naming ``option`` (the command-line option that
+    named the file) in its advice."""
     final = Path(final)
     if final.is_dir():
         raise InputError(f"{final}: is a folder (a file goes there)")
-    if final.exists() and not force and not owns_file(final):
-        raise ForeignFolderError(final.parent, [final.name], "already holds a file")
+    if final.exists() and not owns_file(final):
+        raise ForeignFileError(final, option)
 
 
-def replace_file(final: Path, write: Callable[[Path], object], force: bool = False) -> Path:
+def replace_file(final: Path, write: Callable[[Path], object], option: str | None = None) -> Path:
     """Write one file through a temporary sibling and ``os.replace``, and list it in its
     folder's manifest: ``write(tmp_path)`` writes it; a reader never sees it half written. An
-    existing file that ddarm did not write there is not replaced (:class:`ForeignFolderError`)
-    unless ``force``."""
+    existing file that ddarm did not write there is never replaced (:class:`ForeignFileError`,
+    its advice naming ``option``)."""
     final = Path(final)
     if final.is_dir():
         raise InputError(f"{final}: is a folder (a file goes there)")
@@ -452,7 +528,7 @@ def replace_file(final: Path, write: Callable[[Path], object], force: bool = Fal
         folder.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise InputError(f"{final}: cannot write there ({exc.strerror or exc})") from None
-    claim_file(final, force)
+    claim_file(final, option)
     sweep_stale(folder)
     tmp = folder / f".{final.name}.partial-{os.getpid()}-{uuid.uuid4().hex[:8]}{final.suffix}"
     try:
@@ -461,7 +537,8 @@ def replace_file(final: Path, write: Callable[[Path], object], force: bool = Fal
             os.fsync(fh.fileno())
         os.replace(tmp, final)
         m = read_manifest(folder)  # again: another writer may have added to it meanwhile
-        _write_manifest(folder, (m.files if m is not None else frozenset()) | {final.name})
+        files = (m.files if m is not None else frozenset()) | {final.name}
+        _write_manifest(folder, files, created=m is not None and m.created)
     except OSError as exc:
         with contextlib.suppress(OSError):
             tmp.unlink()
@@ -476,7 +553,7 @@ def own_file(path: Path) -> None:
     m = read_manifest(path.parent)
     files = m.files if m is not None else frozenset()
     if path.name not in files:
-        _write_manifest(path.parent, files | {path.name})
+        _write_manifest(path.parent, files | {path.name}, created=m is not None and m.created)
 
 
 def owns_file(path: Path) -> bool:

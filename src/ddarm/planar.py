@@ -326,9 +326,9 @@ def save(sc: PlanarScenario, run: PlanarRun, out_dir: Path, force: bool = False)
     """run.npz (t_s, q_rad, joints_xy) and summary.json as the folder ``out_dir``, whole or
     not at all (:mod:`ddarm.outputs`); the plot is the viz layer's
     (:func:`ddarm.viz.planar_plots.write_planar_plots`)."""
-    from ddarm.outputs import output_folder
+    from ddarm.outputs import RUN_FILES, output_folder
 
-    with output_folder(Path(out_dir), force) as staged:
+    with output_folder(Path(out_dir), force, names=RUN_FILES) as staged:
         write_into(sc, run, staged)
     return {"npz": Path(out_dir) / "run.npz", "summary": Path(out_dir) / "summary.json"}
 

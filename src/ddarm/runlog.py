@@ -605,10 +605,10 @@ class RunLog:
         from ddarm import outputs
 
         final = Path(out_dir)
-        outputs.claim(final, force)
+        outputs.claim(final, force, outputs.RUN_FILES)
         if self.error is not None and outputs.holds_complete_result(final):
             final = outputs.failed_folder(final, force)
-        with outputs.output_folder(final, force) as staged:
+        with outputs.output_folder(final, force, names=outputs.RUN_FILES) as staged:
             self.write_into(staged)
         return {"npz": final / "run.npz", "summary": final / "summary.json"}
 

@@ -42,7 +42,8 @@ ForceOption = Annotated[
     typer.Option(
         "--force",
         help="write into an output folder that holds files ddarm did not write: ddarm's files "
-        "go beside them, replacing only files of the names it writes; nothing is deleted",
+        "go beside them, and none of them is replaced or deleted (a file of a name ddarm "
+        "writes is refused, --force or not)",
     ),
 ]
 
@@ -244,8 +245,9 @@ def run(
         checkpoint.refuse_stale(out_dir)  # a killed run's chunks are never overwritten
         outside = checkpoint.outside_recording(inv, out_dir)
         if outside is not None:
-            outputs.claim_file(outside, force)
-        staged = outputs.stage(out_dir, force)
+            outputs.claim_file(outside, "--rrd")
+        inside = [] if rrd is None or outside is not None else [rrd.name]
+        staged = outputs.stage(out_dir, force, [*outputs.RUN_FILES, *inside])
         if ends:
             cp = checkpoint.Checkpointer(checkpoint.folder_for(out_dir), sim, ends, inv)
             try:
@@ -289,7 +291,7 @@ def run(
                 from ddarm.viz.recording import write_recording
 
                 outputs.replace_file(
-                    outside, lambda tmp: write_recording(log, sim, tmp, force_arrow), force
+                    outside, lambda tmp: write_recording(log, sim, tmp, force_arrow), "--rrd"
                 )
         outputs.commit(staged, final, force)
     except OSError as exc:
@@ -298,6 +300,17 @@ def run(
     except DdarmError as exc:
         outputs.discard(staged)
         raise _fail(exc) from None
+    except KeyboardInterrupt:  # Ctrl-C while the outputs were written: none is put in place
+        outputs.discard(staged)
+        kept = f"; {final}/ is as it was" if final.exists() else ""
+        if cp is not None and log.error is None:
+            cp.close()  # it holds every tick: a recovery is the whole run
+            folder = checkpoint.folder_for(out_dir)
+            _say(f"interrupted while writing the outputs{kept}. The run itself completed, and "
+                 f"its checkpoint holds every tick: ddarm recover {folder}")  # fmt: skip
+        else:
+            _say(f"interrupted while writing the outputs{kept}; run it again")
+        raise typer.Exit(130) from None
     if cp is not None:
         cp.discard()
     if rrd is not None:
@@ -613,10 +626,10 @@ def _run_planar(
 
     sc = load_planar_scenario(scenario, sets)
     out_dir = out or Path("out") / sc.name
-    outputs.claim(out_dir, force)  # before the run
+    outputs.claim(out_dir, force, outputs.RUN_FILES)  # before the run
     with err.status(f"{sc.name} …"):
         run = planar.run_scenario(sc)
-    with outputs.output_folder(out_dir, force) as staged:
+    with outputs.output_folder(out_dir, force, names=outputs.RUN_FILES) as staged:
         planar.write_into(sc, run, staged)
         if plots:
             from ddarm.viz.planar_plots import write_planar_plots
@@ -760,7 +773,7 @@ def robustness(
         )
     out_dir = out or Path("out") / "robustness"
     try:
-        staged = outputs.stage(out_dir, force)
+        staged = outputs.stage(out_dir, force, ["robustness.json", "robustness.png"])
     except InputError as exc:
         raise _fail(exc) from None
     try:
@@ -836,16 +849,16 @@ def map_(
         outputs.claim(out_dir, force)
         out_dir.mkdir(parents=True, exist_ok=True)
         store = out_dir / results_name("map", scenario, [gy, gx], sets)
-        outputs.claim_file(store, force)
+        outputs.claim_file(store, "--out")
         with _counting("map", len(gx[1]) * len(gy[1])) as progress, _ddarm_warnings():
             m = sm.run_map(scenario, gx, gy, sets, workers, store, resume, fresh, progress, on)
         boundary = sm.continuous_boundary(scenario, gx[0], gy[0], gy[1], sets)
         sampled = sm.sampled_boundary(scenario, gx[0], gy[0], gy[1], sets)
         for r in m.rows:
             r.pop("_trace", None)
-        outputs.replace_file(out_dir / "map.csv", lambda p: sm.write_table(m, p), force)
+        outputs.replace_file(out_dir / "map.csv", lambda p: sm.write_table(m, p), "--out")
         outputs.replace_file(
-            out_dir / "map.png", lambda p: sm.plot(m, metric, p, boundary, sampled), force
+            out_dir / "map.png", lambda p: sm.plot(m, metric, p, boundary, sampled), "--out"
         )
     except OSError as exc:
         raise _fail(outputs.OutputError(out_dir, exc)) from None
@@ -939,9 +952,9 @@ def sweep(
         grids = [parse_grid(g) for g in grid]
         sets = [*(controller_override(controller) if controller else []), *(set_ or [])]
         results = results or Path("out") / results_name(f"sweep_{name}", scenario, grids, sets)
-        outputs.claim_file(results, force)
+        outputs.claim_file(results, "--results")
         if figures:
-            outputs.claim_file(figure or Path("out") / f"sweep_{name}.png", force)
+            outputs.claim_file(figure or Path("out") / f"sweep_{name}.png", "--figure")
         n = 1
         for _, values in grids:
             n *= len(values)
@@ -992,7 +1005,7 @@ def sweep(
         ]
         title = f"sweep of {name}" + (f" under {controller}" if controller else "")
         try:
-            outputs.replace_file(path, lambda p: panel_figure(panels, title, p), force)
+            outputs.replace_file(path, lambda p: panel_figure(panels, title, p), "--figure")
         except DdarmError as exc:
             raise _fail(exc) from None
         err.print(f"figure: {path}", markup=False)
@@ -1269,6 +1282,7 @@ def identify(
                 hysteresis_figures(dx, dxd, df, K, C, staged)
         except DdarmError as exc:
             raise _fail(exc) from None
+        _say(f"figures in {out}/ (hysteresis_position.png, hysteresis_velocity.png)")
     d = ident.as_dict()
     if json_:
         sys.stdout.write(dumps(d) + "\n")
@@ -1414,7 +1428,13 @@ def _list_stale(folder: Path, clean: bool, json_: bool) -> None:
         left = d.name.endswith(checkpoint.SUFFIX) and (d / "meta.json").is_file()
         if left and not checkpoint.live(d):
             size = sum(f.stat().st_size for f in d.rglob("*") if f.is_file())
-            found.append({"kind": "checkpoint", "path": str(d), "bytes": size})
+            try:
+                checkpoint.read_meta(d)
+                damaged = None
+            except InputError as exc:
+                damaged = str(exc)
+            found.append({"kind": "checkpoint", "path": str(d), "bytes": size,
+                          "damaged": damaged})  # fmt: skip
     if clean:
         for d in folders:
             outputs.sweep_stale(d)
@@ -1423,7 +1443,10 @@ def _list_stale(folder: Path, clean: bool, json_: bool) -> None:
         return
     for f in found:
         what = "removed" if clean and f["kind"] == "staging" else f["kind"]
-        hint = f"  (ddarm recover {f['path']})" if f["kind"] == "checkpoint" else ""
+        hint = ""
+        if f["kind"] == "checkpoint":
+            hint = (f"  (damaged, cannot be recovered: remove it with rm -r {f['path']})"
+                    if f.get("damaged") else f"  (ddarm recover {f['path']})")  # fmt: skip
         _say(f"{what:10s} {f['bytes'] / 1e6:8.2f} MB  {f['path']}{hint}")
     n = sum(f["kind"] == "staging" for f in found)
     _say(f"{len(found)} left by killed runs under {folder}/"
