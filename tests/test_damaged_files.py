@@ -367,7 +367,7 @@ def test_the_intact_outputs_pass_every_check(real, tmp_path):
     args = ["sweep", "ch6_fig6_1_proportional", "--grid", "controller.gains.k_fp=0.25", "--set",
             SET, "--set", f'controller.law="{tmp_path / "boom.py"}:Boom"', "--workers", "1",
             "--no-figures", "--results", str(failed)]  # fmt: skip
-    assert runner.invoke(app, args).exit_code == 0
+    assert runner.invoke(app, args).exit_code == 1  # a sweep with a failed point exits 1
     assert json.loads(failed.read_text())["status"] == "failed"
     said = " ".join(runner.invoke(app, [*args, "--resume"]).output.split())
     assert "(1 of 1 points resumed)" in said and "dropped" not in said, said

@@ -11,10 +11,11 @@ import sys
 import time
 from pathlib import Path
 
-from ddarm.sweep import Results, sweep
+from ddarm.sweep import Results, parse_grid, sweep
 
 SCENARIO = "ch6_fig6_1_proportional"
-VALUES = [0.0, 0.15, 0.3, 0.45, 0.6, 0.75]
+GRID = "controller.gains.k_fp=0:0.77:12"
+VALUES = parse_grid(GRID)[1]
 SAME = ("status", "stable", "contact_losses", "peak_force_true_N", "steady_force_meas_N")
 KEY = "controller.gains.k_fp"
 
@@ -24,7 +25,7 @@ def test_killing_a_sweep_and_its_resume_loses_no_row(tmp_path: Path):
     and at a random moment after it: every row on disk before a kill is still there after
     it, and a last resume completes the grid with rows equal to an uninterrupted sweep's."""
     path = tmp_path / "r.jsonl"
-    base = [sys.executable, "-m", "ddarm", "sweep", SCENARIO, "--grid", f"{KEY}=0:0.75:6",
+    base = [sys.executable, "-m", "ddarm", "sweep", SCENARIO, "--grid", GRID,
             "--set", "duration_s=3", "--workers", "1", "--no-figures",
             "--results", str(path)]  # fmt: skip
     rng = random.Random(8)
@@ -37,7 +38,7 @@ def test_killing_a_sweep_and_its_resume_loses_no_row(tmp_path: Path):
         while len(Results(path).read()) < want and proc.poll() is None:
             assert time.monotonic() - t0 < 180, "no row was written"
             time.sleep(0.01)
-        time.sleep(rng.uniform(0.0, 0.4))  # inside the next point's run or its append
+        time.sleep(rng.uniform(0.0, 0.1))  # inside the next point's run or its append
         proc.send_signal(signal.SIGKILL)
         proc.wait()
         now = [r[KEY] for r in Results(path).read()]

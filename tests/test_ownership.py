@@ -191,6 +191,20 @@ def test_a_user_file_added_to_a_run_folder_survives_the_next_run(tmp_path: Path)
     assert json.loads((out / outputs.MANIFEST).read_text())["state"] == "complete"
 
 
+def test_a_users_file_inside_ddarms_plots_folder_stays(tmp_path: Path):
+    """A file a user put into a run's plots/ folder: the next run with plots writes its own
+    beside it, one without removes only ddarm's plots; the user's file stays each time."""
+    out = tmp_path / "o"
+    args = ["run", "press_soft", "--set", "duration_s=0.1", "--out", str(out)]
+    assert _invoke(*args).exit_code == 0
+    (out / "plots" / "annotated.png").write_bytes(b"mine")
+    assert _invoke(*args).exit_code == 0
+    assert (out / "plots" / "force.png").is_file()
+    assert _invoke(*args, "--no-plots").exit_code == 0
+    assert sorted(p.name for p in (out / "plots").iterdir()) == ["annotated.png"]
+    assert (out / "plots" / "annotated.png").read_bytes() == b"mine"
+
+
 def test_a_failed_run_goes_beside_a_complete_result(tmp_path: Path, monkeypatch):
     """A law that raises at t = 0.1 s after a complete run into the same folder: exit 1, its
     partial log in NAME.failed/ (the message says where), the complete result and its plots

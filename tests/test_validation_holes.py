@@ -3,6 +3,7 @@ broke a run (a traceback, a wrong exit code, a silent exit, an emoji) is refused
 
 from __future__ import annotations
 
+import json
 import os
 import re
 import subprocess
@@ -151,17 +152,30 @@ def test_a_start_beyond_the_workspace_or_the_joints_ranges_is_bad_input(tmp_path
     assert words in " ".join(r.stderr.split()) and "Traceback" not in r.stderr
 
 
+def test_analyze_takes_a_negative_gain():
+    """A negative gain is valid (the impact law's K_fp = -0.75, ch. 5): analyze gives its
+    margins, exit 0."""
+    from typer.testing import CliRunner
+
+    from ddarm.cli.app import app
+
+    r = CliRunner().invoke(app, ["analyze", "--law", "proportional", "--gain", "-0.75", "--json"])
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["gain"] == -0.75
+
+
 @pytest.mark.parametrize(
     ("args", "words"),
     [
-        (["--gain", "nan"], "--gain nan: expected a finite gain > 0"),
-        (["--gain", "inf"], "--gain inf: expected a finite gain > 0"),
+        (["--gain", "nan"], "--gain nan: expected a finite, nonzero gain"),
+        (["--gain", "inf"], "--gain inf: expected a finite, nonzero gain"),
+        (["--gain", "0"], "--gain 0.0: expected a finite, nonzero gain"),
         (["--set", "mA=nan"], "mA: expected a finite number, got nan"),
         (["--set", "mA=-1"], "mA: expected a number > 0, got -1"),
         (["--set", "k2=0"], "k2: expected a number > 0, got 0"),
         (["--set", "c3=-5"], "c3: expected a number >= 0, got -5"),
         (["--set", "filter_a_rad_s=inf"], "filter_a_rad_s: expected a finite number"),
-        (["--gains", "-1:1:3"], "--gains: expected finite gains >= 0, got -1, 0, 1"),
+        (["--gains", "nan,1"], "--gains: invalid scenario gain: values must be finite, got nan"),
         (["--gains", "1:2:x"], "--gains: invalid scenario gain: COUNT must be a whole number"),
     ],
 )

@@ -230,8 +230,9 @@ def foreign_entries(folder: Path) -> list[str]:
 def claim(folder: Path, force: bool = False, names: Iterable[str] = ()) -> None:
     """Check, before anything runs, that ddarm may write its outputs into ``folder`` (see the
     module): :class:`ForeignFolderError` where it holds files and no manifest, unless
-    ``force``; :class:`ClashError` where a file or folder of one of ``names`` (what ddarm will
-    write there, top level) is there and not ddarm's, force or not; :class:`InputError` where
+    ``force``; :class:`ClashError` where a file of one of ``names`` (what ddarm will write
+    there, top level) is there and not ddarm's, force or not (the files it writes inside a
+    folder are checked as they are put in place, :func:`commit`); :class:`InputError` where
     it is a file."""
     folder = Path(folder)
     if folder.exists() and not folder.is_dir():
@@ -244,7 +245,7 @@ def claim(folder: Path, force: bool = False, names: Iterable[str] = ()) -> None:
         if entries:
             raise ForeignFolderError(folder, entries)
     foreign = set(foreign_entries(folder))
-    clash = sorted(e for e in foreign for n in names if e == n or e.startswith(n.rstrip("/") + "/"))
+    clash = sorted(foreign & set(names))  # a user's file inside ddarm's plots/ may stay there
     if clash:
         raise ClashError(folder, clash)
 

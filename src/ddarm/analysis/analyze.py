@@ -119,11 +119,12 @@ def analyze(
         raise UnknownNameError("law", law, LAW_GAINS)
     if out is not None:
         outputs.claim(Path(out), force)  # before any work
-    if gain is not None and not (np.isfinite(gain) and gain > 0):
-        raise InputError(f"--gain {gain}: expected a finite gain > 0")
-    if gains is not None and not (np.all(np.isfinite(gains)) and np.all(np.asarray(gains) >= 0)):
+    # any sign: a negative gain is the impact law's (K_fp = -0.75, ch. 5); zero leaves no loop
+    if gain is not None and not (np.isfinite(gain) and gain != 0):
+        raise InputError(f"--gain {gain}: expected a finite, nonzero gain")
+    if gains is not None and not np.all(np.isfinite(gains)):
         shown = ", ".join(f"{g:g}" for g in np.asarray(gains)[:5])
-        raise InputError(f"--gains: expected finite gains >= 0, got {shown}, ...")
+        raise InputError(f"--gains: expected finite gains, got {shown}, ...")
     plant_sets, law_sets, scen_sets = parse_sets(sets or [])
     params, model = resolve_plant(plant, plant_sets, scen_sets)
     G = params.tf_fourth_order() if model == "fourth" else params.tf_second_order()

@@ -849,7 +849,8 @@ def map_(
         outputs.claim(out_dir, force)
         out_dir.mkdir(parents=True, exist_ok=True)
         store = out_dir / results_name("map", scenario, [gy, gx], sets)
-        outputs.claim_file(store, "--out")
+        if not resume:  # --resume appends to its rows; otherwise the file is started anew
+            outputs.claim_file(store, "--out")
         with _counting("map", len(gx[1]) * len(gy[1])) as progress, _ddarm_warnings():
             m = sm.run_map(scenario, gx, gy, sets, workers, store, resume, fresh, progress, on)
         boundary = sm.continuous_boundary(scenario, gx[0], gy[0], gy[1], sets)
@@ -952,7 +953,8 @@ def sweep(
         grids = [parse_grid(g) for g in grid]
         sets = [*(controller_override(controller) if controller else []), *(set_ or [])]
         results = results or Path("out") / results_name(f"sweep_{name}", scenario, grids, sets)
-        outputs.claim_file(results, "--results")
+        if not resume:  # --resume appends to its rows; otherwise the file is started anew
+            outputs.claim_file(results, "--results")
         if figures:
             outputs.claim_file(figure or Path("out") / f"sweep_{name}.png", "--figure")
         n = 1
