@@ -586,7 +586,8 @@ def recover(
     too; the missing ticks are named). A run recovered whole has the status it would have had;
     a partial one is failed, and goes beside a complete result (NAME.failed) rather than
     replacing it. The scenario is resolved again as the run was invoked. The checkpoint is
-    kept unless --clean; a running run's checkpoint is refused."""
+    kept unless --clean; a running run's checkpoint is refused. Exit 0 when the recovery
+    succeeds, whatever the run's status (summary.json says it)."""
     try:
         with _ddarm_warnings():
             r = checkpoint.recover(folder, out, rrd, clean, force)
