@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from test_platform import BAD_LAWS
 from typer.testing import CliRunner
 
 import ddarm
@@ -25,28 +26,6 @@ from ddarm.errors import InputError, RunFailedError
 from ddarm.runlog import RunLog
 
 SHORT = ["--set", "duration_s=0.1", "--no-plots"]
-
-BOOM = """
-import numpy as np
-import ddarm
-from dataclasses import dataclass, field
-
-
-@dataclass(frozen=True)
-class G:
-    k_p: float = 0.3
-    position: ddarm.PositionGains = field(default_factory=ddarm.PositionGains)
-
-
-class Boom(ddarm.HybridController):
-    law = "boom"
-    Gains = G
-
-    def force_command(self, obs, ref, f_c):
-        if ref.t_s > 0.1:
-            raise ZeroDivisionError("a bug in the law")
-        return f_c
-"""
 
 
 def _user_folder(folder: Path) -> dict[str, bytes]:
@@ -210,7 +189,7 @@ def test_a_failed_run_goes_beside_a_complete_result(tmp_path: Path, monkeypatch)
     partial log in NAME.failed/ (the message says where), the complete result and its plots
     untouched; a second failure replaces only the first failure."""
     monkeypatch.chdir(tmp_path)
-    (tmp_path / "boom.py").write_text(BOOM)
+    (tmp_path / "boom.py").write_text(BAD_LAWS)  # its Boom raises at t > 0.1 s
     out = tmp_path / "out" / "integral"
     args = ["run", "ch6_fig6_2_integral", "--set", "duration_s=0.3", "--out", str(out)]
     assert _invoke(*args).exit_code == 0
@@ -231,7 +210,7 @@ def test_a_failed_run_with_no_complete_result_goes_in_place(tmp_path: Path, monk
     """Where no complete result is there, the partial log is written in the folder itself
     (nothing to protect)."""
     monkeypatch.chdir(tmp_path)
-    (tmp_path / "boom.py").write_text(BOOM)
+    (tmp_path / "boom.py").write_text(BAD_LAWS)  # its Boom raises at t > 0.1 s
     out = tmp_path / "o"
     r = _invoke("run", "ch6_fig6_2_integral", "--controller", "boom.py:Boom",
                 "--set", "duration_s=0.3", "--out", str(out), "--no-plots")  # fmt: skip

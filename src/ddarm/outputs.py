@@ -459,8 +459,17 @@ def output_folder(
     staging folder, leaves ``final`` as it was and raises :class:`OutputError` (exit 1)."""
     final = Path(final)
     staged = stage(final, force, names)
-    try:
+    with filling(staged, final, force, merge):
         yield staged
+
+
+@contextlib.contextmanager
+def filling(staged: Path, final: Path, force: bool = False, merge: bool = False) -> Iterator[None]:
+    """The block writes into ``staged`` (from :func:`stage`); on a clean exit its files are put
+    at ``final`` (:func:`commit`). Any exception removes the staging folder and leaves ``final``
+    as it was; an :class:`OSError` (a full disk) is raised as :class:`OutputError` (exit 1)."""
+    try:
+        yield
         commit(staged, final, force, merge)
     except OSError as exc:
         discard(staged)

@@ -284,8 +284,9 @@ def run(
     except InputError as exc:
         outputs.discard(staged)
         raise _fail(exc) from None
+    status = err.status("writing the outputs …") if rrd is not None else contextlib.nullcontext()
     try:  # everything into the staging folder, then in place at once (ddarm.outputs)
-        with err.status("writing the outputs …") if rrd is not None else contextlib.nullcontext():
+        with outputs.filling(staged, final, force), status:
             checkpoint.write_outputs(log, sim, staged, final, inv)
             if outside is not None:
                 from ddarm.viz.recording import write_recording
@@ -293,15 +294,9 @@ def run(
                 outputs.replace_file(
                     outside, lambda tmp: write_recording(log, sim, tmp, force_arrow), "--rrd"
                 )
-        outputs.commit(staged, final, force)
-    except OSError as exc:
-        outputs.discard(staged)
-        raise _fail(outputs.OutputError(final, exc)) from None
     except DdarmError as exc:
-        outputs.discard(staged)
         raise _fail(exc) from None
     except KeyboardInterrupt:  # Ctrl-C while the outputs were written: none is put in place
-        outputs.discard(staged)
         kept = f"; {final}/ is as it was" if final.exists() else ""
         if cp is not None and log.error is None:
             cp.close()  # it holds every tick: a recovery is the whole run
@@ -778,21 +773,14 @@ def robustness(
     except InputError as exc:
         raise _fail(exc) from None
     try:
-        total = len(scenarios) * (1 + 2 * len(rb.SUITE))
-        with _counting("robustness", total) as progress, _ddarm_warnings():
-            rows = rb.run(scenarios, set_ or [], workers, progress, on)
-        (staged / "robustness.json").write_text(dumps(rows, indent=2) + "\n")
-        rb.plot(rows, staged / "robustness.png")
-        outputs.commit(staged, out_dir, force)
-    except OSError as exc:
-        outputs.discard(staged)
-        raise _fail(outputs.OutputError(out_dir, exc)) from None
+        with outputs.filling(staged, out_dir, force):
+            total = len(scenarios) * (1 + 2 * len(rb.SUITE))
+            with _counting("robustness", total) as progress, _ddarm_warnings():
+                rows = rb.run(scenarios, set_ or [], workers, progress, on)
+            (staged / "robustness.json").write_text(dumps(rows, indent=2) + "\n")
+            rb.plot(rows, staged / "robustness.png")
     except DdarmError as exc:
-        outputs.discard(staged)
         raise _fail(exc) from None
-    except BaseException:
-        outputs.discard(staged)
-        raise
     if json_:
         sys.stdout.write(dumps(rows) + "\n")
         return
@@ -1140,13 +1128,9 @@ def reproduce(
         from ddarm.reproduce.gallery import write_gallery
 
         try:
-            md, page = write_gallery(claims, written, staged)
-            outputs.commit(staged, out, force, merge=True)
-        except OSError as exc:
-            outputs.discard(staged)
-            raise _fail(outputs.OutputError(out, exc)) from None
+            with outputs.filling(staged, out, force, merge=True):
+                md, page = write_gallery(claims, written, staged)
         except DdarmError as exc:
-            outputs.discard(staged)
             raise _fail(exc) from None
         err.print(f"gallery: {out / page.name} (and {md.name})", markup=False)
     if not all(c.passed for c in claims):
