@@ -53,7 +53,7 @@ bench: $(STAMP)
 	cd benchmarks && ../$(BIN)/python bench_loop.py && ../$(BIN)/python bench_floor.py && ../$(BIN)/python bench_potentials.py && ../$(BIN)/python bench_recording.py && ../$(BIN)/python bench_sweep.py
 
 convergence: $(STAMP)
-	$(BIN)/python -m ddarm.analysis.convergence
+	$(BIN)/python -m ddarm.studies.convergence
 
 clean:
 	rm -rf $(VENV) out build dist src/ddarm.egg-info .pytest_cache .mypy_cache .ruff_cache

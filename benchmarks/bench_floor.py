@@ -18,7 +18,7 @@ import mujoco
 import numpy as np
 import pinocchio as pin
 
-from ddarm import loop
+from ddarm.run import loop
 from ddarm.scenario import load_scenario
 
 REPEATS = 7

@@ -3,7 +3,7 @@
 Bare physics: ``mj_step`` with the same model and the same substeps per tick, replaying the
 torques the loop sent to the motors, tick by tick: the same trajectory and the same contacts,
 so the ratio is what the loop adds to the physics. Full loop: sensors, Pinocchio, controller
-and recording (``ddarm.loop.run``'s tick loop, the time it reports as ``wall_time_s``).
+and recording (``ddarm.run.loop.run``'s tick loop, the time it reports as ``wall_time_s``).
 Targets: full / bare <= 1.3 on the 10 s press; <= 1.5 on ``full_task`` (9 s: potentials in
 free space, then impact, blend and integral force control; issue 12). The two are timed
 alternately, and each reported as the best of ``REPEATS`` runs, so that a busy machine slows
@@ -26,7 +26,7 @@ import time
 import mujoco
 import numpy as np
 
-from ddarm import loop
+from ddarm.run import loop
 from ddarm.scenario import load_scenario
 
 REPEATS = 25

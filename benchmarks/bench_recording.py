@@ -10,7 +10,7 @@ import tempfile
 import time
 from pathlib import Path
 
-from ddarm import loop
+from ddarm.run import loop
 from ddarm.scenario import load_scenario
 from ddarm.viz.recording import write_recording
 

@@ -1,6 +1,6 @@
 """A sweep's speed on the backends (``make bench``): a 16-point sweep on this machine's two
 cores, serial (one process) against the local process pool and against a Ray cluster (a
-local two-CPU head, :func:`ddarm.cluster.local_head`). Target: both at least 1.8x faster than
+local two-CPU head, :func:`ddarm.batch.cluster.local_head`). Target: both at least 1.8x faster than
 serial. Each Ray sweep is a new Ray job, whose workers import ddarm on their first task, as a
 user's sweep does; then the same from one connection (a script's several sweeps), its
 workers warm. Best of ``ROUNDS``, the three alternating (this machine's speed drifts by
@@ -19,9 +19,10 @@ import pickle
 import statistics
 import time
 
-from ddarm.cluster import connected, local_head
+from ddarm.batch.cluster import connected, local_head
+from ddarm.batch.jobs import Backend
+from ddarm.batch.sweep import run_point, sweep
 from ddarm.scenario import load_scenario
-from ddarm.sweep import Backend, run_point, sweep
 
 SCENARIO = "ch6_fig6_2_integral"
 GRID = [("controller.gains.k_fi", [round(5.0 + i, 6) for i in range(16)])]
@@ -95,14 +96,14 @@ def _ceiling() -> tuple[float, float]:
 
 
 def _overhead(address: str) -> tuple[float, float]:
-    from ddarm.cluster import call_job
+    from ddarm.batch.cluster import call_job
 
     rs = load_scenario(SCENARIO, ["duration_s=3"])
     point = {"duration_s": 3}
     here, there = [], []
     with connected(address) as ray:
         task = ray.remote(num_cpus=1, max_retries=1)(call_job)
-        args = pickle.dumps((rs, point))  # as ddarm.cluster.run_jobs sends a job
+        args = pickle.dumps((rs, point))  # as ddarm.batch.cluster.run_jobs sends a job
         ray.get(task.remote(run_point, args))  # a warm worker
         for _ in range(REPEATS):
             t0 = time.perf_counter()

@@ -1,9 +1,9 @@
 """mkdocs hooks of the ddarm site: the generated pages and the math renderer.
 
-- ``<!-- generated: cli -->`` becomes the command-line reference (:mod:`ddarm.cli.reference`,
+- ``<!-- generated: cli -->`` becomes the command-line reference (:mod:`ddarm.cli.docs_reference`,
   typer's generator over the app itself);
-- ``<!-- generated: schema -->`` becomes the scenario schema (:mod:`ddarm.scenario.reference`,
-  read off the pydantic models);
+- ``<!-- generated: schema -->`` becomes the scenario schema
+  (:mod:`ddarm.scenario.schema_reference`, read off the pydantic models);
 - ``<!-- generated: gallery -->`` becomes the reproduction gallery that ``ddarm reproduce all``
   wrote (``DDARM_GALLERY``, default ``out/reproduce``), its figures copied into the site;
 - the docstrings' reST roles become plain code spans in the API reference;
@@ -119,11 +119,11 @@ def on_page_content(html: str, page, config, files) -> str:
 
 def on_page_markdown(markdown: str, page, config, files) -> str:
     if "<!-- generated: cli -->" in markdown:
-        from ddarm.cli.reference import cli_markdown
+        from ddarm.cli.docs_reference import cli_markdown
 
         markdown = markdown.replace("<!-- generated: cli -->", cli_markdown())
     if "<!-- generated: schema -->" in markdown:
-        from ddarm.scenario.reference import schema_markdown
+        from ddarm.scenario.schema_reference import schema_markdown
 
         markdown = markdown.replace("<!-- generated: schema -->", schema_markdown())
     if "<!-- generated: gallery -->" in markdown:

@@ -6,14 +6,14 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ddarm import loop
+from ddarm.control.controller import ReferenceSample
 from ddarm.control.impedance import ImpedanceController, ImpedanceGains
 from ddarm.control.impedance_acceleration import (
     AccelerationImpedanceController,
     AccelerationImpedanceGains,
 )
 from ddarm.dynamics import ArmModel
-from ddarm.reference import ReferenceSample
+from ddarm.run import loop
 from ddarm.scenario import load_scenario
 from ddarm.sensing import Observation
 

@@ -98,7 +98,7 @@ def test_cli_analyze_json_and_figures(tmp_path):
         assert key in d
     assert len(d["poles"]) == 4 and abs(d["gain_margin"] - 1.2055) < 1e-3
     assert {p.name for p in tmp_path.iterdir()} == {
-        ".ddarm-manifest.json",  # the files ddarm wrote there (ddarm.outputs)
+        ".ddarm-manifest.json",  # the files ddarm wrote there (ddarm.results.outputs)
         "root_locus.png",
         "root_locus_enlarged.png",
         "bode.png",
@@ -155,9 +155,9 @@ def test_an_arm_without_the_quill_is_refused_by_the_fourth_order_model(monkeypat
     gets an error naming plant.model, not the last body's mass read by index −1."""
     import mujoco
 
-    from ddarm import loop
-    from ddarm.analysis.presets import fourth_order_of
     from ddarm.errors import ScenarioError
+    from ddarm.run import loop
+    from ddarm.run.plant_params import fourth_order_of
     from ddarm.scenario import load_scenario
 
     sim = loop.build(load_scenario("ch6_fig6_2_integral"))

@@ -10,7 +10,6 @@ import control
 import numpy as np
 import pytest
 
-from ddarm import loop
 from ddarm.potentials import Box
 from ddarm.potentials.rendering import (
     sampled_stiffness_limit,
@@ -19,7 +18,8 @@ from ddarm.potentials.rendering import (
 )
 from ddarm.potentials.spec import build_obstacle
 from ddarm.reproduce.claims import run_cached
-from ddarm.runlog import free_space_chatter
+from ddarm.results.metrics import free_space_chatter
+from ddarm.run import loop
 from ddarm.scenario import load_scenario
 
 DD_ARM_SCENARIOS = (

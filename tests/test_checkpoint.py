@@ -16,9 +16,10 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from ddarm import checkpoint, loop
 from ddarm.cli.app import app
-from ddarm.runlog import ARRAYS, RunLog
+from ddarm.results import checkpoint
+from ddarm.results.runlog import ARRAYS, RunLog
+from ddarm.run import checkpointing, loop
 from ddarm.scenario import load_scenario
 
 RERUN = str(Path(sys.executable).parent / "rerun")
@@ -136,9 +137,9 @@ def test_a_finished_run_leaves_no_checkpoint_and_short_runs_write_none(tmp_path,
     assert r.exit_code == 0, r.output
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["press_soft"]
     calls: list[int] = []
-    real = checkpoint.Checkpointer.start
+    real = checkpointing.Checkpointer.start
     monkeypatch.setattr(
-        checkpoint.Checkpointer, "start", lambda self: (calls.append(1), real(self))[1]
+        checkpointing.Checkpointer, "start", lambda self: (calls.append(1), real(self))[1]
     )
     r = runner.invoke(app, ["run", "press_soft", "--set", "duration_s=0.5", "--no-plots"])
     assert r.exit_code == 0 and calls == []  # at most 1 s (MIN_RUN_S): no checkpoint
@@ -157,7 +158,7 @@ def test_recover_refuses_a_scenario_that_changed_and_a_folder_that_is_no_checkpo
     sim = loop.build(load_scenario("press_soft", ["duration_s=1.0"]))
     folder = tmp_path / "out" / "x.checkpoint"
     inv = checkpoint.Invocation("press_soft", ("duration_s=1.0",), str(tmp_path), "out/x")
-    cp = checkpoint.Checkpointer(folder, sim, 100, inv)
+    cp = checkpointing.Checkpointer(folder, sim, 100, inv)
     cp.start()
     sim.run(on_chunk=cp.chunk, chunk_ticks=cp.boundaries)
     cp.close()  # as a kill would: the lock goes with the process
@@ -182,7 +183,7 @@ def test_a_stale_checkpoint_blocks_every_run_and_recover_never_replaces_a_newer_
     sim = loop.build(load_scenario("press_soft", ["duration_s=1.0"]))
     folder = tmp_path / "out" / "press_soft.checkpoint"
     inv = checkpoint.Invocation("press_soft", ("duration_s=1.0",), str(tmp_path), "out/press_soft")
-    cp = checkpoint.Checkpointer(folder, sim, 150, inv)
+    cp = checkpointing.Checkpointer(folder, sim, 150, inv)
     cp.start()
     log = sim.run(on_chunk=cp.chunk, chunk_ticks=cp.boundaries)
     cp.close()  # as a kill would: the lock goes with the process

@@ -5,7 +5,7 @@ travels is the resolved scenario, its law by its spec (checked against the sourc
 started with); a wrong address or a missing cluster is a clear error at once.
 
 The cluster is a real one: a local Ray head started with ``ray start --head
---node-ip-address 127.0.0.1`` (:func:`ddarm.cluster.local_head`: token authentication on, as
+--node-ip-address 127.0.0.1`` (:func:`ddarm.batch.cluster.local_head`: token authentication on, as
 Ray now starts clusters), stopped after the module."""
 
 from __future__ import annotations
@@ -21,11 +21,13 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
+from ddarm.batch.cluster import local_head
+from ddarm.batch.jobs import Backend
+from ddarm.batch.rows import Results
+from ddarm.batch.sweep import sweep
 from ddarm.cli.app import app
-from ddarm.cluster import local_head
 from ddarm.control.registry import LawError, resolve_law
 from ddarm.scenario import load_scenario
-from ddarm.sweep import Backend, Results, sweep
 
 SCENARIO = "ch6_fig6_1_proportional"
 GRID = "controller.gains.k_fp=0:0.75:4"
@@ -213,7 +215,7 @@ def test_a_silent_listener_fails_within_the_deadline(tmp_path):
 def test_the_last_cluster_this_machine_started_is_probed_and_named(tmp_path, monkeypatch):
     """Without --address Ray takes RAY_ADDRESS, else the cluster its ray_current_cluster file
     names: a dead one there is refused at once, the file named."""
-    from ddarm import cluster
+    from ddarm.batch import cluster
     from ddarm.errors import ClusterError
 
     (tmp_path / "ray").mkdir()

@@ -6,11 +6,11 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from ddarm import loop
 from ddarm.control import ExplicitForceLaw, ImpedanceController, ImpedanceGains, Mode
+from ddarm.control.controller import ReferenceSample
 from ddarm.control.filters import DiscreteFilter
 from ddarm.dynamics import ArmModel
-from ddarm.reference import ReferenceSample
+from ddarm.run import loop
 from ddarm.scenario import load_scenario
 from ddarm.sensing import Observation
 

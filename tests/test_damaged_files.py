@@ -25,8 +25,8 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
+from ddarm.batch.rows import Results
 from ddarm.cli.app import app
-from ddarm.sweep import Results
 
 SCENARIO = "press_soft"
 SET = "duration_s=0.2"
@@ -348,7 +348,7 @@ def test_the_intact_outputs_pass_every_check(real, tmp_path):
     """The real files themselves: the run loads (identify then finds no tap, naming no file),
     the recording is whole (no warning), and --resume takes both rows, dropping none; and the
     row of a run that failed (its law raised) is taken back too, not run again."""
-    from ddarm.runlog import RunLog
+    from ddarm.results.runlog import RunLog
 
     runner = CliRunner()
     assert len(RunLog.load(real["npz"].parent).arrays["t_s"]) == 60

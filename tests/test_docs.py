@@ -201,7 +201,7 @@ def test_the_cli_reference_names_every_command_and_option(site: Path):
 def test_the_schema_reference_has_every_key_with_its_range_and_default(site: Path):
     """Generated from the pydantic models: every key path, and a bounded key's range and
     default as the model holds them."""
-    from ddarm.scenario.reference import keys
+    from ddarm.scenario.schema_reference import keys
 
     page = (site / "reference" / "schema" / "index.html").read_text(encoding="utf-8")
     sections = keys()

@@ -1,6 +1,6 @@
 """Online identification of the environment (issue 16, part 1): the three-stage recursive
-least squares of ddarm.estimation on synthetic contacts whose truth is known, and the gain
-scheduling law that reads it (ddarm.adaptive)."""
+least squares of ddarm.control.estimation on synthetic contacts whose truth is known, and the gain
+scheduling law that reads it (ddarm.control.adaptive)."""
 
 from __future__ import annotations
 
@@ -9,12 +9,13 @@ import math
 import numpy as np
 import pytest
 
-from ddarm import loop
-from ddarm.adaptive import AdaptiveIntegralController, AdaptiveIntegralGains
-from ddarm.analysis.sampled import loop_model, stiffness_schedule
+from ddarm.analysis.sampled import stiffness_schedule
+from ddarm.control.adaptive import AdaptiveIntegralController, AdaptiveIntegralGains
+from ddarm.control.estimation import EnvironmentRLS
 from ddarm.control.hybrid import ExplicitForceLaw
 from ddarm.errors import InputError
-from ddarm.estimation import EnvironmentRLS
+from ddarm.run import loop
+from ddarm.run.loop_model import loop_model
 from ddarm.scenario import load_scenario
 
 T = 1 / 300

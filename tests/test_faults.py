@@ -11,10 +11,10 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from ddarm import loop
 from ddarm.cli.app import app
 from ddarm.dynamics import ArmModel
 from ddarm.errors import ScenarioError
+from ddarm.run import loop
 from ddarm.scenario import load_scenario
 from ddarm.sensing.force_sensor import ForceSensor, ForceSensorParams
 
@@ -266,7 +266,7 @@ def test_robustness_runs_the_suite_and_writes_its_table_and_plot(tmp_path, monke
     """``ddarm robustness`` runs the baseline and every fault at two levels, writes the rows
     and the figure whole, and prints which runs stay stable; a fault that biases the sensor
     shows in the true-force error, not in the measured force."""
-    from ddarm import robustness as rb
+    from ddarm.batch import robustness as rb
 
     monkeypatch.chdir(tmp_path)
     r = CliRunner().invoke(app, ["robustness", "ch6_fig6_2_integral", *SETS, "--workers", "2"])

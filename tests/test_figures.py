@@ -15,9 +15,9 @@ import numpy as np
 from matplotlib.figure import Figure
 
 from ddarm.analysis import MODIFIED_2_7_5 as M
-from ddarm.analysis.analyze import locus_gains
 from ddarm.analysis.laws import closed_loop_poles, loop, stability_limit_gain
 from ddarm.control import Mode
+from ddarm.studies.analyze import locus_gains
 from ddarm.viz.analysis_plots import enlarged_radius, margin_marks
 from ddarm.viz.figures import shared_force_limits
 from ddarm.viz.plots import shade_modes
@@ -103,7 +103,7 @@ def test_mode_shading_has_a_legend_for_each_mode_that_occurs():
 def test_the_run_force_plot_draws_no_reference_in_position_control(tmp_path):
     """The flagship's 20 N reference is not drawn through its free-space approach: the dashed
     line is NaN wherever the mode is position control, and the shading's legend is there."""
-    from ddarm import loop as sim_loop
+    from ddarm.run import loop as sim_loop
     from ddarm.scenario import load_scenario
     from ddarm.viz import plots
 
@@ -169,7 +169,7 @@ def test_the_bode_figure_draws_the_margins_it_names(tmp_path, monkeypatch):
 def test_a_laws_telemetry_gets_a_plot_of_its_own(tmp_path):
     """A run whose law records signals writes plots/law.png, one panel per signal; a run
     without writes the three plots alone."""
-    from ddarm import loop as sim_loop
+    from ddarm.run import loop as sim_loop
     from ddarm.scenario import load_scenario
     from ddarm.viz import plots
 

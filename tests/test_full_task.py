@@ -5,8 +5,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from ddarm import loop
 from ddarm.potentials import Box
+from ddarm.run import loop
 from ddarm.scenario import load_scenario
 
 

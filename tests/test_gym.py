@@ -9,7 +9,7 @@ import gymnasium  # the optional extra ddarm[gym]; the dev extra installs it, so
 import numpy as np
 from gymnasium.utils.env_checker import check_env
 
-from ddarm.gym import OBSERVATION_SIZE, DdarmForceEnv
+from ddarm.integrations.gym import OBSERVATION_SIZE, DdarmForceEnv
 
 SCENARIO = "ch6_fig6_2_integral"
 SHORT = {"duration_s": 1.0}
@@ -85,7 +85,9 @@ def test_the_episode_ends_at_the_duration_and_on_instability():
 
 def test_gymnasium_makes_it_by_id():
     """gymnasium.make builds it by its registered id."""
-    env = gymnasium.make("ddarm.gym:ddarm/Force-v0", scenario=SCENARIO, overrides=SHORT)
+    env = gymnasium.make(
+        "ddarm.integrations.gym:ddarm/Force-v0", scenario=SCENARIO, overrides=SHORT
+    )
     obs, _ = env.reset(seed=2)
     assert obs.shape == (OBSERVATION_SIZE,)
     assert env.step(np.array([-10.0]))[0].shape == (OBSERVATION_SIZE,)

@@ -13,14 +13,13 @@ import pytest
 from scipy import signal, stats
 from typer.testing import CliRunner
 
-from ddarm import loop
-from ddarm.analysis.identify import identify_tap
-from ddarm.analysis.presets import params_from_scenario
-from ddarm.analysis.sampled import sampled_loop
 from ddarm.cli.app import app
 from ddarm.errors import IdentificationError
-from ddarm.ringdown import fit_ring, spectral_peak_rad_s
+from ddarm.results.ringdown import fit_ring, spectral_peak_rad_s
+from ddarm.run import loop
+from ddarm.run.models import params_from_scenario, sampled_loop
 from ddarm.scenario import load_scenario
+from ddarm.studies.identify import identify_tap
 
 K2 = 5e5  # the sensor slides' stiffness [N/m] (models/ddarm2.xml)
 

@@ -11,7 +11,8 @@ import sys
 import time
 from pathlib import Path
 
-from ddarm.sweep import Results, parse_grid, sweep
+from ddarm.batch.rows import Results
+from ddarm.batch.sweep import parse_grid, sweep
 
 SCENARIO = "ch6_fig6_1_proportional"
 GRID = "controller.gains.k_fp=0:0.77:12"

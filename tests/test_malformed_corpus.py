@@ -109,7 +109,7 @@ def test_malformed_files_exit_2_from_the_command_line(tmp_path: Path, content: b
 def _outcome(name: str, overrides: list[str]) -> int:
     """What `ddarm run` would exit with, in-process: 2 for bad input, 1 for a run that
     fails, 0 for one that completes; anything else raised is a traceback (the test fails)."""
-    from ddarm import loop
+    from ddarm.run import loop
 
     try:
         rs = load_scenario(name, overrides)
@@ -165,8 +165,8 @@ def test_fuzzing_the_resolved_scenario_gives_exit_0_1_or_2_only():
 @pytest.fixture(scope="module")
 def saved(tmp_path_factory: pytest.TempPathFactory) -> Path:
     """A real run's run.npz and summary.json (a 0.2 s press) and a two-point sweep's rows."""
-    from ddarm import loop
-    from ddarm.sweep import sweep
+    from ddarm.batch.sweep import sweep
+    from ddarm.run import loop
 
     root = tmp_path_factory.mktemp("saved")
     loop.run(loop.build(load_scenario("press_soft", ["duration_s=0.2"]))).save(root / "run")
@@ -206,9 +206,9 @@ def test_fuzzing_the_saved_files_gives_bad_input_or_what_was_written(saved: Path
     from hypothesis import HealthCheck, given, settings
     from hypothesis import strategies as st
 
+    from ddarm.batch.rows import Results
     from ddarm.errors import RunFailedError
-    from ddarm.runlog import RunLog
-    from ddarm.sweep import Results
+    from ddarm.results.runlog import RunLog
 
     folder = tmp_path / "run"
     shutil.copytree(saved / "run", folder)

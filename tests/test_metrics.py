@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ddarm.runlog import FORCE_MODE, engaged_time_s, segment_metrics
+from ddarm.results.metrics import FORCE_MODE, engaged_time_s, segment_metrics
 
 T = 1 / 300
 
@@ -59,7 +59,7 @@ def test_overshoot_is_for_a_step_larger_than_the_settling_band():
 def test_a_hold_measured_over_a_few_ticks_judges_no_response():
     """Force control engaged 0.01 s before a hold ends (full_task_moving's first segment):
     its error is reported, its overshoot and settling time are null."""
-    from ddarm.runlog import segment_metrics
+    from ddarm.results.metrics import segment_metrics
 
     t = np.arange(0.0, 8.0, 1 / 300)
     ref = np.where(t < 6.0, 20.0, 25.0)

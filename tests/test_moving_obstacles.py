@@ -93,8 +93,8 @@ def test_full_task_moving_keeps_clear_and_completes_the_contact_task():
 def test_a_scenario_with_a_bad_motion_names_the_key_and_the_valid_ones(tmp_path):
     """An unknown key inside an obstacle's motion is named with its path and the motion's own
     keys; a waypoint of the wrong length says what a waypoint holds."""
+    from ddarm.core.paths import find
     from ddarm.errors import ScenarioError
-    from ddarm.paths import find
 
     text = find("scenario", "full_task_moving").read_text()
     good = "motion = { waypoints = [[1.5, 0.28, 0.20, 0.36], [5.0, 0.46, 0.20, 0.36]] }"

@@ -16,10 +16,11 @@ from pydantic import TypeAdapter, ValidationError
 import ddarm
 from ddarm import planar
 from ddarm.control.potential_field import PotentialFieldController, PotentialFieldGains
+from ddarm.planar import load_planar_scenario
+from ddarm.planar.scenario import PlanarScenario
 from ddarm.potentials import ConicalWell, Obstacle, QuadraticWell, spec
 from ddarm.potentials.spec import ObstacleSpec
-from ddarm.scenario import load_planar_scenario, load_scenario
-from ddarm.scenario.planar import PlanarScenario
+from ddarm.scenario import load_scenario
 
 SRC = Path(ddarm.__file__).parent
 

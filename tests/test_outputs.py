@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ddarm.runlog import ARRAYS
+from ddarm.results.runlog import ARRAYS
 
 RUN = [sys.executable, "-m", "ddarm", "run", "press_soft", "--set", "duration_s=0.3"]
 FILES = {

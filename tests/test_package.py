@@ -117,7 +117,7 @@ def test_installed_wheel_runs_from_an_empty_folder(installed: Path, tmp_path: Pa
     scenario as packaged, runs the press and reproduces Fig. 6.13."""
     where = subprocess.run(
         [str(installed / "python"), "-c",
-         "import ddarm, ddarm.paths as p; print(ddarm.__file__); print(p.packaged_root())"],
+         "import ddarm, ddarm.core.paths as p; print(ddarm.__file__); print(p.packaged_root())"],
         cwd=tmp_path, capture_output=True, text=True, check=True,
     ).stdout.split()  # fmt: skip
     venv = installed.parent

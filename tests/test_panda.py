@@ -107,8 +107,8 @@ def test_a_scenario_the_arm_cannot_run_is_refused_by_key(sets, key):
     """What fits the DD Arm II but not the seven-joint arm: a wrist angle or wrist gains (it
     holds no wrist), six velocity windows, a posture of the wrong length or outside the joints'
     ranges, a start out of reach."""
-    from ddarm import loop
     from ddarm.errors import ScenarioError
+    from ddarm.run import loop
     from ddarm.scenario import load_scenario
 
     with pytest.raises(ScenarioError) as err:
@@ -136,8 +136,8 @@ def test_the_mass_along_the_force_is_the_arms_own(panda):
     """The sampled model's m_A on the geared arm: 1 / (nᵀ J_v M⁻¹ J_vᵀ n) − m_tool, from
     MuJoCo's plant, equals Pinocchio's on the ideal plant (no modelling error) to 1e-9
     relative, and the arm is 2.4 times the DD Arm II's m_A + m_tool."""
-    from ddarm import loop
-    from ddarm.analysis.presets import arm_mass_along_force, fourth_order_of
+    from ddarm.run import loop
+    from ddarm.run.plant_params import arm_mass_along_force, fourth_order_of
     from ddarm.scenario import load_scenario
 
     sim = loop.build(load_scenario("ch8_panda_tracking", ["plant.ideal=true"]))
@@ -158,8 +158,8 @@ def test_a_hold_settles_its_force_orientation_and_posture():
     0.1 N of each step, the tool's frame stays within 5 mrad of its start, and the
     self-motion (the joints' motion the tool does not see) stays within 0.05 rad of the
     start posture: the null-space law holds it."""
-    from ddarm import loop
     from ddarm.control.posture import orientation_error as err
+    from ddarm.run import loop
     from ddarm.scenario import load_scenario
 
     sim = loop.build(load_scenario("ch8_panda_tracking", ["duration_s=3.0"]))
@@ -182,7 +182,7 @@ def test_the_gym_environment_runs_the_seven_joint_arm():
     its force on z with the loop's posture hold keeps the arm on the surface: a constant
     10 N action gives 10 N ± 1 after 1 s (the action is the force the arm applies)."""
     pytest.importorskip("gymnasium")
-    from ddarm.gym import DdarmForceEnv
+    from ddarm.integrations.gym import DdarmForceEnv
 
     env = DdarmForceEnv("ch8_panda_tracking", ["duration_s=1.5"])
     obs, _ = env.reset(seed=3)
@@ -198,8 +198,8 @@ def test_the_arm_files_posture_is_the_default_start():
     """Without start.posture_rad the start takes the arm file's ``ddarm_posture`` (the
     ready posture) and its orientation; a posture set in the scenario wins, and an unset
     velocity window is 5 cycles on each of the seven joints the force drives."""
-    from ddarm import loop
     from ddarm.plant.compose import arm_posture
+    from ddarm.run import loop
     from ddarm.scenario import load_scenario
 
     sim = loop.build(load_scenario("ch8_panda_tracking", []))
@@ -218,7 +218,7 @@ def test_the_arm_files_posture_is_the_default_start():
 def test_the_analysis_says_the_one_axis_model_is_conservative_on_this_arm():
     """``ddarm analyze --plant`` on the Panda's scenario carries a caveat (the CLI prints it):
     its limit from the one-axis model is below the simulated one; the DD Arm II's has none."""
-    from ddarm.analysis.analyze import analyze
+    from ddarm.studies.analyze import analyze
 
     assert "caveat" in analyze("ch8_panda_tracking", "integral", 15.0)
     assert "caveat" not in analyze("ch6_fig6_2_integral", "integral", 15.0)

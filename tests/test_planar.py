@@ -12,9 +12,8 @@ import numpy as np
 import pytest
 
 from ddarm.errors import ScenarioError
-from ddarm.planar import PlanarArm, influence_radius, simulate_avoidance
+from ddarm.planar import PlanarArm, influence_radius, load_planar_scenario, simulate_avoidance
 from ddarm.potentials import Avoidance, Field, Obstacle, QuadraticWell, Rectangle
-from ddarm.scenario import load_planar_scenario
 
 
 @pytest.mark.parametrize(("name", "links", "reach"), [("planar2", 2, 10.0), ("planar3", 3, 10.0)])

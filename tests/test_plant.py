@@ -10,9 +10,9 @@ import sys
 import numpy as np
 import pytest
 
-from ddarm import loop
 from ddarm.errors import ModelFileError, NonFiniteTorqueError, SimulationUnstableError
 from ddarm.plant import EnvironmentSpec, Plant, compose_model
+from ddarm.run import loop
 from ddarm.scenario import load_scenario
 
 
@@ -105,7 +105,7 @@ def _digest(arrays: dict[str, np.ndarray]) -> str:
 
 _CHILD = """
 import hashlib, sys, numpy as np
-from ddarm import loop
+from ddarm.run import loop
 from ddarm.scenario import load_scenario
 log = loop.run(loop.build(load_scenario("ch2_tap_test", ["duration_s=1.2"])))
 h = hashlib.sha256()
@@ -160,7 +160,7 @@ def test_a_soft_sensor_cover_sets_k2_and_the_sensor_reads_at_it():
     """``plant.sensor_stiffness_N_per_m`` (a soft cover on the sensor, §8.3) sets k2 on the
     three slides; the analysis reads that k2, and the sensor reads its deflection at it, so an
     open-loop 20 N press measures what it did on the stiff sensor (the 18.6 N of §2.7.4)."""
-    from ddarm.analysis.presets import params_from_scenario
+    from ddarm.run.models import params_from_scenario
 
     sets = ["plant.sensor_stiffness_N_per_m=5e4", "duration_s=2.0"]
     sim = loop.build(load_scenario("press_soft", sets))

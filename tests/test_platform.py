@@ -19,11 +19,12 @@ import numpy as np
 import pytest
 
 import ddarm
-from ddarm import loop, paths
 from ddarm.control import SHIPPED, LawError, check_contract, resolve_law
+from ddarm.core import paths
 from ddarm.errors import ScenarioError, UnknownNameError
 from ddarm.plant import CoarseTimestepWarning
-from ddarm.runlog import RunLog
+from ddarm.results.runlog import RunLog
+from ddarm.run import loop
 from ddarm.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -783,8 +784,8 @@ def test_the_loop_acts_through_the_plant():
 def test_the_linearization_uses_ideal_sensors_and_the_plants_torque(monkeypatch):
     """linearize_in_contact closes the law through the IdealSensors class and maps it by
     Plant.torque, not by a path of its own."""
-    from ddarm.analysis import linearize
     from ddarm.sensing import IdealSensors
+    from ddarm.studies import linearize
 
     reads = torques = 0
     read, torque = IdealSensors.read, None

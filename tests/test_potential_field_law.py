@@ -7,7 +7,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ddarm import loop
+from ddarm.run import loop
 from ddarm.scenario import load_scenario
 
 

@@ -6,8 +6,8 @@ from __future__ import annotations
 import re
 from pathlib import Path
 
-from ddarm import loop
-from ddarm.runlog import ARRAYS
+from ddarm.results.runlog import ARRAYS
+from ddarm.run import loop
 from ddarm.scenario import load_scenario
 
 DOCS = Path(__file__).resolve().parents[1] / "docs"

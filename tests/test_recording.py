@@ -13,8 +13,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ddarm import loop
 from ddarm.potentials.spec import ObstacleSpec, build_obstacle
+from ddarm.run import loop
 from ddarm.scenario import load_scenario
 from ddarm.viz.recording import isosurface_meshes, write_recording
 

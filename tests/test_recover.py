@@ -23,9 +23,10 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from typer.testing import CliRunner
 
-from ddarm import checkpoint, loop
 from ddarm.cli.app import app
-from ddarm.runlog import ARRAYS, RunLog
+from ddarm.results import checkpoint
+from ddarm.results.runlog import ARRAYS, RunLog
+from ddarm.run import checkpointing, loop
 from ddarm.scenario import load_scenario
 
 DURATION_S = 3.0
@@ -74,7 +75,7 @@ def _checkpointed(tmp_path: Path, rrd: str | None = None, upto: int | None = Non
     folder = tmp_path / "out" / "press_soft.checkpoint"
     inv = checkpoint.Invocation("press_soft", sets, str(tmp_path), "out/press_soft", rrd)
     ends = checkpoint.schedule(sim.n_ticks, RATE_HZ)
-    cp = checkpoint.Checkpointer(folder, sim, ends, inv)
+    cp = checkpointing.Checkpointer(folder, sim, ends, inv)
     cp.start()
     sim.run(on_chunk=cp.chunk, chunk_ticks=[b for b in ends if upto is None or b <= upto])
     cp.close()  # the lock goes with a killed process

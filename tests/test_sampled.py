@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 from typer.testing import CliRunner
 
-from ddarm import loop
-from ddarm.analysis.sampled import sampled_loop
 from ddarm.cli.app import app
+from ddarm.run import loop
+from ddarm.run.models import sampled_loop
 from ddarm.scenario import load_scenario
 
 HOLD = ["duration_s=2.5", "reference.force.segments=[{start_s=0.0, force_N=20.0}]"]
@@ -137,7 +137,7 @@ def test_prediction_draws_continuous_sampled_and_simulated_limits_side_by_side(t
 
 
 def test_the_simulated_limit_is_the_growth_rates_zero_crossing():
-    from ddarm.analysis.analyze import growth_rate_zero
+    from ddarm.studies.analyze import growth_rate_zero
 
     assert growth_rate_zero([0.5, 0.4, 0.6], [-1.0, -2.0, 1.0]) == pytest.approx(0.55)
     assert growth_rate_zero([0.4, 0.5, 0.6], [-2.0, None, 1.0]) == pytest.approx(0.4 + 0.2 * 2 / 3)

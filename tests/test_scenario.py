@@ -12,12 +12,8 @@ from pathlib import Path
 import pytest
 
 from ddarm.errors import ScenarioError, UnknownNameError
-from ddarm.scenario import (
-    available_scenarios,
-    load_planar_scenario,
-    load_scenario,
-    scenario_kind,
-)
+from ddarm.planar import load_planar_scenario
+from ddarm.scenario import available_scenarios, load_scenario, scenario_kind
 
 
 @pytest.mark.parametrize("name", sorted(available_scenarios()))
@@ -155,7 +151,7 @@ def test_json_outputs_are_strict():
 
     import numpy as np
 
-    from ddarm.jsonsafe import dumps
+    from ddarm.core.jsonsafe import dumps
 
     text = dumps(
         {"a": float("inf"), "b": np.float64("nan"), "c": np.arange(2), "d": (1.5, -math.inf)}
@@ -229,8 +225,8 @@ def test_strict_types_physical_bounds_ticks_and_names(override, key, expected):
 def test_a_run_too_long_for_memory_is_refused_before_it_starts(monkeypatch):
     """The 600 s cap is gone: the log's size is known before the run (its ticks and the
     model), and a run whose log would not fit in the memory allowed is bad input, saying so."""
-    from ddarm import loop
     from ddarm.errors import ScenarioError
+    from ddarm.run import loop
     from ddarm.scenario import load_scenario
 
     rs = load_scenario("press_soft", ["duration_s=3600"])  # an hour: no fixed cap any more
@@ -247,7 +243,7 @@ def test_a_run_too_long_for_memory_is_refused_before_it_starts(monkeypatch):
 
 def test_the_log_size_estimate_covers_the_arrays():
     """The estimate's per-tick columns are what run.npz's arrays take (measured)."""
-    from ddarm import loop
+    from ddarm.run import loop
     from ddarm.scenario import load_scenario
 
     sim = loop.build(load_scenario("press_soft", ["duration_s=0.5"]))
@@ -260,8 +256,8 @@ def test_the_log_size_estimate_covers_the_arrays():
 def test_a_bad_gain_is_blamed_on_where_it_was_set(tmp_path):
     """A bad gain the scenario (or --set) gives is the scenario's error; one that comes from
     the preset's [gains], not overridden, names the preset too."""
+    from ddarm.core.paths import find
     from ddarm.errors import ScenarioError
-    from ddarm.paths import find
     from ddarm.scenario import load_scenario
 
     with pytest.raises(ScenarioError) as err:
@@ -292,7 +288,7 @@ def test_files_named_in_a_scenario_resolve_beside_it_never_in_the_current_folder
 ):
     """A path in a scenario is relative to the scenario's folder: a file of that name in the
     current folder is not taken, and the error names the scenario and the key."""
-    from ddarm.paths import find
+    from ddarm.core.paths import find
     from ddarm.scenario import load_scenario
 
     scenario_dir = tmp_path / "scenarios"

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ddarm import loop
+from ddarm.run import loop
 from ddarm.scenario import load_scenario
 from ddarm.sensing import AveragedVelocity, ForceSensor, ForceSensorParams, Resolvers
 

@@ -9,10 +9,10 @@ from dataclasses import replace
 import numpy as np
 import pytest
 
-from ddarm import loop
-from ddarm.analysis.sampled import sampled_loop
 from ddarm.control.pd import PDForceController, PDGains
 from ddarm.control.pd_filtered import PDFilteredForceController, PDFilteredGains
+from ddarm.run import loop
+from ddarm.run.models import sampled_loop
 from ddarm.scenario import load_scenario
 from ddarm.sensing import Observation
 

@@ -12,9 +12,9 @@ import pytest
 from typer.testing import CliRunner
 
 from ddarm.analysis.laws import stability_limit_gain
-from ddarm.analysis.presets import params_from_scenario
+from ddarm.batch.stability_map import continuous_boundary
 from ddarm.cli.app import app
-from ddarm.stability_map import continuous_boundary
+from ddarm.run.models import params_from_scenario
 
 HOLD = ["duration_s=1.5", "reference.force.segments=[{start_s=0.0, force_N=20.0}]"]
 SETS = [a for s in HOLD for a in ("--set", s)]
@@ -87,7 +87,7 @@ def test_bad_map_input_exits_2(tmp_path, monkeypatch, args, words):
 def test_the_growth_rate_crosses_zero_between_the_stable_and_unstable_gains():
     """The metric a map draws by default: the hold's ring decays (σ < 0) at K_fi 20 and grows
     (σ > 0) at 30 on the soft surface, the stable flag agreeing."""
-    from ddarm import loop
+    from ddarm.run import loop
     from ddarm.scenario import load_scenario
 
     sig = {}

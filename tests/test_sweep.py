@@ -8,8 +8,8 @@ import sys
 
 import pytest
 
+from ddarm.batch.sweep import grid_points, parse_grid
 from ddarm.errors import ScenarioError
-from ddarm.sweep import grid_points, parse_grid
 
 
 def test_parse_grid_forms():

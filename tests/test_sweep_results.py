@@ -15,9 +15,11 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
+from ddarm.batch.jobs import check_workers
+from ddarm.batch.rows import Results
+from ddarm.batch.sweep import parse_grid, sweep
 from ddarm.cli.app import app
 from ddarm.errors import InputError, ScenarioError
-from ddarm.sweep import Results, check_workers, parse_grid, sweep
 
 SCENARIO = "ch6_fig6_1_proportional"
 SETS = ["duration_s=0.6"]
@@ -70,7 +72,7 @@ def test_a_killed_sweep_keeps_its_rows_and_resume_runs_only_the_rest(tmp_path):
     r = runner.invoke(app, args)
     assert r.exit_code == 2 and "--resume" in r.output
     ran: list[int] = []
-    import ddarm.sweep as sw
+    import ddarm.batch.sweep as sw
 
     real = sw.run_point
 
@@ -197,8 +199,8 @@ def test_a_changed_scenario_gets_a_results_file_of_its_own(tmp_path):
     """The default results file is named by the sweep and by its scenario as it resolves now:
     the same sweep finds its file again, and the same command on an edited scenario (or
     another ddarm) starts its own instead of being refused by rows it cannot take."""
-    from ddarm.paths import find
-    from ddarm.sweep import results_name
+    from ddarm.batch.rows import results_name
+    from ddarm.core.paths import find
 
     path = tmp_path / "mine.toml"
     path.write_text(find("scenario", SCENARIO).read_text())

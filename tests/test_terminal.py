@@ -10,7 +10,7 @@ from typer.testing import CliRunner
 
 from ddarm.cli.app import app
 from ddarm.cli.tables import number, records, text
-from ddarm.units import unit_of
+from ddarm.core.units import unit_of
 
 
 def test_cells_are_numbers_with_units_never_reprs():
@@ -64,7 +64,7 @@ def test_help_has_no_markup_artifacts():
 
 
 def test_natural_sort_order():
-    from ddarm.names import natural_key
+    from ddarm.core.names import natural_key
 
     names = ["ch6_fig6_10_x", "ch6_fig6_2_x", "ch6_fig6_1_x", "ch2_tap", "ch6_fig6_19"]
     assert sorted(names, key=natural_key) == [
@@ -144,7 +144,7 @@ def test_a_tools_log_is_counted_without_its_colours():
     import io
     import os
 
-    from ddarm.toollogs import ToolLog
+    from ddarm.core.toollogs import ToolLog
 
     r, w = os.pipe()
     lines = [

@@ -13,10 +13,10 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from ddarm import loop
 from ddarm.errors import MAX_PROBLEMS_SHOWN, ScenarioError
+from ddarm.run import loop
 from ddarm.scenario import load_scenario
-from ddarm.scenario.load import MAX_DEPTH, MAX_FILE_BYTES
+from ddarm.scenario.files import MAX_DEPTH, MAX_FILE_BYTES
 from ddarm.scenario.schema import MAX_DESCRIPTION, MAX_DISTURBANCES, MAX_SEGMENTS
 
 SHORT = ["duration_s=0.05"]
@@ -266,7 +266,7 @@ def test_a_commands_dtype_is_checked_and_real_arrays_are_taken(laws):
     """A command of strings fails the run as the law's failure; one of integers or float32
     runs, its arrays taken as float64."""
     from ddarm.errors import ControllerFailedError
-    from ddarm.scenario.load import resolve_controller
+    from ddarm.scenario.controllers import resolve_controller
 
     base = load_scenario("press_soft", SHORT)
     for cls in ("Strings", "Integers"):
@@ -280,7 +280,7 @@ def test_a_commands_dtype_is_checked_and_real_arrays_are_taken(laws):
 
 @pytest.fixture(scope="module")
 def env():
-    from ddarm.gym import DdarmForceEnv
+    from ddarm.integrations.gym import DdarmForceEnv
 
     e = DdarmForceEnv("ch6_fig6_2_integral", {"duration_s": 0.05})
     e.reset(seed=0)
@@ -371,7 +371,7 @@ def test_a_sweep_of_the_largest_size_starts_within_2_s_and_still_refuses_bad_val
     whose highest value is out of range is still refused before any run."""
     import time
 
-    from ddarm import sweep as sw
+    from ddarm.batch import sweep as sw
 
     def first_run(*_: object) -> dict[str, object]:
         raise _Started

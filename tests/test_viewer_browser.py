@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ddarm import loop
+from ddarm.run import loop
 from ddarm.scenario import load_scenario
 from ddarm.viz.recording import write_recording
 

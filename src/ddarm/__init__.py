@@ -31,13 +31,18 @@ def _version() -> str:
 
 __version__ = _version()
 
+# the modules of the earlier layout stay importable, with a warning, for one release
+from ddarm.core import moved as _moved  # noqa: E402
+
+_moved.install()
+
 #: public name -> the module that defines it
 _EXPORTS: dict[str, str] = {
     "load_scenario": "ddarm.scenario.load",
     "ResolvedScenario": "ddarm.scenario.load",
     "Scenario": "ddarm.scenario.schema",
-    "Simulation": "ddarm.loop",
-    "RunLog": "ddarm.runlog",
+    "Simulation": "ddarm.run.loop",
+    "RunLog": "ddarm.results.runlog",
     "Controller": "ddarm.control.controller",
     "Command": "ddarm.control.controller",
     "Mode": "ddarm.control.controller",
@@ -47,10 +52,10 @@ _EXPORTS: dict[str, str] = {
     "Observation": "ddarm.sensing.observation",
     "Kinematics": "ddarm.dynamics.arm_model",
     "ArmModel": "ddarm.dynamics.arm_model",
-    "ReferenceSample": "ddarm.reference",
-    "ForceProfile": "ddarm.reference",
-    "PositionPath": "ddarm.reference",
-    "References": "ddarm.reference",
+    "ReferenceSample": "ddarm.control.controller",
+    "ForceProfile": "ddarm.run.reference",
+    "PositionPath": "ddarm.run.reference",
+    "References": "ddarm.run.reference",
     "DdarmError": "ddarm.errors",
     "InputError": "ddarm.errors",
     "RunFailedError": "ddarm.errors",
@@ -83,15 +88,15 @@ __all__ = [
 ]
 
 if TYPE_CHECKING:
-    from ddarm.control.controller import Command, Controller, Mode
+    from ddarm.control.controller import Command, Controller, Mode, ReferenceSample
     from ddarm.control.hybrid import HybridController
     from ddarm.control.position import PositionGains
     from ddarm.control.registry import resolve_law
     from ddarm.dynamics.arm_model import ArmModel, Kinematics
     from ddarm.errors import DdarmError, InputError, RunFailedError
-    from ddarm.loop import Simulation
-    from ddarm.reference import ForceProfile, PositionPath, References, ReferenceSample
-    from ddarm.runlog import RunLog
+    from ddarm.results.runlog import RunLog
+    from ddarm.run.loop import Simulation
+    from ddarm.run.reference import ForceProfile, PositionPath, References
     from ddarm.scenario.load import ResolvedScenario, load_scenario
     from ddarm.scenario.schema import Scenario
 
@@ -126,16 +131,16 @@ def simulate(
     the law that ran. With ``out``, ``run.npz`` and ``summary.json`` are written there (a
     failed run's partial log too, beside a complete result as ``NAME.failed``, never over it);
     a folder holding files ddarm did not write is refused before the run
-    (:class:`~ddarm.errors.InputError`) unless ``force`` (:mod:`ddarm.outputs`). A failed
+    (:class:`~ddarm.errors.InputError`) unless ``force`` (:mod:`ddarm.results.outputs`). A failed
     run's log carries the error in ``RunLog.error`` (it is not raised).
     """
     from pathlib import Path
 
     from ddarm.control.controller import Controller as _Controller
-    from ddarm.loop import Simulation as _Simulation
+    from ddarm.run.loop import Simulation as _Simulation
+    from ddarm.scenario.controllers import resolve_controller, resolve_law_class
     from ddarm.scenario.load import ResolvedScenario as _Resolved
     from ddarm.scenario.load import load_scenario as _load
-    from ddarm.scenario.load import resolve_controller, resolve_law_class
 
     resolved = scenario if isinstance(scenario, _Resolved) else _load(scenario)
     instance = None
@@ -146,7 +151,7 @@ def simulate(
     elif controller is not None:
         resolved = resolved.with_controller(*resolve_law_class(controller))
     if out is not None:
-        from ddarm.outputs import RUN_FILES, claim
+        from ddarm.results.outputs import RUN_FILES, claim
 
         claim(Path(out), force, RUN_FILES)  # before the run
     log = _Simulation(resolved, instance).run()

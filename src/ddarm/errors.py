@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from ddarm.names import natural_sorted, nearest
+from ddarm.core.names import natural_sorted, nearest
 
 
 class DdarmError(Exception):

@@ -7,10 +7,10 @@ from __future__ import annotations
 import mujoco
 import pytest
 
-from ddarm import loop
 from ddarm.errors import ScenarioError
 from ddarm.reproduce import run_claims
 from ddarm.reproduce.claims import overlay
+from ddarm.run import loop
 from ddarm.scenario import load_scenario
 from ddarm.scenario.variants import VARIANTS
 

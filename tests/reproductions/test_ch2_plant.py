@@ -5,10 +5,11 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from ddarm import loop
-from ddarm.analysis import MODIFIED_2_7_5, linearize_in_contact
-from ddarm.analysis.convergence import study
+from ddarm.analysis import MODIFIED_2_7_5
+from ddarm.run import loop
 from ddarm.scenario import load_scenario
+from ddarm.studies.convergence import study
+from ddarm.studies.linearize import linearize_in_contact
 
 
 def test_linearized_plant_poles_match_fourth_order_model():
@@ -57,7 +58,7 @@ def test_time_step_convergence():
 def test_steel_time_step_convergence():
     """The steel press converges at 1/12000 s: peak and steady force agree with 1/24000 s
     within 2 %, and the stiff contact's chatter (seen at 1/3000 s) is gone."""
-    from ddarm.analysis.convergence import steel_study
+    from ddarm.studies.convergence import steel_study
 
     rows = {r.metric: r for r in steel_study(1.0 / 12000.0)}
     assert rows["peak_force_true_N"].relative_difference < 0.02

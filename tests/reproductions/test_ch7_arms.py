@@ -49,5 +49,5 @@ def test_approach_contact_speed_is_energy_conservation():
     """With the surface potential at a fraction f of the energy the contact speed is
     √(1 − f) of the initial speed: the mechanism, checked over f."""
     for f in (0.5, 0.9, 0.99):
-        _, r = ch7._planar("ch7_fig7_20_approach_rectangle", f"approach.energy_fraction={f}")
+        _, r = ch7.planar_run("ch7_fig7_20_approach_rectangle", f"approach.energy_fraction={f}")
         assert r.contact_speed / r.initial_speed == pytest.approx(np.sqrt(1 - f), rel=0.03)

@@ -19,6 +19,14 @@ LAW_GAINS = {
     "low_pass": "k_fp",
 }
 
+#: The scenario key that holds each law's gain (to run the law in a scenario: ``analyze
+#: --simulate``, the stability map).
+SCENARIO_GAIN_KEYS = {
+    "proportional": "controller.gains.k_fp",
+    "integral": "controller.gains.k_fi",
+    "low_pass": "controller.gains.k_fp",
+}
+
 
 @dataclass(frozen=True)
 class LawParams:

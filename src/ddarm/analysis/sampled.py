@@ -24,16 +24,13 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import lru_cache
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 from scipy.linalg import expm
 from scipy.optimize import brentq
 
 from ddarm.analysis.fourth_order import FourthOrderParams
-
-if TYPE_CHECKING:
-    from ddarm.loop import Simulation
 
 #: The laws this model takes, and the gain it varies (PD's K_fd and filter pole are the
 #: loop's own, :attr:`SampledLoop.k_fd_s` and :attr:`SampledLoop.filter_a_rad_s`).
@@ -310,83 +307,12 @@ def ring_of(model: SampledLoop, law: str = "proportional", gain: float = 0.0) ->
     return complex(s[np.argmax(s.real)])
 
 
-def sampled_loop(scenario: str, overrides: list[str] | None = None) -> SampledLoop:
-    """The sampled-data loop of ``scenario``: its plant (``params_from_scenario``), its loop
-    rate, its force sensor's schedule over one pattern, its velocity window on the axis, its
-    torque scale, its law's K_v and integrator."""
-    from ddarm import loop
-    from ddarm.scenario import load_scenario
-
-    return loop_model(loop.build(load_scenario(scenario, overrides or [])))
-
-
-def loop_model(sim: Simulation) -> SampledLoop:
-    """The sampled-data loop of a built simulation (see :func:`sampled_loop`): what a law that
-    schedules its gains on the model is handed
-    (:meth:`ddarm.control.Controller.bind_simulation`)."""
-    from math import gcd
-
-    from ddarm.analysis.presets import fourth_order_of
-    from ddarm.control.filters import DiscreteFilter
-    from ddarm.sensing.velocity import velocity_cycles
-
-    rs = sim.resolved
-    sc = rs.scenario
-    params = fourth_order_of(sim)
-    m, lay = sim.plant.model, sim.plant.layout
-    T = sim.period_s
-    # the pattern: the ticks over which the sample times repeat (3 at 300 / 400 Hz)
-    loop_hz, sensor_hz = round(sc.loop.rate_hz), round(sc.sensors.force_rate_hz)
-    ticks = loop_hz // gcd(loop_hz, sensor_hz) if loop_hz == sc.loop.rate_hz else 1
-    steps, _times = sim.sensors.force_schedule(ticks, T, sim.plant.dt_s)
-    offsets = tuple(None if j < 0 else j * sim.plant.dt_s for j in steps)
-    kv = getattr(rs.gains, "kv_Ns_per_m", 10.0)
-    core = getattr(sim.controller, "core", None)  # an explicit force law's: its own filter
-    cycles = velocity_cycles(sc.sensors.velocity_cycles, lay)
-    # The joint whose window the force axis' velocity has: the DD Arm II's z slide (joint 3);
-    # on an arm whose force drives every joint, its longest window among them (the slowest
-    # lag: the same on all seven of the Panda's scenarios)
-    z = 2 if lay.held_joints else int(np.argmax(cycles[: lay.force_joints]))
-    n = int(cycles[z])
-    # the plant's viscous damping along the force: the DD Arm II's z slide's; on an arm whose
-    # force drives every joint, its joints' damping D seen at the tool along n, through the
-    # inertia-weighted inverse of m_A's (presets.arm_mass_along_force): nᵀ J̄ᵀ D J̄ n with
-    # J̄ = M⁻¹ J_vᵀ (J_v M⁻¹ J_vᵀ)⁻¹ (the Panda's is zero: its joints have Coulomb friction,
-    # which no linear model holds)
-    if lay.held_joints:
-        c1_plant = float(m.dof_damping[lay.arm_dof.start + 2])
-    else:
-        from ddarm.analysis.presets import plant_arm_inertia
-
-        M, Jv = plant_arm_inertia(sim)
-        MinvJt = np.linalg.solve(M, Jv.T)
-        u = MinvJt @ np.linalg.solve(Jv @ MinvJt, sim.references.at(0.0).force_direction_world)
-        c1_plant = float(u @ (m.dof_damping[lay.arm_dof] * u))
-    # the sensors' own 1 / (n T) per joint; a model without a window: 1 / (n T)
-    inv_span = getattr(getattr(sim.sensors, "velocity", None), "inv_span_s", None)
-    integrator = getattr(core, "_integrator", None) or DiscreteFilter([1.0], [1.0, 0.0], T)
-    return SampledLoop(
-        plant=params,
-        c1_plant_Ns_per_m=c1_plant,
-        period_s=T,
-        sample_offsets_s=offsets,
-        velocity_cycles=n,
-        torque_scale=1.0 if sc.plant.ideal else sc.plant.imperfections.torque_scale,
-        kv_Ns_per_m=float(kv),
-        integrator_b=tuple(float(v) for v in integrator.b),
-        integrator_a=tuple(float(v) for v in integrator.a),
-        velocity_gain_per_s=float(inv_span[z]) if inv_span is not None else 1.0 / (n * T),
-        k_fd_s=float(getattr(rs.gains, "k_fd", 0.0)),
-        filter_a_rad_s=float(getattr(rs.gains, "filter_a_rad_s", 10.0)),
-    )
-
-
 def stiffness_schedule(
     model: SampledLoop, law: str, stiffnesses_N_per_m: tuple[float, ...]
 ) -> tuple[float | None, ...]:
     """The stability limit of ``law``'s gain on each surface stiffness k3 [N/m], the rest of
     ``model`` unchanged: what a law that schedules its gain on an identified stiffness reads
-    (:class:`ddarm.adaptive.AdaptiveIntegralController`). Cached on the
+    (:class:`ddarm.control.adaptive.AdaptiveIntegralController`). Cached on the
     model without its k3: runs of one plant in a process share it, whatever their surface."""
     from dataclasses import replace
 

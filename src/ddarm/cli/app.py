@@ -22,21 +22,22 @@ from rich.markup import escape
 from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
-from ddarm import checkpoint, outputs
+from ddarm.core.jsonsafe import dumps
+from ddarm.core.names import natural_key
 from ddarm.errors import DdarmError, InputError, RunInterruptedError
-from ddarm.jsonsafe import dumps
-from ddarm.names import natural_key
-from ddarm.runlog import RunLog
+from ddarm.results import checkpoint, outputs
+from ddarm.results.runlog import RunLog
+from ddarm.run import checkpointing
 
 if TYPE_CHECKING:
-    from ddarm.loop import Simulation
-    from ddarm.sweep import Backend
+    from ddarm.batch.jobs import Backend
+    from ddarm.run.loop import Simulation
 
 app = typer.Typer(add_completion=True, help=__doc__, rich_markup_mode="markdown")
 # emoji off: ":abc:" in a message (an address, a key) prints as written, never as an emoji
 err = Console(stderr=True, emoji=False)
 
-#: Writing into a folder that holds files ddarm did not write (ddarm.outputs).
+#: Writing into a folder that holds files ddarm did not write (ddarm.results.outputs).
 ForceOption = Annotated[
     bool,
     typer.Option(
@@ -49,7 +50,7 @@ ForceOption = Annotated[
 
 
 def _versions() -> str:
-    from ddarm.runlog import versions
+    from ddarm.results.provenance import versions
 
     v = versions()
     return (
@@ -113,7 +114,7 @@ def controller_override(spec: str) -> list[str]:
     the law it named; `--set controller.gains.KEY=V` sets new ones."""
     import json as _json
 
-    from ddarm import paths
+    from ddarm.core import paths
 
     if spec.endswith(".py"):
         raise InputError(f"--controller {spec}: a law file needs its class too, e.g. {spec}:MyLaw")
@@ -202,7 +203,7 @@ def run(
 ) -> None:
     """Run a scenario; write run.npz, summary.json and plots/ into the output folder (and a
     rerun recording with --rrd or --view)."""
-    from ddarm import loop
+    from ddarm.run import loop
     from ddarm.scenario import load_scenario, scenario_kind
 
     try:
@@ -243,13 +244,13 @@ def run(
         if rrd is not None and rrd.is_dir():
             raise InputError(f"--rrd {rrd}: is a folder (a recording file goes there)")
         checkpoint.refuse_stale(out_dir)  # a killed run's chunks are never overwritten
-        outside = checkpoint.outside_recording(inv, out_dir)
+        outside = checkpointing.outside_recording(inv, out_dir)
         if outside is not None:
             outputs.claim_file(outside, "--rrd")
         inside = [] if rrd is None or outside is not None else [rrd.name]
         staged = outputs.stage(out_dir, force, [*outputs.RUN_FILES, *inside])
         if ends:
-            cp = checkpoint.Checkpointer(checkpoint.folder_for(out_dir), sim, ends, inv)
+            cp = checkpointing.Checkpointer(checkpoint.folder_for(out_dir), sim, ends, inv)
             try:
                 cp.start()
             except InputError:
@@ -285,9 +286,9 @@ def run(
         outputs.discard(staged)
         raise _fail(exc) from None
     status = err.status("writing the outputs …") if rrd is not None else contextlib.nullcontext()
-    try:  # everything into the staging folder, then in place at once (ddarm.outputs)
+    try:  # everything into the staging folder, then in place at once (ddarm.results.outputs)
         with outputs.filling(staged, final, force), status:
-            checkpoint.write_outputs(log, sim, staged, final, inv)
+            checkpointing.write_outputs(log, sim, staged, final, inv)
             if outside is not None:
                 from ddarm.viz.recording import write_recording
 
@@ -318,7 +319,7 @@ def run(
     if final != out_dir:
         _say(f"the run did not complete, so its outputs went to {final}/; the complete result "
              f"in {out_dir}/ is kept")  # fmt: skip
-    for said in log.tool_messages:  # MuJoCo's warnings, one line (ddarm.toollogs)
+    for said in log.tool_messages:  # MuJoCo's warnings, one line (ddarm.core.toollogs)
         err.print(said, markup=False, highlight=False, soft_wrap=True)
     if view and rrd is not None:
         try:
@@ -337,7 +338,7 @@ EXIT_UNSTABLE = 3
 
 def _why_unstable(m: dict[str, Any]) -> str:
     """The metrics that made `stable` false (docs/guide/outputs.md: the three conditions)."""
-    from ddarm.runlog import MAX_CONTACT_LOSSES
+    from ddarm.results.metrics import MAX_CONTACT_LOSSES
 
     why = []
     if m.get("contact_losses", 0) > MAX_CONTACT_LOSSES:
@@ -461,7 +462,7 @@ def _open_viewer(path: Path, web: bool, port: int, bind: str = "127.0.0.1") -> N
     _check_viewer(path, web, port, bind)
     exe = _rerun_binary() or shutil.which("rerun") or str(Path(sys.executable).parent / "rerun")
     files = [str(f) for f in _recordings(path)]
-    from ddarm.toollogs import ToolLog
+    from ddarm.core.toollogs import ToolLog
 
     if not web:
         native = subprocess.Popen([exe, *files], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)
@@ -585,7 +586,7 @@ def recover(
     succeeds, whatever the run's status (summary.json says it)."""
     try:
         with _ddarm_warnings():
-            r = checkpoint.recover(folder, out, rrd, clean, force)
+            r = checkpointing.recover(folder, out, rrd, clean, force)
     except OSError as exc:
         raise _fail(outputs.OutputError(out or folder, exc)) from None
     except DdarmError as exc:
@@ -618,7 +619,7 @@ def _run_planar(
     """A chapter-7 planar-arm scenario: run.npz (t_s, q_rad, joints_xy), summary.json and
     plots/path.png."""
     from ddarm import planar
-    from ddarm.scenario import load_planar_scenario
+    from ddarm.planar import load_planar_scenario
 
     sc = load_planar_scenario(scenario, sets)
     out_dir = out or Path("out") / sc.name
@@ -706,7 +707,7 @@ WorkersOption = Annotated[
         "flight (default: twice the cluster's CPUs)"
     ),
 ]
-#: Where a sweep, map or robustness suite runs (see ddarm.cluster).
+#: Where a sweep, map or robustness suite runs (see ddarm.batch.cluster).
 BackendOption = Annotated[
     str,
     typer.Option(
@@ -723,7 +724,7 @@ AddressOption = Annotated[
 
 
 def _backend(kind: str, address: str | None) -> Backend:
-    from ddarm.sweep import Backend
+    from ddarm.batch.jobs import Backend
 
     return Backend(kind, address)
 
@@ -751,8 +752,8 @@ def robustness(
     latency, bias, drift, noise, calibration, resolvers, torque ripple and saturation, model
     inertia and tool mass, environment stiffening), each at a moderate and a severe value;
     print and plot which leave its controller stable, and its true-force tracking error."""
-    from ddarm import robustness as rb
-    from ddarm.sweep import check_workers
+    from ddarm.batch import robustness as rb
+    from ddarm.batch.jobs import check_workers
 
     try:
         check_workers(workers)
@@ -817,8 +818,10 @@ def map_(
     with the points in map.csv and map-DIGEST.jsonl). Where x is the law's gain and y a plant
     parameter (the surface's stiffness, damping or mass, or K_v), the continuous model's
     stability limit is drawn over it."""
-    from ddarm import stability_map as sm
-    from ddarm.sweep import check_workers, parse_grid, results_name
+    from ddarm.batch import stability_map as sm
+    from ddarm.batch.jobs import check_workers
+    from ddarm.batch.rows import results_name
+    from ddarm.batch.sweep import parse_grid
 
     name = Path(scenario).stem
     out_dir = out or Path("out") / f"map_{name}"
@@ -869,7 +872,7 @@ def map_(
 def _exit_on_failures(rows: list[dict[str, Any]], keys: list[str], require_stable: bool) -> None:
     """Exit 1 where points failed other than by going unstable (a law that raised, a worker
     that died), saying how many; else 3 where, under --require-stable, points are unstable."""
-    from ddarm.sweep import failures
+    from ddarm.batch.rows import failures
 
     _, failed = failures(rows)
     if failed:
@@ -930,8 +933,10 @@ def sweep(
     """Run a scenario over a grid of overrides in parallel; one row of metrics per point,
     appended to the results file as each finishes (a killed sweep keeps them: --resume), and
     a figure with one panel per point (measured against reference force, as Fig. 6.1)."""
-    from ddarm.sweep import check_workers, parse_grid, results_name
-    from ddarm.sweep import sweep as run_sweep
+    from ddarm.batch.jobs import check_workers
+    from ddarm.batch.rows import results_name
+    from ddarm.batch.sweep import parse_grid
+    from ddarm.batch.sweep import sweep as run_sweep
 
     name = Path(scenario).stem
     try:
@@ -1174,8 +1179,8 @@ def analyze(
     """Margins, crossover frequencies, stability-limit gain and poles of a chapter-3 law."""
     import numpy as np
 
-    from ddarm.analysis.analyze import analyze as run_analysis
-    from ddarm.sweep import parse_grid
+    from ddarm.batch.sweep import parse_grid
+    from ddarm.studies.analyze import analyze as run_analysis
 
     try:
         grid = np.array(parse_grid(f"gain={gains}", "--gains")[1], dtype=float) if gains else None
@@ -1241,7 +1246,7 @@ def identify(
     """Identify a tap test (§2.7.4): ω, σ, K', C', m_A + m_B and c3 beside the thesis'. ω and
     σ come from a damped sinusoid fitted to the ring after the tap; c1 is the law's K_v. No
     ring to stand by exits 1 with the reason."""
-    from ddarm.analysis.identify import THESIS_TAP, identify_tap
+    from ddarm.studies.identify import THESIS_TAP, identify_tap
     from ddarm.viz.analysis_plots import hysteresis_figures
 
     try:
@@ -1251,7 +1256,7 @@ def identify(
             log = _load_run_or_scenario(run, set_)
         model = None
         if not _is_saved_run(run):  # a scenario: its sampled-data loop corrects the mass
-            from ddarm.analysis.sampled import sampled_loop
+            from ddarm.run.models import sampled_loop
 
             try:
                 with _ddarm_warnings():
@@ -1297,7 +1302,7 @@ def _is_saved_run(run: str) -> bool:
 def _load_run_or_scenario(run: str, sets: list[str] | None = None) -> RunLog:
     """A RunLog from a saved run (its folder, or run.npz beside summary.json), or by running
     a scenario (with `sets`, its overrides)."""
-    from ddarm import loop
+    from ddarm.run import loop
     from ddarm.scenario import load_scenario
 
     p = Path(run)
@@ -1332,8 +1337,8 @@ def list_(
     if clean:
         raise _fail(InputError("--clean goes with --stale FOLDER"))
 
-    from ddarm import paths
     from ddarm.control import available_laws, resolve_law
+    from ddarm.core import paths
     from ddarm.plant import available_environments
     from ddarm.scenario import load_controller_preset
 

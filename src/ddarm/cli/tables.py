@@ -13,7 +13,7 @@ import numpy as np
 from rich.markup import escape
 from rich.table import Table
 
-from ddarm.units import split_unit, unit_of
+from ddarm.core.units import split_unit, unit_of
 
 
 def number(v: float) -> str:

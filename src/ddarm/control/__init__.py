@@ -33,7 +33,6 @@ from ddarm.control.proportional_integral import (
 from ddarm.control.registry import (
     ENTRY_POINT_GROUP,
     SHIPPED,
-    SHIPPED_BY_NAME,
     LawError,
     LawRef,
     available_laws,
@@ -57,7 +56,6 @@ def make_controller(
 __all__ = [
     "ENTRY_POINT_GROUP",
     "SHIPPED",
-    "SHIPPED_BY_NAME",
     "AccelerationImpedanceController",
     "AccelerationImpedanceGains",
     "AccommodationController",

@@ -9,9 +9,21 @@ from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
+from ddarm.control.loop_model import LoopModel
 from ddarm.dynamics import ArmModel
-from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
+
+
+class ReferenceSample(NamedTuple):
+    """The references at one tick."""
+
+    t_s: float
+    force_N: float  # commanded force magnitude along ``force_direction_world``
+    force_direction_world: np.ndarray  # (3,) unit vector into the environment
+    force_axes: np.ndarray  # (3,) 1 on the force-controlled world axes, 0 elsewhere
+    x_world_m: np.ndarray  # (3,) desired tool position
+    xd_world_m_s: np.ndarray  # (3,) desired tool velocity
+    wrist_rad: np.ndarray  # (3,) desired wrist joint angles
 
 
 class Mode(IntEnum):
@@ -48,10 +60,9 @@ class Controller(ABC):
       range checks become errors naming the file and key). ``Gains()`` must be valid;
     - ``needs_arm``: whether it uses the controller's model of the arm (Pinocchio); it is
       then built with one (:class:`~ddarm.dynamics.ArmModel`, the run's, with its model error);
-    - ``needs_simulation`` (optional): whether it reads the simulation it runs in (its plant
-      and sensors: a law that schedules its gains on the scenario's own sampled-data loop
-      model, :func:`ddarm.analysis.sampled.loop_model`); the simulation then hands itself to
-      :meth:`bind_simulation` when it is built, before the first tick;
+    - ``needs_loop_model`` (optional): whether it schedules its gains on the scenario's own
+      sampled-data loop model (:class:`~ddarm.control.loop_model.LoopModel`); the run then
+      hands it one through :meth:`bind_loop_model` when it is built, before the first tick;
     - ``telemetry`` (optional): names (with units) of internal signals the run records per
       tick, as the log's ``law_<name>`` columns, from :meth:`telemetry_values` after each
       ``compute`` (an estimate, a scheduled gain).
@@ -66,7 +77,7 @@ class Controller(ABC):
     description: ClassVar[str] = ""
     Gains: ClassVar[type[Any]]
     needs_arm: ClassVar[bool] = False
-    needs_simulation: ClassVar[bool] = False
+    needs_loop_model: ClassVar[bool] = False
     telemetry: ClassVar[tuple[str, ...]] = ()
     mode: Mode = Mode.POSITION
     gains: Any
@@ -79,6 +90,9 @@ class Controller(ABC):
         if self.needs_arm and arm is None:
             arm = ArmModel()
         self.arm = arm
+
+    def bind_loop_model(self, model: LoopModel) -> None:  # noqa: B027 - only some laws need it
+        """Receive the loop model (a law with ``needs_loop_model``; the run calls it once)."""
 
     def reset(self) -> None:  # noqa: B027 - laws without state keep this no-op
         """Clear internal state (integrators, filters)."""
@@ -93,10 +107,6 @@ class Controller(ABC):
         absence), as (key, what is wrong) pairs; the scenario layer raises them when the
         scenario loads, an input error naming each key. None by default."""
         return []
-
-    def bind_simulation(self, simulation: Any) -> None:  # noqa: B027
-        """Take the :class:`ddarm.loop.Simulation` this law runs in (a law that declares
-        ``needs_simulation`` overrides this; it is called when the simulation is built)."""
 
     def telemetry_values(self) -> Sequence[float]:
         """This tick's values of :attr:`telemetry`, in its order (called after ``compute``)."""

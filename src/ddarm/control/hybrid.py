@@ -9,11 +9,10 @@ from typing import Any
 import numba
 import numpy as np
 
-from ddarm.control.controller import Command, Controller, Mode
+from ddarm.control.controller import Command, Controller, Mode, ReferenceSample
 from ddarm.control.filters import DiscreteFilter, filter_step
 from ddarm.control.position import PositionGains, PositionLaw, pd_law
 from ddarm.dynamics import ArmModel
-from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
 
 

@@ -20,12 +20,12 @@ from typing import Any, Literal
 import numpy as np
 from pydantic import ConfigDict
 
+from ddarm.control.controller import ReferenceSample
 from ddarm.control.gains import check_positive, check_range
 from ddarm.control.hybrid import HybridController
 from ddarm.control.position import PositionGains
 from ddarm.dynamics import ArmModel
 from ddarm.errors import InputError
-from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
 
 

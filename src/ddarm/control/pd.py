@@ -8,11 +8,11 @@ from dataclasses import dataclass, field
 import numpy as np
 from pydantic import ConfigDict
 
+from ddarm.control.controller import ReferenceSample
 from ddarm.control.gains import check_range
 from ddarm.control.hybrid import HybridController
 from ddarm.control.position import PositionGains
 from ddarm.dynamics import ArmModel
-from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
 
 

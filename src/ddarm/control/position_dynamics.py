@@ -7,10 +7,9 @@ from dataclasses import dataclass
 import numpy as np
 from pydantic import ConfigDict
 
-from ddarm.control.controller import Command, Controller, Mode, vector3
+from ddarm.control.controller import Command, Controller, Mode, ReferenceSample, vector3
 from ddarm.control.position import PositionGains, PositionLaw
 from ddarm.dynamics import ArmModel
-from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
 
 

@@ -10,7 +10,7 @@ from typing import Annotated
 import numpy as np
 from pydantic import ConfigDict, Field
 
-from ddarm.control.controller import Command, Controller, Mode, vector3
+from ddarm.control.controller import Command, Controller, Mode, ReferenceSample, vector3
 from ddarm.control.gains import check_positive
 from ddarm.control.position import PositionGains, PositionLaw
 from ddarm.dynamics import ArmModel
@@ -18,7 +18,6 @@ from ddarm.potentials import compiled
 from ddarm.potentials.energies import WELLS, ConicalWell, make_well
 from ddarm.potentials.moving import MovingObstacle
 from ddarm.potentials.spec import MAX_OBSTACLES, ObstacleSpec, build_field, build_obstacle
-from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
 
 

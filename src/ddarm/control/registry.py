@@ -29,6 +29,7 @@ from pathlib import Path
 from typing import Any
 
 from ddarm.control.accommodation import AccommodationController
+from ddarm.control.adaptive import AdaptiveIntegralController
 from ddarm.control.controller import Controller
 from ddarm.control.impedance import ImpedanceController
 from ddarm.control.impedance_acceleration import AccelerationImpedanceController
@@ -70,15 +71,8 @@ SHIPPED: dict[str, type[Controller]] = {
         AccommodationController,
         StiffnessController,
         Supervisor,
+        AdaptiveIntegralController,
     )
-}
-
-
-#: Shipped laws that live above ``ddarm.analysis`` (they schedule on the loop model, whose
-#: analysis imports the laws), found by their module's name as a plug-in's are: the
-#: registry does not import what imports it.
-SHIPPED_BY_NAME: dict[str, str] = {
-    "adaptive_integral": "ddarm.adaptive:AdaptiveIntegralController",
 }
 
 
@@ -152,6 +146,12 @@ def check_contract(cls: Any, spec: str) -> type[Controller]:
             f"law {spec!r}: {cls.__name__} must declare the class attributes {', '.join(missing)}"
             " (see ddarm.Controller)"
         )
+    if getattr(cls, "needs_simulation", False):
+        raise LawError(
+            f"law {spec!r}: {cls.__name__}.needs_simulation is gone: a law that schedules on the "
+            "loop declares needs_loop_model and receives the model through bind_loop_model "
+            "(ddarm.control.loop_model.LoopModel)"
+        )
     if not is_dataclass(cls.Gains):
         raise LawError(f"law {spec!r}: {cls.__name__}.Gains must be a (frozen) dataclass")
     return cls
@@ -166,8 +166,7 @@ def ref_of(cls: type[Controller], spec: str | None = None) -> LawRef:
     module = sys.modules.get(cls.__module__)
     loaded_sha = getattr(module, _SOURCE_SHA, None)
     if spec is None:
-        by_name = SHIPPED_BY_NAME.get(cls.law)
-        if SHIPPED.get(cls.law) is cls or by_name == f"{cls.__module__}:{cls.__qualname__}":
+        if SHIPPED.get(cls.law) is cls:
             spec = cls.law
         elif cls.__module__.startswith(_FILE_PREFIX) and source is not None:
             spec = f"{source}:{cls.__qualname__}"
@@ -197,7 +196,7 @@ def _entry_points() -> dict[str, Any]:
 def available_laws() -> dict[str, str]:
     """Every law that has a name, with where it comes from: ``packaged`` (shipped with ddarm)
     or ``entry point package.module:Class``."""
-    out = {name: "packaged" for name in [*SHIPPED, *SHIPPED_BY_NAME]}
+    out = {name: "packaged" for name in SHIPPED}
     for name, ep in _entry_points().items():
         out.setdefault(name, f"entry point {ep.value}")
     return out
@@ -208,9 +207,6 @@ def resolve_law(spec: str, base_dir: Path | None = None) -> LawRef:
     spec = spec.strip()
     if spec in SHIPPED:
         return ref_of(SHIPPED[spec], spec)
-    if spec in SHIPPED_BY_NAME:
-        where, _, name = SHIPPED_BY_NAME[spec].rpartition(":")
-        return ref_of(check_contract(getattr(importlib.import_module(where), name), spec), spec)
     eps = _entry_points()
     if spec in eps:
         try:

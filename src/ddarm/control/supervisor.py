@@ -9,11 +9,10 @@ from typing import Any, NamedTuple
 import numpy as np
 from pydantic import ConfigDict
 
-from ddarm.control.controller import Command, Controller, Mode
+from ddarm.control.controller import Command, Controller, Mode, ReferenceSample
 from ddarm.control.gains import check_positive, check_range
 from ddarm.control.hybrid import ExplicitForceController
 from ddarm.dynamics import ArmModel
-from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
 
 
@@ -26,17 +25,21 @@ class Phase:
     gains: Any
     spec: str
     preset: str
+    #: the law as the registry found it (a :class:`~ddarm.control.registry.LawRef`): what it
+    #: travels by to another process
+    ref: Any = field(default=None, compare=False, repr=False)
 
     def __reduce__(self) -> tuple[Any, ...]:
         # the law travels by its spec (a cluster worker finds it again), and is found before
         # its gains are unpickled, so that a law file's gains class is there to be found
-        from ddarm.control.registry import ref_of
+        law = self.law if self.ref is None else self.ref
+        return (_phase, (law, self.gains, self.spec, self.preset))
 
-        return (_phase, (ref_of(self.law, self.spec), self.gains, self.spec, self.preset))
 
-
-def _phase(ref: Any, gains: Any, spec: str, preset: str) -> Phase:
-    return Phase(ref.cls, gains, spec, preset)
+def _phase(law: Any, gains: Any, spec: str, preset: str) -> Phase:
+    if isinstance(law, type):  # a phase built without the registry: its class, by reference
+        return Phase(law, gains, spec, preset)
+    return Phase(law.cls, gains, spec, preset, law)
 
 
 @dataclass(frozen=True)
@@ -110,10 +113,10 @@ class Supervisor(Controller):
         for name, phase in zip(("approach", "impact", "contact"), gains.phases, strict=False):
             if phase is None:
                 continue
-            if phase.law.needs_simulation:
+            if phase.law.needs_loop_model:
                 problems.append((f"controller.gains.{name}", (
-                    f"{phase.law.law!r} reads the simulation it runs in and schedules its own "
-                    "gains, which the supervisor's switches and blend would override: run it "
+                    f"{phase.law.law!r} schedules its own gains on the loop it runs in, "
+                    "gains which the supervisor's switches and blend would override: run it "
                     "as the scenario's law (controller.preset), not as a phase")))  # fmt: skip
             problems += phase.law.check_scenario(phase.gains, scenario)
         return problems

@@ -13,7 +13,7 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from ddarm import paths
+from ddarm.core import paths
 from ddarm.dynamics.pose import orientation_error
 from ddarm.errors import ModelFileError
 

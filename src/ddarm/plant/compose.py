@@ -5,7 +5,7 @@ The arm comes from ``models/<name>.xml``. The force sensor and the tool
 (``models/sensors/force_sensor.xml``: the compliant joint's three slides) are attached at the
 arm's ``flange`` site, for the DD Arm II as for any arm (an arm file that carries its own
 sensor slides keeps them). An environment from ``models/environments/<env>.xml`` (all found
-on the search path, :mod:`ddarm.paths`) is attached as a second body tree. The controller's
+on the search path, :mod:`ddarm.core.paths`) is attached as a second body tree. The controller's
 Pinocchio model is built from the same composed arm (:func:`composed_arm_file`), without the
 environment.
 """
@@ -22,7 +22,7 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from ddarm import paths
+from ddarm.core import paths
 from ddarm.errors import ModelFileError, UnknownNameError
 from ddarm.plant import environments as envs
 

@@ -28,7 +28,7 @@ from pathlib import Path
 
 import mujoco
 
-from ddarm import paths
+from ddarm.core import paths
 from ddarm.errors import ModelFileError, UnknownNameError
 
 #: The free-space "environment": nothing is attached.

@@ -8,10 +8,10 @@ from functools import partial
 import mujoco
 import numpy as np
 
+from ddarm.core.toollogs import first_bad_state
 from ddarm.errors import NonFiniteTorqueError, SimulationUnstableError
 from ddarm.plant.actuation import CLAMPED, command_torque
 from ddarm.plant.compose import ArmLayout
-from ddarm.toollogs import first_bad_state
 
 _ZERO3 = np.zeros(3)
 _count_nonzero = np.count_nonzero

@@ -28,24 +28,26 @@ energy and ∇U at one point.
 
 from __future__ import annotations
 
-from typing import Any, NamedTuple
+from typing import Any, NamedTuple, Protocol
 
 import numba
 import numpy as np
-
-from ddarm.potentials.shapes import _EPS_K, _MIN_H, Cone, Ellipsoid, Shape
 
 #: Newton stops when a step is below this, absolute plus relative to K (the oracle's
 #: Chandrupatla tolerances).
 _TOL = 1e-13
 _MAX_ITER = 100
-#: The scan for the first root where g can turn: _SCAN_POINTS points from lo_0 + 1e-3 of the
+#: The scan for the first root where g can turn: SCAN_POINTS points from lo_0 + 1e-3 of the
 #: bracket up to its top, in geometric steps of 1.35 (the oracle's too: it imports these). A dip of
 #: g below 0 narrower than a step can be missed: with 12 points (steps of 1.87) hypothesis
 #: found a cone whose g is negative on [0.0179, 0.0241] only, between two scan points.
-_SCAN_POINTS = 24
-_SCAN_FIRST = 1e-3
-_SCAN_RATIO = (1.0 / _SCAN_FIRST) ** (1.0 / (_SCAN_POINTS - 1))
+SCAN_POINTS = 24
+SCAN_FIRST = 1e-3
+SCAN_RATIO = (1.0 / SCAN_FIRST) ** (1.0 / (SCAN_POINTS - 1))
+# The kernels bake these in when they compile, and numba re-compiles its cached kernels only
+# when this file changes: they live here, and the oracle (ddarm.potentials.shapes) imports them.
+EPS_K = 1e-9  # below this K a point is on the surface
+MIN_H = 1e-9  # half-extents are kept above this for the inside test
 #: A warm start K_w skips the scan when [K_w (1 − span), K_w (1 + span)] brackets a root: the
 #: loop's tool moves little in a tick, so it follows the root of the tick before.
 _WARM_SPAN = 0.1
@@ -68,30 +70,16 @@ class ShapeParameters(NamedTuple):
     ref: int  # the weights' reference axis (Shape.reference_axis)
 
 
-def parameters(shape: Shape) -> ShapeParameters:
-    """The compiled kernels' description of ``shape``."""
-    profs = shape.profiles()
-    offset = np.array([p.offset for p in profs], dtype=float)
-    slope = np.array([p.slope for p in profs], dtype=float)
-    along = np.array([p.along for p in profs], dtype=np.int64)
-    kind = KIND_SUPERQUADRIC
-    if isinstance(shape, Cone):
-        kind = KIND_CONE
-    elif isinstance(shape, Ellipsoid):
-        kind = KIND_ELLIPSOID
-    eps = 0.05 * float(offset.max()) if np.any(slope != 0.0) else 0.0
-    return ShapeParameters(
-        kind,
-        np.asarray(shape.centre, dtype=float),
-        np.ascontiguousarray(shape._R, dtype=float),
-        offset,
-        slope,
-        along,
-        float(shape.fixed_exponent or 0.0),
-        float(len(profs)) if shape.corner_norm else 1.0,
-        eps,
-        shape.reference_axis,
-    )
+class Parametrized(Protocol):
+    """A shape the kernels can take (:class:`ddarm.potentials.shapes.Shape` is one)."""
+
+    def parameters(self) -> ShapeParameters: ...
+
+
+def parameters(shape: Parametrized) -> ShapeParameters:
+    """The compiled kernels' description of ``shape`` (:meth:`~ddarm.potentials.shapes.Shape.
+    parameters`)."""
+    return shape.parameters()
 
 
 #: Rows of the work array (m columns) the inner functions share: no allocation per call.
@@ -105,7 +93,7 @@ def _exponent(s: ShapeParameters, K: float, alpha: float, beta: float) -> tuple[
     """n(K) of eq. 7.15 and dn/dK (or the fixed exponent and 0)."""
     if s.fixed_n > 0.0:
         return s.fixed_n, 0.0
-    e = np.exp(-alpha * beta * max(K, _EPS_K))
+    e = np.exp(-alpha * beta * max(K, EPS_K))
     return 1.0 / (1.0 - e), -alpha * beta * e / ((1.0 - e) * (1.0 - e))
 
 
@@ -245,7 +233,7 @@ def _phi(
 @numba.njit(cache=True, inline="always")
 def _g(q: np.ndarray, s: ShapeParameters, x: float, alpha: float, beta: float, wk: np.ndarray):  # type: ignore[no-untyped-def]
     """g(x) = Φ(q, x) − 1 − x."""
-    return _phi_value(q, s, max(x, _EPS_K), alpha, beta, wk) - 1.0 - x
+    return _phi_value(q, s, max(x, EPS_K), alpha, beta, wk) - 1.0 - x
 
 
 @numba.njit(cache=True, inline="always")
@@ -324,7 +312,7 @@ def _solve(
     ratio = 0.0
     total = 0.0
     for i in range(m):
-        h0 = max(offset[i] + slope[i] * q[along[i]], _MIN_H)
+        h0 = max(offset[i] + slope[i] * q[along[i]], MIN_H)
         r = abs(q[i]) / h0
         ratio = max(ratio, r)
         total += r * r
@@ -337,7 +325,7 @@ def _solve(
     _prepare(q, s, wk)
     # below lo_0 there is no root (see _first_root_floor); g(lo_0) > 0 where lo_0 > 0
     lo_0 = 0.0 if sloped or s.kind == KIND_ELLIPSOID else _first_root_floor(q, s, wk)
-    if lo_0 == 0.0 and _phi_value(q, s, _EPS_K, alpha, beta, wk) - 1.0 <= 1e-12:
+    if lo_0 == 0.0 and _phi_value(q, s, EPS_K, alpha, beta, wk) - 1.0 <= 1e-12:
         return 0.0, 0
     hi = ratio + 1.0
     monotone = _monotone(s, wk)
@@ -365,21 +353,21 @@ def _solve(
             lo, hi = a, b
         else:
             span = hi - lo_0
-            step = span * _SCAN_FIRST
-            for _ in range(_SCAN_POINTS):
+            step = span * SCAN_FIRST
+            for _ in range(SCAN_POINTS):
                 x_j = lo_0 + step if step < span else hi
                 if _g(q, s, x_j, alpha, beta, wk) < 0.0:
                     hi = x_j
                     break
                 lo = x_j
-                step *= _SCAN_RATIO
+                step *= SCAN_RATIO
     # from the warm start, else the floor where it is close (far away), else the middle
     x = K_warm if lo < K_warm < hi else (lo if lo > 0.0 else 0.5 * (lo + hi))
     iterations = 0
     dphi_dK = 0.0
     for _ in range(_MAX_ITER):
         iterations += 1
-        phi, dphi_dK = _phi(q, s, max(x, _EPS_K), alpha, beta, wk, scratch)
+        phi, dphi_dK = _phi(q, s, max(x, EPS_K), alpha, beta, wk, scratch)
         gx = phi - 1.0 - x
         if gx == 0.0:
             break
@@ -506,7 +494,7 @@ def _chunks(n: int) -> int:
 
 
 def pseudo_distance_gradient(
-    shape: Shape | ShapeParameters,
+    shape: Parametrized | ShapeParameters,
     points: np.ndarray,
     alpha: float,
     beta: float = 1.0,
@@ -520,7 +508,7 @@ def pseudo_distance_gradient(
     and ``beta`` are the α and β_n of eq. 7.15. ``K_warm`` (N,), optional, is a K per point to
     start Newton from (the loop passes the tick before's); a negative entry means none. Batches
     of :data:`BATCH_MIN` points or more are spread over numba's threads."""
-    prm = shape if isinstance(shape, ShapeParameters) else parameters(shape)
+    prm = shape if isinstance(shape, ShapeParameters) else shape.parameters()
     pts = np.ascontiguousarray(np.atleast_2d(np.asarray(points, dtype=float)))
     if pts.shape[1] != len(prm.centre):
         raise ValueError(f"expected points of shape (N, {len(prm.centre)}), got {pts.shape}")

@@ -18,13 +18,23 @@ differentiation, dK/dp = (∂Φ/∂p) / (1 − ∂Φ/∂K), every partial deriva
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import ClassVar
 
 import numpy as np
 
-# The compiled kernels (ddarm.potentials.compiled) bake these two in when they compile, and
-# numba re-compiles its cached kernels only when compiled.py changes: change them together.
-_EPS_K = 1e-9  # below this K a point is on the surface
-_MIN_H = 1e-9  # half-extents are kept above this for the inside test
+# The compiled kernels bake in the surface's K, the half-extents' floor and the root scan's
+# points: they live in ddarm.potentials.compiled, whose changes re-compile numba's cache.
+from ddarm.potentials.compiled import (
+    EPS_K,
+    KIND_CONE,
+    KIND_ELLIPSOID,
+    KIND_SUPERQUADRIC,
+    MIN_H,
+    SCAN_FIRST,
+    SCAN_POINTS,
+    SCAN_RATIO,
+    ShapeParameters,
+)
 
 
 def _rotation(d: int, angle_rad: float | tuple[float, float, float]) -> np.ndarray:
@@ -55,6 +65,8 @@ class Shape:
     centre: tuple[float, ...]
     orientation: float | tuple[float, float, float] = 0.0
     _R: np.ndarray = field(init=False, repr=False, compare=False)
+    #: which of the compiled kernels' formulas it takes (ddarm.potentials.compiled)
+    kernel_kind: ClassVar[int] = KIND_SUPERQUADRIC
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_R", _rotation(len(self.centre), self.orientation))
@@ -62,6 +74,26 @@ class Shape:
     # -- per shape ------------------------------------------------------------------------
     def profiles(self) -> list[Profile]:
         raise NotImplementedError
+
+    def parameters(self) -> ShapeParameters:
+        """The compiled kernels' description of this shape."""
+        profs = self.profiles()
+        offset = np.array([p.offset for p in profs], dtype=float)
+        slope = np.array([p.slope for p in profs], dtype=float)
+        along = np.array([p.along for p in profs], dtype=np.int64)
+        eps = 0.05 * float(offset.max()) if np.any(slope != 0.0) else 0.0
+        return ShapeParameters(
+            self.kernel_kind,
+            np.asarray(self.centre, dtype=float),
+            np.ascontiguousarray(self._R, dtype=float),
+            offset,
+            slope,
+            along,
+            float(self.fixed_exponent or 0.0),
+            float(len(profs)) if self.corner_norm else 1.0,
+            eps,
+            self.reference_axis,
+        )
 
     def coordinates(self, p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """The superquadric's coordinates q (N, m) of local points p (N, d), and dq/dp
@@ -103,7 +135,7 @@ class Shape:
     def _exponent(self, K: np.ndarray, alpha: float, beta: float) -> tuple[np.ndarray, np.ndarray]:
         if self.fixed_exponent is not None:
             return np.full_like(K, self.fixed_exponent), np.zeros_like(K)
-        e = np.exp(-alpha * beta * np.maximum(K, _EPS_K))
+        e = np.exp(-alpha * beta * np.maximum(K, EPS_K))
         n = 1.0 / (1.0 - e)
         dn = -alpha * beta * e / (1.0 - e) ** 2
         return n, dn
@@ -184,13 +216,13 @@ class Shape:
         """K (N,) and dK/dp in the local frame (N, d)."""
         q, dq = self.coordinates(p)
         h0 = np.column_stack(
-            [np.maximum(pr.offset + pr.slope * q[:, pr.along], _MIN_H) for pr in self.profiles()]
+            [np.maximum(pr.offset + pr.slope * q[:, pr.along], MIN_H) for pr in self.profiles()]
         )
         inside = self._inside(q, h0)
         # points on the surface to rounding (Φ(K → 0) − 1 ≤ 0) count as on it, K = 0
         rest = np.flatnonzero(~inside)
         if len(rest):
-            phi0 = self._phi(q[rest], dq[rest], np.full(len(rest), _EPS_K), alpha, beta, True)[0]
+            phi0 = self._phi(q[rest], dq[rest], np.full(len(rest), EPS_K), alpha, beta, True)[0]
             inside[rest[phi0 - 1.0 <= 1e-12]] = True
         K = np.zeros(len(p))
         grad = np.zeros_like(p)
@@ -204,7 +236,7 @@ class Shape:
         def g(k: np.ndarray, *cols: np.ndarray) -> np.ndarray:
             qq = np.column_stack([np.broadcast_to(c, k.shape).ravel() for c in cols])
             dd = np.broadcast_to(eye, (len(qq), m, m))
-            kk = np.maximum(k.ravel(), _EPS_K)
+            kk = np.maximum(k.ravel(), EPS_K)
             return (self._phi(qq, dd, kk, alpha, beta, True)[0] - 1.0 - k.ravel()).reshape(k.shape)
 
         # K is the first root of g(K) = Φ − 1 − K (g(0) = Φ_∞ − 1 > 0 outside): the bracket's
@@ -236,25 +268,23 @@ class Shape:
         if not monotone:
             # the compiled evaluator's scan (its constants live there: numba's cache of its
             # kernels is keyed on that module's source)
-            from ddarm.potentials.compiled import _SCAN_FIRST, _SCAN_POINTS, _SCAN_RATIO
-
             lo_0, span = lo.copy(), hi - lo
-            step = span * _SCAN_FIRST
+            step = span * SCAN_FIRST
             open_ = np.ones(len(qo), dtype=bool)  # no sign change found yet
-            for _ in range(_SCAN_POINTS):
+            for _ in range(SCAN_POINTS):
                 x_j = np.where(step < span, lo_0 + step, hi)
                 neg = open_ & (g(x_j, *cols) < 0.0)
                 hi = np.where(neg, x_j, hi)
                 lo = np.where(open_ & ~neg, x_j, lo)
                 open_ &= ~neg
-                step = step * _SCAN_RATIO
+                step = step * SCAN_RATIO
         xl, xr = lo, hi
         # imported here: scipy.optimize costs every process that imports ddarm 0.4 s
         from scipy.optimize.elementwise import find_root
 
         res = find_root(g, (xl, xr), args=cols, tolerances={"xatol": 1e-13, "xrtol": 1e-13})
         Ko = np.maximum(np.asarray(res.x, dtype=float), 0.0)
-        _, dphi_dK, dphi_dp = self._phi(qo, dqo, np.maximum(Ko, _EPS_K), alpha, beta)
+        _, dphi_dK, dphi_dp = self._phi(qo, dqo, np.maximum(Ko, EPS_K), alpha, beta)
         K[out] = Ko
         grad[out] = dphi_dp / (1.0 - dphi_dK)[:, None]
         return K, grad
@@ -368,6 +398,7 @@ class Cone(Shape):
     ``radius`` at z = −height/2, apex radius ``top_radius`` at z = +height/2. The pseudo-distance
     is taken in (r, z), r = √(x² + y²)."""
 
+    kernel_kind: ClassVar[int] = KIND_CONE
     radius: float
     height: float
     top_radius: float = 0.0
@@ -394,6 +425,7 @@ class Ellipsoid(Shape):
     """Semi-axes (a, b, c); n = 1 throughout, and the semi-axes blend into the largest one
     away from the surface, h_i = h_max + (h_i − h_max)/(K + 1), so far contours are spheres."""
 
+    kernel_kind: ClassVar[int] = KIND_ELLIPSOID
     semi_axes: tuple[float, float, float]
     fixed_exponent: float | None = 1.0
     corner_norm: bool = False

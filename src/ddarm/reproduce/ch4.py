@@ -7,7 +7,8 @@ carries a PI force law inside; stiffness control holds a stiffness K_x, not a fo
 from __future__ import annotations
 
 from ddarm.reproduce.claims import Claim, ClaimSet, run_cached
-from ddarm.runlog import STEADY_WINDOW_S, RunLog
+from ddarm.results.metrics import STEADY_WINDOW_S
+from ddarm.results.runlog import RunLog
 
 #: This chapter's claims, in order (ddarm.reproduce lists the chapter modules).
 CLAIMS = ClaimSet()

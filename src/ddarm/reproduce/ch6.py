@@ -12,7 +12,7 @@ import itertools
 import numpy as np
 
 from ddarm.reproduce.claims import Claim, ClaimSet, run_cached
-from ddarm.runlog import RunLog
+from ddarm.results.runlog import RunLog
 
 #: This chapter's claims, in order (ddarm.reproduce lists the chapter modules).
 CLAIMS = ClaimSet()

@@ -86,7 +86,7 @@ def firas_trap() -> Claim:
 # The thesis gives neither its arms' dimensions nor its obstacles': here two links of 5 units
 # (three of 3.5, 3.5, 3), a 1.5 × 1 rectangle 6 units out, the goal 2.5 units behind it in a
 # quadratic well k = 3, Cartesian damping 3 (scenarios/ch7_fig7_1[3-7]_*.toml).
-def _planar(name: str, *sets: str, alpha: float | None = None) -> tuple[Any, Any]:
+def planar_run(name: str, *sets: str, alpha: float | None = None) -> tuple[Any, Any]:
     """Scenario ``name`` with overrides ``sets`` (and, given ``alpha``, its first obstacle's
     α replaced), run once per process."""
     return _planar_cached(name, sets, alpha)
@@ -95,7 +95,7 @@ def _planar(name: str, *sets: str, alpha: float | None = None) -> tuple[Any, Any
 @lru_cache(maxsize=64)
 def _planar_cached(name: str, sets: tuple[str, ...], alpha: float | None) -> tuple[Any, Any]:
     from ddarm import planar
-    from ddarm.scenario import load_planar_scenario
+    from ddarm.planar import load_planar_scenario
 
     sc = load_planar_scenario(name, list(sets))
     if alpha is not None:
@@ -112,7 +112,7 @@ def _shadow(sc: Any, tip: np.ndarray) -> bool:
 
 def escapes(name: str, alpha: float, t_end_s: float = 12.0) -> bool:
     """Does the tip leave the uphill region (get beside or past the obstacle) by t_end?"""
-    sc, run = _planar(name, f"duration_s={t_end_s}", alpha=alpha)
+    sc, run = planar_run(name, f"duration_s={t_end_s}", alpha=alpha)
     return not _shadow(sc, run.tip_xy[-1])
 
 
@@ -128,8 +128,8 @@ def smallest_avoiding_alpha(name: str, bracket: tuple[float, float] = (0.5, 8.0)
 def firas_arm() -> Claim:
     """FIRAS (r0 = 1.5) on the two-link arm: from the first start the links' repulsion helps
     the tip round to the goal; approaching normal to the face it settles uphill."""
-    sc13, r13 = _planar("ch7_fig7_13_firas_success")
-    sc14, r14 = _planar("ch7_fig7_14_firas_trap")
+    sc13, r13 = planar_run("ch7_fig7_13_firas_success")
+    sc14, r14 = planar_run("ch7_fig7_14_firas_trap")
     ok = r13.reached(sc13.goal_tolerance) and _shadow(sc14, r14.tip_xy[-1])
     return Claim(
         "7.13-7.14",
@@ -144,7 +144,7 @@ def firas_arm() -> Claim:
 @CLAIMS.claim("superquadric_arm", "7.15")
 def superquadric_arm() -> Claim:
     """The superquadric avoidance potential (α = 7) from the start of Fig. 7.13."""
-    sc, r = _planar("ch7_fig7_15_superquadric")
+    sc, r = planar_run("ch7_fig7_15_superquadric")
     return Claim(
         "7.15",
         "the superquadric potential (α = 7) takes the two-link arm to the goal",
@@ -161,7 +161,7 @@ def min_alpha_two_link() -> Claim:
     Fig. 7.14; with it the arm gets round the side and is stopped by its own geometry."""
     name = "ch7_fig7_16_min_alpha_two_link"
     a = smallest_avoiding_alpha(name)
-    sc, run = _planar(name, alpha=1.05 * a)
+    sc, run = planar_run(name, alpha=1.05 * a)
     stopped = not _shadow(sc, run.tip_xy[-1]) and not run.reached(sc.goal_tolerance)
     return Claim(
         "7.16",
@@ -178,7 +178,7 @@ def min_alpha_three_link() -> Claim:
     """The same for the redundant three-link arm, which then snakes round to the goal."""
     name = "ch7_fig7_17_min_alpha_three_link"
     a = smallest_avoiding_alpha(name)
-    sc, run = _planar(name, "duration_s=40", alpha=1.1 * a)
+    sc, run = planar_run(name, "duration_s=40", alpha=1.1 * a)
     return Claim(
         "7.17",
         "minimum avoiding α, three links: the redundant arm snakes round to the goal",
@@ -192,8 +192,8 @@ def min_alpha_three_link() -> Claim:
 @CLAIMS.claim("four_obstacles", "7.18-7.19")
 def four_obstacles() -> Claim:
     """Four obstacles in a conical well, start and goal interchanged."""
-    sa, ra = _planar("ch7_fig7_18_four_obstacles")
-    sb, rb = _planar("ch7_fig7_19_four_obstacles_swapped")
+    sa, ra = planar_run("ch7_fig7_18_four_obstacles")
+    sb, rb = planar_run("ch7_fig7_19_four_obstacles_swapped")
     ta, tb = ra.time_to_reach(sa.goal_tolerance), rb.time_to_reach(sb.goal_tolerance)
     ok = np.isfinite(ta) and np.isfinite(tb) and abs(ta - tb) <= 0.2 * min(ta, tb)
     return Claim(
@@ -215,7 +215,7 @@ def approach() -> Claim:
     out = []
     for name in ("ch7_fig7_20_approach_rectangle", "ch7_fig7_21_approach_triangle"):
         for f in (0.9, 0.996):
-            _, r = _planar(name, f"approach.energy_fraction={f}")
+            _, r = planar_run(name, f"approach.energy_fraction={f}")
             out.append(r.contact_speed / r.initial_speed)
     rect90, rect996, tri90, tri996 = out
     law = np.sqrt(0.1)

@@ -24,7 +24,7 @@ import numpy as np
 
 from ddarm.analysis.sampled import SampledLoop
 from ddarm.reproduce.claims import Claim, ClaimSet, overlaid, run_cached
-from ddarm.runlog import RunLog
+from ddarm.results.runlog import RunLog
 
 #: This chapter's claims, in order (ddarm.reproduce lists the chapter modules).
 CLAIMS = ClaimSet()
@@ -67,7 +67,7 @@ class SoftSensorLaw:
 
 def soft_sensor_law(k2: float, law: str) -> SoftSensorLaw:
     """``law`` on the sensor ``k2`` [N/m], in :data:`SOFT_SCENARIO`."""
-    from ddarm.analysis.sampled import sampled_loop
+    from ddarm.run.models import sampled_loop
 
     sets = [f"plant.sensor_stiffness_N_per_m={k2:g}", f'controller.preset="{law}"']
     model = sampled_loop(SOFT_SCENARIO, overlaid(*sets))
@@ -109,7 +109,7 @@ def _pd_limit(model: SampledLoop, k_fd_s: float) -> float:
 
 def beyond_budget(k2: float) -> dict[float, float]:
     """The model's PD limit at the derivative gains past the noise budget, on sensor ``k2``."""
-    from ddarm.analysis.sampled import sampled_loop
+    from ddarm.run.models import sampled_loop
 
     model = sampled_loop(SOFT_SCENARIO, overlaid(f"plant.sensor_stiffness_N_per_m={k2:g}",
                                                  'controller.preset="pd"'))  # fmt: skip
@@ -119,8 +119,7 @@ def beyond_budget(k2: float) -> dict[float, float]:
 def _scaled_damping_gain(k2: float) -> float:
     """PD's limit over P's in the model alone for a cover whose damping scales with its
     stiffness (the stock sensor's c2/k2 kept), at the best K_fd of :data:`K_FD_GRID_S`."""
-    from ddarm.analysis.presets import params_from_scenario
-    from ddarm.analysis.sampled import sampled_loop
+    from ddarm.run.models import params_from_scenario, sampled_loop
 
     stock = params_from_scenario(
         SOFT_SCENARIO, overlaid(f"plant.sensor_stiffness_N_per_m={SENSORS[0][1]:g}")
@@ -218,8 +217,8 @@ class AdaptiveRun:
 
 
 def _true_stiffness(scenario: str, t_s: np.ndarray) -> np.ndarray:
-    from ddarm.analysis.presets import params_from_scenario
-    from ddarm.faults import drifted_stiffness
+    from ddarm.plant.faults import drifted_stiffness
+    from ddarm.run.models import params_from_scenario
     from ddarm.scenario import load_scenario
 
     k0 = params_from_scenario(scenario, overlaid()).k3
@@ -263,7 +262,7 @@ APPROACH_S = 1.0
 
 
 def _model_at(scenario: str, k3: float) -> SampledLoop:
-    from ddarm.analysis.sampled import sampled_loop
+    from ddarm.run.models import sampled_loop
 
     model = sampled_loop(scenario, overlaid())
     return replace(model, plant=replace(model.plant, k3=k3))
@@ -358,7 +357,7 @@ FORCE_TRACKING, FORCE_IMPACT = "ch6_fig6_8_impedance", "ch6_fig6_12_impedance_im
 def tool_inertia_z_kg() -> float:
     """Λ_zz of the controller's model of the arm at the tracking scenario's start [kg]:
     1.685, the tool-mass error of the default plant in it (the arm's own is 1.56)."""
-    from ddarm import loop
+    from ddarm.run import loop
     from ddarm.scenario import load_scenario
 
     sim = loop.build(load_scenario(ACC_TRACKING, overlaid()))
@@ -519,8 +518,8 @@ def _holds(scenario: str, k3: float, k_fi: float) -> bool:
 def arm_limits(scenario: str) -> list[ArmLimit]:
     """K_fi's limit on each of :data:`MAP_STIFFNESSES_N_PER_M` for ``scenario``'s arm, by
     bisection on the simulation (geometric: the limit spans decades), beside the model's."""
-    from ddarm import loop
-    from ddarm.analysis.sampled import loop_model
+    from ddarm.run import loop
+    from ddarm.run.loop_model import loop_model
     from ddarm.scenario import load_scenario
 
     out = []
@@ -624,8 +623,8 @@ def panda_impact() -> Claim:
 def chapter8_figures(out_dir: Path) -> list[Path]:
     """The identification figure (both changing surfaces), the soft sensor's limits and the
     two arms' K_fi limits against k3."""
-    from ddarm import loop
-    from ddarm.adaptive import AdaptiveIntegralController
+    from ddarm.control.adaptive import AdaptiveIntegralController
+    from ddarm.run import loop
     from ddarm.scenario import load_scenario
     from ddarm.viz.identification import identification_figure
 
@@ -648,64 +647,33 @@ def chapter8_figures(out_dir: Path) -> list[Path]:
 def _arm_map_figure(path: Path) -> Path:
     """K_fi's limit against k3 on both arms: the simulation's brackets and the scalar
     sampled-data model's limits (:func:`arm_limits`)."""
-    import ddarm.viz.backend  # noqa: F401
+    from ddarm.viz.chapter8_plots import ArmLimits, arm_limits_figure
 
-    # isort: split
-    import matplotlib.pyplot as plt
-
-    from ddarm.viz.plots import save_figure
-
-    fig, ax = plt.subplots(figsize=(7, 4.5))
-    for i, (scenario, label) in enumerate(
-        ((DD_TRACKING, "DD Arm II (direct drive)"), (PANDA_TRACKING, "Panda (geared, 7 joints)"))
-    ):
+    arms = []
+    for scenario, label in (
+        (DD_TRACKING, "DD Arm II (direct drive)"), (PANDA_TRACKING, "Panda (geared, 7 joints)")
+    ):  # fmt: skip
         limits = arm_limits(scenario)
-        k3 = np.array([x.k3_N_per_m for x in limits])
-        lo = np.array([x.stable_k_fi for x in limits])
-        hi = np.array([x.unstable_k_fi for x in limits])
-        ax.fill_between(k3, lo, hi, color=f"C{i}", alpha=0.3)
-        ax.plot(k3, np.sqrt(lo * hi), "o-", color=f"C{i}", label=f"{label}: simulated")
-        model = [x.model_k_fi if x.model_k_fi is not None else np.nan for x in limits]
-        ax.plot(k3, model, "s--", color=f"C{i}", alpha=0.8, label=f"{label}: scalar model")
-    ax.set_xscale("log")
-    ax.set_yscale("log")
-    ax.set_xlabel("surface stiffness k3 [N/m]")
-    ax.set_ylabel("K_fi stability limit [1/s]")
-    ax.set_title("Integral force control's limit on two arms (stable below the band)", fontsize=10)
-    ax.grid(alpha=0.3, which="both")
-    ax.legend(fontsize=8)
-    return save_figure(fig, path)
+        arms.append(ArmLimits(
+            label,
+            np.array([x.k3_N_per_m for x in limits]),
+            np.array([x.stable_k_fi for x in limits]),
+            np.array([x.unstable_k_fi for x in limits]),
+            np.array([x.model_k_fi if x.model_k_fi is not None else np.nan for x in limits]),
+        ))  # fmt: skip
+    return arm_limits_figure(arms, path)
 
 
 def _soft_sensor_figure(path: Path) -> Path:
     """P's, PD's and I's limits on each sensor, and what the derivative buys."""
-    import ddarm.viz.backend  # noqa: F401
-
-    # isort: split
-    import matplotlib.pyplot as plt
-
-    from ddarm.viz.plots import save_figure
+    from ddarm.viz.chapter8_plots import soft_sensor_figure
 
     table = soft_sensor_table()
     names = [s for s, _ in SENSORS]
-    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
-    x = np.arange(len(names))
-    for i, (law, label) in enumerate((("proportional", "P"), ("pd", "PD"))):
-        a.bar(x + (i - 0.5) * 0.35, [table[s][law].limit for s in names], 0.35, label=label)
-    a.set_xticks(x, [f"k2 = {s}" for s in names])
-    a.set_ylabel("K_fp limit (sampled-data model)")
-    a.set_title("P and PD (K_fd the best of 0.005-0.05 s)", fontsize=10)
-    a.legend()
-    b.bar(x, [table[s]["integral"].limit for s in names], 0.5, color="C2")
-    b.set_xticks(x, [f"k2 = {s}" for s in names])
-    b.set_ylabel("K_fi limit (sampled-data model)")
-    b.set_title("I", fontsize=10)
-    for ax in (a, b):
-        ax.grid(alpha=0.3, axis="y")
-    fig.suptitle(
-        "A soft sensor (§8.3): each limit bracketed by simulation (0.8× stable, 1.25× not)"
-    )
-    return save_figure(fig, path)
+    limits = {
+        law: [table[s][law].limit for s in names] for law in ("proportional", "pd", "integral")
+    }
+    return soft_sensor_figure(names, limits, path)
 
 
 __all__ = [

@@ -7,8 +7,8 @@ from contextlib import contextmanager
 from dataclasses import dataclass
 from functools import lru_cache
 
-from ddarm import loop
-from ddarm.runlog import RunLog
+from ddarm.results.runlog import RunLog
+from ddarm.run import loop
 from ddarm.scenario import load_scenario
 
 

@@ -43,8 +43,8 @@ def analysis_figures(target: str, out_dir: Path) -> list[Path]:
     """The figures of chapters 2, 3, 5, 7 and 8 for ``target`` ("all", "ch2", …)."""
     import numpy as np
 
-    from ddarm.analysis.analyze import analyze
-    from ddarm.analysis.identify import identify_tap
+    from ddarm.studies.analyze import analyze
+    from ddarm.studies.identify import identify_tap
     from ddarm.viz import write_run_plots
     from ddarm.viz.analysis_plots import hysteresis_figures
 
@@ -59,9 +59,9 @@ def analysis_figures(target: str, out_dir: Path) -> list[Path]:
             dx, dxd, df, r.K_prime_N_per_m, r.C_prime_Ns_per_m, out_dir / "fig2_24_25_hysteresis"
         )
     if t in ("all", "ch3"):
+        from ddarm.batch.stability_map import plot as plot_map
+        from ddarm.batch.stability_map import sampled_boundary
         from ddarm.reproduce.ch2_3_5 import MAP_HOLD, soft_map
-        from ddarm.stability_map import plot as plot_map
-        from ddarm.stability_map import sampled_boundary
 
         for law in ("proportional", "integral"):
             m, boundary = soft_map(law)
@@ -109,7 +109,7 @@ def chapter7_figures(out_dir: Path) -> list[Path]:
     from ddarm import planar
     from ddarm import potentials as pot
     from ddarm.potentials.spec import build_field
-    from ddarm.reproduce.ch7 import _planar
+    from ddarm.reproduce.ch7 import planar_run
     from ddarm.scenario import load_scenario
     from ddarm.viz.planar_plots import contour_figure, surface_figure, tool_path_figure
 
@@ -168,7 +168,7 @@ def chapter7_figures(out_dir: Path) -> list[Path]:
         "ch7_fig7_20_approach_rectangle",
         "ch7_fig7_21_approach_triangle",
     ):
-        sc, run = _planar(name)
+        sc, run = planar_run(name)
         from ddarm.viz.planar_plots import plot_planar_run
 
         paths.append(plot_planar_run(sc, planar.scenario_field(sc), run, out_dir / f"{name}.png"))

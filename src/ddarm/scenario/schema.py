@@ -21,7 +21,6 @@ from pydantic import (
 )
 
 from ddarm.plant.environments import NONE
-from ddarm.reference import DIRECTIONS
 
 
 def _array(value: Any) -> Any:
@@ -30,6 +29,17 @@ def _array(value: Any) -> Any:
 
 
 Vec3 = Annotated[tuple[float, float, float], BeforeValidator(_array)]
+
+#: Unit vectors of the force directions a scenario may name.
+DIRECTIONS: dict[str, tuple[float, float, float]] = {
+    "+x": (1.0, 0.0, 0.0),
+    "-x": (-1.0, 0.0, 0.0),
+    "+y": (0.0, 1.0, 0.0),
+    "-y": (0.0, -1.0, 0.0),
+    "+z": (0.0, 0.0, 1.0),
+    "-z": (0.0, 0.0, -1.0),
+}
+
 
 #: The most a scenario's lists may hold, and the longest description: each bound is far
 #: beyond what a run can use, and keeps what the scenario costs (its copy in summary.json, in
@@ -139,7 +149,7 @@ class PlantConfig(_Strict):
     @field_validator("environment")
     @classmethod
     def _known_environment(cls, v: str) -> str:
-        from ddarm import paths
+        from ddarm.core import paths
 
         if v != NONE and paths.locate("environment", v) is None:
             if v.endswith(".xml"):
@@ -310,7 +320,7 @@ class FigureSpec(_Strict):
 
 
 class FaultConfig(_Strict):
-    """Faults injected into a run (``[faults]``, :mod:`ddarm.faults`); every default is no
+    """Faults injected into a run (``[faults]``, :mod:`ddarm.plant.faults`); every default is no
     fault, and a sweep can vary each key (``--grid faults.force_dropout_p=0:0.5:6``).
 
     The force sensor's faults need ``sensors.model = "dd_arm"`` (the ideal sensors have no
@@ -372,12 +382,12 @@ class FaultConfig(_Strict):
 
 
 class Scenario(_Strict):
-    kind: Literal["arm"] = "arm"  # "planar" files are read by ddarm.scenario.planar
+    kind: Literal["arm"] = "arm"  # "planar" files are read by ddarm.planar.scenario
     name: str  # an identifier (NAME_PATTERN): the default output folder out/<name> stays in out/
     #: one line: what the run shows (ddarm list prints it)
     description: str = Field("", max_length=MAX_DESCRIPTION)
     # no fixed cap: a run whose log would not fit in memory is refused before it starts
-    # (ddarm.loop.check_memory); 1e6 s (11.6 days) bounds only what a float can sensibly mean
+    # (ddarm.run.loop.check_memory); 1e6 s (11.6 days) bounds only what a float can sensibly mean
     duration_s: float = Field(gt=0, le=1e6)
     seed: int = Field(0, ge=0)  # draws the sensor noise, its phase and random faults
     plant: PlantConfig = PlantConfig()

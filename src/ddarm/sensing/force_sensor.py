@@ -35,7 +35,7 @@ class ForceSensorParams:
     noise_N: float = 0.1
     tool_mass_kg: float = 0.1
 
-    #: faults (ddarm.faults): the reading is ``calibration`` times the force; a sample taken
+    #: faults (ddarm.plant.faults): the reading is ``calibration`` times the force; a sample taken
     #: at t is seen from t + ``latency_s``
     calibration: float = 1.0
     latency_s: float = 0.0

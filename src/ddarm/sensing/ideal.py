@@ -3,7 +3,7 @@
 No quantization, no velocity window, no sampling, age or noise: the continuous law of the
 thesis' analysis, closed on the simulated arm. ``sensors.model = "ideal"`` in a scenario;
 :meth:`IdealSensors.read` is also the linearization's view of a perturbed state
-(:mod:`ddarm.analysis.linearize`).
+(:mod:`ddarm.studies.linearize`).
 """
 
 from __future__ import annotations

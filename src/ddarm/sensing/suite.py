@@ -149,7 +149,7 @@ DROPOUT_STREAM = 0xD509
 
 def dd_arm_force_sensor(setup: SensorSetup) -> ForceSensor:
     """The force sensor of a run: the sample's phase (when the scenario leaves it unset) and
-    its noise are drawn from the run's seed; the faults' (:mod:`ddarm.faults`) noise scale,
+    its noise are drawn from the run's seed; the faults' (:mod:`ddarm.plant.faults`) noise scale,
     calibration, latency and dropout (its losses drawn from the seed too) applied."""
     s, lay, faults = setup.config, setup.layout, setup.faults
     rng = np.random.default_rng(np.random.SeedSequence(setup.seed))

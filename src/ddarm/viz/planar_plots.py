@@ -16,7 +16,7 @@ from ddarm.viz.plots import save_figure
 
 if TYPE_CHECKING:
     from ddarm.planar import PlanarRun
-    from ddarm.scenario.planar import PlanarScenario
+    from ddarm.planar.scenario import PlanarScenario
 
 
 def field_grid(

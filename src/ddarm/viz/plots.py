@@ -12,7 +12,7 @@ import numpy as np
 from matplotlib.patches import Patch
 
 from ddarm.control import Mode
-from ddarm.runlog import RunLog
+from ddarm.results.runlog import RunLog
 from ddarm.viz.modes import MODE_STYLE
 
 _AXES = "xyz"

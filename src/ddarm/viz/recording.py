@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import Any, NamedTuple, Protocol
 
 import mujoco
 import numpy as np
@@ -20,12 +20,20 @@ import rerun.blueprint as rrb
 
 from ddarm.control import Mode
 from ddarm.errors import InputError
+from ddarm.plant.plant import Plant
 from ddarm.potentials.compiled import pseudo_distance_gradient
-from ddarm.runlog import IMPACT_WINDOW_S, RunLog
+from ddarm.results.metrics import IMPACT_WINDOW_S
+from ddarm.results.runlog import RunLog
 from ddarm.viz.modes import MODE_STYLE, MODES
 
-if TYPE_CHECKING:
-    from ddarm.loop import Simulation
+
+class Simulation(Protocol):
+    """What a recording reads of the simulation that ran (:class:`ddarm.run.loop.Simulation`
+    is one): its plant's MuJoCo model (the geometry drawn, the motors' limits)."""
+
+    @property
+    def plant(self) -> Plant: ...
+
 
 CHUNK_TICKS = 3000
 POSE_RATE_HZ = 60.0

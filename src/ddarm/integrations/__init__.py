@@ -1,0 +1,1 @@
+"""Adapters to other ecosystems: gymnasium (:mod:`ddarm.integrations.gym`)."""
