@@ -6,6 +6,7 @@ estimator and never report the DC bin."""
 from __future__ import annotations
 
 import itertools
+import json
 import math
 
 import numpy as np
@@ -19,7 +20,7 @@ from ddarm.results.ringdown import fit_ring, spectral_peak_rad_s
 from ddarm.run import loop
 from ddarm.run.models import params_from_scenario, sampled_loop
 from ddarm.scenario import load_scenario
-from ddarm.studies.identify import identify_tap
+from ddarm.studies.identify import IDENTIFY_NOTES, THESIS_TAP, identify_tap
 
 K2 = 5e5  # the sensor slides' stiffness [N/m] (models/ddarm2.xml)
 
@@ -160,3 +161,16 @@ def test_summary_frequencies_use_the_ring_and_never_the_dc_bin():
     assert tap.metrics["oscillation_freq_rad_s"] == pytest.approx(
         identify_tap(tap).omega_rad_s, rel=0.05
     )
+
+
+def test_the_identify_table_says_where_c_prime_differs_from_the_thesis(monkeypatch, tmp_path):
+    """ddarm's C′ is negative where the thesis reports +66 (its convention takes the
+    magnitude): the table's note says so on that row, and only there."""
+    monkeypatch.chdir(tmp_path)
+    r = CliRunner().invoke(app, ["identify", "ch2_tap_test"])
+    assert r.exit_code == 0, r.output
+    text = " ".join(r.output.split())
+    assert "sign differs" in text and "C′ < 0" in text
+    c_prime = json.loads(CliRunner().invoke(app, ["identify", "ch2_tap_test", "--json"]).stdout)
+    assert c_prime["C_prime_Ns_per_m"] < 0 < THESIS_TAP["C_prime_Ns_per_m"]
+    assert set(IDENTIFY_NOTES) == {"C_prime_Ns_per_m"}

@@ -1246,7 +1246,7 @@ def identify(
     """Identify a tap test (§2.7.4): ω, σ, K', C', m_A + m_B and c3 beside the thesis'. ω and
     σ come from a damped sinusoid fitted to the ring after the tap; c1 is the law's K_v. No
     ring to stand by exits 1 with the reason."""
-    from ddarm.studies.identify import THESIS_TAP, identify_tap
+    from ddarm.studies.identify import IDENTIFY_NOTES, THESIS_TAP, identify_tap
     from ddarm.viz.analysis_plots import hysteresis_figures
 
     try:
@@ -1280,10 +1280,10 @@ def identify(
         sys.stdout.write(dumps(d) + "\n")
         return
     t = Table(title=escape(f"tap-test identification of {log.scenario_name}"))
-    for col in ("quantity", "ddarm", "thesis"):
+    for col in ("quantity", "ddarm", "thesis", "note"):
         t.add_column(col)
     for k, v in THESIS_TAP.items():
-        t.add_row(k, f"{d[k]:.4g}", f"{v:.4g}")
+        t.add_row(k, f"{d[k]:.4g}", f"{v:.4g}", IDENTIFY_NOTES.get(k, ""))
     if d["mass_total_corrected_kg"] is not None:
         t.add_row(
             "mass_total_corrected_kg",

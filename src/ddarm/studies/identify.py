@@ -25,6 +25,12 @@ THESIS_TAP = {
     "c3_Ns_per_m": 17.0,
 }
 
+#: Where a quantity's convention differs from the thesis' (the identify table's note column).
+IDENTIFY_NOTES = {
+    "C_prime_Ns_per_m": "sign differs: here Δf = −K′x − C′ẋ (eq. 2.72), so C′ < 0; the "
+    "thesis reports its magnitude (+66)",
+}
+
 
 @dataclass(frozen=True)
 class TapIdentification:
