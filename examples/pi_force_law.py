@@ -18,19 +18,19 @@ file), or pass ``PIForceLaw()`` to ``ddarm.simulate(..., controller=...)``.
 
 from __future__ import annotations
 
-import math
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
 
 import ddarm
 from ddarm import HybridController, Observation, PositionGains, ReferenceSample
+from ddarm.control.gains import check_range
 
 
-@dataclass(frozen=True)
+@ddarm.gains
 class PIGains:
-    """The law's gains: a frozen dataclass, validated by ddarm when a file sets them
-    (unknown keys and wrong types are refused; ``__post_init__`` checks the ranges)."""
+    """The law's gains: a frozen dataclass (``@ddarm.gains``), validated by ddarm when a file
+    sets them (unknown keys and wrong types are refused; ``__post_init__`` checks the ranges)."""
 
     k_ff: float = 0.0  # feedforward of the commanded force [-]
     k_fp: float = 0.2  # proportional gain on the force error [-]
@@ -45,9 +45,7 @@ class PIGains:
             ("k_fi", 0.0, 500.0),
             ("kv_Ns_per_m", 0.0, 1000.0),
         ):
-            value = getattr(self, name)
-            if not math.isfinite(value) or not lo <= value <= hi:
-                raise ValueError(f"{name} must be in [{lo}, {hi}], got {value}")
+            check_range(name, getattr(self, name), lo, hi)
 
 
 class PIForceLaw(HybridController):
@@ -58,13 +56,7 @@ class PIForceLaw(HybridController):
     Gains = PIGains
     gains: PIGains
 
-    def __init__(
-        self,
-        gains: PIGains | None = None,
-        period_s: float = 1 / 300,
-        arm: ddarm.ArmModel | None = None,
-    ) -> None:
-        super().__init__(gains, period_s, arm)
+    def setup(self) -> None:
         self.integral_Ns = np.zeros(3)  # ∫(f_c − f_m) dt [N·s]
 
     def reset(self) -> None:

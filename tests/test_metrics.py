@@ -1,10 +1,16 @@
-"""The force-error metrics: counted from engagement, and an overshoot only for a real step."""
+"""The metrics: the force errors counted from engagement, an overshoot only for a real step, the
+position error only where the law holds the tool to the position reference."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 
-from ddarm.results.metrics import FORCE_MODE, engaged_time_s, segment_metrics
+from ddarm.control import Mode
+from ddarm.results.metrics import FORCE_MODE, engaged_time_s, max_position_error_m, segment_metrics
+from ddarm.run import loop
+from ddarm.scenario import load_scenario
 
 T = 1 / 300
 
@@ -68,3 +74,56 @@ def test_a_hold_measured_over_a_few_ticks_judges_no_response():
     assert first["from_s"] >= 5.99 and first["rms_error_N"] > 0
     assert first["overshoot"] is None and first["settling_time_s"] is None
     assert second["settling_time_s"] is not None and second["overshoot"] is not None
+
+
+def test_the_position_error_counts_only_the_axes_the_law_holds():
+    """max_tracking_error_m is the largest per-axis distance to the position reference over
+    the ticks and axes held to it: a 0.5 m error along z while force-controlled, and 0.3 m
+    along z during a velocity-controlled approach, are left out; the 2 mm along x is the
+    metric; a law that holds no axis has none."""
+    n = 10
+    mode = np.array([0] * 5 + [FORCE_MODE] * 5, dtype=np.int8)
+    x_ref = np.zeros((n, 3))
+    x_tool = np.zeros((n, 3))
+    x_tool[:5, 2] = 0.3  # the approach's z: velocity control
+    x_tool[5:, 2] = 0.5  # contact: z under force control
+    x_tool[7, 0] = 0.002  # x is held by the PD throughout
+    a = {"mode": mode, "x_ref_world_m": x_ref, "x_tool_world_m": x_tool}
+    held = {0: np.array([True, True, False]), FORCE_MODE: np.array([True, True, False])}
+    assert max_position_error_m(a, held) == 0.002
+    assert max_position_error_m(a, None) == 0.5  # every axis, as before the law's say
+    nothing = {m: np.zeros(3, bool) for m in range(4)}
+    assert max_position_error_m(a, nothing) is None
+
+
+def test_a_velocity_controlled_approach_and_a_force_axis_are_not_position_errors():
+    """On the Panda's impact (z velocity-controlled on approach, force-controlled after), the
+    supervisor holds x and y only, and the error there is millimetres; the error on every
+    axis, the earlier definition, is over a metre (the path's waypoint is 2 m below the
+    surface). full_task's potential-field approach holds no axis."""
+    sim = loop.build(load_scenario("ch8_panda_impact", ["duration_s=1.5"]))
+    log = loop.run(sim)
+    axes = sim.context().position_axes
+    assert axes is not None
+    for m in Mode:
+        assert list(axes[int(m)]) == [True, True, False], m
+    a = log.arrays
+    assert log.metrics["max_tracking_error_m"] < 0.01
+    assert np.abs(a["x_ref_world_m"] - a["x_tool_world_m"]).max() > 0.5
+    approach = loop.build(load_scenario("full_task", ["duration_s=0.2"])).context()
+    assert approach.position_axes is not None
+    assert not approach.position_axes[int(Mode.POSITION)].any()
+
+
+def test_every_metric_is_defined_in_the_outputs_guide():
+    """Every key of summary.json's metrics (a tapped run's too) and of a segment's row is named
+    in docs/guide/outputs.md, where its unit and window are given."""
+    guide = (Path(__file__).resolve().parents[1] / "docs" / "guide" / "outputs.md").read_text()
+    keys: set[str] = set()
+    for name, sets in (("press_soft", ["duration_s=1.0"]), ("ch2_tap_test", ["duration_s=1.2"])):
+        log = loop.run(loop.build(load_scenario(name, sets)))
+        keys |= set(log.metrics)
+        for seg in log.metrics["segments"]:
+            keys |= set(seg)
+    missing = sorted(k for k in keys if f"`{k}`" not in guide)
+    assert missing == []

@@ -4,6 +4,7 @@ a user's environment from a user folder, and the steppable simulation."""
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import os
@@ -26,6 +27,7 @@ from ddarm.plant import CoarseTimestepWarning
 from ddarm.results.runlog import RunLog
 from ddarm.run import loop
 from ddarm.scenario import load_scenario
+from ddarm.scenario.controllers import validated_gains
 
 ROOT = Path(__file__).resolve().parents[1]
 EXAMPLE_LAW = ROOT / "examples" / "pi_force_law.py"
@@ -807,3 +809,44 @@ def test_the_linearization_uses_ideal_sensors_and_the_plants_torque(monkeypatch)
     sim.plant.torque = counted_torque  # type: ignore[method-assign]
     lin = linearize.linearize_in_contact(sim, settle_s=0.05)
     assert reads == torques > 0 and len(lin.poles) == 2 * sim.plant.model.nv
+
+
+def test_a_law_is_its_gains_and_its_compute():
+    """No shipped law writes a constructor or repeats the gains' config: the base class
+    builds every law (its setup() hook builds the law's own state) and @ddarm.gains makes a
+    frozen dataclass whose tables refuse unknown keys. A law of a few lines runs, and its
+    gains are checked as a shipped law's are."""
+    for name, cls in SHIPPED.items():
+        assert "__init__" not in cls.__dict__, name
+    control = Path(ddarm.__file__).parent / "control"
+    repeated = [p.name for p in control.glob("*.py")
+                if p.name != "gains.py" and "__pydantic_config__" in p.read_text()]  # fmt: skip
+    assert repeated == []
+
+    @ddarm.gains
+    class HoldGains:
+        kp_N_per_m: float = 500.0
+
+    class Hold(ddarm.Controller):
+        law = "hold_test"
+        Gains = HoldGains
+
+        def setup(self) -> None:
+            self.x0: np.ndarray | None = None
+
+        def compute(self, obs, ref):
+            if self.x0 is None:
+                self.x0 = obs.x_tool_world_m.copy()
+            return ddarm.Command(
+                self.gains.kp_N_per_m * (self.x0 - obs.x_tool_world_m), np.zeros(6)
+            )
+
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        HoldGains().kp_N_per_m = 1.0  # type: ignore[misc]
+    log = ddarm.simulate(ddarm.load_scenario("press_soft", {"duration_s": 0.2}), controller=Hold)
+    assert log.ok and np.isfinite(log.arrays["x_tool_world_m"]).all()
+    ref = ddarm.control.ref_of(Hold, "hold_test")
+    with pytest.raises(ScenarioError, match=r"gains\.kd: unknown key"):
+        validated_gains(ref, {"kd": 1.0}, "test", "gains")
+    with pytest.raises(ScenarioError, match=r"gains\.kp_N_per_m: expected a number"):
+        validated_gains(ref, {"kp_N_per_m": "3"}, "test", "gains")

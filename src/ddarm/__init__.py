@@ -44,6 +44,7 @@ _EXPORTS: dict[str, str] = {
     "Simulation": "ddarm.run.loop",
     "RunLog": "ddarm.results.runlog",
     "Controller": "ddarm.control.controller",
+    "gains": "ddarm.control.gains",
     "Command": "ddarm.control.controller",
     "Mode": "ddarm.control.controller",
     "HybridController": "ddarm.control.hybrid",
@@ -82,13 +83,15 @@ __all__ = [
     "Scenario",
     "Simulation",
     "__version__",
+    "gains",
     "load_scenario",
     "resolve_law",
     "simulate",
 ]
 
 if TYPE_CHECKING:
-    from ddarm.control.controller import Command, Controller, Mode, ReferenceSample
+    from ddarm.control.controller import Command, Controller, Mode
+    from ddarm.control.gains import ReferenceSample, gains
     from ddarm.control.hybrid import HybridController
     from ddarm.control.position import PositionGains
     from ddarm.control.registry import resolve_law

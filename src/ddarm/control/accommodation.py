@@ -3,29 +3,25 @@ to the measured force, followed by a PI loop on the velocity error."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
-from pydantic import ConfigDict
 
 from ddarm.control.controller import ReferenceSample
 from ddarm.control.filters import DiscreteFilter
-from ddarm.control.gains import check_positive, check_range
+from ddarm.control.gains import check_positive, check_range, gains
 from ddarm.control.hybrid import HybridController
 from ddarm.control.position import PositionGains
-from ddarm.dynamics import ArmModel
 from ddarm.sensing import Observation
 
 
-@dataclass(frozen=True)
+@gains
 class AccommodationGains:
     """Accommodation gain K_fa [m/(N·s)], the loop's K_x [N/m] and K_v [N·s/m].
 
     The defaults make its inner force law the thesis' integral gain with a small proportional
     one: K_fp = K_v K_fa = 0.2, K_fi = K_x K_fa = 15 1/s (eq. 4.66), and its impedance
     C = 1/K_fa = 50 N·s/m, M = Λ / 0.2, K = 0 (eqs. 4.67-4.69)."""
-
-    __pydantic_config__ = ConfigDict(extra="forbid")
 
     k_fa_m_per_Ns: float = 0.02
     kx_N_per_m: float = 750.0
@@ -59,14 +55,8 @@ class AccommodationController(HybridController):
     Gains = AccommodationGains
     gains: AccommodationGains
 
-    def __init__(
-        self,
-        gains: AccommodationGains | None = None,
-        period_s: float = 1 / 300,
-        arm: ArmModel | None = None,
-    ) -> None:
-        super().__init__(gains, period_s, arm)
-        self._integral = DiscreteFilter([1.0], [1.0, 0.0], period_s)
+    def setup(self) -> None:
+        self._integral = DiscreteFilter([1.0], [1.0, 0.0], self.period_s)
 
     def reset(self) -> None:
         self._integral.reset()

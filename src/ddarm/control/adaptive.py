@@ -17,18 +17,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
-from pydantic import ConfigDict
 
 from ddarm.control.controller import Command, ReferenceSample
 from ddarm.control.estimation import EnvironmentRLS
-from ddarm.control.gains import check_positive, check_range
+from ddarm.control.gains import check_positive, check_range, gains
 from ddarm.control.hybrid import ExplicitForceController, ExplicitForceLaw
 from ddarm.control.loop_model import LoopModel
 from ddarm.control.position import PositionGains
-from ddarm.dynamics import ArmModel
 from ddarm.errors import InputError
 from ddarm.sensing import Observation
 
@@ -37,12 +35,10 @@ from ddarm.sensing import Observation
 SEARCH_BOUND_K_FI = 500.0
 
 
-@dataclass(frozen=True)
+@gains
 class AdaptiveIntegralGains:
     """The integral law's K_fi until the estimate is confident, then ``margin`` × the predicted
     limit; the estimator's forgetting factor and confidence bound; the excitation."""
-
-    __pydantic_config__ = ConfigDict(extra="forbid")
 
     k_fi: float = 15.0  # K_fi [1/s] until the estimate is confident
     margin: float = 0.5  # K_fi = margin × the limit predicted at the estimated k_e
@@ -103,15 +99,9 @@ class AdaptiveIntegralController(ExplicitForceController):
         "k_fi_target_per_s",
     )
 
-    def __init__(
-        self,
-        gains: AdaptiveIntegralGains | None = None,
-        period_s: float = 1 / 300,
-        arm: ArmModel | None = None,
-    ) -> None:
-        super().__init__(gains, period_s, arm)
+    def setup(self) -> None:
         g = self.gains
-        self.core = ExplicitForceLaw(0.0, 0.0, g.k_fi, g.kv_Ns_per_m, period_s)
+        self.core = ExplicitForceLaw(0.0, 0.0, g.k_fi, g.kv_Ns_per_m, self.period_s)
         self.estimator = EnvironmentRLS(
             g.forgetting, g.rest_samples, rest_min_rise_N=g.rest_min_rise_N
         )

@@ -69,8 +69,10 @@ class Controller(ABC):
 
     Every law is built the same way, ``Law(gains, period_s, arm)``: ``gains`` an instance of
     ``Gains`` (``None``: the defaults), ``period_s`` the loop period [s], ``arm`` the model
-    (``None`` for laws that do not need one). ``reset()`` clears its state; ``compute(obs,
-    ref)`` runs once per tick and returns a :class:`Command`; ``mode`` is what it reports.
+    (``None`` for laws that do not need one). A law does not write a constructor: it builds
+    its state in :meth:`setup`, from ``self.gains``, ``self.period_s`` and ``self.arm``.
+    ``reset()`` clears its state; ``compute(obs, ref)`` runs once per tick and returns a
+    :class:`Command`; ``mode`` is what it reports.
     """
 
     law: ClassVar[str]
@@ -90,6 +92,16 @@ class Controller(ABC):
         if self.needs_arm and arm is None:
             arm = ArmModel()
         self.arm = arm
+        self._prepare()
+        self.setup()
+
+    def _prepare(self) -> None:  # noqa: B027 - only families of laws need it
+        """What a family of laws builds for all its members before their :meth:`setup` (the
+        hybrid laws: the PD of the axes under position control)."""
+
+    def setup(self) -> None:  # noqa: B027 - a law without state of its own keeps this no-op
+        """Build the law's state from ``self.gains``, ``self.period_s`` and ``self.arm`` (set by
+        the constructor, which every law shares and none overrides)."""
 
     def bind_loop_model(self, model: LoopModel) -> None:  # noqa: B027 - only some laws need it
         """Receive the loop model (a law with ``needs_loop_model``; the run calls it once)."""
@@ -107,6 +119,15 @@ class Controller(ABC):
         absence), as (key, what is wrong) pairs; the scenario layer raises them when the
         scenario loads, an input error naming each key. None by default."""
         return []
+
+    def position_axes(self, mode: Mode, force_axes: np.ndarray) -> np.ndarray:
+        """(3,) bool: the world axes on which this law holds the tool to the reference position
+        while it reports ``mode`` (``force_axes``, (3,): the reference's force-controlled
+        axes): what ``max_tracking_error_m`` measures. By default every axis in position mode,
+        and the axes other than the force axes in the others."""
+        if mode == Mode.POSITION:
+            return np.ones(3, bool)
+        return np.asarray(force_axes) == 0
 
     def telemetry_values(self) -> Sequence[float]:
         """This tick's values of :attr:`telemetry`, in its order (called after ``compute``)."""

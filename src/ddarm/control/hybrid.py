@@ -4,7 +4,6 @@ others and joint PD on the wrist. Every explicit force and impedance law derives
 from __future__ import annotations
 
 from abc import abstractmethod
-from typing import Any
 
 import numba
 import numpy as np
@@ -12,7 +11,6 @@ import numpy as np
 from ddarm.control.controller import Command, Controller, Mode, ReferenceSample
 from ddarm.control.filters import DiscreteFilter, filter_step
 from ddarm.control.position import PositionGains, PositionLaw, pd_law
-from ddarm.dynamics import ArmModel
 from ddarm.sensing import Observation
 
 
@@ -117,10 +115,7 @@ class HybridController(Controller):
 
     mode = Mode.FORCE
 
-    def __init__(
-        self, gains: Any = None, period_s: float = 1 / 300, arm: ArmModel | None = None
-    ) -> None:
-        super().__init__(gains, period_s, arm)
+    def _prepare(self) -> None:
         position = getattr(self.gains, "position", None)
         if not isinstance(position, PositionGains):
             raise TypeError(
@@ -128,6 +123,10 @@ class HybridController(Controller):
                 "(the PD of the axes that are not force-controlled)"
             )
         self._position = PositionLaw(position)
+
+    def position_axes(self, mode: Mode, force_axes: np.ndarray) -> np.ndarray:
+        # the axes off the force direction, where the PD has a stiffness
+        return (np.asarray(force_axes) == 0) & (np.asarray(self.gains.position.kp_N_per_m) > 0)
 
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
         f_pos, tau = self._position(obs, ref)

@@ -3,24 +3,20 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
-from pydantic import ConfigDict
 
 from ddarm.control.controller import ReferenceSample
-from ddarm.control.gains import check_positive, check_range
+from ddarm.control.gains import check_positive, check_range, gains
 from ddarm.control.hybrid import HybridController
 from ddarm.control.position import PositionGains
-from ddarm.dynamics import ArmModel
 from ddarm.sensing import Observation
 
 
-@dataclass(frozen=True)
+@gains
 class ImpedanceGains:
     """Mass ratio Λ M⁻¹, stiffness K [N/m], damping C [N·s/m] (thesis: K = 150, C = 10)."""
-
-    __pydantic_config__ = ConfigDict(extra="forbid")
 
     mass_ratio: float = 1.0
     stiffness_N_per_m: float = 150.0
@@ -46,14 +42,6 @@ class ImpedanceController(HybridController):
     description = "second-order impedance control without dynamics compensation (eq. 6.5)"
     Gains = ImpedanceGains
     gains: ImpedanceGains
-
-    def __init__(
-        self,
-        gains: ImpedanceGains | None = None,
-        period_s: float = 1 / 300,
-        arm: ArmModel | None = None,
-    ) -> None:
-        super().__init__(gains, period_s, arm)
 
     def force_command(self, obs: Observation, ref: ReferenceSample, f_c: np.ndarray) -> np.ndarray:
         g = self.gains

@@ -14,14 +14,13 @@ acceleration feedback gain" (§4.4). At M = Λ both laws are the same spring and
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Any, Literal
 
 import numpy as np
-from pydantic import ConfigDict
 
 from ddarm.control.controller import ReferenceSample
-from ddarm.control.gains import check_positive, check_range
+from ddarm.control.gains import check_positive, check_range, gains
 from ddarm.control.hybrid import HybridController
 from ddarm.control.position import PositionGains
 from ddarm.dynamics import ArmModel
@@ -29,13 +28,11 @@ from ddarm.errors import InputError
 from ddarm.sensing import Observation
 
 
-@dataclass(frozen=True)
+@gains
 class AccelerationImpedanceGains:
     """Target mass M [kg], stiffness K [N/m], damping C [N·s/m], and where ẍ comes from:
     ``"accelerometer"`` (``sensors.accelerometer = true``) or ``"differenced"`` (the averaged
     velocity differenced over one period, what the thesis had)."""
-
-    __pydantic_config__ = ConfigDict(extra="forbid")
 
     target_mass_kg: float = 1.685  # Λ_zz at the chapter-6 start: mass ratio 1
     stiffness_N_per_m: float = 150.0
@@ -63,13 +60,7 @@ class AccelerationImpedanceController(HybridController):
     needs_arm = True
     telemetry = ("acceleration_world_z_m_s2",)
 
-    def __init__(
-        self,
-        gains: AccelerationImpedanceGains | None = None,
-        period_s: float = 1 / 300,
-        arm: ArmModel | None = None,
-    ) -> None:
-        super().__init__(gains, period_s, arm)
+    def setup(self) -> None:
         assert self.arm is not None  # needs_arm: the base class built one if none was given
         self._arm: ArmModel = self.arm
         self._prev_xd: np.ndarray | None = None

@@ -2,13 +2,12 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
-from pydantic import ConfigDict
 
 from ddarm.control.controller import Command, ReferenceSample
-from ddarm.control.gains import check_positive, check_range
+from ddarm.control.gains import check_positive, check_range, gains
 from ddarm.control.hybrid import HybridController
 from ddarm.control.impedance import impedance_error
 from ddarm.control.position import PositionGains
@@ -16,11 +15,9 @@ from ddarm.dynamics import ArmModel
 from ddarm.sensing import Observation
 
 
-@dataclass(frozen=True)
+@gains
 class ImpedanceDynamicsGains:
     """Target mass M [kg], stiffness K [N/m], damping C [N·s/m]."""
-
-    __pydantic_config__ = ConfigDict(extra="forbid")
 
     target_mass_kg: float = 1.56
     stiffness_N_per_m: float = 150.0
@@ -50,13 +47,7 @@ class ImpedanceDynamicsController(HybridController):
     gains: ImpedanceDynamicsGains
     needs_arm = True
 
-    def __init__(
-        self,
-        gains: ImpedanceDynamicsGains | None = None,
-        period_s: float = 1 / 300,
-        arm: ArmModel | None = None,
-    ) -> None:
-        super().__init__(gains, period_s, arm)
+    def setup(self) -> None:
         assert self.arm is not None  # needs_arm: the base class built one if none was given
         self._arm: ArmModel = self.arm
 

@@ -2,21 +2,16 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
-from pydantic import ConfigDict
-
-from ddarm.control.gains import check_positive, check_range
+from ddarm.control.gains import check_positive, check_range, gains
 from ddarm.control.hybrid import ExplicitForceController, ExplicitForceLaw
 from ddarm.control.position import PositionGains
-from ddarm.dynamics import ArmModel
 
 
-@dataclass(frozen=True)
+@gains
 class IntegralGains:
     """K_fi [1/s], K_v [N·s/m]; ``anti_windup_N`` bounds K_fi ∫e (None: no bound)."""
-
-    __pydantic_config__ = ConfigDict(extra="forbid")
 
     k_fi: float = 15.0
     kv_Ns_per_m: float = 10.0
@@ -42,12 +37,8 @@ class IntegralForceController(ExplicitForceController):
     Gains = IntegralGains
     gains: IntegralGains
 
-    def __init__(
-        self,
-        gains: IntegralGains | None = None,
-        period_s: float = 1 / 300,
-        arm: ArmModel | None = None,
-    ) -> None:
-        super().__init__(gains, period_s, arm)
+    def setup(self) -> None:
         g = self.gains
-        self.core = ExplicitForceLaw(0.0, 0.0, g.k_fi, g.kv_Ns_per_m, period_s, g.anti_windup_N)
+        self.core = ExplicitForceLaw(
+            0.0, 0.0, g.k_fi, g.kv_Ns_per_m, self.period_s, g.anti_windup_N
+        )

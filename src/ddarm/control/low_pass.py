@@ -3,25 +3,21 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
-from pydantic import ConfigDict
 
 from ddarm.control.controller import ReferenceSample
 from ddarm.control.filters import DiscreteFilter
-from ddarm.control.gains import check_positive, check_range
+from ddarm.control.gains import check_positive, check_range, gains
 from ddarm.control.hybrid import HybridController
 from ddarm.control.position import PositionGains
-from ddarm.dynamics import ArmModel
 from ddarm.sensing import Observation
 
 
-@dataclass(frozen=True)
+@gains
 class LowPassGains:
     """K_fp [1/s²] and the filter pole a [rad/s] of K_fp/(s(s+a)); K_v [N·s/m]."""
-
-    __pydantic_config__ = ConfigDict(extra="forbid")
 
     k_fp: float = 1200.0
     filter_a_rad_s: float = 45.0
@@ -46,15 +42,9 @@ class LowPassForceController(HybridController):
     Gains = LowPassGains
     gains: LowPassGains
 
-    def __init__(
-        self,
-        gains: LowPassGains | None = None,
-        period_s: float = 1 / 300,
-        arm: ArmModel | None = None,
-    ) -> None:
-        super().__init__(gains, period_s, arm)
+    def setup(self) -> None:
         g = self.gains
-        self._filter = DiscreteFilter([g.k_fp], [1.0, g.filter_a_rad_s, 0.0], period_s)
+        self._filter = DiscreteFilter([g.k_fp], [1.0, g.filter_a_rad_s, 0.0], self.period_s)
 
     def reset(self) -> None:
         self._filter.reset()

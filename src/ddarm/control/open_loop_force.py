@@ -2,21 +2,18 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
-from pydantic import ConfigDict
 
+from ddarm.control.gains import gains
 from ddarm.control.hybrid import ExplicitForceController, ExplicitForceLaw
 from ddarm.control.position import PositionGains
-from ddarm.dynamics import ArmModel
 
 
-@dataclass(frozen=True)
+@gains
 class OpenLoopForceGains:
     """Feedforward gain, active damping along the force axis, and the other axes' PD gains."""
-
-    __pydantic_config__ = ConfigDict(extra="forbid")
 
     k_ff: float = 1.0
     kv_Ns_per_m: float = 10.0
@@ -45,12 +42,6 @@ class OpenLoopForceController(ExplicitForceController):
     Gains = OpenLoopForceGains
     gains: OpenLoopForceGains
 
-    def __init__(
-        self,
-        gains: OpenLoopForceGains | None = None,
-        period_s: float = 1 / 300,
-        arm: ArmModel | None = None,
-    ) -> None:
-        super().__init__(gains, period_s, arm)
+    def setup(self) -> None:
         g = self.gains
-        self.core = ExplicitForceLaw(g.k_ff, 0.0, 0.0, g.kv_Ns_per_m, period_s)
+        self.core = ExplicitForceLaw(g.k_ff, 0.0, 0.0, g.kv_Ns_per_m, self.period_s)

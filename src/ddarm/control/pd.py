@@ -3,25 +3,21 @@ simple differencing (thesis eq. 3.4; §6.2.3's proposal for a soft sensor)."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
-from pydantic import ConfigDict
 
 from ddarm.control.controller import ReferenceSample
-from ddarm.control.gains import check_range
+from ddarm.control.gains import check_range, gains
 from ddarm.control.hybrid import HybridController
 from ddarm.control.position import PositionGains
-from ddarm.dynamics import ArmModel
 from ddarm.sensing import Observation
 
 
-@dataclass(frozen=True)
+@gains
 class PDGains:
     """K_fp, K_fd [s], K_v [N·s/m]: the defaults are the soft sensor's (k2 = 2e4 N/m), where
     the sampled-data model puts them at about half of P's and PD's limits."""
-
-    __pydantic_config__ = ConfigDict(extra="forbid")
 
     k_fp: float = 2.0
     k_fd: float = 0.005
@@ -50,10 +46,7 @@ class PDForceController(HybridController):
     Gains = PDGains
     gains: PDGains
 
-    def __init__(
-        self, gains: PDGains | None = None, period_s: float = 1 / 300, arm: ArmModel | None = None
-    ) -> None:
-        super().__init__(gains, period_s, arm)
+    def setup(self) -> None:
         self._prev_error: np.ndarray | None = None
 
     def reset(self) -> None:

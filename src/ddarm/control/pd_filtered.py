@@ -3,25 +3,21 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
-from pydantic import ConfigDict
 
 from ddarm.control.controller import ReferenceSample
 from ddarm.control.filters import DiscreteFilter
-from ddarm.control.gains import check_positive, check_range
+from ddarm.control.gains import check_positive, check_range, gains
 from ddarm.control.hybrid import HybridController
 from ddarm.control.position import PositionGains
-from ddarm.dynamics import ArmModel
 from ddarm.sensing import Observation
 
 
-@dataclass(frozen=True)
+@gains
 class PDFilteredGains:
     """K_fp, K_fd [s], filter pole a [rad/s], K_v [N·s/m] (Fig. 6.3: 0.5, 0.01, 10)."""
-
-    __pydantic_config__ = ConfigDict(extra="forbid")
 
     k_fp: float = 0.5
     k_fd: float = 0.01
@@ -49,15 +45,9 @@ class PDFilteredForceController(HybridController):
     Gains = PDFilteredGains
     gains: PDFilteredGains
 
-    def __init__(
-        self,
-        gains: PDFilteredGains | None = None,
-        period_s: float = 1 / 300,
-        arm: ArmModel | None = None,
-    ) -> None:
-        super().__init__(gains, period_s, arm)
+    def setup(self) -> None:
         a = self.gains.filter_a_rad_s
-        self._filter = DiscreteFilter([a], [1.0, a], period_s)
+        self._filter = DiscreteFilter([a], [1.0, a], self.period_s)
         self._prev_fc: np.ndarray | None = None
 
     @property

@@ -2,22 +2,17 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numba
 import numpy as np
-from pydantic import ConfigDict
 
 from ddarm.control.controller import Command, Controller, Mode, ReferenceSample, vector3
-from ddarm.dynamics import ArmModel
+from ddarm.control.gains import gains
 from ddarm.sensing import Observation
 
 
-@dataclass(frozen=True)
+@gains
 class PositionGains:
     """Gains of the Cartesian PD law and of the wrist's joint PD law."""
-
-    __pydantic_config__ = ConfigDict(extra="forbid")
 
     kp_N_per_m: tuple[float, float, float] = (2000.0, 2000.0, 2000.0)
     kd_Ns_per_m: tuple[float, float, float] = (80.0, 80.0, 80.0)
@@ -128,13 +123,11 @@ class PositionController(Controller):
     Gains = PositionGains
     gains: PositionGains
 
-    def __init__(
-        self,
-        gains: PositionGains | None = None,
-        period_s: float = 1 / 300,
-        arm: ArmModel | None = None,
-    ) -> None:
-        super().__init__(gains, period_s, arm)
+    def position_axes(self, mode: Mode, force_axes: np.ndarray) -> np.ndarray:
+        # an axis without stiffness (K_p = 0) is under velocity control: it has no position
+        return np.asarray(self.gains.kp_N_per_m) > 0
+
+    def setup(self) -> None:
         self._law = PositionLaw(self.gains)
 
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:

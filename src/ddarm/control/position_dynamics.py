@@ -2,22 +2,18 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
-from pydantic import ConfigDict
 
 from ddarm.control.controller import Command, Controller, Mode, ReferenceSample, vector3
+from ddarm.control.gains import gains
 from ddarm.control.position import PositionGains, PositionLaw
 from ddarm.dynamics import ArmModel
 from ddarm.sensing import Observation
 
 
-@dataclass(frozen=True)
+@gains
 class PositionDynamicsGains:
     """K_p [1/s²] and K_v [1/s] per axis of u = ẍ_c + K_v (ẋ_c − ẋ) + K_p (x_c − x); wrist PD."""
-
-    __pydantic_config__ = ConfigDict(extra="forbid")
 
     kp_per_s2: tuple[float, float, float] = (900.0, 900.0, 900.0)
     kv_per_s: tuple[float, float, float] = (50.0, 50.0, 50.0)
@@ -43,13 +39,7 @@ class PositionDynamicsController(Controller):
     gains: PositionDynamicsGains
     needs_arm = True
 
-    def __init__(
-        self,
-        gains: PositionDynamicsGains | None = None,
-        period_s: float = 1 / 300,
-        arm: ArmModel | None = None,
-    ) -> None:
-        super().__init__(gains, period_s, arm)
+    def setup(self) -> None:
         assert self.arm is not None  # needs_arm: the base class built one if none was given
         self._arm: ArmModel = self.arm
         g = self.gains

@@ -19,21 +19,16 @@ rest.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
-from pydantic import ConfigDict
 
-from ddarm.control.gains import check_range
+from ddarm.control.gains import check_range, gains
 from ddarm.dynamics.pose import null_space_projection, orientation_error
 
 
-@dataclass(frozen=True)
+@gains
 class PostureGains:
     """The orientation PD on the tool frame and the null-space posture PD (scenario
     ``[posture]``; used by arms whose Cartesian force drives every joint)."""
-
-    __pydantic_config__ = ConfigDict(extra="forbid")
 
     orientation_kp_Nm_per_rad: float = 40.0
     orientation_kd_Nms_per_rad: float = 2.0

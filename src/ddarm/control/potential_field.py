@@ -4,16 +4,15 @@ pushed by f = −∇U(x) − D ẋ of a field of superquadric obstacles and a we
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field
+from dataclasses import field
 from typing import Annotated
 
 import numpy as np
-from pydantic import ConfigDict, Field
+from pydantic import Field
 
 from ddarm.control.controller import Command, Controller, Mode, ReferenceSample, vector3
-from ddarm.control.gains import check_positive
+from ddarm.control.gains import check_positive, gains
 from ddarm.control.position import PositionGains, PositionLaw
-from ddarm.dynamics import ArmModel
 from ddarm.potentials import compiled
 from ddarm.potentials.energies import WELLS, ConicalWell, make_well
 from ddarm.potentials.moving import MovingObstacle
@@ -21,7 +20,7 @@ from ddarm.potentials.spec import MAX_OBSTACLES, ObstacleSpec, build_field, buil
 from ddarm.sensing import Observation
 
 
-@dataclass(frozen=True)
+@gains
 class PotentialFieldGains:
     """A conical (or quadratic) well (eqs. 7.8, 7.4), obstacles (the potentials' one
     :class:`~ddarm.potentials.spec.ObstacleSpec`, also the planar arms'; one with a ``motion``
@@ -30,8 +29,6 @@ class PotentialFieldGains:
     "none"`` is teleoperation: the damping then tracks the reference velocity (the operator's
     command), f = D (ẋ_ref − ẋ) − ∇U_obstacles in x and y, with z held at the reference by the
     position gains."""
-
-    __pydantic_config__ = ConfigDict(extra="forbid")
 
     well: str = "conical"
     goal_world_m: tuple[float, float, float] | None = None
@@ -70,13 +67,7 @@ class PotentialFieldController(Controller):
     #: takes the numpy path, which the compiled call reproduces term by term
     fused = True
 
-    def __init__(
-        self,
-        gains: PotentialFieldGains | None = None,
-        period_s: float = 1 / 300,
-        arm: ArmModel | None = None,
-    ) -> None:
-        super().__init__(gains, period_s, arm)
+    def setup(self) -> None:
         g = self.gains
         self._position = PositionLaw(g.position)
 
@@ -128,6 +119,11 @@ class PotentialFieldController(Controller):
                 g.well_s_m,
                 g.max_force_N,
             )
+
+    def position_axes(self, mode: Mode, force_axes: np.ndarray) -> np.ndarray:
+        # the well pulls to the goal and the obstacles push: no axis follows the path, but z
+        # when teleoperated (the horizontal plane held by the PD)
+        return np.array([False, False, self.well is None])
 
     def reset(self) -> None:
         super().reset()

@@ -3,21 +3,16 @@ gain it is the impact controller of chapter 5."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
-from pydantic import ConfigDict
-
-from ddarm.control.gains import check_range
+from ddarm.control.gains import check_range, gains
 from ddarm.control.hybrid import ExplicitForceController, ExplicitForceLaw
 from ddarm.control.position import PositionGains
-from ddarm.dynamics import ArmModel
 
 
-@dataclass(frozen=True)
+@gains
 class ProportionalGains:
     """K_ff (feedforward), K_fp (proportional), K_v [N·s/m] (active damping)."""
-
-    __pydantic_config__ = ConfigDict(extra="forbid")
 
     k_ff: float = 1.0
     k_fp: float = 0.0
@@ -42,12 +37,6 @@ class ProportionalForceController(ExplicitForceController):
     Gains = ProportionalGains
     gains: ProportionalGains
 
-    def __init__(
-        self,
-        gains: ProportionalGains | None = None,
-        period_s: float = 1 / 300,
-        arm: ArmModel | None = None,
-    ) -> None:
-        super().__init__(gains, period_s, arm)
+    def setup(self) -> None:
         g = self.gains
-        self.core = ExplicitForceLaw(g.k_ff, g.k_fp, 0.0, g.kv_Ns_per_m, period_s)
+        self.core = ExplicitForceLaw(g.k_ff, g.k_fp, 0.0, g.kv_Ns_per_m, self.period_s)

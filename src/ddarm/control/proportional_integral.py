@@ -2,21 +2,16 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
-from pydantic import ConfigDict
-
-from ddarm.control.gains import check_positive, check_range
+from ddarm.control.gains import check_positive, check_range, gains
 from ddarm.control.hybrid import ExplicitForceController, ExplicitForceLaw
 from ddarm.control.position import PositionGains
-from ddarm.dynamics import ArmModel
 
 
-@dataclass(frozen=True)
+@gains
 class ProportionalIntegralGains:
     """K_ff, K_fp, K_fi [1/s], K_v [N·s/m], optional anti-windup bound [N]."""
-
-    __pydantic_config__ = ConfigDict(extra="forbid")
 
     k_ff: float = 0.0
     k_fp: float = 0.5
@@ -43,14 +38,8 @@ class ProportionalIntegralForceController(ExplicitForceController):
     Gains = ProportionalIntegralGains
     gains: ProportionalIntegralGains
 
-    def __init__(
-        self,
-        gains: ProportionalIntegralGains | None = None,
-        period_s: float = 1 / 300,
-        arm: ArmModel | None = None,
-    ) -> None:
-        super().__init__(gains, period_s, arm)
+    def setup(self) -> None:
         g = self.gains
         self.core = ExplicitForceLaw(
-            g.k_ff, g.k_fp, g.k_fi, g.kv_Ns_per_m, period_s, g.anti_windup_N
+            g.k_ff, g.k_fp, g.k_fi, g.kv_Ns_per_m, self.period_s, g.anti_windup_N
         )

@@ -3,26 +3,22 @@ is held by an inner force loop with lead-lag and integral compensation."""
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import field
 
 import numpy as np
-from pydantic import ConfigDict
 
 from ddarm.control.controller import ReferenceSample
 from ddarm.control.filters import DiscreteFilter
-from ddarm.control.gains import check_positive, check_range
+from ddarm.control.gains import check_positive, check_range, gains
 from ddarm.control.hybrid import HybridController
 from ddarm.control.position import PositionGains
-from ddarm.dynamics import ArmModel
 from ddarm.sensing import Observation
 
 
-@dataclass(frozen=True)
+@gains
 class StiffnessGains:
     """Stiffness K_x [N/m], damping K_v [N·s/m], the lead-lag K_fs (s + a)/(s + b) and the
     integral K_fi/s of the inner force loop (K_fs, a, b [rad/s], K_fi [1/s])."""
-
-    __pydantic_config__ = ConfigDict(extra="forbid")
 
     kx_N_per_m: float = 500.0
     kv_Ns_per_m: float = 10.0
@@ -67,18 +63,12 @@ class StiffnessController(HybridController):
     Gains = StiffnessGains
     gains: StiffnessGains
 
-    def __init__(
-        self,
-        gains: StiffnessGains | None = None,
-        period_s: float = 1 / 300,
-        arm: ArmModel | None = None,
-    ) -> None:
-        super().__init__(gains, period_s, arm)
+    def setup(self) -> None:
         g = self.gains
         self._lead_lag = DiscreteFilter(
-            [g.k_fs, g.k_fs * g.lead_a_rad_s], [1.0, g.lag_b_rad_s], period_s
+            [g.k_fs, g.k_fs * g.lead_a_rad_s], [1.0, g.lag_b_rad_s], self.period_s
         )
-        self._integral = DiscreteFilter([g.k_fi], [1.0, 0.0], period_s)
+        self._integral = DiscreteFilter([g.k_fi], [1.0, 0.0], self.period_s)
 
     def reset(self) -> None:
         self._lead_lag.reset()

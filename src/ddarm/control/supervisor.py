@@ -7,12 +7,10 @@ from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 import numpy as np
-from pydantic import ConfigDict
 
 from ddarm.control.controller import Command, Controller, Mode, ReferenceSample
-from ddarm.control.gains import check_positive, check_range
+from ddarm.control.gains import check_positive, check_range, gains
 from ddarm.control.hybrid import ExplicitForceController
-from ddarm.dynamics import ArmModel
 from ddarm.sensing import Observation
 
 
@@ -42,7 +40,7 @@ def _phase(law: Any, gains: Any, spec: str, preset: str) -> Phase:
     return Phase(law.cls, gains, spec, preset, law)
 
 
-@dataclass(frozen=True)
+@gains
 class SupervisorGains:
     """Which controllers play each phase, and when to switch.
 
@@ -55,8 +53,6 @@ class SupervisorGains:
     ``impact_hold_s`` after contact, then its gains are blended linearly into the contact
     law's over ``blend_s`` (both must be explicit force laws for a blend).
     """
-
-    __pydantic_config__ = ConfigDict(extra="forbid")
 
     approach: str = "position"
     impact: str = "impact"
@@ -121,13 +117,7 @@ class Supervisor(Controller):
             problems += phase.law.check_scenario(phase.gains, scenario)
         return problems
 
-    def __init__(
-        self,
-        gains: SupervisorGains | None = None,
-        period_s: float = 1 / 300,
-        arm: ArmModel | None = None,
-    ) -> None:
-        super().__init__(gains, period_s, arm)
+    def setup(self) -> None:
         g = self.gains
         if len(g.phases) != 3:
             raise ValueError(
@@ -138,7 +128,7 @@ class Supervisor(Controller):
         def build(phase: Phase) -> Controller:
             if issubclass(phase.law, Supervisor):
                 raise ValueError(f"a supervisor cannot nest another supervisor ({phase.preset!r})")
-            return phase.law(phase.gains, period_s, arm)
+            return phase.law(phase.gains, self.period_s, self.arm)
 
         approach, impact, contact = g.phases
         assert approach is not None and contact is not None
@@ -155,7 +145,7 @@ class Supervisor(Controller):
         # the blend's ends: the impact law's gains and the contact law's own
         self._blend = (blend_i, blend_c)
         self._contact_gains = blend_c.force_gains() if blend_c is not None else None
-        self._every = max(1, round(1.0 / (g.rate_hz * period_s)))
+        self._every = max(1, round(1.0 / (g.rate_hz * self.period_s)))
         self.reset()
 
     def reset(self) -> None:
@@ -218,6 +208,22 @@ class Supervisor(Controller):
         if self.mode == Mode.BLEND and since >= g.impact_hold_s + g.blend_s:
             self._restore_contact_gains()
             self._switch(t, Mode.FORCE, None)
+
+    def position_axes(self, mode: Mode, force_axes: np.ndarray) -> np.ndarray:
+        # the phase that reports this mode: approach, impact (or contact without one), contact;
+        # a blend holds only the axes both its laws hold
+        if mode == Mode.POSITION:
+            laws = [self.approach]
+        elif mode == Mode.IMPACT:
+            laws = [self.impact or self.contact]
+        elif mode == Mode.BLEND:
+            laws = [self.impact or self.contact, self.contact]
+        else:
+            laws = [self.contact]
+        held = np.ones(3, bool)
+        for law in laws:
+            held &= law.position_axes(law.mode, force_axes)
+        return held
 
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
         t = ref.t_s

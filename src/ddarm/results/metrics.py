@@ -4,11 +4,12 @@ the steady window. Each is defined in the outputs guide (docs/guide/outputs.md).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import numpy as np
 
+from ddarm.control.controller import Mode
 from ddarm.results.ringdown import fit_ring
 
 #: The steady-state window at the end of a run [s].
@@ -116,8 +117,8 @@ MIN_MEASURED_S = 0.1
 MAX_CONTACT_LOSSES = 2
 
 
-#: The controller mode recorded for force control (``mode`` in run.npz: 3 is force).
-FORCE_MODE = 3
+#: The controller modes recorded for position and for force control (``mode`` in run.npz).
+POSITION_MODE, FORCE_MODE = int(Mode.POSITION), int(Mode.FORCE)
 
 
 #: The impact peak is the largest true force within this time after first contact [s].
@@ -206,13 +207,29 @@ def segment_metrics(
     return out
 
 
+def max_position_error_m(
+    a: dict[str, np.ndarray], position_axes: Mapping[int, np.ndarray] | None
+) -> float | None:
+    """The largest distance along a world axis [m] between the tool and its position
+    reference, over the axes and ticks the law holds to it (``position_axes``: per mode, the
+    (3,) axes; none: every axis throughout); None where the law never holds an axis to it."""
+    table = np.ones((max(int(m) for m in Mode) + 1, 3), bool)
+    for mode, axes in (position_axes or {}).items():
+        table[mode] = axes
+    held = table[a["mode"].astype(np.intp)]
+    err = np.abs(a["x_ref_world_m"] - a["x_tool_world_m"])[held]
+    return float(err.max()) if err.size else None
+
+
 def compute_metrics(
     a: dict[str, np.ndarray],
     disturbances: Sequence[Any] = (),
     segment_starts: Sequence[float] = (),
     completed: bool = True,
+    position_axes: Mapping[int, np.ndarray] | None = None,
 ) -> dict[str, Any]:
-    """The metrics of ``summary.json`` (defined in docs/guide/outputs.md)."""
+    """The metrics of ``summary.json`` (defined in docs/guide/outputs.md); ``position_axes``:
+    per controller mode, the world axes the law holds to the reference position."""
     t, f_meas, f_true = a["t_s"], a["force_meas_N"], a["force_true_N"]
     if len(t) < 2:
         return {"ticks": len(t), "stable": False}
@@ -240,7 +257,7 @@ def compute_metrics(
         else float(f_true[(t >= t[first]) & (t < t[first] + IMPACT_WINDOW_S)].max()),
         "contact_losses": losses,
         "dominant_freq_rad_s": dominant_frequency_rad_s(t[after], err[after]),
-        "max_tracking_error_m": float(np.abs(a["x_ref_world_m"] - a["x_tool_world_m"]).max()),
+        "max_tracking_error_m": max_position_error_m(a, position_axes),
         "force_rms_error_true_N": None,
         "force_growth_rate_per_s": None,
         "segments": segments,

@@ -53,6 +53,9 @@ class RunContext:
     sensor_model: str = "dd_arm"  # the scenario's sensors.model, or a user factory's name
     environment: dict[str, Any] = field(default_factory=dict)  # name, origin, path, sha256
     external_ticks: int = 0  # ticks an outside agent commanded (Simulation.step(command))
+    #: per controller mode, (3,) bool: the world axes the law holds to the reference position
+    #: (Controller.position_axes); none: every axis, in every mode
+    position_axes: dict[int, np.ndarray] | None = None
 
 
 class Recorder:
@@ -152,7 +155,7 @@ def log_of(
     resolved = ctx.resolved
     sc = resolved.scenario
     seg_starts = [x.start_s for x in sc.reference.force.segments] if sc.reference.force else []
-    metrics = compute_metrics(arrays, sc.disturbances, seg_starts, error is None)
+    metrics = compute_metrics(arrays, sc.disturbances, seg_starts, error is None, ctx.position_axes)
     metrics["torque_clamp_ticks"] = ctx.torque_clamp_ticks
     switches = [
         {"t_s": w.t_s, "from": w.from_mode, "to": w.to_mode, "force_N": w.force_N}

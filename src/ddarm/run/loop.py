@@ -604,7 +604,13 @@ class Simulation:
             sensor_model=self.sensor_model,
             environment=self.environment,
             external_ticks=self._external_ticks,
+            position_axes=self._position_axes(),
         )
+
+    def _position_axes(self) -> dict[int, np.ndarray]:
+        """Per mode, the world axes the law holds to the reference position."""
+        force_axes = self.references.at(0.0).force_axes
+        return {int(m): self.controller.position_axes(m, force_axes) for m in Mode}
 
     @property
     def reference_schedule(self) -> ReferenceSchedule:
