@@ -78,11 +78,12 @@ def test_no_second_schema_or_builder_and_no_planar_viz_import():
             continue
         clash = _defines(ast.parse(path.read_text())) & names
         assert not clash, f"{path.relative_to(SRC)} defines {clash}"
-    tree = ast.parse((SRC / "planar.py").read_text())
-    imported = {n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)} | {
-        a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names
-    }
-    assert not any(m == "ddarm.viz" or m.startswith("ddarm.viz.") for m in imported)
+    for path in (SRC / "planar").glob("*.py"):
+        tree = ast.parse(path.read_text())
+        imported = {n.module or "" for n in ast.walk(tree) if isinstance(n, ast.ImportFrom)} | {
+            a.name for n in ast.walk(tree) if isinstance(n, ast.Import) for a in n.names
+        }
+        assert not any(m == "ddarm.viz" or m.startswith("ddarm.viz.") for m in imported), path
 
 
 def test_controller_well_is_the_potentials_well():

@@ -145,3 +145,33 @@ def test_a_bad_destination_exits_2_before_running(tmp_path: Path, args, expected
     r = subprocess.run([*RUN, *args], capture_output=True, text=True, timeout=120, check=False)
     assert r.returncode == 2 and expected in r.stderr, r.stderr
     assert "Traceback" not in r.stderr
+
+
+def test_the_command_and_the_api_write_the_same_folder(tmp_path: Path, monkeypatch):
+    """``ddarm run --out`` and ``ddarm.simulate(out=...)`` go through one writer: the same
+    files (arrays, summary, plots, manifest; with a recording, it too), the same arrays bit
+    for bit, and the same summary but for the wall-clock fields."""
+    from typer.testing import CliRunner
+
+    import ddarm
+    from ddarm.cli.app import app
+
+    monkeypatch.chdir(tmp_path)
+    sets = ["duration_s=0.4"]
+    r = CliRunner().invoke(app, ["run", "press_soft", "--set", sets[0], "--out", "cli",
+                                 "--rrd", "cli/recording.rrd"])  # fmt: skip
+    assert r.exit_code == 0, r.output
+    ddarm.simulate(ddarm.load_scenario("press_soft", sets), out="api", rrd="api/recording.rrd")
+    cli, api = tmp_path / "cli", tmp_path / "api"
+    listing = {p.relative_to(cli).as_posix() for p in cli.rglob("*")}
+    assert listing == {p.relative_to(api).as_posix() for p in api.rglob("*")}
+    assert {"run.npz", "summary.json", "recording.rrd", "plots/force.png"} <= listing
+    with np.load(cli / "run.npz") as a, np.load(api / "run.npz") as b:
+        assert sorted(a.files) == sorted(b.files)
+        for k in a.files:
+            assert np.array_equal(a[k], b[k]), k
+    clock = {"wall_time_s", "real_time_factor", "created"}
+    s_cli, s_api = (json.loads((f / "summary.json").read_text()) for f in (cli, api))
+    assert {k: v for k, v in s_cli.items() if k not in clock} == {
+        k: v for k, v in s_api.items() if k not in clock
+    }

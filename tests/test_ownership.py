@@ -136,7 +136,7 @@ def test_ctrl_c_while_the_outputs_are_written_keeps_what_was_there(tmp_path: Pat
     """Ctrl-C after a checkpointed run completed, while its outputs are written: exit 130,
     no staging folder left, the earlier result as it was, and a message naming the
     checkpoint, which holds every tick: recovered, it is the whole run, status ok."""
-    from ddarm.run import checkpointing
+    from ddarm.run import folder as run_folder
 
     monkeypatch.chdir(tmp_path)
     out = tmp_path / "o"
@@ -147,7 +147,7 @@ def test_ctrl_c_while_the_outputs_are_written_keeps_what_was_there(tmp_path: Pat
     def interrupted(*_a: object, **_k: object) -> None:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(checkpointing, "write_outputs", interrupted)
+    monkeypatch.setattr(run_folder, "write_outputs", interrupted)
     r = _invoke(*args)
     assert r.exit_code == 130 and "ddarm recover" in r.output, r.output
     assert (out / "summary.json").read_bytes() == before

@@ -90,8 +90,8 @@ __all__ = [
 ]
 
 if TYPE_CHECKING:
-    from ddarm.control.controller import Command, Controller, Mode
-    from ddarm.control.gains import ReferenceSample, gains
+    from ddarm.control.controller import Command, Controller, Mode, ReferenceSample
+    from ddarm.control.gains import gains
     from ddarm.control.hybrid import HybridController
     from ddarm.control.position import PositionGains
     from ddarm.control.registry import resolve_law
@@ -123,6 +123,9 @@ def simulate(
     controller: Controller | type[Controller] | str | None = None,
     out: str | os.PathLike[str] | None = None,
     force: bool = False,
+    plots: bool = True,
+    rrd: str | os.PathLike[str] | None = None,
+    checkpoint_s: float = 0.0,
 ) -> RunLog:
     """Run ``scenario`` to the end and return its log.
 
@@ -131,15 +134,22 @@ def simulate(
     default gains), or one string as ``ddarm run --controller`` takes it: a controller preset
     (``"integral"``: the thesis' gains) or a law spec (``"package.module:Class"``,
     ``"path/to/file.py:Class"``, relative to the current folder). The log's provenance names
-    the law that ran. With ``out``, ``run.npz`` and ``summary.json`` are written there (a
-    failed run's partial log too, beside a complete result as ``NAME.failed``, never over it);
-    a folder holding files ddarm did not write is refused before the run
-    (:class:`~ddarm.errors.InputError`) unless ``force`` (:mod:`ddarm.results.outputs`). A failed
-    run's log carries the error in ``RunLog.error`` (it is not raised).
+    the law that ran.
+
+    With ``out``, the run's folder is written as ``ddarm run --out`` writes it, by the same
+    function (:func:`ddarm.run.folder.run_into_folder`): ``run.npz``, ``summary.json``,
+    ``plots/`` (unless ``plots`` is false), the recording ``rrd`` if given, and, with
+    ``checkpoint_s`` > 0, checkpoints as it runs (``ddarm recover`` resolves the scenario
+    again by its name or file). A failed run's partial log goes beside a complete result as
+    ``NAME.failed``, never over it; a folder holding files ddarm did not write is refused
+    before the run (:class:`~ddarm.errors.InputError`) unless ``force``
+    (:mod:`ddarm.results.outputs`). A failed run's log carries the error in ``RunLog.error``
+    (it is not raised).
     """
     from pathlib import Path
 
     from ddarm.control.controller import Controller as _Controller
+    from ddarm.run.folder import run_into_folder
     from ddarm.run.loop import Simulation as _Simulation
     from ddarm.scenario.controllers import resolve_controller, resolve_law_class
     from ddarm.scenario.load import ResolvedScenario as _Resolved
@@ -153,11 +163,11 @@ def simulate(
         resolved = resolved.with_controller(*resolve_controller(controller, Path.cwd()))
     elif controller is not None:
         resolved = resolved.with_controller(*resolve_law_class(controller))
-    if out is not None:
-        from ddarm.results.outputs import RUN_FILES, claim
-
-        claim(Path(out), force, RUN_FILES)  # before the run
-    log = _Simulation(resolved, instance).run()
-    if out is not None:
-        log.save(out, force)
-    return log
+    sim = _Simulation(resolved, instance)
+    if out is None:
+        return sim.run()
+    spec = resolved.source if isinstance(scenario, _Resolved) else str(scenario)
+    return run_into_folder(
+        sim, Path(out), scenario=spec, force=force, plots=plots,
+        rrd=None if rrd is None else Path(rrd), checkpoint_s=checkpoint_s,
+    ).log  # fmt: skip

@@ -41,6 +41,15 @@ class ScenarioError(InputError):
         super().__init__("\n".join(lines))
 
 
+def _some(names: list[str]) -> str:
+    """The names, the first :data:`MAX_PROBLEMS_SHOWN` of them and a count of the others."""
+    if not names:
+        return "(none)"
+    shown = ", ".join(names[:MAX_PROBLEMS_SHOWN])
+    more = len(names) - MAX_PROBLEMS_SHOWN
+    return shown + (f" and {more} more" if more > 0 else "")
+
+
 class UnknownNameError(InputError):
     """A name (scenario, controller, model, environment) that does not exist."""
 
@@ -52,7 +61,7 @@ class UnknownNameError(InputError):
         super().__init__(
             f"unknown {kind} {name!r}"
             + (f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else "")
-            + f"; expected one of: {', '.join(self.valid) or '(none)'}"
+            + f"; expected one of: {_some(self.valid)}"
             + (f"; {hint}" if hint else "")
         )
 
@@ -151,3 +160,8 @@ class RunInterruptedError(RunFailedError):
     def __init__(self, sim_time_s: float) -> None:
         self.sim_time_s = sim_time_s
         super().__init__(f"interrupted at t = {seconds(sim_time_s)} s; the ticks before are kept")
+
+
+class OutputsInterruptedError(DdarmError):
+    """Ctrl-C while a run's outputs were written: none of them was put in place, the output
+    folder is as it was (exit code 130, as an interrupted run's)."""

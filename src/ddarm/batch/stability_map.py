@@ -18,8 +18,10 @@ from typing import Any
 import numpy as np
 
 from ddarm.batch.jobs import Backend
+from ddarm.batch.rows import results_name
 from ddarm.batch.sweep import MAX_POINTS, override_text, sweep
 from ddarm.errors import InputError
+from ddarm.results import outputs
 from ddarm.viz.map_plots import stability_map_figure
 
 #: The metrics a map draws: name → (the row's key, its label with its unit).
@@ -186,3 +188,51 @@ def plot(
         x_key=m.x_key, y_key=m.y_key, scenario=m.scenario, metric=metric,
         metric_label=METRICS[metric][1], failed=failed, boundary=boundary, sampled=sampled,
     )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class MapFolder:
+    """What :func:`map_into_folder` wrote: the map, its rows file and the continuous and
+    sampled-data boundaries drawn over it (None where the axes have none)."""
+
+    map: StabilityMap
+    rows_file: Path
+    boundary: tuple[np.ndarray, np.ndarray] | None
+    sampled: tuple[np.ndarray, np.ndarray] | None
+
+
+def map_into_folder(
+    scenario: str,
+    x: tuple[str, list[Any]],
+    y: tuple[str, list[Any]],
+    sets: list[str],
+    out_dir: Path,
+    *,
+    metric: str = "growth_rate",
+    workers: int | None = None,
+    resume: bool = False,
+    fresh: bool = False,
+    progress: Callable[[int, int], None] | None = None,
+    backend: Backend | None = None,
+    force: bool = False,
+) -> MapFolder:
+    """Run the map and write its folder: the rows file (``map-DIGEST.jsonl``, appended as the
+    points finish), ``map.csv`` and ``map.png`` (``metric`` over the grid, the models'
+    boundaries over it). The folder must be ddarm's (:mod:`ddarm.results.outputs`)."""
+    if metric not in METRICS:
+        raise InputError(f"--metric {metric}: expected one of {', '.join(METRICS)}")
+    outputs.claim(out_dir, force)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    store = out_dir / results_name("map", scenario, [y, x], sets)
+    if not resume:  # --resume appends to its rows; otherwise the file is started anew
+        outputs.claim_file(store, "--out")
+    m = run_map(scenario, x, y, sets, workers, store, resume, fresh, progress, backend)
+    boundary = continuous_boundary(scenario, x[0], y[0], y[1], sets)
+    sampled = sampled_boundary(scenario, x[0], y[0], y[1], sets)
+    for r in m.rows:
+        r.pop("_trace", None)
+    outputs.replace_file(out_dir / "map.csv", lambda p: write_table(m, p), "--out")
+    outputs.replace_file(
+        out_dir / "map.png", lambda p: plot(m, metric, p, boundary, sampled), "--out"
+    )
+    return MapFolder(m, store, boundary, sampled)

@@ -23,6 +23,7 @@ from ddarm.analysis.laws import root_locus as locus
 from ddarm.errors import InputError, ScenarioError, UnknownNameError
 from ddarm.run.models import params_from_scenario
 from ddarm.run.plant_params import PRESETS, with_overrides
+from ddarm.scenario import load_scenario
 
 _LAW_PARAM_KEYS = {"k_fi", "k_fd", "filter_a_rad_s"}
 #: What each ``--set`` parameter of the one-axis model and of the laws may be: (lowest, whether
@@ -92,6 +93,37 @@ def _holds_a_wrist(plant: str, scen_sets: list[str]) -> bool:
 
     model = load_scenario(plant, scen_sets).scenario.plant.model
     return arm_structure(model).layout.held_joints > 0
+
+
+def law_and_gain(
+    plant: str, law: str | None, gain: float | None, sets: list[str] | None = None
+) -> tuple[str, float | None]:
+    """The law and gain ``ddarm analyze`` studies: those given, else the scenario's own (its
+    law, and the gain that law's model varies, read off its resolved gains); a plant preset
+    (``thesis4`` …) has no law, so ``law`` must be given with it."""
+    if law is not None and gain is not None:
+        return law, gain
+    if plant in PRESETS:
+        if law is None:
+            raise InputError(
+                f"{plant} is a plant without a law: name the law (--law integral, or one of "
+                f"{', '.join(LAW_GAINS)}), or analyze a scenario, which names its own"
+            )
+        return law, gain
+    _, _, scen_sets = parse_sets(sets or [])
+    resolved = load_scenario(plant, scen_sets)
+    own = resolved.law.name
+    if law is None:
+        if own not in LAW_GAINS:
+            raise InputError(
+                f"{plant}'s law is {own!r}, which has no chapter-3 model: name one with --law "
+                f"({', '.join(LAW_GAINS)})"
+            )
+        law = own
+    if gain is None and law == own:
+        value = getattr(resolved.gains, LAW_GAINS[law], None)
+        gain = float(value) if isinstance(value, int | float) and value != 0 else None
+    return law, gain
 
 
 def analyze(

@@ -1,0 +1,94 @@
+"""The command line is thin and its first contact fast (issue 26, parts 3 and 6): no module of
+``ddarm.cli`` is over 350 lines, no command function over 60; ``ddarm --version`` and
+``ddarm --help`` import no simulation library (a command's module loads when it runs)."""
+
+from __future__ import annotations
+
+import ast
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from typer.testing import CliRunner
+
+from ddarm.cli import app as cli
+
+CLI = Path(cli.__file__).parent
+HEAVY = ("numba", "mujoco", "pinocchio", "scipy", "matplotlib")
+
+_PROBE = """
+import json, sys
+from ddarm.cli.app import main
+sys.argv = ["ddarm", *{args!r}]
+try:
+    main()
+except SystemExit:
+    pass
+print(json.dumps(sorted(m for m in sys.modules if m.split(".")[0] in {heavy!r})), file=sys.stderr)
+"""
+
+
+def test_no_cli_module_or_command_is_long():
+    """Each module of ddarm.cli has at most 350 lines, each command function at most 60."""
+    long_modules = {}
+    long_commands = {}
+    for path in CLI.glob("*.py"):
+        text = path.read_text(encoding="utf-8")
+        if len(text.splitlines()) > 350:
+            long_modules[path.name] = len(text.splitlines())
+        for node in ast.parse(text).body:
+            decorated = isinstance(node, ast.FunctionDef) and any(
+                "command" in ast.unparse(d) or "callback" in ast.unparse(d)
+                for d in node.decorator_list
+            )
+            if decorated and node.end_lineno - node.lineno + 1 > 60:  # type: ignore[operator]
+                long_commands[f"{path.name}:{node.name}"] = node.end_lineno - node.lineno + 1
+    assert long_modules == {} and long_commands == {}
+
+
+@pytest.mark.parametrize("args", [["--version"], ["--help"], []])
+def test_the_first_contact_imports_no_simulation_library(args):
+    """``ddarm --version``, ``ddarm --help`` and a bare ``ddarm`` import none of numba, MuJoCo,
+    Pinocchio, scipy or matplotlib (in a fresh process)."""
+    r = subprocess.run(
+        [sys.executable, "-c", _PROBE.format(args=args, heavy=set(HEAVY))],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    loaded = json.loads(r.stderr.strip().splitlines()[-1])
+    assert loaded == [], loaded
+    assert "ddarm" in r.stdout
+
+
+def test_the_listed_help_is_each_commands_own():
+    """The help's table, read off the command modules' source without importing them, says
+    what each command's own help says; every command the table names loads and runs its
+    --help."""
+    group = cli.typer.Context(cli.LazyGroup())
+    for name, module in cli.COMMANDS.items():
+        listed = cli.command_helps(module)[name]
+        loaded = cli.load_command(name)
+        assert loaded.help is not None and " ".join(listed.split()) == " ".join(
+            loaded.help.split()
+        ), name
+        assert CliRunner().invoke(cli.app, [name, "--help"]).exit_code == 0, name
+    assert group.command.list_commands(group) == list(cli.COMMANDS)
+
+
+def test_a_mistyped_command_gets_the_nearest_name():
+    """``ddarm rnu`` exits 2 naming ``run``."""
+    r = CliRunner().invoke(cli.app, ["rnu"])
+    assert r.exit_code == 2 and "did you mean 'run'" in r.output
+
+
+def test_the_versions_line_names_the_libraries_without_importing_them():
+    """--version gives ddarm's, MuJoCo's, Pinocchio's and Python's versions (from the
+    installed distributions' metadata)."""
+    r = CliRunner().invoke(cli.app, ["--version"])
+    assert r.exit_code == 0
+    line = r.stdout.strip()
+    assert line.startswith("ddarm ") and "MuJoCo " in line and "Pinocchio " in line
+    assert f"Python {sys.version_info.major}.{sys.version_info.minor}" in line
