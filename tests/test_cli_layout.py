@@ -92,3 +92,47 @@ def test_the_versions_line_names_the_libraries_without_importing_them():
     line = r.stdout.strip()
     assert line.startswith("ddarm ") and "MuJoCo " in line and "Pinocchio " in line
     assert f"Python {sys.version_info.major}.{sys.version_info.minor}" in line
+
+
+def test_analyze_takes_the_scenario_and_its_own_law_and_gain():
+    """``ddarm analyze SCENARIO`` analyses the scenario's law at its gain (integral, K_fi = 15
+    on the Fig. 6.2 scenario); --law and --gain override; a plant model without --law is
+    refused naming --law; --plant still works, with a note."""
+    r = CliRunner().invoke(cli.app, ["analyze", "ch6_fig6_2_integral", "--json"])
+    assert r.exit_code == 0, r.output
+    d = json.loads(r.stdout)
+    assert d["law"] == "integral" and d["gain"] == 15.0
+    r = CliRunner().invoke(cli.app, ["analyze", "ch6_fig6_2_integral", "--law", "proportional",
+                                     "--gain", "0.5", "--json"])  # fmt: skip
+    assert json.loads(r.stdout)["law"] == "proportional" and json.loads(r.stdout)["gain"] == 0.5
+    r = CliRunner().invoke(cli.app, ["analyze", "thesis4"])
+    assert r.exit_code == 2 and "--law" in r.output
+    r = CliRunner().invoke(cli.app, ["analyze", "--plant", "thesis4", "--law", "integral"])
+    assert r.exit_code == 0 and "--plant is the SCENARIO argument" in r.output
+
+
+def test_schema_prints_a_key_or_the_nearest_name():
+    """``ddarm schema loop.rate_hz`` gives its unit, range and default; a table's keys are
+    listed under it; a mistyped key gets the nearest name and exit 2."""
+    r = CliRunner().invoke(cli.app, ["schema", "loop.rate_hz", "--json"])
+    assert r.exit_code == 0, r.output
+    (key,) = json.loads(r.stdout)
+    assert key["unit"] == "Hz" and key["default"] == "300" and "[1, 3000]" in key["range"]
+    r = CliRunner().invoke(cli.app, ["schema", "loop", "--json"])
+    assert {k["path"] for k in json.loads(r.stdout)} >= {"loop.rate_hz"}
+    r = CliRunner().invoke(cli.app, ["schema", "duraton_s"])
+    assert r.exit_code == 2 and "did you mean 'duration_s'" in r.output
+    r = CliRunner().invoke(cli.app, ["schema"])
+    assert r.exit_code == 0 and "| `duration_s` |" in r.stdout
+
+
+def test_sweep_writes_into_its_out_folder(tmp_path, monkeypatch):
+    """``ddarm sweep --out DIR`` puts its rows file and figure in DIR, nothing in out/."""
+    monkeypatch.chdir(tmp_path)
+    args = ["sweep", "ch6_fig6_2_integral", "--grid", "controller.gains.k_fi=10,20",
+            "--set", "duration_s=0.2", "--workers", "1", "--out", "mine"]  # fmt: skip
+    r = CliRunner().invoke(cli.app, args)
+    assert r.exit_code == 0, r.output
+    names = sorted(p.name for p in (tmp_path / "mine").iterdir())
+    assert "sweep_ch6_fig6_2_integral.png" in names and any(n.endswith(".jsonl") for n in names)
+    assert not (tmp_path / "out").exists()
