@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-from ddarm.errors import ScenarioError, UnknownNameError
+from ddarm.errors import InputError, ScenarioError, UnknownNameError
 from ddarm.planar import load_planar_scenario
 from ddarm.scenario import available_scenarios, load_scenario, scenario_kind
 
@@ -323,3 +323,42 @@ def test_a_bad_preset_file_is_the_scenarios_error_at_its_key(tmp_path):
     ((key, msg),) = err.value.problems
     assert key == "controller.preset"
     assert "mine.toml: colour: unknown key" in msg
+
+
+def test_a_mistyped_key_or_environment_gets_the_nearest_name():
+    """``duraton_s``, ``plant.environment=sofft`` and a gain ``k_fj`` are refused naming the
+    key meant, as a mistyped law or scenario name is."""
+    cases = [
+        ("press_soft", ["duraton_s=1"], "duraton_s", "did you mean 'duration_s'"),
+        ("press_soft", ["plant.environment=sofft"], "plant.environment", "did you mean 'soft'"),
+        ("ch6_fig6_2_integral", ["controller.gains.k_fj=1"], "controller.gains.k_fj",
+         "did you mean 'k_fi'"),
+    ]  # fmt: skip
+    for name, sets, key, hint in cases:
+        with pytest.raises(ScenarioError) as err:
+            load_scenario(name, sets)
+        said = dict(err.value.problems)
+        assert hint in said[key], said
+
+
+def test_a_missing_scenario_file_says_no_such_file_and_lists_nothing(tmp_path: Path):
+    """A path that does not exist is "no such file PATH", without the shipped names; a name
+    that does not exist gets the nearest names, at most 20 of them listed."""
+    with pytest.raises(InputError, match="no such file") as err:
+        load_scenario(str(tmp_path / "nosuch.toml"))
+    assert "press_soft" not in str(err.value)
+    with pytest.raises(UnknownNameError) as err:
+        load_scenario("press_sof")
+    assert "did you mean 'press_soft'" in str(err.value) and " more" in str(err.value)
+
+
+def test_the_overrides_a_message_names_are_the_ones_given(tmp_path: Path):
+    """An error in an overridden scenario names the overrides given; a file's own error,
+    without overrides, has no such note."""
+    with pytest.raises(ScenarioError, match=r"with overrides: duration_s=-1\)"):
+        load_scenario("press_soft", ["duration_s=-1"])
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "bad"\nduration_s = -1.0\n')
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(str(bad))
+    assert "with overrides" not in str(err.value)

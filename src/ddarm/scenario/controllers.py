@@ -25,7 +25,7 @@ from ddarm.core import paths
 from ddarm.errors import InputError, ScenarioError, UnknownNameError
 from ddarm.scenario.files import beside, looks_like_a_path, read_toml, resolve_path
 from ddarm.scenario.overrides import deep_merge
-from ddarm.scenario.problems import gain_problems
+from ddarm.scenario.problems import gain_problems, unknown_key
 
 
 @dataclass(frozen=True)
@@ -49,7 +49,7 @@ def load_controller_preset(name_or_path: str | os.PathLike[str]) -> ControllerPr
     if extra:
         raise ScenarioError(
             str(path),
-            [(k, "unknown key; expected one of: law, description, gains") for k in sorted(extra)],
+            [(k, unknown_key(k, ["description", "gains", "law"])) for k in sorted(extra)],
         )
     law = raw.get("law")
     if not isinstance(law, str):
@@ -175,7 +175,7 @@ def _unknown_gain_keys(cls: type, raw: Any, prefix: str) -> list[tuple[str, str]
     out: list[tuple[str, str]] = []
     for key, value in raw.items():
         if key not in names:
-            out.append((f"{prefix}.{key}", f"unknown key; expected one of: {', '.join(names)}"))
+            out.append((f"{prefix}.{key}", unknown_key(key, names)))
         elif isinstance(hints.get(key), type):
             out += _unknown_gain_keys(hints[key], value, f"{prefix}.{key}")
     return out

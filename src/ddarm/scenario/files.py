@@ -10,7 +10,7 @@ from pathlib import Path
 from typing import Any
 
 from ddarm.core import paths
-from ddarm.errors import ScenarioError, UnknownNameError
+from ddarm.errors import InputError, ScenarioError, UnknownNameError
 
 
 def available_scenarios() -> dict[str, Path]:
@@ -103,8 +103,8 @@ def resolve_path(name_or_path: str | os.PathLike[str], kind: str) -> Path:
         return p
     known = paths.available(kind)
     text = str(name_or_path)
-    if text.endswith(".toml") or "/" in text:
-        raise UnknownNameError(f"{kind} file", text, known)
+    if text.endswith(".toml") or "/" in text or os.sep in text:
+        raise InputError(f"no such file {text} (a {kind} file, or a {kind}'s name)")
     raise UnknownNameError(kind, text, known, paths.search_hint())
 
 

@@ -298,7 +298,9 @@ def read_scenario(
 ) -> tuple[Path, dict[str, Any], str]:
     path = resolve_path(name_or_path, "scenario")
     raw = apply_overrides(read_toml(path), overrides)
-    source = str(path) + (" (with overrides: --set, or a sweep's --grid)" if overrides else "")
+    texts = [text for _, _, text in override_pairs(overrides)]
+    shown = ", ".join(texts[:3]) + (f" and {len(texts) - 3} more" if len(texts) > 3 else "")
+    source = str(path) + (f" (with overrides: {shown})" if texts else "")
     return path, raw, source
 
 

@@ -8,6 +8,8 @@ from typing import Any
 
 from pydantic import BaseModel, ValidationError
 
+from ddarm.core.names import nearest
+
 
 def _valid_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str]:
     """Field names of the sub-model reached by ``loc`` (for 'unknown key' messages)."""
@@ -29,6 +31,14 @@ def _valid_keys(model: type[BaseModel], loc: tuple[Any, ...]) -> list[str]:
     return sorted(getattr(current, "model_fields", {}))
 
 
+def unknown_key(key: str, valid: list[str]) -> str:
+    """The message of an unknown key: the nearest valid names first, then all of them."""
+    name = key.rsplit(".", 1)[-1]
+    close = nearest(name, valid)
+    hint = f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
+    return "unknown key" + hint + (f"; expected one of: {', '.join(valid)}" if valid else "")
+
+
 def validation_problems(
     exc: ValidationError, model: type[BaseModel] | None, prefix: str = ""
 ) -> list[tuple[str, str]]:
@@ -39,7 +49,7 @@ def validation_problems(
         key = prefix + joined if joined else prefix.rstrip(".")
         if err["type"] in ("extra_forbidden", "unexpected_keyword_argument"):
             valid = _valid_keys(model, loc[:-1]) if model else []
-            msg = "unknown key" + (f"; expected one of: {', '.join(valid)}" if valid else "")
+            msg = unknown_key(joined, valid) if valid else "unknown key"
         else:
             msg = str(err["msg"]).removeprefix("Value error, ")
             if "input" in err and err["type"] != "missing" and "got" not in msg:
@@ -86,7 +96,7 @@ def gain_problems(
         if msg == "unknown key":
             parts = key.removeprefix(prefix).split(".")[:-1]
             where = _dataclass_at(gains_cls, parts) or gains_cls
-            msg += f"; expected one of: {', '.join(sorted(f.name for f in fields(where)))}"
+            msg = unknown_key(key, sorted(f.name for f in fields(where)))
         else:  # "kv_Ns_per_m must be in …" from a gains check: the field into the key path
             parts = key.removeprefix(prefix).split(".") if key != prefix.rstrip(".") else []
             where = _dataclass_at(gains_cls, [p for p in parts if p]) or gains_cls

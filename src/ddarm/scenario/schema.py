@@ -20,6 +20,7 @@ from pydantic import (
     model_validator,
 )
 
+from ddarm.core.names import nearest
 from ddarm.plant.environments import NONE
 
 
@@ -157,7 +158,9 @@ class PlantConfig(_Strict):
             from ddarm.plant.environments import available_environments
 
             known = [n for n, info in available_environments().items() if info is not None]
-            raise ValueError(f"expected one of {', '.join(known)} or an .xml file, got {v!r}")
+            close = nearest(v, known)
+            hint = f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
+            raise ValueError(f"expected one of {', '.join(known)} or an .xml file, got {v!r}{hint}")
         return v
 
 
