@@ -136,3 +136,19 @@ def test_sweep_writes_into_its_out_folder(tmp_path, monkeypatch):
     names = sorted(p.name for p in (tmp_path / "mine").iterdir())
     assert "sweep_ch6_fig6_2_integral.png" in names and any(n.endswith(".jsonl") for n in names)
     assert not (tmp_path / "out").exists()
+
+
+def test_the_examples_are_copied_out_and_a_users_file_is_kept(tmp_path, monkeypatch):
+    """``ddarm example all DIR`` copies the notebook, the user's law and the comparison
+    script; a file of those names that is the user's is never replaced (exit 2)."""
+    monkeypatch.chdir(tmp_path)
+    r = CliRunner().invoke(cli.app, ["example", "all", "ex"])
+    assert r.exit_code == 0, r.output
+    assert sorted(p.name for p in (tmp_path / "ex").iterdir() if not p.name.startswith(".")) == [
+        "compare_laws.py", "pi_force_law.py", "reading_a_run.ipynb"]  # fmt: skip
+    mine = tmp_path / "mine"
+    mine.mkdir()
+    (mine / "pi_force_law.py").write_text("# my own\n")
+    r = CliRunner().invoke(cli.app, ["example", "law", "mine"])
+    assert r.exit_code == 2 and (mine / "pi_force_law.py").read_text() == "# my own\n"
+    assert CliRunner().invoke(cli.app, ["example", "nope", "x"]).exit_code == 2

@@ -12,6 +12,8 @@ from __future__ import annotations
 
 import ast
 import importlib
+import importlib.util
+import re
 import sys
 import warnings
 from pathlib import Path
@@ -249,3 +251,44 @@ def test_the_docs_layout_table_names_every_package_in_layer_order():
     named = [r.split("`")[1].removeprefix("src/ddarm/") for r in rows]
     packages = [p for layer in LAYERS for p in sorted(layer) if (PKG / p).is_dir()]
     assert [n for n in named if n in packages] == packages
+
+
+#: Dotted names the docs show that are no Python path: the entry-point group of laws.
+NOT_MODULES = {"ddarm.laws"}
+
+
+def _doc_paths() -> set[str]:
+    """Every dotted ``ddarm.…`` name the docs, the README and the examples show."""
+    root = SRC.parent
+    texts = [p.read_text(encoding="utf-8") for p in [*(root / "docs").rglob("*.md"),
+             root / "README.md", *(root / "examples").glob("*.py")]]  # fmt: skip
+    found: set[str] = set()
+    for text in texts:
+        for m in re.finditer(r"(?<![\w./-])ddarm(?:\.[A-Za-z_]\w*)+", text):
+            found.add(m.group(0))
+    return found
+
+
+def test_every_path_the_docs_show_imports_without_a_warning():
+    """Each ``ddarm.x.y`` the docs name is a module that imports (with no MovedWarning: the
+    docs show the new paths) or a name in one."""
+    broken = []
+    for dotted in sorted(_doc_paths() - NOT_MODULES):
+        parts = dotted.split(".")
+        cut = len(parts)
+        while cut > 1:
+            try:
+                if importlib.util.find_spec(".".join(parts[:cut])) is not None:
+                    break
+            except (ImportError, AttributeError, ValueError):
+                pass
+            cut -= 1
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            try:
+                obj: object = importlib.import_module(".".join(parts[:cut]))
+                for name in parts[cut:]:
+                    obj = getattr(obj, name)
+            except (ImportError, AttributeError, Warning) as exc:
+                broken.append(f"{dotted}: {type(exc).__name__}: {exc}")
+    assert broken == []

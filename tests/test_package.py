@@ -95,6 +95,8 @@ def test_wheel_carries_the_shipped_data(wheel: Path) -> None:
         ("controllers", "controllers", ".toml"),
         ("models", "models", ".xml"),
         ("models/environments", "models/environments", ".xml"),
+        ("examples", "examples", ".py"),
+        ("examples", "examples", ".ipynb"),
     ):
         for stem in _shipped(folder, suffix):
             assert f"ddarm/data/{sub}/{stem}{suffix}" in names
@@ -145,3 +147,7 @@ def test_installed_wheel_runs_from_an_empty_folder(installed: Path, tmp_path: Pa
     assert r.returncode == 0, r.stderr[-2000:]
     assert "Traceback" not in r.stderr
     assert (tmp_path / "out" / "reproduce" / "gallery.html").is_file()
+
+    r = _run(installed, tmp_path, "example", "notebook", "nb")  # the notebook, from the wheel
+    assert r.returncode == 0, r.stderr
+    assert json.loads((tmp_path / "nb" / "reading_a_run.ipynb").read_text())["cells"]

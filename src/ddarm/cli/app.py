@@ -37,6 +37,7 @@ COMMANDS: dict[str, str] = {
     "identify": "ddarm.cli.studies",
     "list": "ddarm.cli.listing",
     "schema": "ddarm.cli.listing",
+    "example": "ddarm.cli.examples",
 }
 
 
