@@ -4,6 +4,7 @@ PI force law and the script that compares it with the shipped law), copied into 
 from __future__ import annotations
 
 import shutil
+from functools import partial
 from pathlib import Path
 from typing import Annotated
 
@@ -29,6 +30,10 @@ def examples_folder() -> Path:
     return paths.packaged_root() / "examples"
 
 
+def _copy(source: Path, target: Path) -> None:
+    shutil.copyfile(source, target)
+
+
 @app.command("example")
 def example(
     name: Annotated[str, typer.Argument(help=f"which: {', '.join(EXAMPLES)} or all")],
@@ -50,7 +55,7 @@ def example(
                 raise InputError(f"{source / f}: not found (is ddarm installed whole?)")
             outputs.claim_file(folder / f)
         for f in files:
-            outputs.replace_file(folder / f, lambda p, f=f: shutil.copyfile(source / f, p))
+            outputs.replace_file(folder / f, partial(_copy, source / f))
     except DdarmError as exc:
         raise fail(exc) from None
     say(f"copied into {folder}/: {', '.join(files)}")
