@@ -11,13 +11,9 @@ from pathlib import Path
 
 import pytest
 
-from ddarm.errors import ScenarioError, UnknownNameError
-from ddarm.scenario import (
-    available_scenarios,
-    load_planar_scenario,
-    load_scenario,
-    scenario_kind,
-)
+from ddarm.errors import InputError, ScenarioError, UnknownNameError
+from ddarm.planar import load_planar_scenario
+from ddarm.scenario import available_scenarios, load_scenario, scenario_kind
 
 
 @pytest.mark.parametrize("name", sorted(available_scenarios()))
@@ -155,7 +151,7 @@ def test_json_outputs_are_strict():
 
     import numpy as np
 
-    from ddarm.jsonsafe import dumps
+    from ddarm.core.jsonsafe import dumps
 
     text = dumps(
         {"a": float("inf"), "b": np.float64("nan"), "c": np.arange(2), "d": (1.5, -math.inf)}
@@ -229,8 +225,8 @@ def test_strict_types_physical_bounds_ticks_and_names(override, key, expected):
 def test_a_run_too_long_for_memory_is_refused_before_it_starts(monkeypatch):
     """The 600 s cap is gone: the log's size is known before the run (its ticks and the
     model), and a run whose log would not fit in the memory allowed is bad input, saying so."""
-    from ddarm import loop
     from ddarm.errors import ScenarioError
+    from ddarm.run import loop
     from ddarm.scenario import load_scenario
 
     rs = load_scenario("press_soft", ["duration_s=3600"])  # an hour: no fixed cap any more
@@ -247,7 +243,7 @@ def test_a_run_too_long_for_memory_is_refused_before_it_starts(monkeypatch):
 
 def test_the_log_size_estimate_covers_the_arrays():
     """The estimate's per-tick columns are what run.npz's arrays take (measured)."""
-    from ddarm import loop
+    from ddarm.run import loop
     from ddarm.scenario import load_scenario
 
     sim = loop.build(load_scenario("press_soft", ["duration_s=0.5"]))
@@ -260,8 +256,8 @@ def test_the_log_size_estimate_covers_the_arrays():
 def test_a_bad_gain_is_blamed_on_where_it_was_set(tmp_path):
     """A bad gain the scenario (or --set) gives is the scenario's error; one that comes from
     the preset's [gains], not overridden, names the preset too."""
+    from ddarm.core.paths import find
     from ddarm.errors import ScenarioError
-    from ddarm.paths import find
     from ddarm.scenario import load_scenario
 
     with pytest.raises(ScenarioError) as err:
@@ -292,7 +288,7 @@ def test_files_named_in_a_scenario_resolve_beside_it_never_in_the_current_folder
 ):
     """A path in a scenario is relative to the scenario's folder: a file of that name in the
     current folder is not taken, and the error names the scenario and the key."""
-    from ddarm.paths import find
+    from ddarm.core.paths import find
     from ddarm.scenario import load_scenario
 
     scenario_dir = tmp_path / "scenarios"
@@ -327,3 +323,42 @@ def test_a_bad_preset_file_is_the_scenarios_error_at_its_key(tmp_path):
     ((key, msg),) = err.value.problems
     assert key == "controller.preset"
     assert "mine.toml: colour: unknown key" in msg
+
+
+def test_a_mistyped_key_or_environment_gets_the_nearest_name():
+    """``duraton_s``, ``plant.environment=sofft`` and a gain ``k_fj`` are refused naming the
+    key meant, as a mistyped law or scenario name is."""
+    cases = [
+        ("press_soft", ["duraton_s=1"], "duraton_s", "did you mean 'duration_s'"),
+        ("press_soft", ["plant.environment=sofft"], "plant.environment", "did you mean 'soft'"),
+        ("ch6_fig6_2_integral", ["controller.gains.k_fj=1"], "controller.gains.k_fj",
+         "did you mean 'k_fi'"),
+    ]  # fmt: skip
+    for name, sets, key, hint in cases:
+        with pytest.raises(ScenarioError) as err:
+            load_scenario(name, sets)
+        said = dict(err.value.problems)
+        assert hint in said[key], said
+
+
+def test_a_missing_scenario_file_says_no_such_file_and_lists_nothing(tmp_path: Path):
+    """A path that does not exist is "no such file PATH", without the shipped names; a name
+    that does not exist gets the nearest names, at most 20 of them listed."""
+    with pytest.raises(InputError, match="no such file") as err:
+        load_scenario(str(tmp_path / "nosuch.toml"))
+    assert "press_soft" not in str(err.value)
+    with pytest.raises(UnknownNameError) as err:
+        load_scenario("press_sof")
+    assert "did you mean 'press_soft'" in str(err.value) and " more" in str(err.value)
+
+
+def test_the_overrides_a_message_names_are_the_ones_given(tmp_path: Path):
+    """An error in an overridden scenario names the overrides given; a file's own error,
+    without overrides, has no such note."""
+    with pytest.raises(ScenarioError, match=r"with overrides: duration_s=-1\)"):
+        load_scenario("press_soft", ["duration_s=-1"])
+    bad = tmp_path / "bad.toml"
+    bad.write_text('name = "bad"\nduration_s = -1.0\n')
+    with pytest.raises(ScenarioError) as err:
+        load_scenario(str(bad))
+    assert "with overrides" not in str(err.value)

@@ -31,14 +31,20 @@ def _version() -> str:
 
 __version__ = _version()
 
+# the modules of the earlier layout stay importable, with a warning, for one release
+from ddarm.core import moved as _moved  # noqa: E402
+
+_moved.install()
+
 #: public name -> the module that defines it
 _EXPORTS: dict[str, str] = {
     "load_scenario": "ddarm.scenario.load",
     "ResolvedScenario": "ddarm.scenario.load",
     "Scenario": "ddarm.scenario.schema",
-    "Simulation": "ddarm.loop",
-    "RunLog": "ddarm.runlog",
+    "Simulation": "ddarm.run.loop",
+    "RunLog": "ddarm.results.runlog",
     "Controller": "ddarm.control.controller",
+    "gains": "ddarm.control.gains",
     "Command": "ddarm.control.controller",
     "Mode": "ddarm.control.controller",
     "HybridController": "ddarm.control.hybrid",
@@ -47,10 +53,10 @@ _EXPORTS: dict[str, str] = {
     "Observation": "ddarm.sensing.observation",
     "Kinematics": "ddarm.dynamics.arm_model",
     "ArmModel": "ddarm.dynamics.arm_model",
-    "ReferenceSample": "ddarm.reference",
-    "ForceProfile": "ddarm.reference",
-    "PositionPath": "ddarm.reference",
-    "References": "ddarm.reference",
+    "ReferenceSample": "ddarm.control.controller",
+    "ForceProfile": "ddarm.run.reference",
+    "PositionPath": "ddarm.run.reference",
+    "References": "ddarm.run.reference",
     "DdarmError": "ddarm.errors",
     "InputError": "ddarm.errors",
     "RunFailedError": "ddarm.errors",
@@ -77,21 +83,23 @@ __all__ = [
     "Scenario",
     "Simulation",
     "__version__",
+    "gains",
     "load_scenario",
     "resolve_law",
     "simulate",
 ]
 
 if TYPE_CHECKING:
-    from ddarm.control.controller import Command, Controller, Mode
+    from ddarm.control.controller import Command, Controller, Mode, ReferenceSample
+    from ddarm.control.gains import gains
     from ddarm.control.hybrid import HybridController
     from ddarm.control.position import PositionGains
     from ddarm.control.registry import resolve_law
     from ddarm.dynamics.arm_model import ArmModel, Kinematics
     from ddarm.errors import DdarmError, InputError, RunFailedError
-    from ddarm.loop import Simulation
-    from ddarm.reference import ForceProfile, PositionPath, References, ReferenceSample
-    from ddarm.runlog import RunLog
+    from ddarm.results.runlog import RunLog
+    from ddarm.run.loop import Simulation
+    from ddarm.run.reference import ForceProfile, PositionPath, References
     from ddarm.scenario.load import ResolvedScenario, load_scenario
     from ddarm.scenario.schema import Scenario
 
@@ -115,6 +123,9 @@ def simulate(
     controller: Controller | type[Controller] | str | None = None,
     out: str | os.PathLike[str] | None = None,
     force: bool = False,
+    plots: bool = True,
+    rrd: str | os.PathLike[str] | None = None,
+    checkpoint_s: float = 0.0,
 ) -> RunLog:
     """Run ``scenario`` to the end and return its log.
 
@@ -123,19 +134,26 @@ def simulate(
     default gains), or one string as ``ddarm run --controller`` takes it: a controller preset
     (``"integral"``: the thesis' gains) or a law spec (``"package.module:Class"``,
     ``"path/to/file.py:Class"``, relative to the current folder). The log's provenance names
-    the law that ran. With ``out``, ``run.npz`` and ``summary.json`` are written there (a
-    failed run's partial log too, beside a complete result as ``NAME.failed``, never over it);
-    a folder holding files ddarm did not write is refused before the run
-    (:class:`~ddarm.errors.InputError`) unless ``force`` (:mod:`ddarm.outputs`). A failed
-    run's log carries the error in ``RunLog.error`` (it is not raised).
+    the law that ran.
+
+    With ``out``, the run's folder is written as ``ddarm run --out`` writes it, by the same
+    function (:func:`ddarm.run.folder.run_into_folder`): ``run.npz``, ``summary.json``,
+    ``plots/`` (unless ``plots`` is false), the recording ``rrd`` if given, and, with
+    ``checkpoint_s`` > 0, checkpoints as it runs (``ddarm recover`` resolves the scenario
+    again by its name or file). A failed run's partial log goes beside a complete result as
+    ``NAME.failed``, never over it; a folder holding files ddarm did not write is refused
+    before the run (:class:`~ddarm.errors.InputError`) unless ``force``
+    (:mod:`ddarm.results.outputs`). A failed run's log carries the error in ``RunLog.error``
+    (it is not raised).
     """
     from pathlib import Path
 
     from ddarm.control.controller import Controller as _Controller
-    from ddarm.loop import Simulation as _Simulation
+    from ddarm.run.folder import run_into_folder
+    from ddarm.run.loop import Simulation as _Simulation
+    from ddarm.scenario.controllers import resolve_controller, resolve_law_class
     from ddarm.scenario.load import ResolvedScenario as _Resolved
     from ddarm.scenario.load import load_scenario as _load
-    from ddarm.scenario.load import resolve_controller, resolve_law_class
 
     resolved = scenario if isinstance(scenario, _Resolved) else _load(scenario)
     instance = None
@@ -145,11 +163,11 @@ def simulate(
         resolved = resolved.with_controller(*resolve_controller(controller, Path.cwd()))
     elif controller is not None:
         resolved = resolved.with_controller(*resolve_law_class(controller))
-    if out is not None:
-        from ddarm.outputs import RUN_FILES, claim
-
-        claim(Path(out), force, RUN_FILES)  # before the run
-    log = _Simulation(resolved, instance).run()
-    if out is not None:
-        log.save(out, force)
-    return log
+    sim = _Simulation(resolved, instance)
+    if out is None:
+        return sim.run()
+    spec = resolved.source if isinstance(scenario, _Resolved) else str(scenario)
+    return run_into_folder(
+        sim, Path(out), scenario=spec, force=force, plots=plots,
+        rrd=None if rrd is None else Path(rrd), checkpoint_s=checkpoint_s,
+    ).log  # fmt: skip

@@ -9,9 +9,21 @@ from typing import Any, ClassVar, NamedTuple
 
 import numpy as np
 
+from ddarm.control.loop_model import LoopModel
 from ddarm.dynamics import ArmModel
-from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
+
+
+class ReferenceSample(NamedTuple):
+    """The references at one tick."""
+
+    t_s: float
+    force_N: float  # commanded force magnitude along ``force_direction_world``
+    force_direction_world: np.ndarray  # (3,) unit vector into the environment
+    force_axes: np.ndarray  # (3,) 1 on the force-controlled world axes, 0 elsewhere
+    x_world_m: np.ndarray  # (3,) desired tool position
+    xd_world_m_s: np.ndarray  # (3,) desired tool velocity
+    wrist_rad: np.ndarray  # (3,) desired wrist joint angles
 
 
 class Mode(IntEnum):
@@ -48,25 +60,26 @@ class Controller(ABC):
       range checks become errors naming the file and key). ``Gains()`` must be valid;
     - ``needs_arm``: whether it uses the controller's model of the arm (Pinocchio); it is
       then built with one (:class:`~ddarm.dynamics.ArmModel`, the run's, with its model error);
-    - ``needs_simulation`` (optional): whether it reads the simulation it runs in (its plant
-      and sensors: a law that schedules its gains on the scenario's own sampled-data loop
-      model, :func:`ddarm.analysis.sampled.loop_model`); the simulation then hands itself to
-      :meth:`bind_simulation` when it is built, before the first tick;
+    - ``needs_loop_model`` (optional): whether it schedules its gains on the scenario's own
+      sampled-data loop model (:class:`~ddarm.control.loop_model.LoopModel`); the run then
+      hands it one through :meth:`bind_loop_model` when it is built, before the first tick;
     - ``telemetry`` (optional): names (with units) of internal signals the run records per
       tick, as the log's ``law_<name>`` columns, from :meth:`telemetry_values` after each
       ``compute`` (an estimate, a scheduled gain).
 
     Every law is built the same way, ``Law(gains, period_s, arm)``: ``gains`` an instance of
     ``Gains`` (``None``: the defaults), ``period_s`` the loop period [s], ``arm`` the model
-    (``None`` for laws that do not need one). ``reset()`` clears its state; ``compute(obs,
-    ref)`` runs once per tick and returns a :class:`Command`; ``mode`` is what it reports.
+    (``None`` for laws that do not need one). A law does not write a constructor: it builds
+    its state in :meth:`setup`, from ``self.gains``, ``self.period_s`` and ``self.arm``.
+    ``reset()`` clears its state; ``compute(obs, ref)`` runs once per tick and returns a
+    :class:`Command`; ``mode`` is what it reports.
     """
 
     law: ClassVar[str]
     description: ClassVar[str] = ""
     Gains: ClassVar[type[Any]]
     needs_arm: ClassVar[bool] = False
-    needs_simulation: ClassVar[bool] = False
+    needs_loop_model: ClassVar[bool] = False
     telemetry: ClassVar[tuple[str, ...]] = ()
     mode: Mode = Mode.POSITION
     gains: Any
@@ -79,6 +92,19 @@ class Controller(ABC):
         if self.needs_arm and arm is None:
             arm = ArmModel()
         self.arm = arm
+        self._prepare()
+        self.setup()
+
+    def _prepare(self) -> None:  # noqa: B027 - only families of laws need it
+        """What a family of laws builds for all its members before their :meth:`setup` (the
+        hybrid laws: the PD of the axes under position control)."""
+
+    def setup(self) -> None:  # noqa: B027 - a law without state of its own keeps this no-op
+        """Build the law's state from ``self.gains``, ``self.period_s`` and ``self.arm`` (set by
+        the constructor, which every law shares and none overrides)."""
+
+    def bind_loop_model(self, model: LoopModel) -> None:  # noqa: B027 - only some laws need it
+        """Receive the loop model (a law with ``needs_loop_model``; the run calls it once)."""
 
     def reset(self) -> None:  # noqa: B027 - laws without state keep this no-op
         """Clear internal state (integrators, filters)."""
@@ -94,9 +120,14 @@ class Controller(ABC):
         scenario loads, an input error naming each key. None by default."""
         return []
 
-    def bind_simulation(self, simulation: Any) -> None:  # noqa: B027
-        """Take the :class:`ddarm.loop.Simulation` this law runs in (a law that declares
-        ``needs_simulation`` overrides this; it is called when the simulation is built)."""
+    def position_axes(self, mode: Mode, force_axes: np.ndarray) -> np.ndarray:
+        """(3,) bool: the world axes on which this law holds the tool to the reference position
+        while it reports ``mode`` (``force_axes``, (3,): the reference's force-controlled
+        axes): what ``max_tracking_error_m`` measures. By default every axis in position mode,
+        and the axes other than the force axes in the others."""
+        if mode == Mode.POSITION:
+            return np.ones(3, bool)
+        return np.asarray(force_axes) == 0
 
     def telemetry_values(self) -> Sequence[float]:
         """This tick's values of :attr:`telemetry`, in its order (called after ``compute``)."""

@@ -7,13 +7,10 @@ from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
 import numpy as np
-from pydantic import ConfigDict
 
-from ddarm.control.controller import Command, Controller, Mode
-from ddarm.control.gains import check_positive, check_range
+from ddarm.control.controller import Command, Controller, Mode, ReferenceSample
+from ddarm.control.gains import check_positive, check_range, gains
 from ddarm.control.hybrid import ExplicitForceController
-from ddarm.dynamics import ArmModel
-from ddarm.reference import ReferenceSample
 from ddarm.sensing import Observation
 
 
@@ -26,20 +23,24 @@ class Phase:
     gains: Any
     spec: str
     preset: str
+    #: the law as the registry found it (a :class:`~ddarm.control.registry.LawRef`): what it
+    #: travels by to another process
+    ref: Any = field(default=None, compare=False, repr=False)
 
     def __reduce__(self) -> tuple[Any, ...]:
         # the law travels by its spec (a cluster worker finds it again), and is found before
         # its gains are unpickled, so that a law file's gains class is there to be found
-        from ddarm.control.registry import ref_of
-
-        return (_phase, (ref_of(self.law, self.spec), self.gains, self.spec, self.preset))
-
-
-def _phase(ref: Any, gains: Any, spec: str, preset: str) -> Phase:
-    return Phase(ref.cls, gains, spec, preset)
+        law = self.law if self.ref is None else self.ref
+        return (_phase, (law, self.gains, self.spec, self.preset))
 
 
-@dataclass(frozen=True)
+def _phase(law: Any, gains: Any, spec: str, preset: str) -> Phase:
+    if isinstance(law, type):  # a phase built without the registry: its class, by reference
+        return Phase(law, gains, spec, preset)
+    return Phase(law.cls, gains, spec, preset, law)
+
+
+@gains
 class SupervisorGains:
     """Which controllers play each phase, and when to switch.
 
@@ -52,8 +53,6 @@ class SupervisorGains:
     ``impact_hold_s`` after contact, then its gains are blended linearly into the contact
     law's over ``blend_s`` (both must be explicit force laws for a blend).
     """
-
-    __pydantic_config__ = ConfigDict(extra="forbid")
 
     approach: str = "position"
     impact: str = "impact"
@@ -110,21 +109,15 @@ class Supervisor(Controller):
         for name, phase in zip(("approach", "impact", "contact"), gains.phases, strict=False):
             if phase is None:
                 continue
-            if phase.law.needs_simulation:
+            if phase.law.needs_loop_model:
                 problems.append((f"controller.gains.{name}", (
-                    f"{phase.law.law!r} reads the simulation it runs in and schedules its own "
-                    "gains, which the supervisor's switches and blend would override: run it "
+                    f"{phase.law.law!r} schedules its own gains on the loop it runs in, "
+                    "gains which the supervisor's switches and blend would override: run it "
                     "as the scenario's law (controller.preset), not as a phase")))  # fmt: skip
             problems += phase.law.check_scenario(phase.gains, scenario)
         return problems
 
-    def __init__(
-        self,
-        gains: SupervisorGains | None = None,
-        period_s: float = 1 / 300,
-        arm: ArmModel | None = None,
-    ) -> None:
-        super().__init__(gains, period_s, arm)
+    def setup(self) -> None:
         g = self.gains
         if len(g.phases) != 3:
             raise ValueError(
@@ -135,7 +128,7 @@ class Supervisor(Controller):
         def build(phase: Phase) -> Controller:
             if issubclass(phase.law, Supervisor):
                 raise ValueError(f"a supervisor cannot nest another supervisor ({phase.preset!r})")
-            return phase.law(phase.gains, period_s, arm)
+            return phase.law(phase.gains, self.period_s, self.arm)
 
         approach, impact, contact = g.phases
         assert approach is not None and contact is not None
@@ -152,7 +145,7 @@ class Supervisor(Controller):
         # the blend's ends: the impact law's gains and the contact law's own
         self._blend = (blend_i, blend_c)
         self._contact_gains = blend_c.force_gains() if blend_c is not None else None
-        self._every = max(1, round(1.0 / (g.rate_hz * period_s)))
+        self._every = max(1, round(1.0 / (g.rate_hz * self.period_s)))
         self.reset()
 
     def reset(self) -> None:
@@ -215,6 +208,22 @@ class Supervisor(Controller):
         if self.mode == Mode.BLEND and since >= g.impact_hold_s + g.blend_s:
             self._restore_contact_gains()
             self._switch(t, Mode.FORCE, None)
+
+    def position_axes(self, mode: Mode, force_axes: np.ndarray) -> np.ndarray:
+        # the phase that reports this mode: approach, impact (or contact without one), contact;
+        # a blend holds only the axes both its laws hold
+        if mode == Mode.POSITION:
+            laws = [self.approach]
+        elif mode == Mode.IMPACT:
+            laws = [self.impact or self.contact]
+        elif mode == Mode.BLEND:
+            laws = [self.impact or self.contact, self.contact]
+        else:
+            laws = [self.contact]
+        held = np.ones(3, bool)
+        for law in laws:
+            held &= law.position_axes(law.mode, force_axes)
+        return held
 
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
         t = ref.t_s
