@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import ast
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -152,3 +153,19 @@ def test_the_examples_are_copied_out_and_a_users_file_is_kept(tmp_path, monkeypa
     r = CliRunner().invoke(cli.app, ["example", "law", "mine"])
     assert r.exit_code == 2 and (mine / "pi_force_law.py").read_text() == "# my own\n"
     assert CliRunner().invoke(cli.app, ["example", "nope", "x"]).exit_code == 2
+
+
+def test_a_cold_kernel_cache_is_said_once(tmp_path):
+    """With numba's cache empty, the first ``ddarm run`` says it compiles the kernels (how
+    many, about how long, where they are kept); the next run, cached, says nothing of it."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    args = [sys.executable, "-m", "ddarm", "run", "press_soft", "--set", "duration_s=0.2",
+            "--no-plots"]  # fmt: skip
+    first = subprocess.run([*args, "--out", "a"], cwd=tmp_path, env=env, capture_output=True,
+                           text=True, timeout=600)  # fmt: skip
+    assert first.returncode == 0, first.stderr
+    said = " ".join(first.stderr.split())
+    assert "compiling ddarm's kernels once" in said and str(tmp_path / "cache") in said
+    second = subprocess.run([*args, "--out", "b"], cwd=tmp_path, env=env, capture_output=True,
+                            text=True, timeout=600)  # fmt: skip
+    assert second.returncode == 0 and "compiling" not in second.stderr

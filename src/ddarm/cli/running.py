@@ -25,6 +25,7 @@ from ddarm.cli.common import (
 )
 from ddarm.cli.viewing import has_display, open_viewer
 from ddarm.core.jsonsafe import dumps
+from ddarm.core.kernels import kernel_cache
 from ddarm.errors import DdarmError, InputError
 from ddarm.results import outputs
 from ddarm.run.folder import FolderRun, run_into_folder
@@ -95,6 +96,8 @@ def run(
 ) -> None:
     """Run a scenario; write run.npz, summary.json and plots/ into the output folder (and a
     rerun recording with --rrd or --view)."""
+    if (kernels := kernel_cache()).cold:
+        say(kernels.message())
     try:
         if view and not 1 <= port <= 65534:
             raise InputError(

@@ -1,0 +1,71 @@
+"""What numba's cache holds of ddarm's compiled kernels: a run whose kernels are not cached
+compiles them first (once: numba keeps them beside their modules, in ``__pycache__``, or in
+``NUMBA_CACHE_DIR``), and the command line says so before it starts (``ddarm run``)."""
+
+from __future__ import annotations
+
+import os
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+
+#: What compiling one kernel costs, on a machine of two cores [s] (measured by
+#: ``benchmarks/bench_startup.py``: its cold run over its warm one, per kernel compiled).
+COMPILE_S_PER_KERNEL = 0.5
+#: The modules whose kernels every run calls (the plant's actuation, the sensors, the PD of
+#: the axes under position control): the cache is cold while one of them is not cached. The
+#: others (a law's, the potentials') compile when a run first needs them.
+EVERY_RUN = ("ddarm.plant.", "ddarm.sensing.", "ddarm.control.position", "ddarm.control.hybrid")
+
+
+@dataclass(frozen=True)
+class KernelCache:
+    """The kernels of the loaded modules: how many there are, how many numba's cache lacks,
+    and the folder where it keeps them."""
+
+    kernels: int
+    uncached: int
+    folder: Path | None
+    uncached_every_run: int = 0
+
+    @property
+    def cold(self) -> bool:
+        """A kernel every run calls is not cached."""
+        return self.uncached_every_run > 0
+
+    def message(self) -> str:
+        """The line that says what the first run costs."""
+        where = f", cached in {self.folder}" if self.folder is not None else ""
+        about = max(5, round(self.uncached * COMPILE_S_PER_KERNEL / 5) * 5)
+        return (
+            f"compiling ddarm's kernels once ({self.uncached} of {self.kernels}): about {about} s"
+            f"{where}; later runs start at once"
+        )
+
+
+def kernel_cache() -> KernelCache:
+    """The state of numba's cache for the compiled kernels of the ddarm modules imported so
+    far (import the run's modules first: a kernel is found on its module)."""
+    seen: set[int] = set()
+    kernels = uncached = every_run = 0
+    folders: list[str] = []
+    for name, module in list(sys.modules.items()):
+        if not name.startswith("ddarm.") or module is None:
+            continue
+        for value in list(vars(module).values()):
+            cache = getattr(value, "_cache", None)
+            index = getattr(getattr(cache, "_cache_file", None), "_index_path", None)
+            if index is None or id(value) in seen or not hasattr(value, "py_func"):
+                continue
+            seen.add(id(value))
+            kernels += 1
+            try:  # numba's own check: the index exists and was written for this source
+                cached = bool(cache._cache_file._load_index())  # type: ignore[union-attr]
+            except Exception:
+                cached = False
+            if not cached:
+                uncached += 1
+                every_run += value.py_func.__module__.startswith(EVERY_RUN)
+                folders.append(str(Path(index).parent))
+    folder = Path(os.path.commonpath(folders)) if folders else None
+    return KernelCache(kernels, uncached, folder, every_run)
