@@ -62,6 +62,7 @@ def _start(cwd: Path) -> subprocess.Popen[bytes]:
     cmd = [
         sys.executable, "-m", "ddarm", "run", "press_soft", "--set", f"duration_s={DURATION_S}",
         "--checkpoint-s", str(CHUNK_S), "--rrd", "out/press_soft/recording.rrd", "--no-plots",
+        "--out", "out/press_soft",
     ]  # fmt: skip
     return subprocess.Popen(cmd, cwd=cwd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
@@ -103,7 +104,8 @@ def test_a_killed_run_keeps_every_chunk_but_the_last_and_recovers(tmp_path, refe
     assert not (tmp_path / "out" / "press_soft").exists()  # nothing half written in place
 
     again = subprocess.run(
-        [sys.executable, "-m", "ddarm", "run", "press_soft", "--set", "duration_s=12"],
+        [sys.executable, "-m", "ddarm", "run", "press_soft", "--set", "duration_s=12",
+         "--out", "out/press_soft"],
         cwd=tmp_path, capture_output=True, text=True, check=False,
     )  # fmt: skip
     assert again.returncode == 2 and "ddarm recover" in again.stderr  # nothing overwritten
@@ -132,8 +134,9 @@ def test_a_finished_run_leaves_no_checkpoint_and_short_runs_write_none(tmp_path,
     monkeypatch.chdir(tmp_path)
     runner = CliRunner()
     r = runner.invoke(
-        app, ["run", "press_soft", "--set", "duration_s=2.5", "--checkpoint-s", "1", "--no-plots"]
-    )
+        app, ["run", "press_soft", "--set", "duration_s=2.5", "--checkpoint-s", "1", "--no-plots",
+              "--out", "out/press_soft"],
+    )  # fmt: skip
     assert r.exit_code == 0, r.output
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == ["press_soft"]
     calls: list[int] = []
@@ -189,7 +192,9 @@ def test_a_stale_checkpoint_blocks_every_run_and_recover_never_replaces_a_newer_
     cp.close()  # as a kill would: the lock goes with the process
     runner = CliRunner()
     for extra in ([], ["--checkpoint-s", "0"]):
-        r = runner.invoke(app, ["run", "press_soft", "--set", "duration_s=0.2", *extra])
+        r = runner.invoke(
+            app, ["run", "press_soft", "--set", "duration_s=0.2", "--out", "out/press_soft", *extra]
+        )
         assert r.exit_code == 2 and "ddarm recover" in r.output, r.output
     time.sleep(0.05)
     log.save(tmp_path / "out" / "press_soft")  # a newer, complete result

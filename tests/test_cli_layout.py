@@ -169,3 +169,26 @@ def test_a_cold_kernel_cache_is_said_once(tmp_path):
     second = subprocess.run([*args, "--out", "b"], cwd=tmp_path, env=env, capture_output=True,
                             text=True, timeout=600)  # fmt: skip
     assert second.returncode == 0 and "compiling" not in second.stderr
+
+
+def test_a_variant_never_replaces_the_default_folder_of_another(tmp_path, monkeypatch):
+    """The default output folder is named by what differs from the scenario's file: a run of
+    another law or other overrides goes to its own folder; overrides that make no file name
+    become a digest."""
+    from ddarm.run.folder import default_folder
+
+    assert default_folder("press_soft") == Path("out/press_soft")
+    assert default_folder("press_soft", "integral") == Path("out/press_soft@integral")
+    assert default_folder("p", "laws/mine.py:My") == Path("out/p@My")
+    assert default_folder("p", None, ["duration_s=2"]) == Path("out/p+duration_s=2")
+    assert default_folder("p", None, ['plant.environment="steel_z"']) == Path(
+        "out/p+plant.environment=steel_z"
+    )
+    odd = default_folder("p", None, ["reference.force.segments=[{start_s=0, force_N=5}]"])
+    assert odd.name.startswith("p+") and len(odd.name) == 10
+    monkeypatch.chdir(tmp_path)
+    base = ["run", "press_soft", "--set", "duration_s=0.2", "--no-plots"]
+    assert CliRunner().invoke(cli.app, base).exit_code == 0
+    assert CliRunner().invoke(cli.app, [*base, "--controller", "proportional"]).exit_code == 0
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
+        "press_soft+duration_s=0.2", "press_soft@proportional+duration_s=0.2"]  # fmt: skip

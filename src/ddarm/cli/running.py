@@ -28,7 +28,7 @@ from ddarm.core.jsonsafe import dumps
 from ddarm.core.kernels import kernel_cache
 from ddarm.errors import DdarmError, InputError
 from ddarm.results import outputs
-from ddarm.run.folder import FolderRun, run_into_folder
+from ddarm.run.folder import FolderRun, default_folder, run_into_folder
 from ddarm.run.loop import Simulation
 from ddarm.run.recover import recover as recover_run
 from ddarm.scenario import load_scenario, scenario_kind
@@ -81,7 +81,13 @@ def run(
     scenario: Annotated[str, typer.Argument(help="scenario file or name (see `ddarm list`)")],
     set_: SetOption = None,
     controller: ControllerOption = None,
-    out: Annotated[Path | None, typer.Option(help="output folder (default out/SCENARIO)")] = None,
+    out: Annotated[
+        Path | None,
+        typer.Option(
+            help="output folder (default out/SCENARIO, with @LAW for --controller and "
+            "+KEY=VALUE for each --set, so a variant never replaces the plain run)"
+        ),
+    ] = None,
     json_: JsonOption = False,
     plots: Annotated[bool, typer.Option(help="write PNG plots")] = True,
     rrd: Annotated[
@@ -108,7 +114,7 @@ def run(
         sets = [*(controller_override(controller) if controller else []), *(set_ or [])]
         with ddarm_warnings():
             sim = Simulation(load_scenario(scenario, sets))
-        out_dir = out or Path("out") / sim.resolved.scenario.name
+        out_dir = out or default_folder(sim.resolved.scenario.name, controller, set_ or [])
         if rrd is None and view:
             rrd = out_dir / "recording.rrd"
         with progress_bar(sim.resolved.scenario, sim.n_ticks) as progress:

@@ -6,8 +6,10 @@ result: it goes beside it (``NAME.failed``). Only ddarm's own files are ever rep
 
 from __future__ import annotations
 
+import hashlib
 import math
 import os
+import re
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -39,6 +41,28 @@ def write_outputs(log: RunLog, sim: Simulation, staged: Path, final: Path, inv: 
         write_run_plots(log, staged / "plots")
     if inv.rrd is not None and outside_recording(inv, final) is None:
         write_recording(log, sim, staged / Path(inv.rrd).name, inv.force_arrow_m_per_N)
+
+
+#: The longest name of a default output folder before its overrides are a digest instead.
+MAX_NAME = 80
+
+
+def default_folder(scenario: str, controller: str | None = None, sets: Sequence[str] = ()) -> Path:
+    """``out/NAME``, named by what differs from the scenario as its file says, so that a run of
+    another law or other overrides never replaces it: ``out/press_soft``,
+    ``out/press_soft@integral`` (``--controller integral``; a law file by its class),
+    ``out/press_soft+duration_s=2`` (``--set duration_s=2``; overrides too long or odd for a
+    name become a digest of them, ``+3fa2c1d0``)."""
+    name = scenario
+    if controller:
+        name += "@" + re.sub(r"[^\w.-]", "_", controller.rsplit(":", 1)[-1].rsplit("/", 1)[-1])
+    if sets:
+        plain = [s.replace('"', "").replace("'", "") for s in sets]
+        readable = "+" + "+".join(plain)
+        if len(name + readable) > MAX_NAME or any(re.search(r"[^\w.=,+-]", s) for s in plain):
+            readable = "+" + hashlib.sha256("\n".join(sets).encode()).hexdigest()[:8]
+        name += readable
+    return Path("out") / name
 
 
 @dataclass(frozen=True)
