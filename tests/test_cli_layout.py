@@ -49,10 +49,12 @@ def test_no_cli_module_or_command_is_long():
     assert long_modules == {} and long_commands == {}
 
 
-@pytest.mark.parametrize("args", [["--version"], ["--help"], []])
+@pytest.mark.parametrize(
+    "args", [["--version"], ["--help"], [], ["schema"], ["schema", "loop.rate_hz"]]
+)
 def test_the_first_contact_imports_no_simulation_library(args):
-    """``ddarm --version``, ``ddarm --help`` and a bare ``ddarm`` import none of numba, MuJoCo,
-    Pinocchio, scipy or matplotlib (in a fresh process)."""
+    """``ddarm --version``, ``ddarm --help``, a bare ``ddarm`` and ``ddarm schema [KEY]``
+    import none of numba, MuJoCo, Pinocchio, scipy or matplotlib (in a fresh process)."""
     r = subprocess.run(
         [sys.executable, "-c", _PROBE.format(args=args, heavy=set(HEAVY))],
         capture_output=True,
@@ -61,7 +63,7 @@ def test_the_first_contact_imports_no_simulation_library(args):
     )
     loaded = json.loads(r.stderr.strip().splitlines()[-1])
     assert loaded == [], loaded
-    assert "ddarm" in r.stdout
+    assert "ddarm" in r.stdout or "duration_s" in r.stdout or "rate_hz" in r.stderr
 
 
 def test_the_listed_help_is_each_commands_own():

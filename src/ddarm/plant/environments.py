@@ -26,8 +26,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
-import mujoco
-
 from ddarm.core import paths
 from ddarm.errors import ModelFileError, UnknownNameError
 
@@ -64,6 +62,8 @@ class EnvironmentInfo:
 
 def describe(path: Path, origin: str = "explicit") -> EnvironmentInfo:
     """Read and check an environment file's self-description (see the module docstring)."""
+    import mujoco  # lazy: MuJoCo reads the file; the schema and a listing of names need not
+
     try:
         spec = mujoco.MjSpec.from_file(str(path))
     except Exception as exc:
