@@ -50,11 +50,12 @@ def test_no_cli_module_or_command_is_long():
 
 
 @pytest.mark.parametrize(
-    "args", [["--version"], ["--help"], [], ["schema"], ["schema", "loop.rate_hz"]]
+    "args", [["--version"], ["--help"], [], ["schema"], ["schema", "loop.rate_hz"], ["list"]]
 )
 def test_the_first_contact_imports_no_simulation_library(args):
-    """``ddarm --version``, ``ddarm --help``, a bare ``ddarm`` and ``ddarm schema [KEY]``
-    import none of numba, MuJoCo, Pinocchio, scipy or matplotlib (in a fresh process)."""
+    """``ddarm --version``, ``ddarm --help``, a bare ``ddarm``, ``ddarm schema [KEY]`` and
+    ``ddarm list`` import none of numba, MuJoCo, Pinocchio, scipy or matplotlib (in a fresh
+    process)."""
     r = subprocess.run(
         [sys.executable, "-c", _PROBE.format(args=args, heavy=set(HEAVY))],
         capture_output=True,
@@ -63,7 +64,7 @@ def test_the_first_contact_imports_no_simulation_library(args):
     )
     loaded = json.loads(r.stderr.strip().splitlines()[-1])
     assert loaded == [], loaded
-    assert "ddarm" in r.stdout or "duration_s" in r.stdout or "rate_hz" in r.stderr
+    assert r.returncode == 0, r.stderr
 
 
 def test_the_listed_help_is_each_commands_own():
@@ -194,3 +195,20 @@ def test_a_variant_never_replaces_the_default_folder_of_another(tmp_path, monkey
     assert CliRunner().invoke(cli.app, [*base, "--controller", "proportional"]).exit_code == 0
     assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
         "press_soft+duration_s=0.2", "press_soft@proportional+duration_s=0.2"]  # fmt: skip
+
+
+def test_the_law_catalog_is_the_laws_own_word():
+    """Each shipped law the catalog lists (read by ``ddarm list`` without importing it) is
+    the class it names, with that class's name and description; the listed environments are
+    what MuJoCo reads of the shipped files."""
+    from ddarm.control.catalog import SHIPPED_LAWS
+    from ddarm.control.registry import SHIPPED
+    from ddarm.plant.environments import available_environments, listed_environments
+
+    assert list(SHIPPED) == list(SHIPPED_LAWS)
+    for name, (spec, description) in SHIPPED_LAWS.items():
+        cls = SHIPPED[name]
+        assert f"{cls.__module__}:{cls.__qualname__}" == spec and cls.law == name
+        assert cls.description == description, name
+    read = available_environments()
+    assert listed_environments() == read and all(info is not None for info in read.values())

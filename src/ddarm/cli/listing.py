@@ -17,7 +17,7 @@ from ddarm.cli.common import err, fail, say
 from ddarm.core import paths
 from ddarm.core.jsonsafe import dumps
 from ddarm.core.names import natural_key
-from ddarm.errors import DdarmError, InputError, UnknownNameError
+from ddarm.errors import InputError, UnknownNameError
 from ddarm.results import checkpoint, outputs
 
 app = typer.Typer(rich_markup_mode="markdown")
@@ -69,9 +69,8 @@ def _entry(description: str, origin: str, path: Path | None) -> Entry:
 
 def _catalog() -> dict[str, dict[str, Entry]]:
     """Every scenario, controller preset, law, model and environment ddarm can find."""
-    from ddarm.control import available_laws, resolve_law
-    from ddarm.plant import available_environments
-    from ddarm.scenario import load_controller_preset
+    from ddarm.control.catalog import listed_laws
+    from ddarm.plant.environments import listed_environments
 
     items: dict[str, dict[str, Entry]] = {
         "scenarios": {}, "controllers": {}, "laws": {}, "models": {}, "environments": {},
@@ -83,23 +82,18 @@ def _catalog() -> dict[str, dict[str, Entry]]:
         except (OSError, tomllib.TOMLDecodeError) as exc:
             desc = f"(invalid: {exc})"
         items["scenarios"][name] = _entry(desc, hit.origin, hit.path)
+    laws = listed_laws()
     for name, hit in paths.available("controller").items():
-        try:
-            desc = load_controller_preset(hit.path).description
-        except DdarmError as exc:
-            desc = f"(invalid: {exc})"
+        desc = _preset_description(hit.path, laws)
         items["controllers"][name] = _entry(desc, hit.origin, hit.path)
-    for name, origin in available_laws().items():
-        try:
-            items["laws"][name] = _entry(resolve_law(name).cls.description, origin, None)
-        except DdarmError as exc:
-            items["laws"][name] = _entry(f"(invalid: {exc})", origin, None)
+    for name, (origin, desc) in laws.items():
+        items["laws"][name] = _entry(desc, origin, None)
     for name, hit in paths.available("model").items():
         items["models"][name] = _entry(_model_description(hit.path), hit.origin, hit.path)
-    for name, info in available_environments().items():
+    for name, info in listed_environments().items():
         if info is None:
             hit = paths.available("environment")[name]
-            why = "(invalid: does not meet the environment contract)"
+            why = "(invalid: no description, pressing direction or timestep in its <custom>)"
             items["environments"][name] = _entry(why, hit.origin, hit.path)
         else:
             items["environments"][name] = _entry(info.description, info.origin, info.path)
@@ -145,6 +139,20 @@ def _list_stale(folder: Path, clean: bool, json_: bool) -> None:
     say(f"{len(found)} left by killed runs under {folder}/"
          + (f"; {n} removed" if clean else (f"; remove the {n} staging leftovers with --clean"
                                             if n else "")))  # fmt: skip
+
+
+def _preset_description(path: Path, laws: dict[str, tuple[str, str]]) -> str:
+    """A controller preset's description as its file gives it, or why it is invalid: not TOML,
+    or a law that is neither a known name nor a spec (a spec's module is not imported here)."""
+    try:
+        with path.open("rb") as fh:
+            raw = tomllib.load(fh)
+    except (OSError, tomllib.TOMLDecodeError) as exc:
+        return f"(invalid: {exc})"
+    law = raw.get("law")
+    if not isinstance(law, str) or (law not in laws and ":" not in law):
+        return f"(invalid: unknown law {law!r})"
+    return str(raw.get("description", ""))
 
 
 def _model_description(path: Path) -> str:

@@ -22,58 +22,37 @@ import importlib
 import importlib.util
 import inspect
 import sys
+from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, is_dataclass
 from functools import lru_cache
 from importlib.metadata import entry_points
 from pathlib import Path
 from typing import Any
 
-from ddarm.control.accommodation import AccommodationController
-from ddarm.control.adaptive import AdaptiveIntegralController
+from ddarm.control.catalog import ENTRY_POINT_GROUP, SHIPPED_LAWS
 from ddarm.control.controller import Controller
-from ddarm.control.impedance import ImpedanceController
-from ddarm.control.impedance_acceleration import AccelerationImpedanceController
-from ddarm.control.impedance_dynamics import ImpedanceDynamicsController
-from ddarm.control.integral import IntegralForceController
-from ddarm.control.low_pass import LowPassForceController
-from ddarm.control.open_loop_force import OpenLoopForceController
-from ddarm.control.pd import PDForceController
-from ddarm.control.pd_filtered import PDFilteredForceController
-from ddarm.control.position import PositionController
-from ddarm.control.position_dynamics import PositionDynamicsController
-from ddarm.control.potential_field import PotentialFieldController
-from ddarm.control.proportional import ProportionalForceController
-from ddarm.control.proportional_integral import ProportionalIntegralForceController
-from ddarm.control.stiffness import StiffnessController
-from ddarm.control.supervisor import Supervisor
+from ddarm.dynamics import ArmModel
 from ddarm.errors import InputError, UnknownNameError
 
-#: The entry-point group installed packages register their laws in.
-ENTRY_POINT_GROUP = "ddarm.laws"
+
+class _Shipped(Mapping[str, type[Controller]]):
+    """The laws ddarm ships, by name (:data:`ddarm.control.catalog.SHIPPED_LAWS`): a law's
+    module is imported when it is first looked up."""
+
+    def __getitem__(self, name: str) -> type[Controller]:
+        where, _, cls = SHIPPED_LAWS[name][0].partition(":")
+        law: type[Controller] = getattr(importlib.import_module(where), cls)
+        return law
+
+    def __iter__(self) -> Iterator[str]:
+        return iter(SHIPPED_LAWS)
+
+    def __len__(self) -> int:
+        return len(SHIPPED_LAWS)
+
 
 #: The laws ddarm ships, by name: the same registry and contract as a user's.
-SHIPPED: dict[str, type[Controller]] = {
-    c.law: c
-    for c in (
-        PositionController,
-        PositionDynamicsController,
-        PotentialFieldController,
-        OpenLoopForceController,
-        ProportionalForceController,
-        IntegralForceController,
-        ProportionalIntegralForceController,
-        PDForceController,
-        PDFilteredForceController,
-        LowPassForceController,
-        ImpedanceController,
-        ImpedanceDynamicsController,
-        AccelerationImpedanceController,
-        AccommodationController,
-        StiffnessController,
-        Supervisor,
-        AdaptiveIntegralController,
-    )
-}
+SHIPPED: Mapping[str, type[Controller]] = _Shipped()
 
 
 class LawError(InputError):
@@ -166,7 +145,7 @@ def ref_of(cls: type[Controller], spec: str | None = None) -> LawRef:
     module = sys.modules.get(cls.__module__)
     loaded_sha = getattr(module, _SOURCE_SHA, None)
     if spec is None:
-        if SHIPPED.get(cls.law) is cls:
+        if SHIPPED_LAWS.get(cls.law, ("",))[0] == f"{cls.__module__}:{cls.__qualname__}":
             spec = cls.law
         elif cls.__module__.startswith(_FILE_PREFIX) and source is not None:
             spec = f"{source}:{cls.__qualname__}"
@@ -264,3 +243,11 @@ def _load_file(path: Path, spec: str) -> Any:
             f"law {spec!r}: {path} failed to import: {type(exc).__name__}: {exc}"
         ) from exc
     return module
+
+
+def make_controller(
+    law: type[Controller], gains: Any, period_s: float, arm: ArmModel | None
+) -> Controller:
+    """Build ``law`` the one way every law is built: with its gains, the loop period and the
+    controller's model of the arm (passed only to laws that declare ``needs_arm``)."""
+    return law(gains, period_s, arm if law.needs_arm else None)

@@ -25,6 +25,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from xml.etree import ElementTree
 
 from ddarm.core import paths
 from ddarm.errors import ModelFileError, UnknownNameError
@@ -107,6 +108,33 @@ def available_environments() -> dict[str, EnvironmentInfo | None]:
             out[name] = describe(hit.path, hit.origin)
         except ModelFileError:
             out[name] = None
+    return out
+
+
+def listed_environments() -> dict[str, EnvironmentInfo | None]:
+    """Every environment by name as ``ddarm list`` shows it: what each file says of itself in
+    its ``<custom>`` block, read as XML (MuJoCo is not imported: the whole contract is checked
+    when a run composes the file, :func:`describe`); None for a file that says nothing."""
+    out: dict[str, EnvironmentInfo | None] = {NONE: free_space()}
+    for name, hit in paths.available("environment").items():
+        try:
+            custom = ElementTree.parse(hit.path).getroot().find("custom")
+        except (OSError, ElementTree.ParseError):
+            out[name] = None
+            continue
+        items = [] if custom is None else list(custom)
+        texts = {t.get("name"): t.get("data", "") for t in items if t.tag == "text"}
+        numerics = {n.get("name"): n.get("data", "") for n in items if n.tag == "numeric"}
+        try:
+            step = float(numerics.get("ddarm_timestep_s", "nan"))
+        except ValueError:
+            step = float("nan")
+        direction = texts.get("ddarm_pressing_direction", "")
+        described = texts.get("ddarm_description") and direction in DIRECTIONS and step > 0
+        out[name] = (
+            EnvironmentInfo(name, str(texts["ddarm_description"]), direction, step, hit.path,
+                            hit.origin) if described else None
+        )  # fmt: skip
     return out
 
 
