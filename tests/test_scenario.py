@@ -30,7 +30,11 @@ def test_every_shipped_scenario_validates(name):
 @pytest.mark.parametrize(
     ("override", "key", "fragment"),
     [
-        ('plant.enviroment="soft"', "plant.enviroment", "unknown key; expected one of"),
+        (
+            'plant.enviroment="soft"',
+            "plant.enviroment",
+            "unknown key (did you mean 'environment'?); expected one of",
+        ),
         ('duration_s="long"', "duration_s", "valid number"),
         ("duration_s=-1", "duration_s", "greater than 0"),
         ("controller.gains.kv_Ns_per_m=-3", "controller.gains.kv_Ns_per_m", "must be in [0, 1000]"),
@@ -343,13 +347,13 @@ def test_a_mistyped_key_or_environment_gets_the_nearest_name():
 
 def test_a_missing_scenario_file_says_no_such_file_and_lists_nothing(tmp_path: Path):
     """A path that does not exist is "no such file PATH", without the shipped names; a name
-    that does not exist gets the nearest names, at most 20 of them listed."""
+    that does not exist gets the nearest names, then the valid ones."""
     with pytest.raises(InputError, match="no such file") as err:
         load_scenario(str(tmp_path / "nosuch.toml"))
     assert "press_soft" not in str(err.value)
     with pytest.raises(UnknownNameError) as err:
         load_scenario("press_sof")
-    assert "did you mean 'press_soft'" in str(err.value) and " more" in str(err.value)
+    assert "did you mean 'press_soft'" in str(err.value) and "full_task" in str(err.value)
 
 
 def test_the_overrides_a_message_names_are_the_ones_given(tmp_path: Path):

@@ -85,7 +85,7 @@ def test_sweep_headers_are_whole_keys():
 
     from rich.console import Console
 
-    import ddarm.cli.app as cli
+    import ddarm.cli.batch as cli
 
     row = {"controller.gains.k_fp": 0.25, "plant.environment_params.stiffness_N_per_m": 4e4,
            "stable": True, "contact_losses": 0, "peak_force_meas_N": 31.234,
@@ -170,15 +170,16 @@ def test_reproduce_draws_a_bar_with_its_count_on_a_terminal(tmp_path):
 
     from rich.console import Console
 
-    import ddarm.cli.app as cli
+    import ddarm.cli.common as common
+    import ddarm.cli.reproducing as cli
 
     buf = io.StringIO()
-    old = cli.err
-    cli.err = Console(file=buf, width=120, force_terminal=True)
+    old = common.err, cli.err
+    common.err = cli.err = Console(file=buf, width=120, force_terminal=True)
     try:
         r = CliRunner().invoke(app, ["reproduce", "fig6.13", "--out", str(tmp_path)])
     finally:
-        cli.err = old
+        common.err, cli.err = old
     assert r.exit_code == 0, r.output
     shown = re.sub(r"\x1b\[[0-9;?]*[ -/]*[@-~]", "", buf.getvalue())
     assert "reproduce fig6.13" in shown

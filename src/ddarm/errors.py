@@ -41,12 +41,17 @@ class ScenarioError(InputError):
         super().__init__("\n".join(lines))
 
 
+#: The most valid names an unknown name's message lists (every shipped scenario; the others
+#: are counted: the scenario schema's keys, ``ddarm schema`` lists them).
+MAX_NAMES_SHOWN = 60
+
+
 def _some(names: list[str]) -> str:
-    """The names, the first :data:`MAX_PROBLEMS_SHOWN` of them and a count of the others."""
+    """The names, the first :data:`MAX_NAMES_SHOWN` of them and a count of the others."""
     if not names:
         return "(none)"
-    shown = ", ".join(names[:MAX_PROBLEMS_SHOWN])
-    more = len(names) - MAX_PROBLEMS_SHOWN
+    shown = ", ".join(names[:MAX_NAMES_SHOWN])
+    more = len(names) - MAX_NAMES_SHOWN
     return shown + (f" and {more} more" if more > 0 else "")
 
 

@@ -186,7 +186,7 @@ def schema(
     wanted = key.strip().replace("[0]", "[]")
     found = [k for p, k in every.items() if p == wanted or p.startswith(wanted + ".")]
     if not found:
-        raise fail(UnknownNameError("scenario key", key, list(every)))
+        raise fail(UnknownNameError("scenario key", key, list(every), "ddarm schema lists them"))
     if json_:
         sys.stdout.write(dumps([vars(k) for k in found]) + "\n")
         return
