@@ -33,7 +33,7 @@ def test_every_shipped_scenario_validates(name):
         (
             'plant.enviroment="soft"',
             "plant.enviroment",
-            "unknown key (did you mean 'environment'?); expected one of",
+            "unknown key (did you mean 'environment' or",
         ),
         ('duration_s="long"', "duration_s", "valid number"),
         ("duration_s=-1", "duration_s", "greater than 0"),
