@@ -3,7 +3,7 @@ the flagship and Fig. 6.2 whole): a refactoring must leave them bit-identical. N
 of speed: run it at two commits and compare the two files.
 
     python benchmarks/array_digest.py > before.json          # at the earlier commit
-    python benchmarks/array_digest.py --compare before.json  # at the later one: exit 1 if any differs
+    python benchmarks/array_digest.py --compare before.json  # later: exit 1 if any differs
 """
 
 from __future__ import annotations
