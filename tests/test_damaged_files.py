@@ -417,13 +417,13 @@ def test_view_warns_or_refuses_before_a_viewer_starts(real, tmp_path, monkeypatc
     """`ddarm view` itself (no --check), its viewer a script that marks that it started: a
     recording cut short is warned of and then opened; an overwritten one is refused (exit 2)
     and no viewer starts."""
-    import ddarm.cli.app as cli
+    import ddarm.cli.viewing as cli
 
     mark = tmp_path / "started"
     viewer = tmp_path / "viewer.sh"
     viewer.write_text(f"#!/bin/sh\ntouch {mark}\n")
     viewer.chmod(0o755)
-    monkeypatch.setattr(cli, "_has_display", lambda: True)
+    monkeypatch.setattr(cli, "has_display", lambda: True)
     monkeypatch.setattr(cli, "_rerun_binary", lambda: str(viewer))
     data = real["rrd"].read_bytes()
     cut_short, damaged = tmp_path / "cut.rrd", tmp_path / "damaged.rrd"
