@@ -6,6 +6,7 @@ from __future__ import annotations
 
 import ast
 import json
+import os
 import subprocess
 import sys
 from pathlib import Path
@@ -48,10 +49,13 @@ def test_no_cli_module_or_command_is_long():
     assert long_modules == {} and long_commands == {}
 
 
-@pytest.mark.parametrize("args", [["--version"], ["--help"], []])
+@pytest.mark.parametrize(
+    "args", [["--version"], ["--help"], [], ["schema"], ["schema", "loop.rate_hz"], ["list"]]
+)
 def test_the_first_contact_imports_no_simulation_library(args):
-    """``ddarm --version``, ``ddarm --help`` and a bare ``ddarm`` import none of numba, MuJoCo,
-    Pinocchio, scipy or matplotlib (in a fresh process)."""
+    """``ddarm --version``, ``ddarm --help``, a bare ``ddarm``, ``ddarm schema [KEY]`` and
+    ``ddarm list`` import none of numba, MuJoCo, Pinocchio, scipy or matplotlib (in a fresh
+    process)."""
     r = subprocess.run(
         [sys.executable, "-c", _PROBE.format(args=args, heavy=set(HEAVY))],
         capture_output=True,
@@ -60,7 +64,7 @@ def test_the_first_contact_imports_no_simulation_library(args):
     )
     loaded = json.loads(r.stderr.strip().splitlines()[-1])
     assert loaded == [], loaded
-    assert "ddarm" in r.stdout
+    assert r.returncode == 0, r.stderr
 
 
 def test_the_listed_help_is_each_commands_own():
@@ -152,3 +156,59 @@ def test_the_examples_are_copied_out_and_a_users_file_is_kept(tmp_path, monkeypa
     r = CliRunner().invoke(cli.app, ["example", "law", "mine"])
     assert r.exit_code == 2 and (mine / "pi_force_law.py").read_text() == "# my own\n"
     assert CliRunner().invoke(cli.app, ["example", "nope", "x"]).exit_code == 2
+
+
+def test_a_cold_kernel_cache_is_said_once(tmp_path):
+    """With numba's cache empty, the first ``ddarm run`` says it compiles the kernels (how
+    many, about how long, where they are kept); the next run, cached, says nothing of it."""
+    env = {**os.environ, "NUMBA_CACHE_DIR": str(tmp_path / "cache")}
+    args = [sys.executable, "-m", "ddarm", "run", "press_soft", "--set", "duration_s=0.2",
+            "--no-plots"]  # fmt: skip
+    first = subprocess.run([*args, "--out", "a"], cwd=tmp_path, env=env, capture_output=True,
+                           text=True, timeout=600)  # fmt: skip
+    assert first.returncode == 0, first.stderr
+    said = " ".join(first.stderr.split())
+    assert "compiling ddarm's kernels once" in said and str(tmp_path / "cache") in said
+    second = subprocess.run([*args, "--out", "b"], cwd=tmp_path, env=env, capture_output=True,
+                            text=True, timeout=600)  # fmt: skip
+    assert second.returncode == 0 and "compiling" not in second.stderr
+
+
+def test_a_variant_never_replaces_the_default_folder_of_another(tmp_path, monkeypatch):
+    """The default output folder is named by what differs from the scenario's file: a run of
+    another law or other overrides goes to its own folder; overrides that make no file name
+    become a digest."""
+    from ddarm.run.folder import default_folder
+
+    assert default_folder("press_soft") == Path("out/press_soft")
+    assert default_folder("press_soft", "integral") == Path("out/press_soft@integral")
+    assert default_folder("p", "laws/mine.py:My") == Path("out/p@My")
+    assert default_folder("p", None, ["duration_s=2"]) == Path("out/p+duration_s=2")
+    assert default_folder("p", None, ['plant.environment="steel_z"']) == Path(
+        "out/p+plant.environment=steel_z"
+    )
+    odd = default_folder("p", None, ["reference.force.segments=[{start_s=0, force_N=5}]"])
+    assert odd.name.startswith("p+") and len(odd.name) == 10
+    monkeypatch.chdir(tmp_path)
+    base = ["run", "press_soft", "--set", "duration_s=0.2", "--no-plots"]
+    assert CliRunner().invoke(cli.app, base).exit_code == 0
+    assert CliRunner().invoke(cli.app, [*base, "--controller", "proportional"]).exit_code == 0
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == [
+        "press_soft+duration_s=0.2", "press_soft@proportional+duration_s=0.2"]  # fmt: skip
+
+
+def test_the_law_catalog_is_the_laws_own_word():
+    """Each shipped law the catalog lists (read by ``ddarm list`` without importing it) is
+    the class it names, with that class's name and description; the listed environments are
+    what MuJoCo reads of the shipped files."""
+    from ddarm.control.catalog import SHIPPED_LAWS
+    from ddarm.control.registry import SHIPPED
+    from ddarm.plant.environments import available_environments, listed_environments
+
+    assert list(SHIPPED) == list(SHIPPED_LAWS)
+    for name, (spec, description) in SHIPPED_LAWS.items():
+        cls = SHIPPED[name]
+        assert f"{cls.__module__}:{cls.__qualname__}" == spec and cls.law == name
+        assert cls.description == description, name
+    read = available_environments()
+    assert listed_environments() == read and all(info is not None for info in read.values())
