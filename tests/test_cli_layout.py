@@ -184,9 +184,9 @@ def test_a_variant_never_replaces_the_default_folder_of_another(tmp_path, monkey
     assert default_folder("press_soft", "integral") == Path("out/press_soft@integral")
     assert default_folder("p", "laws/mine.py:My") == Path("out/p@My")
     assert default_folder("p", None, ["duration_s=2"]) == Path("out/p+duration_s=2")
-    assert default_folder("p", None, ['plant.environment="steel_z"']) == Path(
-        "out/p+plant.environment=steel_z"
-    )
+    quoted = default_folder("p", None, ['plant.environment="steel_z"'])
+    assert quoted.name.startswith("p+") and len(quoted.name) == 10  # "1" and 1 differ: a digest
+    assert default_folder("p", None, ["a=1+b=2"]) != default_folder("p", None, ["a=1", "b=2"])
     odd = default_folder("p", None, ["reference.force.segments=[{start_s=0, force_N=5}]"])
     assert odd.name.startswith("p+") and len(odd.name) == 10
     monkeypatch.chdir(tmp_path)

@@ -217,14 +217,48 @@ def _moved() -> dict[str, str]:
 def test_an_old_module_path_still_imports_with_a_warning(old):
     """Each module of the earlier layout imports, as the very module at its new path, and
     warns that it moved."""
-    from ddarm.core.moved import MovedWarning
+    from ddarm.core.moved import SPLIT, MovedWarning
 
     new = _moved()[old]
     sys.modules.pop(old, None)
     with pytest.warns(MovedWarning, match=f"{old} moved to {new}"):
         module = importlib.import_module(old)
-    assert module is importlib.import_module(new)
-    assert module.__name__ == new and module.__spec__.name == new
+    if old not in SPLIT:
+        assert module is importlib.import_module(new)
+        assert module.__name__ == new and module.__spec__.name == new
+        return
+    for home in (new, *SPLIT[old]):  # split by job: every name of every new home is there
+        mod = importlib.import_module(home)
+        for name in (n for n in vars(mod) if not n.startswith("_")):
+            assert hasattr(module, name), f"{old}.{name}"
+
+
+def test_the_names_of_a_split_module_import_from_its_old_path():
+    """What ``from ddarm.runlog import …``, ``from ddarm.checkpoint import …``,
+    ``from ddarm.sweep import …``, ``from ddarm.analysis.sampled import sampled_loop`` and
+    ``from ddarm.scenario.load import …`` imported still imports, with a warning, as the very
+    objects at their new homes."""
+    from ddarm.batch.rows import Row
+    from ddarm.core.moved import MovedWarning
+    from ddarm.results.metrics import compute_metrics
+    from ddarm.run.models import sampled_loop
+    from ddarm.run.recover import recover
+    from ddarm.scenario.overrides import parse_override
+
+    for old in ("ddarm.runlog", "ddarm.checkpoint", "ddarm.sweep"):
+        sys.modules.pop(old, None)
+    with pytest.warns(MovedWarning):
+        from ddarm.runlog import compute_metrics as old_metrics
+    with pytest.warns(MovedWarning):
+        from ddarm.checkpoint import recover as old_recover
+    with pytest.warns(MovedWarning):
+        from ddarm.sweep import Row as OldRow
+    with pytest.warns(MovedWarning):
+        from ddarm.analysis.sampled import sampled_loop as old_sampled
+    with pytest.warns(MovedWarning):
+        from ddarm.scenario.load import parse_override as old_parse
+    assert old_metrics is compute_metrics and old_recover is recover and OldRow is Row
+    assert old_sampled is sampled_loop and old_parse is parse_override
 
 
 def test_a_moved_name_still_resolves_with_a_warning():

@@ -175,3 +175,23 @@ def test_the_command_and_the_api_write_the_same_folder(tmp_path: Path, monkeypat
     assert {k: v for k, v in s_cli.items() if k not in clock} == {
         k: v for k, v in s_api.items() if k not in clock
     }
+
+
+def test_the_api_checkpoints_only_what_recover_can_resolve_again(tmp_path: Path):
+    """``simulate(out=..., checkpoint_s=...)`` refuses a loaded scenario with overrides and a
+    law given as a class (recover resolves the scenario again from its name, its overrides and
+    a controller spec), before anything runs; a scenario by name checkpoints."""
+    import ddarm
+    from ddarm.control import IntegralForceController
+    from ddarm.errors import InputError
+
+    with pytest.raises(InputError, match="checkpoint_s"):
+        ddarm.simulate(ddarm.load_scenario("press_soft", {"duration_s": 1.5}),
+                       out=tmp_path / "a", checkpoint_s=1.0)  # fmt: skip
+    with pytest.raises(InputError, match="checkpoint_s"):
+        ddarm.simulate("press_soft", controller=IntegralForceController, out=tmp_path / "b",
+                       checkpoint_s=1.0)  # fmt: skip
+    assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
+    log = ddarm.simulate("press_soft", controller="integral", out=tmp_path / "c",
+                         checkpoint_s=1.0, plots=False)  # fmt: skip
+    assert log.ok and not (tmp_path / "c.checkpoint").exists()  # removed once in place

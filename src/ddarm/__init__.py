@@ -149,11 +149,14 @@ def simulate(
     from pathlib import Path
 
     from ddarm.control.controller import Controller as _Controller
+    from ddarm.errors import InputError as _InputError
+    from ddarm.errors import RunInterruptedError as _Interrupted
     from ddarm.run.folder import run_into_folder
     from ddarm.run.loop import Simulation as _Simulation
     from ddarm.scenario.controllers import resolve_controller, resolve_law_class
     from ddarm.scenario.load import ResolvedScenario as _Resolved
     from ddarm.scenario.load import load_scenario as _load
+    from ddarm.scenario.overrides import controller_override
 
     resolved = scenario if isinstance(scenario, _Resolved) else _load(scenario)
     instance = None
@@ -163,11 +166,29 @@ def simulate(
         resolved = resolved.with_controller(*resolve_controller(controller, Path.cwd()))
     elif controller is not None:
         resolved = resolved.with_controller(*resolve_law_class(controller))
+    spec = resolved.source if isinstance(scenario, _Resolved) else str(scenario)
+    sets = controller_override(controller) if isinstance(controller, str) else []
+    if (
+        out is not None
+        and checkpoint_s > 0
+        and (
+            instance is not None
+            or (controller is not None and not sets)
+            or "(with overrides" in spec
+        )
+    ):  # ddarm recover resolves the scenario again from its name and overrides
+        raise _InputError(
+            "checkpoint_s: a checkpoint is recovered by resolving the scenario again, by its "
+            "name or file and a controller spec; give those (not a loaded scenario with "
+            "overrides, a law class or an instance), or checkpoint_s=0"
+        )
     sim = _Simulation(resolved, instance)
     if out is None:
         return sim.run()
-    spec = resolved.source if isinstance(scenario, _Resolved) else str(scenario)
-    return run_into_folder(
-        sim, Path(out), scenario=spec, force=force, plots=plots,
+    log = run_into_folder(
+        sim, Path(out), scenario=spec, sets=sets, force=force, plots=plots,
         rrd=None if rrd is None else Path(rrd), checkpoint_s=checkpoint_s,
     ).log  # fmt: skip
+    if isinstance(log.error, _Interrupted):  # its ticks are written; Ctrl-C goes on up
+        raise KeyboardInterrupt
+    return log

@@ -31,6 +31,7 @@ from scipy.linalg import expm
 from scipy.optimize import brentq
 
 from ddarm.analysis.fourth_order import FourthOrderParams
+from ddarm.core.moved import moved_names
 
 #: The laws this model takes, and the gain it varies (PD's K_fd and filter pole are the
 #: loop's own, :attr:`SampledLoop.k_fd_s` and :attr:`SampledLoop.filter_a_rad_s`).
@@ -329,3 +330,10 @@ def _schedule(
         replace(model, plant=replace(model.plant, k3=float(k))).stability_limit_gain(law)
         for k in stiffnesses_N_per_m
     )
+
+
+# the sampled loop of a scenario, or of a built simulation, is the run layer's now
+__getattr__ = moved_names(
+    "ddarm.analysis.sampled",
+    {"sampled_loop": "ddarm.run.models", "loop_model": "ddarm.run.loop_model"},
+)

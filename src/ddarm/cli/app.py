@@ -11,7 +11,6 @@ import importlib.util
 import sys
 from functools import cache
 from importlib.metadata import PackageNotFoundError, version
-from pathlib import Path
 from typing import Annotated, Any
 
 import typer
@@ -46,9 +45,12 @@ def command_helps(module: str) -> dict[str, str]:
     """The help of each command of ``module`` (its function's docstring), by command name,
     read off the module's source without importing it."""
     spec = importlib.util.find_spec(module)
-    if spec is None or spec.origin is None:
-        return {}
-    tree = ast.parse(Path(spec.origin).read_text(encoding="utf-8"))
+    get_source = getattr(getattr(spec, "loader", None), "get_source", None)
+    source = get_source(module) if get_source is not None else None
+    if source is None:  # no source to read (an install of bytecode only): its own helps
+        group = typer.main.get_group(importlib.import_module(module).app)
+        return {name: c.help or "" for name, c in group.commands.items()}
+    tree = ast.parse(source)
     helps: dict[str, str] = {}
     for node in tree.body:
         if not isinstance(node, ast.FunctionDef):
@@ -56,7 +58,9 @@ def command_helps(module: str) -> dict[str, str]:
         for deco in node.decorator_list:
             if isinstance(deco, ast.Call) and ast.unparse(deco.func) == "app.command":
                 named = [a.value for a in deco.args if isinstance(a, ast.Constant)]
-                name = named[0] if named else node.name.removesuffix("_").replace("_", "-")
+                named += [k.value.value for k in deco.keywords
+                          if k.arg == "name" and isinstance(k.value, ast.Constant)]  # fmt: skip
+                name = named[0] if named else node.name.lower().replace("_", "-")  # as typer
                 helps[str(name)] = ast.get_docstring(node) or ""
     return helps
 
@@ -73,7 +77,7 @@ class LazyGroup(TyperGroup):
     """The ``ddarm`` group: its commands are loaded when they run, and listed from their
     source (:func:`command_helps`) in the help."""
 
-    listing = False
+    listing = False  # set on the instance while its help is formatted
 
     def list_commands(self, ctx: Any) -> list[str]:
         return list(COMMANDS)
@@ -88,18 +92,18 @@ class LazyGroup(TyperGroup):
 
     def resolve_command(self, ctx: Any, args: list[str]) -> Any:
         name = args[0] if args else ""
-        if name not in COMMANDS and not name.startswith("-"):
+        if name not in COMMANDS and not name.startswith("-") and not ctx.resilient_parsing:
             close = nearest(name, COMMANDS)
             hint = f" (did you mean {' or '.join(repr(c) for c in close)}?)" if close else ""
             ctx.fail(f"no such command {name!r}{hint}; the commands: {', '.join(COMMANDS)}")
         return super().resolve_command(ctx, args)
 
     def format_help(self, ctx: Any, formatter: Any) -> None:
-        LazyGroup.listing = True
+        self.listing = True
         try:
             super().format_help(ctx, formatter)
         finally:
-            LazyGroup.listing = False
+            self.listing = False
 
 
 app = typer.Typer(cls=LazyGroup, add_completion=True, help=__doc__, rich_markup_mode="markdown")
@@ -109,11 +113,13 @@ def versions_line() -> str:
     """ddarm's version and those of the libraries that compute a run, read off the installed
     distributions' metadata (nothing is imported)."""
 
-    def of(dist: str) -> str:
-        try:
-            return version(dist)
-        except PackageNotFoundError:
-            return "not installed"
+    def of(*dists: str) -> str:
+        for dist in dists:  # the first distribution name that is installed (pip's, conda's)
+            try:
+                return version(dist)
+            except PackageNotFoundError:
+                continue
+        return "not installed"
 
     python = ".".join(str(v) for v in sys.version_info[:3])
     return f"ddarm {__version__} (MuJoCo {of('mujoco')}, Pinocchio {of('pin')}, Python {python})"

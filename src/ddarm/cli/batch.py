@@ -23,7 +23,6 @@ from ddarm.cli.common import (
     ForceOption,
     WorkersOption,
     backend_of,
-    controller_override,
     counting,
     ddarm_warnings,
     err,
@@ -35,6 +34,7 @@ from ddarm.core.jsonsafe import dumps
 from ddarm.errors import DdarmError, InputError
 from ddarm.results import outputs
 from ddarm.scenario import load_scenario
+from ddarm.scenario.overrides import controller_override
 from ddarm.viz.figures import panel_figure
 
 app = typer.Typer(rich_markup_mode="markdown")

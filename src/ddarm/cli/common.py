@@ -60,27 +60,6 @@ def ddarm_warnings() -> Iterator[None]:
                       soft_wrap=True)  # fmt: skip
 
 
-def controller_override(spec: str) -> list[str]:
-    """`--controller SPEC` as an override of the scenario's whole `[controller]` table: a
-    preset name or `.toml` file, else a law spec (a relative `file.py:Class` resolves
-    against the current folder). The scenario's gain overrides are dropped, as they belong to
-    the law it named; `--set controller.gains.KEY=V` sets new ones."""
-    import json as _json
-
-    from ddarm.core import paths
-
-    if spec.endswith(".py"):
-        raise InputError(f"--controller {spec}: a law file needs its class too, e.g. {spec}:MyLaw")
-    path = paths.locate("controller", spec)
-    if path is not None or spec.endswith(".toml"):
-        value = str(Path(path).resolve()) if path is not None else spec
-        return [f"controller={{preset = {_json.dumps(value)}}}"]
-    where, sep, name = spec.rpartition(":")
-    if sep and where.endswith(".py") and not Path(where).is_absolute():
-        spec = f"{Path(where).resolve()}:{name}"
-    return [f"controller={{law = {_json.dumps(spec)}}}"]
-
-
 #: Runs whose simulated duration exceeds this get a progress bar [s].
 PROGRESS_MIN_DURATION_S = 5.0
 

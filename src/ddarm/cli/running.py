@@ -12,7 +12,6 @@ import typer
 
 from ddarm.cli.common import (
     ForceOption,
-    controller_override,
     ddarm_warnings,
     err,
     fail,
@@ -32,6 +31,7 @@ from ddarm.run.folder import FolderRun, default_folder, run_into_folder
 from ddarm.run.loop import Simulation
 from ddarm.run.recover import recover as recover_run
 from ddarm.scenario import load_scenario, scenario_kind
+from ddarm.scenario.overrides import controller_override
 
 app = typer.Typer(rich_markup_mode="markdown")
 
@@ -102,8 +102,6 @@ def run(
 ) -> None:
     """Run a scenario; write run.npz, summary.json and plots/ into the output folder (and a
     rerun recording with --rrd or --view)."""
-    if (kernels := kernel_cache()).cold:
-        say(kernels.message())
     try:
         if view and not 1 <= port <= 65534:
             raise InputError(
@@ -114,6 +112,8 @@ def run(
         sets = [*(controller_override(controller) if controller else []), *(set_ or [])]
         with ddarm_warnings():
             sim = Simulation(load_scenario(scenario, sets))
+        if (kernels := kernel_cache()).cold:  # the law's and the sensors' modules are loaded
+            say(kernels.message())
         out_dir = out or default_folder(sim.resolved.scenario.name, controller, set_ or [])
         if rrd is None and view:
             rrd = out_dir / "recording.rrd"
@@ -231,7 +231,7 @@ def _run_planar(
         )
 
     sc = load_planar_scenario(scenario, sets)
-    out_dir = out or Path("out") / sc.name
+    out_dir = out or default_folder(sc.name, None, sets)
     outputs.claim(out_dir, force, outputs.RUN_FILES)  # before the run
     with err.status(f"{sc.name} …"):
         run = planar.run_scenario(sc)

@@ -41,8 +41,14 @@ class _Shipped(Mapping[str, type[Controller]]):
 
     def __getitem__(self, name: str) -> type[Controller]:
         where, _, cls = SHIPPED_LAWS[name][0].partition(":")
-        law: type[Controller] = getattr(importlib.import_module(where), cls)
+        try:
+            law: type[Controller] = getattr(importlib.import_module(where), cls)
+        except Exception as exc:  # a broken install: the law's own error, not a missing key
+            raise LawError(f"law {name!r} ({where}:{cls}) cannot be imported: {exc}") from exc
         return law
+
+    def __contains__(self, name: object) -> bool:
+        return name in SHIPPED_LAWS
 
     def __iter__(self) -> Iterator[str]:
         return iter(SHIPPED_LAWS)

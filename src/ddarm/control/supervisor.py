@@ -223,6 +223,8 @@ class Supervisor(Controller):
         held = np.ones(3, bool)
         for law in laws:
             held &= law.position_axes(law.mode, force_axes)
+        if mode != Mode.POSITION:  # the force axes are held at the contact, not on the path
+            held &= np.asarray(force_axes) == 0
         return held
 
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:

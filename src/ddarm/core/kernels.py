@@ -35,7 +35,10 @@ class KernelCache:
 
     def message(self) -> str:
         """The line that says what the first run costs."""
-        where = f", cached in {self.folder}" if self.folder is not None else ""
+        where = ""
+        if self.folder is not None:
+            inside = os.environ.get("NUMBA_CACHE_DIR") is None and self.folder.name != "__pycache__"
+            where = f", cached in {self.folder}" + ("/*/__pycache__" if inside else "")
         about = max(5, round(self.uncached * COMPILE_S_PER_KERNEL / 5) * 5)
         return (
             f"compiling ddarm's kernels once ({self.uncached} of {self.kernels}): about {about} s"
@@ -61,11 +64,15 @@ def kernel_cache() -> KernelCache:
             kernels += 1
             try:  # numba's own check: the index exists and was written for this source
                 cached = bool(cache._cache_file._load_index())  # type: ignore[union-attr]
-            except Exception:
-                cached = False
+            except Exception:  # another numba's layout: say nothing rather than always
+                continue
             if not cached:
                 uncached += 1
                 every_run += value.py_func.__module__.startswith(EVERY_RUN)
                 folders.append(str(Path(index).parent))
-    folder = Path(os.path.commonpath(folders)) if folders else None
+    # NUMBA_CACHE_DIR's folder, or beside ddarm's modules (each package's __pycache__)
+    try:
+        folder = Path(os.path.commonpath(folders)) if folders else None
+    except ValueError:  # on several drives
+        folder = None
     return KernelCache(kernels, uncached, folder, every_run)

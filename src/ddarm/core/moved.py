@@ -49,6 +49,16 @@ MODULES: dict[str, str] = {
 }
 
 
+#: Old modules that were split by job: besides the module at their new path (above), the
+#: names they held now live in these too; the old path finds a name in any of them.
+SPLIT: dict[str, tuple[str, ...]] = {
+    "ddarm.runlog": ("ddarm.results.recorder", "ddarm.results.metrics", "ddarm.results.provenance"),
+    "ddarm.checkpoint": ("ddarm.run.checkpointing", "ddarm.run.recover", "ddarm.run.folder"),
+    "ddarm.sweep": ("ddarm.batch.jobs", "ddarm.batch.rows"),
+    "ddarm.analysis.presets": ("ddarm.run.models",),
+}
+
+
 class MovedWarning(FutureWarning):
     """An old module path of ddarm was imported: it works for this release, then goes."""
 
@@ -65,12 +75,22 @@ class _Alias(importlib.abc.Loader):
 
     def exec_module(self, module: ModuleType) -> None:
         old = module.__name__
+        homes = (self.new, *SPLIT.get(old, ()))
         warnings.warn(
-            f"{old} moved to {self.new}; the old path goes in the next release",
+            f"{old} moved to {' and '.join(homes)}; the old path goes in the next release",
             MovedWarning,
             stacklevel=2,
         )
-        sys.modules[old] = importlib.import_module(self.new)
+        if len(homes) == 1:
+            sys.modules[old] = importlib.import_module(self.new)
+            return
+        # split by job: a module of its own that finds each name in its new home
+        modules = [importlib.import_module(h) for h in homes]
+        names: dict[str, Any] = {}
+        for m in reversed(modules):  # the first home wins a name two of them hold
+            names.update({k: v for k, v in vars(m).items() if not k.startswith("__")})
+        module.__dict__.update(names)
+        module.__doc__ = f"Moved: {', '.join(homes)}."
 
 
 class _Finder(importlib.abc.MetaPathFinder):

@@ -118,11 +118,11 @@ def listed_environments() -> dict[str, EnvironmentInfo | None]:
     out: dict[str, EnvironmentInfo | None] = {NONE: free_space()}
     for name, hit in paths.available("environment").items():
         try:
-            custom = ElementTree.parse(hit.path).getroot().find("custom")
+            root = ElementTree.parse(hit.path).getroot()
         except (OSError, ElementTree.ParseError):
             out[name] = None
             continue
-        items = [] if custom is None else list(custom)
+        items = [item for custom in root.iter("custom") for item in custom]
         texts = {t.get("name"): t.get("data", "") for t in items if t.tag == "text"}
         numerics = {n.get("name"): n.get("data", "") for n in items if n.tag == "numeric"}
         try:
@@ -130,7 +130,9 @@ def listed_environments() -> dict[str, EnvironmentInfo | None]:
         except ValueError:
             step = float("nan")
         direction = texts.get("ddarm_pressing_direction", "")
-        described = texts.get("ddarm_description") and direction in DIRECTIONS and step > 0
+        described = (
+            texts.get("ddarm_description") and direction in DIRECTIONS and 0 < step <= 0.002
+        )  # what describe() asks of them (nan fails)
         out[name] = (
             EnvironmentInfo(name, str(texts["ddarm_description"]), direction, step, hit.path,
                             hit.origin) if described else None

@@ -70,6 +70,14 @@ class Checkpointer:
             self._lock = try_lock(self.folder)
         except OSError as exc:
             raise InputError(f"{self.folder}: cannot write there ({exc.strerror or exc})") from None
+        try:
+            self._write_meta()
+        except BaseException:  # a folder with only its lock would block every later run
+            self.close()
+            remove(self.folder)
+            raise
+
+    def _write_meta(self) -> None:
         outputs.own_file(self.folder / LOCK)
         sim = self.sim
         meta = {

@@ -59,7 +59,8 @@ def default_folder(scenario: str, controller: str | None = None, sets: Sequence[
     if sets:
         plain = [s.replace('"', "").replace("'", "") for s in sets]
         readable = "+" + "+".join(plain)
-        if len(name + readable) > MAX_NAME or any(re.search(r"[^\w.=,+-]", s) for s in plain):
+        odd = any(re.search(r"[^\w.=,-]", s) for s in plain) or plain != list(sets)
+        if len(name + readable) > MAX_NAME or odd:
             readable = "+" + hashlib.sha256("\n".join(sets).encode()).hexdigest()[:8]
         name += readable
     return Path("out") / name
@@ -116,7 +117,7 @@ def run_into_folder(
     )  # fmt: skip
     rate_hz = sim.resolved.scenario.loop.rate_hz
     ends = schedule(sim.n_ticks, rate_hz, checkpoint_s) if checkpoint_s else []
-    cp = None
+    cp: Checkpointer | None = None
     # where the outputs go must be writable, and ddarm's, before anything runs
     if rrd is not None and rrd.is_dir():
         raise InputError(f"--rrd {rrd}: is a folder (a recording file goes there)")
@@ -126,26 +127,25 @@ def run_into_folder(
         outputs.claim_file(outside, "--rrd")
     inside = [] if rrd is None or outside is not None else [rrd.name]
     staged = outputs.stage(out_dir, force, [*outputs.RUN_FILES, *inside])
-    if ends:
-        cp = Checkpointer(folder_for(out_dir), sim, ends, inv)
-        try:
+    try:  # whatever escapes before the outputs are written leaves no staging folder or lock
+        if ends:
+            cp = Checkpointer(folder_for(out_dir), sim, ends, inv)
             cp.start()
-        except InputError:
-            outputs.discard(staged)
-            raise
-    try:
-        log = sim.run(progress, cp.chunk if cp is not None else None, ends)
-    except KeyboardInterrupt:  # the ticks done are the log (its error says where it stopped)
-        log = sim.log()
-    final = out_dir
-    try:  # a failed run never replaces a complete result: it goes beside it
+        try:
+            log = sim.run(progress, cp.chunk if cp is not None else None, ends)
+        except KeyboardInterrupt:  # the ticks done are the log (its error says where it stopped)
+            log = sim.log()
+        final = out_dir
+        # a failed run never replaces a complete result: it goes beside it
         if log.error is not None and outputs.holds_complete_result(out_dir):
             final = outputs.failed_folder(out_dir, force)
             if rrd is not None and outside is None:  # its recording goes with it
                 rrd = final / rrd.name
                 inv = replace(inv, rrd=str(rrd))
-    except InputError:
+    except BaseException:
         outputs.discard(staged)
+        if cp is not None:
+            cp.close()  # the chunks written stay, for ddarm recover
         raise
     try:  # everything into the staging folder, then in place at once
         with outputs.filling(staged, final, force):
@@ -158,15 +158,21 @@ def run_into_folder(
                 )
     except KeyboardInterrupt:  # none of the outputs is put in place
         kept = f"; {final}/ is as it was" if final.exists() else ""
-        if cp is not None and log.error is None:
-            cp.close()  # it holds every tick: a recovery is the whole run
+        if cp is None:
             raise OutputsInterruptedError(
-                f"interrupted while writing the outputs{kept}. The run itself completed, and its "
-                f"checkpoint holds every tick: ddarm recover {folder_for(out_dir)}"
+                f"interrupted while writing the outputs{kept}; run it again"
             ) from None
+        cp.close()  # its chunks hold the ticks done: a recovery writes them
+        what = "The run itself completed, and its checkpoint holds every tick" if (
+            log.error is None) else "Its checkpoint holds the ticks done"  # fmt: skip
         raise OutputsInterruptedError(
-            f"interrupted while writing the outputs{kept}; run it again"
+            f"interrupted while writing the outputs{kept}. {what}: "
+            f"ddarm recover {folder_for(out_dir)}"
         ) from None
+    except BaseException:
+        if cp is not None:
+            cp.close()  # a run that could not write its outputs is recovered from its chunks
+        raise
     if cp is not None:
         cp.discard()
     return FolderRun(log, final, out_dir, rrd)

@@ -24,6 +24,7 @@ from ddarm.control import (
     resolve_law,
 )
 from ddarm.core.jsonsafe import canonical_hash
+from ddarm.core.moved import moved_names
 from ddarm.dynamics import ArmModel
 from ddarm.errors import InputError, ScenarioError
 from ddarm.scenario.controllers import (
@@ -340,3 +341,25 @@ def scenario_kind(name_or_path: str | os.PathLike[str]) -> str:
     """``arm`` (the DD Arm II) or ``planar`` (the chapter-7 planar arms)."""
     path = resolve_path(name_or_path, "scenario")
     return str(read_toml(path).get("kind", "arm"))
+
+
+# what this module held before it was split by job, for one release
+__getattr__ = moved_names(
+    "ddarm.scenario.load",
+    {
+        "ControllerPreset": "ddarm.scenario.controllers",
+        "MAX_DEPTH": "ddarm.scenario.files",
+        "MAX_FILE_BYTES": "ddarm.scenario.files",
+        "available_controllers": "ddarm.scenario.files",
+        "available_scenarios": "ddarm.scenario.files",
+        "check_depth": "ddarm.scenario.files",
+        "check_nesting": "ddarm.scenario.files",
+        "controller_override": "ddarm.scenario.overrides",
+        "gain_problems": "ddarm.scenario.problems",
+        "load_controller_preset": "ddarm.scenario.controllers",
+        "parse_override": "ddarm.scenario.overrides",
+        "resolve_controller": "ddarm.scenario.controllers",
+        "resolve_law_class": "ddarm.scenario.controllers",
+        "unknown_key": "ddarm.scenario.problems",
+    },
+)

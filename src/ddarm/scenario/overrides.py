@@ -5,11 +5,14 @@ under a scenario's)."""
 from __future__ import annotations
 
 import copy
+import json
 import tomllib
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
-from ddarm.errors import ScenarioError
+from ddarm.core import paths
+from ddarm.errors import InputError, ScenarioError
 from ddarm.scenario.files import MAX_DEPTH, check_depth, check_nesting
 
 #: Overrides: a dict of dotted keys to values, or a list of "KEY=VALUE" strings.
@@ -75,3 +78,20 @@ def override_pairs(overrides: Overrides) -> list[tuple[list[str], Any, str]]:
     if isinstance(overrides, str):
         raise TypeError("overrides: expected a dict or a list of 'KEY=VALUE' strings, got a str")
     return [(*parse_override(text), text) for text in overrides]
+
+
+def controller_override(spec: str) -> list[str]:
+    """``--controller SPEC`` as an override of the scenario's whole `[controller]` table: a
+    preset name or `.toml` file, else a law spec (a relative `file.py:Class` resolves
+    against the current folder). The scenario's gain overrides are dropped, as they belong to
+    the law it named; `--set controller.gains.KEY=V` sets new ones."""
+    if spec.endswith(".py"):
+        raise InputError(f"--controller {spec}: a law file needs its class too, e.g. {spec}:MyLaw")
+    path = paths.locate("controller", spec)
+    if path is not None or spec.endswith(".toml"):
+        value = str(Path(path).resolve()) if path is not None else spec
+        return [f"controller={{preset = {json.dumps(value)}}}"]
+    where, sep, name = spec.rpartition(":")
+    if sep and where.endswith(".py") and not Path(where).is_absolute():
+        spec = f"{Path(where).resolve()}:{name}"
+    return [f"controller={{law = {json.dumps(spec)}}}"]
