@@ -208,7 +208,8 @@ def test_a_live_runs_checkpoint_is_refused(tmp_path, monkeypatch):
         r = _recover(str(folder), "--clean", cwd=tmp_path)
         assert r.exit_code == 2 and folder.is_dir()
         monkeypatch.chdir(tmp_path)
-        r = CliRunner().invoke(app, ["run", "press_soft", "--set", "duration_s=0.2"])
+        args = ["run", "press_soft", "--set", "duration_s=0.2", "--out", "out/press_soft"]
+        r = CliRunner().invoke(app, args)
         assert r.exit_code == 2 and "in progress" in r.output, r.output
         assert _digest(folder) == before and not (tmp_path / "out" / "press_soft").exists()
     finally:
