@@ -109,20 +109,26 @@ def unstable(name: str, m: dict[str, Any]) -> typer.Exit:
     return typer.Exit(EXIT_UNSTABLE)
 
 
+def _bar(label: str, count: str, total: int, disable: bool = False) -> Progress:
+    """A transient progress bar on stderr: the label, the bar, ``count`` and the time left."""
+    return Progress(
+        TextColumn(f"[bold]{label}"),
+        BarColumn(),
+        TextColumn(count),
+        TimeRemainingColumn(),
+        console=err,
+        transient=True,
+        disable=disable,
+    )
+
+
 @contextmanager
 def progress_bar(scenario: Any, n_ticks: int) -> Iterator[Callable[[int, int], None] | None]:
     """A progress bar over a run's ticks on a terminal, for a run long enough to want one."""
     if not (scenario.duration_s > PROGRESS_MIN_DURATION_S and err.is_terminal):
         yield None
         return
-    with Progress(
-        TextColumn(f"[bold]{escape(scenario.name)}"),
-        BarColumn(),
-        TextColumn("{task.percentage:>3.0f}%"),
-        TimeRemainingColumn(),
-        console=err,
-        transient=True,
-    ) as bar:
+    with _bar(escape(scenario.name), "{task.percentage:>3.0f}%", n_ticks) as bar:
         task = bar.add_task("run", total=n_ticks)
         yield lambda k, n: bar.update(task, completed=k)
 
@@ -173,15 +179,7 @@ def print_table(title: str, head: list[tuple[str, str]], values: dict) -> None:
 def counting(label: str, total: int) -> Iterator[Callable[[int, int], None]]:
     """A bar counting points done of `total` with an ETA, on a terminal's stderr (sweep,
     map, robustness); yields the `progress(done, n)` callback their runners take."""
-    with Progress(
-        TextColumn(f"[bold]{label}"),
-        BarColumn(),
-        TextColumn("{task.completed}/{task.total}"),
-        TimeRemainingColumn(),
-        console=err,
-        transient=True,
-        disable=not err.is_terminal,
-    ) as bar:
+    with _bar(label, "{task.completed}/{task.total}", total, not err.is_terminal) as bar:
         task = bar.add_task(label, total=total)
         yield lambda k, _n: bar.update(task, completed=k)
 

@@ -35,6 +35,8 @@ NONE = "none"
 #: The arm's physics step without an environment [s] (the thesis' soft surface's too).
 FREE_SPACE_TIMESTEP_S = 1.0 / 3000.0
 DIRECTIONS = ("+x", "-x", "+y", "-y", "+z", "-z")
+#: The coarsest physics step an environment file may recommend [s].
+MAX_TIMESTEP_S = 0.002
 
 
 class DdarmWarning(UserWarning):
@@ -90,8 +92,8 @@ def describe(path: Path, origin: str = "explicit") -> EnvironmentInfo:
             + (f" (got {direction!r})" if direction else "")
         )
     step = numerics.get("ddarm_timestep_s", [])
-    if len(step) != 1 or not 0 < step[0] <= 0.002:
-        problems.append('<numeric name="ddarm_timestep_s"> one value in (0, 0.002] s')
+    if len(step) != 1 or not 0 < step[0] <= MAX_TIMESTEP_S:
+        problems.append(f'<numeric name="ddarm_timestep_s"> one value in (0, {MAX_TIMESTEP_S:g}] s')
     if problems:
         raise ModelFileError(str(path), "an environment file needs " + "; ".join(problems))
     return EnvironmentInfo(
@@ -131,7 +133,9 @@ def listed_environments() -> dict[str, EnvironmentInfo | None]:
             step = float("nan")
         direction = texts.get("ddarm_pressing_direction", "")
         described = (
-            texts.get("ddarm_description") and direction in DIRECTIONS and 0 < step <= 0.002
+            texts.get("ddarm_description")
+            and direction in DIRECTIONS
+            and 0 < step <= MAX_TIMESTEP_S
         )  # what describe() asks of them (nan fails)
         out[name] = (
             EnvironmentInfo(name, str(texts["ddarm_description"]), direction, step, hit.path,
