@@ -67,6 +67,42 @@ def test_the_first_contact_imports_no_simulation_library(args):
     assert r.returncode == 0, r.stderr
 
 
+_RUN_PROBE = """
+import json, sys
+from ddarm.cli.app import main
+sys.argv = ["ddarm", *{args!r}]
+try:
+    main()
+except SystemExit as e:
+    code = e.code
+print(json.dumps([code, sorted(m for m in sys.modules
+                  if m.split(".")[0] in {{"matplotlib", "rerun", "control"}}
+                  or m.startswith("scipy.signal"))]), file=sys.stderr)
+"""
+
+
+@pytest.mark.parametrize(
+    ("scenario", "expected"),
+    [("position_path", set()), ("press_soft", {"scipy.signal"})],
+)
+def test_a_run_without_plots_imports_only_what_it_needs(tmp_path, scenario, expected):
+    """``ddarm run --no-plots`` imports neither matplotlib, rerun nor python-control; a run
+    whose law designs no filter (position control) does not import scipy.signal either, the
+    press's integral law (which discretizes its integrator with it) does."""
+    args = ["run", scenario, "--no-plots", "--set", "duration_s=0.2", "--out", str(tmp_path / "o")]
+    r = subprocess.run(
+        [sys.executable, "-c", _RUN_PROBE.format(args=args)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    code, loaded = json.loads(r.stderr.strip().splitlines()[-1])
+    assert code in (0, None), r.stderr
+    assert {m.split(".")[0] if not m.startswith("scipy") else "scipy.signal" for m in loaded} == (
+        expected
+    ), loaded
+
+
 def test_the_listed_help_is_each_commands_own():
     """The help's table, read off the command modules' source without importing them, says
     what each command's own help says; every command the table names loads and runs its

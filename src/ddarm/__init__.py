@@ -16,12 +16,17 @@ from __future__ import annotations
 
 import importlib
 import os
+from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
 from typing import TYPE_CHECKING, Any
+
+from ddarm.errors import InputError as _InputError
+from ddarm.errors import RunInterruptedError as _Interrupted
+from ddarm.scenario.overrides import controller_override
 
 
 def _version() -> str:
     """The installed distribution's version (pyproject.toml is its one source)."""
-    from importlib.metadata import PackageNotFoundError, version
 
     try:
         return version("ddarm")
@@ -146,17 +151,22 @@ def simulate(
     (:mod:`ddarm.results.outputs`). A failed run's log carries the error in ``RunLog.error``
     (it is not raised).
     """
-    from pathlib import Path
 
+    # lazy: defers mujoco, numba, pinocchio
     from ddarm.control.controller import Controller as _Controller
-    from ddarm.errors import InputError as _InputError
-    from ddarm.errors import RunInterruptedError as _Interrupted
+
+    # lazy: defers control, matplotlib, mujoco, numba, pinocchio, rerun, scipy
     from ddarm.run.folder import run_into_folder
+
+    # lazy: defers control, mujoco, numba, pinocchio, scipy
     from ddarm.run.loop import Simulation as _Simulation
+
+    # lazy: defers mujoco, numba, pinocchio
     from ddarm.scenario.controllers import resolve_controller, resolve_law_class
+
+    # lazy: defers mujoco, numba, pinocchio
     from ddarm.scenario.load import ResolvedScenario as _Resolved
-    from ddarm.scenario.load import load_scenario as _load
-    from ddarm.scenario.overrides import controller_override
+    from ddarm.scenario.load import load_scenario as _load  # lazy: defers mujoco, numba, pinocchio
 
     resolved = scenario if isinstance(scenario, _Resolved) else _load(scenario)
     instance = None

@@ -4,9 +4,12 @@ the arm / sensor / environment model (eq. 2.31) and the second-order model (eq. 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-import control as ct
 import numpy as np
+
+if TYPE_CHECKING:
+    import control as ct
 
 
 @dataclass(frozen=True)
@@ -34,6 +37,8 @@ class FourthOrderParams:
 
     def tf_fourth_order(self) -> ct.TransferFunction:
         """F_m / F of eq. 2.32 (measured force over actuator force)."""
+        import control as ct  # lazy: python-control (and scipy, matplotlib) for the TF alone
+
         return ct.tf(self.numerator(), self.denominator())
 
     def tf_arm_sensor_environment(self) -> ct.TransferFunction:
@@ -44,6 +49,8 @@ class FourthOrderParams:
     def tf_second_order(self) -> ct.TransferFunction:
         """F_m / F of eq. 2.18, the model without sensor dynamics:
         (m_e s² + c_e s + k_e) / ((m_r + m_e) s² + (K_v + c_e) s + k_e)."""
+        import control as ct  # lazy: python-control (and scipy, matplotlib) for the TF alone
+
         return ct.tf([self.mB, self.c3, self.k3], [self.mA + self.mB, self.c1 + self.c3, self.k3])
 
     def poles(self) -> np.ndarray:

@@ -22,7 +22,7 @@ s = ln z / T.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import lru_cache
 from typing import Any
 
@@ -60,7 +60,7 @@ def probe_law(
     filter (b, a): the kernel is run on unit inputs (the law is linear in them), so the model
     discretizes the law exactly as the controller does. Without K_fi the kernel never steps
     its integrator, which then has no state in the loop (r = 0)."""
-    from ddarm.control.hybrid import explicit_force
+    from ddarm.control.hybrid import explicit_force  # lazy: defers mujoco, numba, pinocchio
 
     bb, aa = np.asarray(b, dtype=float), np.asarray(a, dtype=float)
     r = max(len(aa) - 1, 1)
@@ -92,9 +92,11 @@ def probe_pd(law: str, k_fp: float, k_fd_s: float, kv_Ns_per_m: float, filter_a_
     whose state is last tick's error, or ``pd_filtered``
     (:class:`ddarm.control.pd_filtered.PDFilteredForceController`), whose state is its
     feedback filter's. The reference is held (its derivative is 0 in the loop)."""
-    from ddarm.control.pd import PDForceController, PDGains
+    from ddarm.control.pd import PDForceController, PDGains  # lazy: defers mujoco, numba, pinocchio
+
+    # lazy: defers mujoco, numba, pinocchio
     from ddarm.control.pd_filtered import PDFilteredForceController, PDFilteredGains
-    from ddarm.sensing import Observation
+    from ddarm.sensing import Observation  # lazy: defers mujoco, numba, pinocchio
 
     zero = np.zeros(3)
 
@@ -175,7 +177,6 @@ class SampledLoop:
         """The delay budget: the limit with the ZOH alone (a fresh sample at each tick, the
         true velocity, no torque deficit), then with the force sample's actual ages, then
         with the n-cycle velocity, then with the torque scale (the whole model)."""
-        from dataclasses import replace
 
         steps = [
             ("ZOH alone", replace(self, sample_offsets_s=(self.period_s,) * len(
@@ -315,7 +316,6 @@ def stiffness_schedule(
     ``model`` unchanged: what a law that schedules its gain on an identified stiffness reads
     (:class:`ddarm.control.adaptive.AdaptiveIntegralController`). Cached on the
     model without its k3: runs of one plant in a process share it, whatever their surface."""
-    from dataclasses import replace
 
     return _schedule(replace(model, plant=replace(model.plant, k3=0.0)), law, stiffnesses_N_per_m)
 
@@ -324,7 +324,6 @@ def stiffness_schedule(
 def _schedule(
     model: SampledLoop, law: str, stiffnesses_N_per_m: tuple[float, ...]
 ) -> tuple[float | None, ...]:
-    from dataclasses import replace
 
     return tuple(
         replace(model, plant=replace(model.plant, k3=float(k))).stability_limit_gain(law)

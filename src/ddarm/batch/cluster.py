@@ -18,12 +18,23 @@ cluster run loses nothing either.
 from __future__ import annotations
 
 import logging
+import os
 import pickle
+import secrets
+import shutil
+import signal
+import socket
+import subprocess
 import sys
+import tempfile
+import threading
+import time
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
+from pathlib import Path
 from typing import Any
 
+import ddarm
 from ddarm.errors import ClusterError, InputError
 
 #: How long the first task may wait for a worker before the cluster is called unusable [s].
@@ -32,7 +43,7 @@ PREFLIGHT_TIMEOUT_S = 300.0
 
 def _ray() -> Any:
     try:
-        import ray
+        import ray  # lazy: defers ray
     except ImportError:
         raise InputError(
             "--backend ray: Ray is not installed; install the extra: pip install 'ddarm[cluster]'"
@@ -61,8 +72,6 @@ def connected(address: str | None) -> Iterator[Any]:
     where = _target(address)
     if where is not None:
         _reachable(where[0], where[1])
-    import os
-    import threading
 
     os.environ.setdefault("RAY_BACKEND_LOG_LEVEL", "error")  # not its retries' every line
     said: dict[str, BaseException] = {}
@@ -101,7 +110,6 @@ DEADLINE_ENV = "DDARM_CLUSTER_CONNECT_S"
 
 def connect_deadline_s() -> float:
     """:data:`CONNECT_DEADLINE_S`, or the seconds ``DDARM_CLUSTER_CONNECT_S`` gives."""
-    import os
 
     text = os.environ.get(DEADLINE_ENV, "").strip()
     if not text:
@@ -119,9 +127,6 @@ def _target(address: str | None) -> tuple[str, str] | None:
     """The address Ray will connect to and where it came from, as ``ray.init`` finds it:
     ``address``, else ``RAY_ADDRESS``, else the last cluster started on this machine (Ray's
     ``ray_current_cluster`` file); None: Ray starts a local instance."""
-    import os
-    import tempfile
-    from pathlib import Path
 
     if address is not None:
         return address, "--address"
@@ -143,7 +148,6 @@ CONNECT_TIMEOUT_S = 10.0
 def _reachable(address: str, source: str = "--address") -> None:
     """Refuse an address that is not ``HOST:PORT`` (exit 2) or where nothing listens (exit
     1), at once: Ray itself would retry it for minutes. ``source`` says where it came from."""
-    import socket
 
     if address.startswith("ray://"):
         return  # a Ray Client address: Ray reports its own failure
@@ -180,7 +184,6 @@ def _http2_reply(conn: Any) -> bytes | None:
     """What the listener on ``conn`` answers HTTP/2's greeting with (b"": it hung up), or
     None where it is silent or the check does not apply (Ray over TLS answers a handshake,
     not a greeting): a gRPC server (a Ray head's GCS) answers with its SETTINGS frame."""
-    import os
 
     if os.environ.get("RAY_USE_TLS", "").strip() not in ("", "0"):
         return None
@@ -207,7 +210,6 @@ def _is_http2_settings(reply: bytes) -> bool:
 
 
 def _versions() -> tuple[str, str]:
-    import ddarm
 
     return ddarm.__version__, ".".join(map(str, sys.version_info[:2]))
 
@@ -237,7 +239,6 @@ def call_job(fn: Callable[..., dict[str, Any]], args: bytes) -> dict[str, Any]:
     and are unpickled here, so that a law the worker cannot find again (or finds changed)
     fails as the job's own error, with its message, not as a dead worker or Ray's system
     error around the unpickling."""
-    import pickle
 
     return fn(*pickle.loads(args))
 
@@ -292,15 +293,6 @@ def local_head(num_cpus: int = 2, timeout_s: float = 180.0) -> Iterator[str]:
     in this process's ``RAY_AUTH_TOKEN`` while it lasts (Ray starts clusters with token
     authentication on). Stopped after, with every process it started and no other Ray's: what
     the tests and ``benchmarks/bench_sweep.py`` run on."""
-    import os
-    import secrets
-    import shutil
-    import signal
-    import socket
-    import subprocess
-    import tempfile
-    import time
-    from pathlib import Path
 
     ray_cli = Path(sys.executable).parent / "ray"
     with socket.socket() as sock:

@@ -12,6 +12,7 @@ from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Any
 
+from ddarm.batch import cluster
 from ddarm.batch.cluster import call_job
 from ddarm.errors import InputError
 
@@ -77,8 +78,6 @@ class Backend:
         """Refuse, before anything runs or is written, a cluster that cannot be used: Ray not
         installed, a malformed address or one where nothing answers."""
         if self.kind == "ray":
-            from ddarm.batch import cluster
-
             cluster.check(self.address)
 
 
@@ -101,8 +100,6 @@ def run_jobs(
     so that the blame is exact, and a second death fails it (:data:`WORKER_DIED`). The
     sweeps, maps and robustness suites all run through here."""
     if backend is not None and backend.kind == "ray":
-        from ddarm.batch import cluster
-
         cluster.run_jobs(jobs, workers, record, fail, backend.address, WORKER_DIED)
         return
     workers = check_workers(workers)

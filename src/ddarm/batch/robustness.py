@@ -14,8 +14,12 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from rich.markup import escape
+from rich.table import Table
+
 from ddarm.batch.jobs import Backend, check_workers, run_jobs
 from ddarm.batch.sweep import run_point
+from ddarm.scenario import load_scenario
 from ddarm.viz.robustness_plots import robustness_figure
 
 if TYPE_CHECKING:
@@ -117,7 +121,6 @@ def run(
     """Run the suite for each scenario (on the ``backend``: local processes by default);
     rows in order (scenario, then :func:`points`). Every
     scenario is validated with every fault before any runs (bad input fails fast)."""
-    from ddarm.scenario import load_scenario
 
     if backend is not None:
         backend.check()
@@ -174,8 +177,6 @@ def grouped(rows: Sequence[dict[str, Any]]) -> tuple[list[str], list[tuple[str, 
 
 def table(rows: Sequence[dict[str, Any]]) -> Any:
     """A rich table: one line per fault level, one column per scenario (its law)."""
-    from rich.markup import escape
-    from rich.table import Table
 
     scenarios, groups = grouped(rows)
     laws = {r["scenario"]: r["law"] for r in rows}

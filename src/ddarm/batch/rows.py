@@ -3,9 +3,11 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 import os
+import warnings
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -202,10 +204,8 @@ def results_name(prefix: str, scenario: str, grids: list[tuple[str, list[Any]]],
     different sweeps never share a file, the same sweep finds its own again (``--resume``),
     and a scenario file or a ddarm that changed since starts a file of its own instead of
     meeting rows it cannot take."""
-    import hashlib
-    import warnings
 
-    from ddarm.scenario import load_scenario
+    from ddarm.scenario import load_scenario  # lazy: defers mujoco, numba, pinocchio
 
     with warnings.catch_warnings():  # said once, where the sweep loads it
         warnings.simplefilter("ignore")

@@ -22,6 +22,7 @@ from ddarm.batch.rows import results_name
 from ddarm.batch.sweep import MAX_POINTS, override_text, sweep
 from ddarm.errors import InputError
 from ddarm.results import outputs
+from ddarm.scenario import load_scenario
 from ddarm.viz.map_plots import stability_map_figure
 
 #: The metrics a map draws: name → (the row's key, its label with its unit).
@@ -109,8 +110,8 @@ def continuous_boundary(
     """The continuous model's stability-limit gain at each y (eq. 2.32's plant from the
     scenario, the law of ch. 3): (y, limit), or ``None`` where the keys are not the law's gain
     and one of :data:`PLANT_KEYS`."""
-    from ddarm.analysis.laws import stability_limit_gain
-    from ddarm.run.models import params_from_scenario
+    from ddarm.analysis.laws import stability_limit_gain  # lazy: defers control, scipy
+    from ddarm.run.models import params_from_scenario  # lazy: defers control, scipy
 
     def limit(law: str, overrides: list[str]) -> float | None:
         return stability_limit_gain(
@@ -126,8 +127,8 @@ def sampled_boundary(
     """The sampled-data loop model's stability-limit gain at each y
     (:mod:`ddarm.analysis.sampled`): (y, limit), or ``None`` where the keys are not the law's
     gain (P or I) and one of :data:`PLANT_KEYS`."""
-    from ddarm.analysis.sampled import LAW_GAINS
-    from ddarm.run.models import sampled_loop
+    from ddarm.analysis.sampled import LAW_GAINS  # lazy: defers control, scipy
+    from ddarm.run.models import sampled_loop  # lazy: defers control, scipy
 
     def limit(law: str, overrides: list[str]) -> float | None:
         return sampled_loop(scenario, overrides).stability_limit_gain(law)
@@ -146,8 +147,7 @@ def _boundary(
 ) -> tuple[np.ndarray, np.ndarray] | None:
     """``limit(law, overrides)`` at each distinct y (NaN where there is none), for a map whose
     x is the scenario's law's gain (a law among ``laws``, None: any) and y a plant key."""
-    from ddarm.analysis.laws import SCENARIO_GAIN_KEYS
-    from ddarm.scenario import load_scenario
+    from ddarm.analysis.laws import SCENARIO_GAIN_KEYS  # lazy: defers control, scipy
 
     law = load_scenario(scenario, list(sets)).law.provenance()["law"]
     if laws is not None and law not in laws:

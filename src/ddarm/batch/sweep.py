@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import hashlib
 import itertools
+import warnings
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -12,7 +14,8 @@ import numpy as np
 from ddarm.batch.jobs import Backend, Job, Jobs, check_workers, kept_row, run_jobs
 from ddarm.batch.rows import UNSTABLE, Results, failed_row, point_key, row_of
 from ddarm.core.jsonsafe import dumps
-from ddarm.errors import InputError, ScenarioError
+from ddarm.errors import InputError, NonFiniteTorqueError, ScenarioError, SimulationUnstableError
+from ddarm.plant import DdarmWarning
 
 if TYPE_CHECKING:
     from ddarm.scenario import ResolvedScenario
@@ -118,8 +121,7 @@ def run_point(
     process, or on a cluster node: what travels is the resolved scenario, its law by its spec)
     and return its row; with ``traces`` the row also holds the force traces under
     ``"_trace"`` (for the sweep's panel figure)."""
-    from ddarm.errors import NonFiniteTorqueError, SimulationUnstableError
-    from ddarm.run import loop
+    from ddarm.run import loop  # lazy: defers control, mujoco, numba, pinocchio, scipy
 
     log = loop.run(loop.build(resolved))
     row = row_of(point, log.summary())
@@ -134,7 +136,7 @@ def run_point(
 
 def resolve_point(scenario: str, overrides: list[str], point: dict[str, Any]) -> ResolvedScenario:
     """``scenario`` with ``overrides`` and then the point's values."""
-    from ddarm.scenario import load_scenario
+    from ddarm.scenario import load_scenario  # lazy: defers mujoco, numba, pinocchio
 
     return load_scenario(scenario, [*overrides, *(override_text(k, v) for k, v in point.items())])
 
@@ -197,10 +199,6 @@ def sweep(
                 rows[0] = rows[0] if first_row["scenario_hash"] == hashes[0] else None
             said = back.said(store.path)
             if said:
-                import warnings
-
-                from ddarm.plant import DdarmWarning
-
                 warnings.warn(said, DdarmWarning, stacklevel=2)
         elif (
             not fresh
@@ -288,7 +286,6 @@ def _check_values(
 def _sources(resolved: ResolvedScenario | None) -> Any:
     """What a sweep's points share that a file edited during it changes: the scenario's
     file (its bytes' digest) and the law's provenance (its source's SHA-256)."""
-    import hashlib
 
     if resolved is None:
         return None

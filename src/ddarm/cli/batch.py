@@ -10,8 +10,10 @@ from types import SimpleNamespace
 from typing import Annotated, Any
 
 import typer
+from rich.markup import escape
 from rich.table import Table
 
+from ddarm.batch import robustness as rb
 from ddarm.batch import stability_map as sm
 from ddarm.batch.jobs import check_workers
 from ddarm.batch.rows import results_name
@@ -30,6 +32,7 @@ from ddarm.cli.common import (
     fail,
     say,
 )
+from ddarm.cli.tables import text
 from ddarm.core.jsonsafe import dumps
 from ddarm.errors import DdarmError, InputError
 from ddarm.results import outputs
@@ -90,8 +93,6 @@ def robustness(
     latency, bias, drift, noise, calibration, resolvers, torque ripple and saturation, model
     inertia and tool mass, environment stiffening), each at a moderate and a severe value;
     print and plot which leave its controller stable, and its true-force tracking error."""
-    from ddarm.batch import robustness as rb
-    from ddarm.batch.jobs import check_workers
 
     try:
         check_workers(workers)
@@ -275,9 +276,6 @@ def _sweep_report(
 
 
 def _sweep_table(scenario: str, keys: list[str], rows: list[dict[str, Any]]) -> None:
-    from rich.markup import escape
-
-    from ddarm.cli.tables import text
 
     shown = [*keys, "stable", "contact_losses", "peak_force_meas_N", "dominant_freq_rad_s"]
     table = Table(title=escape(f"sweep of {scenario}"))

@@ -16,7 +16,10 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeRemainingColumn
 from rich.table import Table
 
 from ddarm.batch.jobs import Backend
+from ddarm.batch.rows import failures
+from ddarm.cli.tables import is_records, records, text
 from ddarm.errors import DdarmError, InputError, OutputsInterruptedError, RunInterruptedError
+from ddarm.plant import DdarmWarning
 
 # emoji off: ":abc:" in a message (an address, a key) prints as written, never as an emoji
 err = Console(stderr=True, emoji=False)
@@ -38,7 +41,6 @@ ForceOption = Annotated[
 def ddarm_warnings() -> Iterator[None]:
     """ddarm's own warnings (:class:`~ddarm.plant.DdarmWarning`) printed as `warning:` lines
     when the block ends; any other warning goes its usual way."""
-    from ddarm.plant import DdarmWarning
 
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", DdarmWarning)
@@ -49,7 +51,6 @@ def ddarm_warnings() -> Iterator[None]:
             for w in caught:
                 if w not in ours:
                     warnings.showwarning(w.message, w.category, w.filename, w.lineno)
-    from rich.markup import escape
 
     seen = set()
     for w in ours:
@@ -65,7 +66,6 @@ PROGRESS_MIN_DURATION_S = 5.0
 
 
 def fail(exc: DdarmError) -> typer.Exit:
-    from rich.markup import escape
 
     interrupted = isinstance(exc, RunInterruptedError | OutputsInterruptedError)
     code = 2 if isinstance(exc, InputError) else 130 if interrupted else 1
@@ -86,6 +86,7 @@ EXIT_UNSTABLE = 3
 
 def why_unstable(m: dict[str, Any]) -> str:
     """The metrics that made `stable` false (docs/guide/outputs.md: the three conditions)."""
+    # lazy: defers mujoco, numba, pinocchio, scipy
     from ddarm.results.metrics import MAX_CONTACT_LOSSES
 
     why = []
@@ -156,9 +157,6 @@ def print_summary(summary: dict, out_dir: Path) -> None:
 def print_table(title: str, head: list[tuple[str, str]], values: dict) -> None:
     """A summary as a two-column table (numbers to 4 significant figures with their units, no
     Python reprs), and each list of records in it (a run's segments) as a table of its own."""
-    from rich.markup import escape
-
-    from ddarm.cli.tables import is_records, records, text
 
     t = Table(title=escape(title), show_header=False)
     for k, v in head:
@@ -213,7 +211,6 @@ AddressOption = Annotated[
 
 
 def backend_of(kind: str, address: str | None) -> Backend:
-    from ddarm.batch.jobs import Backend
 
     return Backend(kind, address)
 
@@ -221,7 +218,6 @@ def backend_of(kind: str, address: str | None) -> Backend:
 def exit_on_failures(rows: list[dict[str, Any]], keys: list[str], require_stable: bool) -> None:
     """Exit 1 where points failed other than by going unstable (a law that raised, a worker
     that died), saying how many; else 3 where, under --require-stable, points are unstable."""
-    from ddarm.batch.rows import failures
 
     _, failed = failures(rows)
     if failed:

@@ -10,11 +10,12 @@ import typer
 import typer.main
 from typer.cli import get_docs_for_click
 
+from ddarm.cli.app import app
+
 
 def cli_markdown(heading_shift: int = 1) -> str:
     """Markdown for ``ddarm`` and each of its commands; headings shifted down by
     ``heading_shift`` levels so the page's own title stays the only top-level one."""
-    from ddarm.cli.app import app
 
     command = typer.main.get_command(app)
     ctx = typer.Context(command, info_name="ddarm")

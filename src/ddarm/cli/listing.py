@@ -14,11 +14,14 @@ from rich.markup import escape
 from rich.table import Table
 
 from ddarm.cli.common import err, fail, say
+from ddarm.control.catalog import listed_laws
 from ddarm.core import paths
 from ddarm.core.jsonsafe import dumps
 from ddarm.core.names import natural_key
 from ddarm.errors import InputError, UnknownNameError
+from ddarm.plant.environments import listed_environments
 from ddarm.results import checkpoint, outputs
+from ddarm.scenario.schema_reference import keys, markdown_of_rest, schema_markdown
 
 app = typer.Typer(rich_markup_mode="markdown")
 
@@ -69,8 +72,6 @@ def _entry(description: str, origin: str, path: Path | None) -> Entry:
 
 def _catalog() -> dict[str, dict[str, Entry]]:
     """Every scenario, controller preset, law, model and environment ddarm can find."""
-    from ddarm.control.catalog import listed_laws
-    from ddarm.plant.environments import listed_environments
 
     items: dict[str, dict[str, Entry]] = {
         "scenarios": {}, "controllers": {}, "laws": {}, "models": {}, "environments": {},
@@ -174,7 +175,6 @@ def schema(
 ) -> None:
     """Print the scenario schema: every key with its type, unit, range, default and meaning
     (the site's schema reference), or one key's. A table's keys are listed under it."""
-    from ddarm.scenario.schema_reference import keys, markdown_of_rest, schema_markdown
 
     every = {k.path: k for _, _, rows in keys() for k in rows}
     if key is None:

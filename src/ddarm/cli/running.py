@@ -10,6 +10,7 @@ from typing import Annotated
 
 import typer
 
+from ddarm import planar
 from ddarm.cli.common import (
     ForceOption,
     ddarm_warnings,
@@ -26,6 +27,7 @@ from ddarm.cli.viewing import has_display, open_viewer
 from ddarm.core.jsonsafe import dumps
 from ddarm.core.kernels import kernel_cache
 from ddarm.errors import DdarmError, InputError
+from ddarm.planar import load_planar_scenario
 from ddarm.results import outputs
 from ddarm.run.folder import FolderRun, default_folder, run_into_folder
 from ddarm.run.loop import Simulation
@@ -221,8 +223,6 @@ def _run_planar(
 ) -> None:
     """A chapter-7 planar-arm scenario: run.npz (t_s, q_rad, joints_xy), summary.json and
     plots/path.png."""
-    from ddarm import planar
-    from ddarm.planar import load_planar_scenario
 
     if controller:
         raise InputError(
@@ -238,7 +238,7 @@ def _run_planar(
     with outputs.output_folder(out_dir, force, names=outputs.RUN_FILES) as staged:
         planar.write_into(sc, run, staged)
         if plots:
-            from ddarm.viz.planar_plots import write_planar_plots
+            from ddarm.viz.planar_plots import write_planar_plots  # lazy: matplotlib, for plots
 
             write_planar_plots(sc, run, staged / "plots")
     summary = planar.summary(sc, run)

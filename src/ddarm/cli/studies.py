@@ -18,8 +18,12 @@ from ddarm.core.jsonsafe import dumps
 from ddarm.errors import DdarmError, InputError
 from ddarm.results import outputs
 from ddarm.results.runlog import RunLog
+from ddarm.run import loop
+from ddarm.run.models import sampled_loop
+from ddarm.scenario import load_scenario
 from ddarm.studies.analyze import analyze as run_analysis
 from ddarm.studies.analyze import law_and_gain
+from ddarm.studies.identify import IDENTIFY_NOTES, THESIS_TAP, identify_tap
 
 app = typer.Typer(rich_markup_mode="markdown")
 
@@ -142,8 +146,7 @@ def identify(
     """Identify a tap test (§2.7.4): ω, σ, K', C', m_A + m_B and c3 beside the thesis'. ω and
     σ come from a damped sinusoid fitted to the ring after the tap; c1 is the law's K_v. No
     ring to stand by exits 1 with the reason."""
-    from ddarm.studies.identify import IDENTIFY_NOTES, THESIS_TAP, identify_tap
-    from ddarm.viz.analysis_plots import hysteresis_figures
+    from ddarm.viz.analysis_plots import hysteresis_figures  # lazy: defers matplotlib
 
     try:
         if out is not None:
@@ -152,8 +155,6 @@ def identify(
             log = _load_run_or_scenario(run, set_)
         model = None
         if not _is_saved_run(run):  # a scenario: its sampled-data loop corrects the mass
-            from ddarm.run.models import sampled_loop
-
             try:
                 with ddarm_warnings():
                     model = sampled_loop(run, set_ or [])
@@ -198,8 +199,6 @@ def _is_saved_run(run: str) -> bool:
 def _load_run_or_scenario(run: str, sets: list[str] | None = None) -> RunLog:
     """A RunLog from a saved run (its folder, or run.npz beside summary.json), or by running
     a scenario (with `sets`, its overrides)."""
-    from ddarm.run import loop
-    from ddarm.scenario import load_scenario
 
     p = Path(run)
     folder = p if p.is_dir() else p.parent

@@ -3,12 +3,19 @@ the web."""
 
 from __future__ import annotations
 
+import ipaddress
 import os
+import shutil
+import signal
+import socket
+import subprocess
 import sys
+import time
 from pathlib import Path
 from typing import Annotated
 
 import typer
+from rich.markup import escape
 
 from ddarm.cli.common import err, fail
 from ddarm.errors import InputError
@@ -26,7 +33,7 @@ def _rerun_binary() -> str | None:
     """rerun-sdk's viewer binary itself: its `rerun` script is a Python wrapper that
     starts it as a child and does not pass SIGTERM on."""
     try:
-        import rerun_cli
+        import rerun_cli  # lazy: defers rerun_cli
     except ImportError:
         return None
     exe = Path(rerun_cli.__file__).parent / "rerun"
@@ -56,8 +63,8 @@ def _check_recordings(path: Path) -> None:
     check_recordings`): refuse, as bad input, one that is not a recording (empty, another
     file's bytes, overwritten); warn of one cut short (a killed run's), which the viewer
     shows up to its last whole message."""
-    from rich.markup import escape
 
+    # lazy: defers matplotlib, mujoco, numba, pinocchio
     from ddarm.viz.rrdfile import check_recordings
 
     for check in check_recordings(list(_recordings(path))):
@@ -71,8 +78,6 @@ def _check_viewer(path: Path, web: bool, port: int, bind: str) -> None:
     that is not a rerun recording (or a damaged one), a bind address that is not an IP
     address, a web port whose data port (the next one) is out of range, or either port
     already taken there."""
-    import ipaddress
-    import socket
 
     _check_recordings(path)
     if not web:
@@ -96,15 +101,11 @@ def _check_viewer(path: Path, web: bool, port: int, bind: str) -> None:
 def open_viewer(path: Path, web: bool, port: int, bind: str = "127.0.0.1") -> None:
     """The bundled rerun viewer on `path`: native, or a web viewer served on `bind` (its
     address printed) until interrupted."""
-    import shutil
-    import signal
-    import subprocess
-    import time
 
     _check_viewer(path, web, port, bind)
     exe = _rerun_binary() or shutil.which("rerun") or str(Path(sys.executable).parent / "rerun")
     files = [str(f) for f in _recordings(path)]
-    from ddarm.core.toollogs import ToolLog
+    from ddarm.core.toollogs import ToolLog  # lazy: defers mujoco
 
     if not web:
         native = subprocess.Popen([exe, *files], stdout=subprocess.PIPE, stderr=subprocess.STDOUT)

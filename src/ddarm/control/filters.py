@@ -33,8 +33,8 @@ class DiscreteFilter:
     def __init__(
         self, num: list[float], den: list[float], period_s: float, method: str = "zoh"
     ) -> None:
-        # imported here: scipy.signal takes about a second to import, and a run whose laws
-        # need no filter (position, open-loop force) should not pay for it
+        # lazy: scipy.signal takes about a second to import, and a run whose laws need no
+        # filter (position, open-loop force) should not pay for it
         from scipy import signal
 
         b, a, _ = signal.cont2discrete((num, den), period_s, method=method)

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from typing import Any
@@ -33,7 +34,6 @@ def dumps(value: Any, **kwargs: Any) -> str:
 def canonical_hash(scenario: dict[str, Any]) -> str:
     """SHA-256 of a resolved scenario's canonical JSON. The law's ``spec`` is left out (it may
     hold this machine's path to the law file; the source's SHA-256 identifies the code)."""
-    import hashlib
 
     def strip(node: Any) -> Any:
         if isinstance(node, dict):

@@ -22,6 +22,7 @@ from importlib import resources
 from pathlib import Path
 
 from ddarm.core.names import natural_key
+from ddarm.errors import UnknownNameError
 
 #: The kinds of file ddarm looks up by name: (folder under a search root, file suffix).
 KINDS: dict[str, tuple[str, str]] = {
@@ -123,7 +124,6 @@ def search_hint() -> str:
 def find(kind: str, name_or_path: str | os.PathLike[str]) -> Path:
     """:func:`locate`, raising :class:`~ddarm.errors.UnknownNameError` (with the valid names)
     where there is no such file."""
-    from ddarm.errors import UnknownNameError
 
     p = locate(kind, name_or_path)
     if p is None:

@@ -50,7 +50,7 @@ class ArmModel:
         tool_mass_error_kg: float = 0.0,
         inertia_scale: float = 1.0,
     ) -> None:
-        from ddarm.plant.compose import arm_structure, composed_arm_file
+        from ddarm.plant.compose import arm_structure, composed_arm_file  # lazy: defers mujoco
 
         path = paths.find("model", model_name)
         self.path = Path(path)

@@ -25,11 +25,13 @@ import mujoco
 import numpy as np
 
 from ddarm.core import paths as search
+from ddarm.core.jsonsafe import dumps
 from ddarm.errors import ModelFileError
 from ddarm.planar.scenario import PlanarScenario
 from ddarm.potentials import Approach, Field, Obstacle, links
 from ddarm.potentials.energies import make_well
 from ddarm.potentials.spec import build_field
+from ddarm.results.outputs import RUN_FILES, output_folder
 
 ARMS = ("planar2", "planar3")
 
@@ -326,7 +328,6 @@ def save(sc: PlanarScenario, run: PlanarRun, out_dir: Path, force: bool = False)
     """run.npz (t_s, q_rad, joints_xy) and summary.json as the folder ``out_dir``, whole or
     not at all (:mod:`ddarm.results.outputs`); the plot is the viz layer's
     (:func:`ddarm.viz.planar_plots.write_planar_plots`)."""
-    from ddarm.results.outputs import RUN_FILES, output_folder
 
     with output_folder(Path(out_dir), force, names=RUN_FILES) as staged:
         write_into(sc, run, staged)
@@ -335,7 +336,6 @@ def save(sc: PlanarScenario, run: PlanarRun, out_dir: Path, force: bool = False)
 
 def write_into(sc: PlanarScenario, run: PlanarRun, out_dir: Path) -> dict[str, Path]:
     """run.npz and summary.json into an existing folder (a staging folder)."""
-    from ddarm.core.jsonsafe import dumps
 
     paths = {"npz": out_dir / "run.npz", "summary": out_dir / "summary.json"}
     np.savez_compressed(paths["npz"], t_s=run.t_s, q_rad=run.q_rad, joints_xy=run.joints_xy)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import hashlib
 import os
 import tempfile
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from functools import lru_cache
 from pathlib import Path
@@ -291,7 +292,6 @@ def _flatten_frames(xml: str) -> str:
     """``xml`` with each ``<frame>`` (what attaching at a site writes) replaced by its children,
     the frame's placement composed into theirs: Pinocchio's MJCF reader skips frames. Nested
     frames go outermost first, a pass at a time."""
-    import xml.etree.ElementTree as ET
 
     root = ET.fromstring(xml)
 
@@ -328,7 +328,6 @@ def _restore_precision(xml: str, sources: list[Path]) -> str:
     its sources gave, as they gave them: each named body's ``<inertial>`` whole, and the
     attributes a named joint, or a default class's joint, shares with its source. Pinocchio
     then reads the arm's own 4.970684 kg, not 4.97068."""
-    import xml.etree.ElementTree as ET
 
     def named(tree: ET.Element) -> dict[tuple[str, str], ET.Element]:
         out: dict[tuple[str, str], ET.Element] = {}

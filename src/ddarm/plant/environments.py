@@ -23,6 +23,7 @@ The composition attaches the body under the prefix ``env_`` (``env_surface``, ``
 
 from __future__ import annotations
 
+import hashlib
 from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree
@@ -166,7 +167,6 @@ def environment(name_or_path: str) -> EnvironmentInfo:
 def environment_provenance(name_or_path: str) -> dict[str, str | None]:
     """What a run's summary says of its environment: name, origin, file and the file's
     SHA-256 (``none``: no file)."""
-    import hashlib
 
     info = environment(name_or_path)
     sha = hashlib.sha256(info.path.read_bytes()).hexdigest() if info.path is not None else None

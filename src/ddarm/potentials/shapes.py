@@ -41,7 +41,7 @@ def _rotation(d: int, angle_rad: float | tuple[float, float, float]) -> np.ndarr
     if d == 2:
         a = float(angle_rad)  # type: ignore[arg-type]
         return np.array([[np.cos(a), -np.sin(a)], [np.sin(a), np.cos(a)]])
-    from scipy.spatial.transform import Rotation
+    from scipy.spatial.transform import Rotation  # lazy: defers scipy
 
     angles = np.broadcast_to(np.asarray(angle_rad, dtype=float), (3,))  # 0 → (0, 0, 0)
     return Rotation.from_euler("xyz", angles).as_matrix()
@@ -280,7 +280,7 @@ class Shape:
                 step = step * SCAN_RATIO
         xl, xr = lo, hi
         # imported here: scipy.optimize costs every process that imports ddarm 0.4 s
-        from scipy.optimize.elementwise import find_root
+        from scipy.optimize.elementwise import find_root  # lazy: defers scipy
 
         res = find_root(g, (xl, xr), args=cols, tolerances={"xatol": 1e-13, "xrtol": 1e-13})
         Ko = np.maximum(np.asarray(res.x, dtype=float), 0.0)

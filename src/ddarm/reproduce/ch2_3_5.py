@@ -11,9 +11,13 @@ import numpy as np
 
 from ddarm.analysis import MODIFIED_2_7_5 as M
 from ddarm.analysis.impact import fourth_order_closest_approach, second_order_double_root
-from ddarm.analysis.laws import LawParams, loop, margins, stability_limit_gain
+from ddarm.analysis.laws import SCENARIO_GAIN_KEYS, LawParams, loop, margins, stability_limit_gain
+from ddarm.analysis.sampled import ring_of
 from ddarm.reproduce.claims import Claim, ClaimSet, overlaid, run_cached
-from ddarm.studies.identify import THESIS_TAP, identify_tap
+from ddarm.results.ringdown import fit_ring
+from ddarm.run.models import params_from_scenario, sampled_loop
+from ddarm.studies.analyze import growth_rate_zero
+from ddarm.studies.identify import THESIS_TAP, identify_tap, tap_window
 
 #: This chapter's claims, in order (ddarm.reproduce lists the chapter modules).
 CLAIMS = ClaimSet()
@@ -108,7 +112,7 @@ MAPS = {
 def soft_map(law: str) -> tuple[Any, tuple[np.ndarray, np.ndarray]]:
     """The simulated map of ``law``'s gain against k3 (growth rate and stable flag per point)
     and the continuous model's limit at each k3 (:mod:`ddarm.batch.stability_map`)."""
-    from ddarm.batch.stability_map import continuous_boundary, run_map
+    from ddarm.batch.stability_map import continuous_boundary, run_map  # lazy: defers matplotlib
 
     scenario, (key, lo, hi, n) = MAPS[law]
     x = (key, [round(float(v), 12) for v in np.linspace(lo, hi, n)])
@@ -204,7 +208,6 @@ SAMPLED_CASES = {
 def _hold_growth(law: str, gains: tuple[float, float], *sets: str) -> list[float | None]:
     """The 20 N hold's fitted growth rate (``force_growth_rate_per_s``) of ``law``'s scenario
     at each gain, with ``sets``."""
-    from ddarm.analysis.laws import SCENARIO_GAIN_KEYS
 
     scenario, key = SAMPLED_CASES[law][0], SCENARIO_GAIN_KEYS[law]
     return [
@@ -224,7 +227,6 @@ def simulated_limit(law: str, k3: float) -> float:
 
 
 def _sampled_claim(law: str, figure: str, thesis: str) -> Claim:
-    from ddarm.run.models import params_from_scenario, sampled_loop
 
     scenario, cases = SAMPLED_CASES[law]
     parts, ok = [], True
@@ -271,7 +273,6 @@ def p_delay_budget() -> Claim:
     from the continuous model's (eq. 2.32) through the ZOH alone, the force sample's age and
     the 5-cycle velocity to the whole sampled-data model (with the torque scale, which raises
     it by 1/0.97). Each delay lowers the limit; the whole model's is its limit."""
-    from ddarm.run.models import params_from_scenario, sampled_loop
 
     scenario = SAMPLED_CASES["proportional"][0]
     model = sampled_loop(scenario, overlaid(*MAP_HOLD))
@@ -303,10 +304,6 @@ def tap_ring_prediction() -> Claim:
     """The sampled-data model of the tap test's loop (open-loop force, K_v = 10) predicts its
     ring: its least-damped pair within 1 % in ω and 3 % in σ of the ring fitted to the
     simulated true force (noise-free, not sampled) after the tap."""
-    from ddarm.analysis.sampled import ring_of
-    from ddarm.results.ringdown import fit_ring
-    from ddarm.run.models import sampled_loop
-    from ddarm.studies.identify import tap_window
 
     log = run_cached("ch2_tap_test")
     t, f = log.arrays["t_s"], log.arrays["force_true_N"]
@@ -337,7 +334,6 @@ AS_MEASURED_CASES = {"proportional": (0.9, 0.95), "integral": (35.0, 37.0)}
 def _variant_limit(law: str) -> float | None:
     """The ``as_measured`` arm's simulated limit on the soft surface: the zero of the 20 N
     hold's growth rate between the two bracketing gains (None if they do not bracket it)."""
-    from ddarm.studies.analyze import growth_rate_zero
 
     gains = AS_MEASURED_CASES[law]
     return growth_rate_zero(list(gains), _hold_growth(law, gains, *AS_MEASURED))
@@ -349,7 +345,6 @@ def as_measured_variant() -> Claim:
     still rings as its tap test did: simulated P limit in [0.9, 1.1], I limit in [35, 40],
     the tap ring (identified as §2.7.4 does) within 5 % of ω = 90 rad/s and 15 % of σ =
     −11.3 1/s. The sampled-data model's limits on it are printed beside."""
-    from ddarm.run.models import sampled_loop
 
     p, i = _variant_limit("proportional"), _variant_limit("integral")
     tap = identify_tap(run_cached("ch2_tap_test", *AS_MEASURED))

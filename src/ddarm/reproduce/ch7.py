@@ -16,6 +16,8 @@ from typing import Any
 import numpy as np
 from scipy.optimize import bisect
 
+from ddarm import planar
+from ddarm.planar import load_planar_scenario
 from ddarm.potentials import (
     Avoidance,
     Field,
@@ -26,7 +28,9 @@ from ddarm.potentials import (
 )
 from ddarm.potentials.compiled import pseudo_distance_gradient
 from ddarm.potentials.minima import local_minima, simulate_point_mass
+from ddarm.potentials.spec import build_obstacle
 from ddarm.reproduce.claims import Claim, ClaimSet, run_cached
+from ddarm.scenario import load_scenario
 
 #: This chapter's claims, in order (ddarm.reproduce lists the chapter modules).
 CLAIMS = ClaimSet()
@@ -94,8 +98,6 @@ def planar_run(name: str, *sets: str, alpha: float | None = None) -> tuple[Any, 
 
 @lru_cache(maxsize=64)
 def _planar_cached(name: str, sets: tuple[str, ...], alpha: float | None) -> tuple[Any, Any]:
-    from ddarm import planar
-    from ddarm.planar import load_planar_scenario
 
     sc = load_planar_scenario(name, list(sets))
     if alpha is not None:
@@ -238,8 +240,6 @@ def _tool_xy(name: str) -> np.ndarray:
 
 
 def _obstacles(name: str) -> list[Any]:
-    from ddarm.potentials.spec import build_obstacle
-    from ddarm.scenario import load_scenario
 
     return [build_obstacle(o) for o in load_scenario(name).gains.obstacles]
 
@@ -247,7 +247,6 @@ def _obstacles(name: str) -> list[Any]:
 @CLAIMS.claim("ddarm_one_obstacle", "7.22")
 def ddarm_one_obstacle() -> Claim:
     """Both starts reach the goal of the conical well round one obstacle."""
-    from ddarm.scenario import load_scenario
 
     dists = []
     for s in ("a", "b"):
@@ -267,7 +266,6 @@ def ddarm_one_obstacle() -> Claim:
 def ddarm_two_obstacles() -> Claim:
     """The path between a rectangle and a triangle: it crosses the segment joining their
     centres between them, and reaches the goal."""
-    from ddarm.scenario import load_scenario
 
     name = "ch7_fig7_23_two_obstacles"
     g = load_scenario(name).gains

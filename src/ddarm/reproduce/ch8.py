@@ -22,9 +22,15 @@ from pathlib import Path
 
 import numpy as np
 
-from ddarm.analysis.sampled import SampledLoop
+from ddarm.analysis.sampled import SampledLoop, ring_of
+from ddarm.control.adaptive import AdaptiveIntegralController
+from ddarm.plant.faults import drifted_stiffness
 from ddarm.reproduce.claims import Claim, ClaimSet, overlaid, run_cached
 from ddarm.results.runlog import RunLog
+from ddarm.run import loop
+from ddarm.run.loop_model import loop_model
+from ddarm.run.models import params_from_scenario, sampled_loop
+from ddarm.scenario import load_scenario
 
 #: This chapter's claims, in order (ddarm.reproduce lists the chapter modules).
 CLAIMS = ClaimSet()
@@ -67,7 +73,6 @@ class SoftSensorLaw:
 
 def soft_sensor_law(k2: float, law: str) -> SoftSensorLaw:
     """``law`` on the sensor ``k2`` [N/m], in :data:`SOFT_SCENARIO`."""
-    from ddarm.run.models import sampled_loop
 
     sets = [f"plant.sensor_stiffness_N_per_m={k2:g}", f'controller.preset="{law}"']
     model = sampled_loop(SOFT_SCENARIO, overlaid(*sets))
@@ -109,7 +114,6 @@ def _pd_limit(model: SampledLoop, k_fd_s: float) -> float:
 
 def beyond_budget(k2: float) -> dict[float, float]:
     """The model's PD limit at the derivative gains past the noise budget, on sensor ``k2``."""
-    from ddarm.run.models import sampled_loop
 
     model = sampled_loop(SOFT_SCENARIO, overlaid(f"plant.sensor_stiffness_N_per_m={k2:g}",
                                                  'controller.preset="pd"'))  # fmt: skip
@@ -119,7 +123,6 @@ def beyond_budget(k2: float) -> dict[float, float]:
 def _scaled_damping_gain(k2: float) -> float:
     """PD's limit over P's in the model alone for a cover whose damping scales with its
     stiffness (the stock sensor's c2/k2 kept), at the best K_fd of :data:`K_FD_GRID_S`."""
-    from ddarm.run.models import params_from_scenario, sampled_loop
 
     stock = params_from_scenario(
         SOFT_SCENARIO, overlaid(f"plant.sensor_stiffness_N_per_m={SENSORS[0][1]:g}")
@@ -217,9 +220,6 @@ class AdaptiveRun:
 
 
 def _true_stiffness(scenario: str, t_s: np.ndarray) -> np.ndarray:
-    from ddarm.plant.faults import drifted_stiffness
-    from ddarm.run.models import params_from_scenario
-    from ddarm.scenario import load_scenario
 
     k0 = params_from_scenario(scenario, overlaid()).k3
     faults = load_scenario(scenario, overlaid()).scenario.faults
@@ -262,7 +262,6 @@ APPROACH_S = 1.0
 
 
 def _model_at(scenario: str, k3: float) -> SampledLoop:
-    from ddarm.run.models import sampled_loop
 
     model = sampled_loop(scenario, overlaid())
     return replace(model, plant=replace(model.plant, k3=k3))
@@ -275,7 +274,6 @@ def _limit_at(scenario: str, k3: float) -> float:
 def ring_decay_per_s(scenario: str, k3: float, k_fi: float) -> float:
     """The model's least-damped ring's real part σ [1/s] with integral control at ``k_fi`` on
     a surface of stiffness ``k3`` (negative: it decays)."""
-    from ddarm.analysis.sampled import ring_of
 
     return float(ring_of(_model_at(scenario, k3), "integral", k_fi).real)
 
@@ -357,8 +355,6 @@ FORCE_TRACKING, FORCE_IMPACT = "ch6_fig6_8_impedance", "ch6_fig6_12_impedance_im
 def tool_inertia_z_kg() -> float:
     """Λ_zz of the controller's model of the arm at the tracking scenario's start [kg]:
     1.685, the tool-mass error of the default plant in it (the arm's own is 1.56)."""
-    from ddarm.run import loop
-    from ddarm.scenario import load_scenario
 
     sim = loop.build(load_scenario(ACC_TRACKING, overlaid()))
     assert sim.arm is not None
@@ -518,9 +514,6 @@ def _holds(scenario: str, k3: float, k_fi: float) -> bool:
 def arm_limits(scenario: str) -> list[ArmLimit]:
     """K_fi's limit on each of :data:`MAP_STIFFNESSES_N_PER_M` for ``scenario``'s arm, by
     bisection on the simulation (geometric: the limit spans decades), beside the model's."""
-    from ddarm.run import loop
-    from ddarm.run.loop_model import loop_model
-    from ddarm.scenario import load_scenario
 
     out = []
     for k3 in MAP_STIFFNESSES_N_PER_M:
@@ -623,10 +616,7 @@ def panda_impact() -> Claim:
 def chapter8_figures(out_dir: Path) -> list[Path]:
     """The identification figure (both changing surfaces), the soft sensor's limits and the
     two arms' K_fi limits against k3."""
-    from ddarm.control.adaptive import AdaptiveIntegralController
-    from ddarm.run import loop
-    from ddarm.scenario import load_scenario
-    from ddarm.viz.identification import identification_figure
+    from ddarm.viz.identification import identification_figure  # lazy: defers matplotlib
 
     panels = []
     margin = 0.5
@@ -647,7 +637,7 @@ def chapter8_figures(out_dir: Path) -> list[Path]:
 def _arm_map_figure(path: Path) -> Path:
     """K_fi's limit against k3 on both arms: the simulation's brackets and the scalar
     sampled-data model's limits (:func:`arm_limits`)."""
-    from ddarm.viz.chapter8_plots import ArmLimits, arm_limits_figure
+    from ddarm.viz.chapter8_plots import ArmLimits, arm_limits_figure  # lazy: defers matplotlib
 
     arms = []
     for scenario, label in (
@@ -666,7 +656,7 @@ def _arm_map_figure(path: Path) -> Path:
 
 def _soft_sensor_figure(path: Path) -> Path:
     """P's, PD's and I's limits on each sensor, and what the derivative buys."""
-    from ddarm.viz.chapter8_plots import soft_sensor_figure
+    from ddarm.viz.chapter8_plots import soft_sensor_figure  # lazy: defers matplotlib
 
     table = soft_sensor_table()
     names = [s for s, _ in SENSORS]

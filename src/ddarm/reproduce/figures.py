@@ -4,9 +4,24 @@ from __future__ import annotations
 
 from pathlib import Path
 
+import numpy as np
+
+from ddarm import planar
+from ddarm import potentials as pot
+from ddarm.batch.stability_map import plot as plot_map
+from ddarm.batch.stability_map import sampled_boundary
+from ddarm.potentials.spec import build_field
+from ddarm.reproduce.ch2_3_5 import MAP_HOLD, soft_map
+from ddarm.reproduce.ch7 import planar_run
+from ddarm.reproduce.ch8 import chapter8_figures
 from ddarm.reproduce.claims import run_cached
 from ddarm.scenario import available_scenarios, load_scenario, scenario_kind
+from ddarm.studies.analyze import analyze
+from ddarm.studies.identify import identify_tap
+from ddarm.viz import write_run_plots
+from ddarm.viz.analysis_plots import hysteresis_figures
 from ddarm.viz.figures import panel_figure
+from ddarm.viz.planar_plots import contour_figure, plot_planar_run, surface_figure, tool_path_figure
 
 
 def figure_scenarios(target: str = "all") -> list[str]:
@@ -41,12 +56,6 @@ def write_figure(name: str, out_dir: Path) -> Path:
 
 def analysis_figures(target: str, out_dir: Path) -> list[Path]:
     """The figures of chapters 2, 3, 5, 7 and 8 for ``target`` ("all", "ch2", …)."""
-    import numpy as np
-
-    from ddarm.studies.analyze import analyze
-    from ddarm.studies.identify import identify_tap
-    from ddarm.viz import write_run_plots
-    from ddarm.viz.analysis_plots import hysteresis_figures
 
     t = target.lower()
     paths: list[Path] = []
@@ -59,10 +68,6 @@ def analysis_figures(target: str, out_dir: Path) -> list[Path]:
             dx, dxd, df, r.K_prime_N_per_m, r.C_prime_Ns_per_m, out_dir / "fig2_24_25_hysteresis"
         )
     if t in ("all", "ch3"):
-        from ddarm.batch.stability_map import plot as plot_map
-        from ddarm.batch.stability_map import sampled_boundary
-        from ddarm.reproduce.ch2_3_5 import MAP_HOLD, soft_map
-
         for law in ("proportional", "integral"):
             m, boundary = soft_map(law)
             gain = m.x_key.rsplit(".", 1)[-1]
@@ -95,8 +100,6 @@ def analysis_figures(target: str, out_dir: Path) -> list[Path]:
     if t in ("all", "ch7"):
         paths += chapter7_figures(out_dir / "ch7")
     if t in ("all", "ch8"):
-        from ddarm.reproduce.ch8 import chapter8_figures
-
         paths += chapter8_figures(out_dir / "ch8")
     return paths
 
@@ -104,15 +107,6 @@ def analysis_figures(target: str, out_dir: Path) -> list[Path]:
 def chapter7_figures(out_dir: Path) -> list[Path]:
     """Isopotential contours (Figs. 7.3, 7.5-7.7), potential surfaces (7.8-7.11), the planar
     arms' paths with intermediate poses (7.13-7.21) and the DD Arm II's paths (7.22-7.23)."""
-    import numpy as np
-
-    from ddarm import planar
-    from ddarm import potentials as pot
-    from ddarm.potentials.spec import build_field
-    from ddarm.reproduce.ch7 import planar_run
-    from ddarm.scenario import load_scenario
-    from ddarm.viz.planar_plots import contour_figure, surface_figure, tool_path_figure
-
     rect = pot.Rectangle(centre=(0.0, 0.0), width=2.0, height=1.0)
     trap = pot.Trapezoid(centre=(0.0, 0.0), width=2.0, height_left=1.5, height_right=0.5)
     tri = pot.Triangle(centre=(0.0, 0.0), width=2.0, height_left=1.5)
@@ -169,7 +163,6 @@ def chapter7_figures(out_dir: Path) -> list[Path]:
         "ch7_fig7_21_approach_triangle",
     ):
         sc, run = planar_run(name)
-        from ddarm.viz.planar_plots import plot_planar_run
 
         paths.append(plot_planar_run(sc, planar.scenario_field(sc), run, out_dir / f"{name}.png"))
     for name in (

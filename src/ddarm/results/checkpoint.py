@@ -117,6 +117,10 @@ class KilledRunError(RunFailedError):
         )
 
 
+#: The recording's commanded-force arrow, its default length per newton [m/N]: 20 N is 20 cm.
+FORCE_ARROW_M_PER_N = 0.01
+
+
 @dataclass(frozen=True)
 class Invocation:
     """How a run was asked for: enough to resolve its scenario again (``ddarm recover``)."""
@@ -126,7 +130,7 @@ class Invocation:
     cwd: str
     out_dir: str
     rrd: str | None = None
-    force_arrow_m_per_N: float = 0.01
+    force_arrow_m_per_N: float = FORCE_ARROW_M_PER_N
     plots: bool = True
 
 
@@ -137,7 +141,7 @@ class _InvocationSchema(BaseModel):
     cwd: str
     out_dir: str
     rrd: str | None = None
-    force_arrow_m_per_N: float = Field(0.01, gt=0, allow_inf_nan=False)
+    force_arrow_m_per_N: float = Field(FORCE_ARROW_M_PER_N, gt=0, allow_inf_nan=False)
     plots: bool = True
 
 
@@ -396,7 +400,7 @@ def _read_chunk(path: Path, k0: int, k1: int) -> tuple[dict[str, np.ndarray], di
         raise ValueError(f"its chunk record is damaged ({exc})") from None
     if (info["k0"], info["k1"]) != (k0, k1):
         raise ValueError(f"holds ticks {info['k0']}-{info['k1']}, expected {k0}-{k1}")
-    from ddarm.results.runlog import ARRAYS
+    from ddarm.results.runlog import ARRAYS  # lazy: defers mujoco
 
     absent = sorted(set(ARRAYS) - set(part))
     if absent:

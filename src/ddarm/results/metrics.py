@@ -67,7 +67,6 @@ def free_space_chatter(
     4th-order Butterworth run forward and back, so without phase lag), so that an impact's
     ringing cannot leak back into the free space before it; its windows are laid from the
     stretch's start."""
-    from scipy.signal import butter, sosfiltfilt
 
     if len(t) < 2:
         return None
@@ -77,14 +76,18 @@ def free_space_chatter(
     n_win = round(CHATTER_WINDOW_S / dt)
     if hi >= fs / 2:
         return None
-    sos = butter(4, [lo, hi], btype="band", fs=fs, output="sos")
     free = ~np.asarray(contact, dtype=bool)
     free[: round(CHATTER_START_S / dt)] = False
     edges = np.flatnonzero(np.diff(np.r_[0, free.astype(np.int8), 0]))
     worst: tuple[float, float] | None = None
-    for first, stop in zip(edges[::2], edges[1::2], strict=True):  # each free stretch
-        if stop - first < n_win:
-            continue
+    stretches = [(a, b) for a, b in zip(edges[::2], edges[1::2], strict=True) if b - a >= n_win]
+    if not stretches:
+        return None
+    # lazy: scipy.signal's filter only for a run with a window of free space to filter
+    from scipy.signal import butter, sosfiltfilt
+
+    sos = butter(4, [lo, hi], btype="band", fs=fs, output="sos")
+    for first, stop in stretches:  # each free stretch
         band = sosfiltfilt(sos, xd_world_m_s[first:stop], axis=0)
         for i in range(0, stop - first - n_win + 1, n_win):
             rms = float(np.sqrt(np.mean(band[i : i + n_win] ** 2, axis=0)).max())

@@ -11,6 +11,8 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
+import ddarm
+
 
 @lru_cache(maxsize=1)
 def git_commit() -> str | None:
@@ -29,9 +31,7 @@ def git_commit() -> str | None:
 
 
 def versions() -> dict[str, str]:
-    import pinocchio
-
-    import ddarm
+    import pinocchio  # lazy: defers pinocchio
 
     return {
         "ddarm": ddarm.__version__,

@@ -4,6 +4,7 @@ with every field checked."""
 
 from __future__ import annotations
 
+import json
 import os
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -14,7 +15,10 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_valida
 
 from ddarm.core.jsonsafe import dumps
 from ddarm.errors import InputError, RunFailedError
+from ddarm.results import outputs
+from ddarm.results.outputs import check_complete
 from ddarm.results.provenance import git_commit, versions
+from ddarm.scenario.schema import DIRECTIONS
 
 if TYPE_CHECKING:
     pass
@@ -151,7 +155,6 @@ class RunLog:
         anything else is left; a folder of someone else's files is refused unless
         ``force``); return their paths. A failed run never replaces a complete result: it
         goes beside it, as ``NAME.failed`` (the paths say where)."""
-        from ddarm.results import outputs
 
         final = Path(out_dir)
         outputs.claim(final, force, outputs.RUN_FILES)
@@ -185,7 +188,6 @@ class RunLog:
         missing = [x.name for x in (npz, js) if not x.is_file()]
         if missing:
             raise InputError(f"{d}: not a saved run (no {' or '.join(missing)})")
-        from ddarm.results.outputs import check_complete
 
         check_complete(d)  # not a folder ddarm was stopped while writing (a mix of two runs)
         summary = read_summary(js)
@@ -229,7 +231,6 @@ class _Force(_Open):
     @field_validator("direction")
     @classmethod
     def _known(cls, v: str) -> str:
-        from ddarm.scenario.schema import DIRECTIONS
 
         if v not in DIRECTIONS:
             raise ValueError(f"expected one of {', '.join(DIRECTIONS)}, got {v!r}")
@@ -314,7 +315,6 @@ def read_summary(path: Path) -> dict[str, Any]:
     """A saved run's ``summary.json`` as written, checked to hold what :meth:`RunLog.load` and
     the commands reading a run use (:class:`_Summary`): bad input naming the file and the key
     otherwise (not UTF-8, not JSON, cut short, a key missing or of the wrong type)."""
-    import json
 
     try:
         text = path.read_text(encoding="utf-8")

@@ -113,7 +113,7 @@ class Checkpointer:
         inv = self.invocation
         span = round(RECORDING_MIN_S / sim.period_s)
         if inv.rrd is not None and (k1 - self._recorded >= span or k1 == self.boundaries[-1]):
-            from ddarm.viz.recording import write_recording
+            from ddarm.viz.recording import write_recording  # lazy: defers matplotlib, rerun
 
             log = log_of(sim.columns(self._recorded, k1), ctx, sim.wall_time_s, None)
             replace_file(

@@ -16,12 +16,16 @@ from pathlib import Path
 
 from ddarm.errors import InputError, OutputsInterruptedError
 from ddarm.results import outputs
-from ddarm.results.checkpoint import Invocation, folder_for, refuse_stale, schedule
+from ddarm.results.checkpoint import (
+    FORCE_ARROW_M_PER_N,
+    Invocation,
+    folder_for,
+    refuse_stale,
+    schedule,
+)
 from ddarm.results.runlog import RunLog
 from ddarm.run.checkpointing import Checkpointer
 from ddarm.run.loop import Simulation
-from ddarm.viz import write_run_plots
-from ddarm.viz.recording import FORCE_ARROW_M_PER_N, write_recording
 
 
 def outside_recording(inv: Invocation, final: Path) -> Path | None:
@@ -38,8 +42,12 @@ def write_outputs(log: RunLog, sim: Simulation, staged: Path, final: Path, inv: 
 
     log.write_into(staged)
     if inv.plots and log.arrays["t_s"].size > 1:
+        from ddarm.viz import write_run_plots  # lazy: matplotlib, only when plots are asked for
+
         write_run_plots(log, staged / "plots")
     if inv.rrd is not None and outside_recording(inv, final) is None:
+        from ddarm.viz.recording import write_recording  # lazy: rerun, only for a recording
+
         write_recording(log, sim, staged / Path(inv.rrd).name, inv.force_arrow_m_per_N)
 
 
@@ -151,6 +159,8 @@ def run_into_folder(
         with outputs.filling(staged, final, force):
             write_outputs(log, sim, staged, final, inv)
             if outside is not None:
+                from ddarm.viz.recording import write_recording  # lazy: rerun, asked by --rrd
+
                 outputs.replace_file(
                     outside,
                     lambda tmp: write_recording(log, sim, tmp, force_arrow_m_per_N),

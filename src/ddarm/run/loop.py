@@ -17,7 +17,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ddarm.control import Command, Controller, Mode
+from ddarm.control import Command, Controller, Mode, ref_of
 from ddarm.control.posture import PostureGains, PostureHold
 from ddarm.core import toollogs
 from ddarm.dynamics import ArmModel
@@ -34,9 +34,8 @@ from ddarm.plant.environments import environment_provenance
 from ddarm.plant.faults import PlantFaults
 from ddarm.results.recorder import Recorder, RunContext
 from ddarm.results.runlog import RunLog
-from ddarm.run.loop_model import SimulationLoopModel
 from ddarm.run.reference import ForceProfile, PositionPath, References, ReferenceSchedule
-from ddarm.scenario import ResolvedScenario
+from ddarm.scenario import ResolvedScenario, load_scenario
 from ddarm.scenario.schema import DIRECTIONS
 from ddarm.sensing import SENSOR_MODELS, Observation, SensorFactory, SensorModel, SensorSetup
 
@@ -150,8 +149,6 @@ class Simulation:
         sensors: SensorFactory | None = None,
     ) -> None:
         if not isinstance(resolved, ResolvedScenario):  # a scenario name or file
-            from ddarm.scenario import load_scenario
-
             resolved = load_scenario(resolved)
         self.resolved = resolved
         sc = resolved.scenario
@@ -219,7 +216,6 @@ class Simulation:
 
     @controller.setter
     def controller(self, law: Controller) -> None:
-        from ddarm.control import ref_of
 
         period = getattr(law, "period_s", self.period_s)
         if abs(period - self.period_s) > 1e-12:
@@ -237,6 +233,9 @@ class Simulation:
         """Hand a law that schedules its gains on this simulation's sampled-data loop model
         (``needs_loop_model``) the model (built when the law first asks)."""
         if law.needs_loop_model:
+            # lazy: the model's mathematics (python-control, scipy) only for a law that asks
+            from ddarm.run.loop_model import SimulationLoopModel
+
             law.bind_loop_model(SimulationLoopModel(self))
 
     # -- construction -------------------------------------------------------------------------

@@ -31,7 +31,6 @@ from ddarm.results.runlog import RunLog
 from ddarm.run.folder import outside_recording, write_outputs
 from ddarm.run.loop import Simulation
 from ddarm.scenario import load_scenario
-from ddarm.viz.recording import write_recording
 
 
 @dataclass(frozen=True)
@@ -139,6 +138,8 @@ def _recover(
     with outputs.output_folder(final, force, names=[*outputs.RUN_FILES, *inside]) as staged:
         write_outputs(log, sim, staged, final, inv)
     if outside is not None:
+        from ddarm.viz.recording import write_recording  # lazy: rerun, asked by --rrd
+
         outputs.replace_file(
             outside, lambda p: write_recording(log, sim, p, inv.force_arrow_m_per_N), "--rrd"
         )

@@ -5,6 +5,8 @@ presets resolved into the laws it is handed: the control layer never reads files
 from __future__ import annotations
 
 import os
+import types
+import typing
 from collections.abc import Mapping
 from dataclasses import dataclass, fields, is_dataclass, replace
 from pathlib import Path
@@ -165,7 +167,6 @@ def _unknown_gain_keys(cls: type, raw: Any, prefix: str) -> list[tuple[str, str]
     gains dataclasses), as (key path, message)."""
     if not (is_dataclass(cls) and isinstance(raw, dict)):
         return []
-    import typing
 
     names = [f.name for f in fields(cls)]
     try:
@@ -185,8 +186,6 @@ def _type_problem(hint: Any, value: Any) -> str | None:
     """What is wrong with ``value`` for a field typed ``hint``, where TOML's own types say
     so: a string or a boolean for a number, a non-boolean for a boolean (None: nothing, or a
     type this check leaves to pydantic)."""
-    import types
-    import typing
 
     origin = typing.get_origin(hint)
     if origin in (typing.Union, types.UnionType):
@@ -214,7 +213,6 @@ def _type_problem(hint: Any, value: Any) -> str | None:
 def _wrong_gain_types(cls: type, raw: Any, prefix: str) -> list[tuple[str, str]]:
     """Gain values of the wrong TOML type for the gains dataclass ``cls`` (and its nested
     gains dataclasses), as (key path, message)."""
-    import typing
 
     if not (is_dataclass(cls) and isinstance(raw, dict)):
         return []

@@ -27,6 +27,8 @@ from ddarm.core.jsonsafe import canonical_hash
 from ddarm.core.moved import moved_names
 from ddarm.dynamics import ArmModel
 from ddarm.errors import InputError, ScenarioError
+from ddarm.plant.compose import arm_structure
+from ddarm.plant.environments import CoarseTimestepWarning, EnvironmentMismatchWarning, environment
 from ddarm.scenario.controllers import (
     find_preset,
     resolve_phases,
@@ -166,7 +168,6 @@ def _arm_problems(scenario: Scenario) -> list[tuple[str, str]]:
     """The keys that do not fit the scenario's arm: one velocity window per joint; a wrist
     angle for an arm whose laws hold a wrist (the DD Arm II), a posture and ``[posture]``
     for one whose force drives every joint (the Panda)."""
-    from ddarm.plant.compose import arm_structure
 
     model = scenario.plant.model
     try:
@@ -255,11 +256,6 @@ def _files_from(raw: dict[str, Any], base_dir: Path | None, source: str) -> dict
 def _fill_timestep(scenario: Scenario, source: str) -> Scenario:
     """The environment's recommended physics step where the scenario sets none; a warning
     where it forces a coarser one."""
-    from ddarm.plant.environments import (
-        CoarseTimestepWarning,
-        EnvironmentMismatchWarning,
-        environment,
-    )
 
     try:
         env = environment(scenario.plant.environment)

@@ -3,6 +3,8 @@ with the keys that were expected where a key is unknown (the nearest first)."""
 
 from __future__ import annotations
 
+import re
+import typing
 from dataclasses import fields, is_dataclass
 from typing import Any
 
@@ -62,7 +64,6 @@ def _dataclass_at(cls: type, path: list[str]) -> type | None:
     """The gains dataclass that the key path (its parent's keys, list indices as digits) of
     an unknown key lands in, from ``cls`` down through nested dataclasses, tuples and
     optionals (``obstacles.1.motion`` → ObstacleMotion); None where it cannot be followed."""
-    import typing
 
     current: Any = cls
     for part in path:
@@ -89,7 +90,6 @@ def _dataclass_at(cls: type, path: list[str]) -> type | None:
 def gain_problems(
     exc: ValidationError, gains_cls: type, prefix: str = "controller.gains."
 ) -> list[tuple[str, str]]:
-    import re
 
     out = []
     for key, msg in validation_problems(exc, None, prefix):

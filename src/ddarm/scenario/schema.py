@@ -20,8 +20,10 @@ from pydantic import (
     model_validator,
 )
 
+from ddarm.core import paths
 from ddarm.core.names import nearest
-from ddarm.plant.environments import NONE
+from ddarm.plant.environments import NONE, available_environments
+from ddarm.scenario.variants import VARIANTS
 
 
 def _array(value: Any) -> Any:
@@ -143,19 +145,16 @@ class PlantConfig(_Strict):
     @field_validator("variant")
     @classmethod
     def _known_variant(cls, v: str) -> str:
-        from ddarm.scenario.variants import VARIANTS
 
         return _one_of(v, VARIANTS)
 
     @field_validator("environment")
     @classmethod
     def _known_environment(cls, v: str) -> str:
-        from ddarm.core import paths
 
         if v != NONE and paths.locate("environment", v) is None:
             if v.endswith(".xml"):
                 raise ValueError(f"no such environment file {v!r}")
-            from ddarm.plant.environments import available_environments
 
             known = [n for n, info in available_environments().items() if info is not None]
             close = nearest(v, known)

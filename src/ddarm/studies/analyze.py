@@ -4,6 +4,7 @@ MuJoCo linearization and the simulated stability limit, for a plant and a law.""
 from __future__ import annotations
 
 import itertools
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -20,10 +21,16 @@ from ddarm.analysis.laws import (
     stability_limit_gain,
 )
 from ddarm.analysis.laws import root_locus as locus
+from ddarm.analysis.sampled import LAW_GAINS as SAMPLED_LAWS
+from ddarm.batch.sweep import sweep
 from ddarm.errors import InputError, ScenarioError, UnknownNameError
-from ddarm.run.models import params_from_scenario
+from ddarm.plant.compose import arm_structure
+from ddarm.results import outputs
+from ddarm.run import loop as run_loop
+from ddarm.run.models import params_from_scenario, sampled_loop
 from ddarm.run.plant_params import PRESETS, with_overrides
 from ddarm.scenario import load_scenario
+from ddarm.studies.linearize import linearize_in_contact
 
 _LAW_PARAM_KEYS = {"k_fi", "k_fd", "filter_a_rad_s"}
 #: What each ``--set`` parameter of the one-axis model and of the laws may be: (lowest, whether
@@ -88,8 +95,6 @@ def resolve_plant(
 def _holds_a_wrist(plant: str, scen_sets: list[str]) -> bool:
     """Whether scenario ``plant``'s arm holds a wrist (the DD Arm II), where the one-axis
     model describes the force axis."""
-    from ddarm.plant.compose import arm_structure
-    from ddarm.scenario import load_scenario
 
     model = load_scenario(plant, scen_sets).scenario.plant.model
     return arm_structure(model).layout.held_joints > 0
@@ -141,7 +146,6 @@ def analyze(
     """The analysis of ``law`` on ``plant`` as one JSON-ready dict (its keys:
     docs/guide/analysis.md); with ``out``, its figures join that folder (``force``: one that
     holds files ddarm did not write, :mod:`ddarm.results.outputs`)."""
-    from ddarm.results import outputs
 
     if law not in LAW_GAINS:
         raise UnknownNameError("law", law, LAW_GAINS)
@@ -210,9 +214,6 @@ def analyze(
 
 
 def _linearize(plant: str, scen_sets: list[str], params: FourthOrderParams) -> dict[str, Any]:
-    from ddarm.run import loop as run_loop
-    from ddarm.scenario import load_scenario
-    from ddarm.studies.linearize import linearize_in_contact
 
     if plant in PRESETS:
         raise ScenarioError("--linearize", [("--plant", "needs a scenario, e.g. ch2_tap_test")])
@@ -231,7 +232,6 @@ def _linearize(plant: str, scen_sets: list[str], params: FourthOrderParams) -> d
 
 
 def _simulate(plant: str, law: str, grid: np.ndarray, scen_sets: list[str]) -> dict[str, Any]:
-    from ddarm.batch.sweep import sweep
 
     if plant in PRESETS:
         raise ScenarioError(
@@ -273,10 +273,6 @@ def _discrete(
     """The sampled-data loop model's limit and poles (:mod:`ddarm.analysis.sampled`); the PD
     laws take the analysis' K_fd and filter pole (``--set k_fd=…``), as its continuous loop
     does."""
-    from dataclasses import replace
-
-    from ddarm.analysis.sampled import LAW_GAINS as SAMPLED_LAWS
-    from ddarm.run.models import sampled_loop
 
     if plant in PRESETS:
         raise ScenarioError("--discrete", [("--plant", "needs a scenario, e.g. ch2_tap_test")])
@@ -322,7 +318,7 @@ def locus_gains(grid: np.ndarray, gain: float, limit: float | None) -> np.ndarra
     smoothly; zero itself left out (no closed loop to solve)."""
     lo = min(float(grid.min()), gain, 0.0)
     hi = max(float(grid.max()), gain, 0.0)
-    from ddarm.viz.analysis_plots import locus_marks
+    from ddarm.viz.analysis_plots import locus_marks  # lazy: defers matplotlib
 
     parts = [grid[grid != 0.0]]
     if lo < 0.0:
@@ -343,6 +339,7 @@ def _figures(
     out: Path,
     scen_sets: list[str] | None = None,
 ) -> list[Path]:
+    # lazy: defers matplotlib
     from ddarm.viz.analysis_plots import bode_figure, prediction_figure, root_locus_figures
 
     title = f"{law} on {result['plant']}"
@@ -366,8 +363,6 @@ def _figures(
         )
     )
     if "simulated" in result or "discrete" in result:
-        from ddarm.run.models import sampled_loop
-
         limits = [result["stability_limit_gain"], result.get("discrete", {}).get(
             "stability_limit_gain")]  # fmt: skip
         # from the grid's start to past its end and past both limits

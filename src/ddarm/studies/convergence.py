@@ -10,6 +10,8 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from rich.console import Console
+from rich.table import Table
 
 from ddarm.run import loop
 from ddarm.scenario import load_scenario
@@ -73,8 +75,6 @@ def steel_study(dt_s: float = 1.0 / 12000.0) -> list[ConvergenceRow]:
 
 
 def main() -> None:
-    from rich.console import Console
-    from rich.table import Table
 
     for dt in (1.0 / 3000.0, 1.0 / 1500.0):
         table = Table(title=f"implicitfast, dt = 1/{round(1 / dt)} s against dt/2")

@@ -3,16 +3,18 @@ and from them m_A + m_B and c3."""
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from typing import Any
 
 import numpy as np
 from scipy import signal
+from scipy.optimize import brentq
 
 from ddarm.analysis.sampled import SampledLoop, ring_of
 from ddarm.errors import IdentificationError, InputError
 from ddarm.results.ringdown import MIN_CYCLES, MIN_EXPLAINED, fit_ring
 from ddarm.results.runlog import RunLog
+from ddarm.scenario.schema import DIRECTIONS
 
 #: The thesis' values read off its tap test (§2.7.4).
 THESIS_TAP = {
@@ -179,9 +181,6 @@ def corrected_mass(
     from the push's k_e in series with the sensor's known k2 (1/k3 = 1/k_e − 1/k2), the
     masses in the model's ratio m_A : m_B scaled to the total sought, its dampings. None if
     k_e is not below k2 or no mass within a factor of 2 of the uncorrected one rings at ω."""
-    from dataclasses import replace
-
-    from scipy.optimize import brentq
 
     p = model.plant
     if not 0.0 < k_e_N_per_m < p.k2:
@@ -213,7 +212,6 @@ def law_damping_Ns_per_m(log: RunLog) -> float:
 
 
 def _direction(log: RunLog) -> np.ndarray:
-    from ddarm.scenario.schema import DIRECTIONS
 
     ref = log.scenario["reference"].get("force") or {"direction": "-z"}
     return np.array(DIRECTIONS[ref["direction"]])

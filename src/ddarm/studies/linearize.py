@@ -16,6 +16,7 @@ import mujoco
 import numpy as np
 
 from ddarm.control.controller import ReferenceSample
+from ddarm.errors import ScenarioError
 from ddarm.run.loop import Simulation
 from ddarm.sensing import IdealSensors, ideal_sensors
 
@@ -68,7 +69,6 @@ def linearize_in_contact(
     """Settle ``sim``'s plant under the ideal law at its t = 0 references, then linearize.
     ``axis_dofs`` name the force axis' dofs (the DD Arm II's z slide j3, the sensor's z
     slide, the surface): an arm without a z slide is refused."""
-    from ddarm.errors import ScenarioError
 
     lay = sim.plant.layout
     if "j3" in axis_dofs and not lay.held_joints:

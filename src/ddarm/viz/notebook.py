@@ -11,15 +11,18 @@ default, or a local one: ``rerun.serve_web_viewer``).
 from __future__ import annotations
 
 import os
+import warnings
 from pathlib import Path
 from typing import Any
 
 from ddarm.errors import InputError
+from ddarm.plant import DdarmWarning
+from ddarm.viz.rrdfile import check_recording
 
 
 def _widget_available() -> bool:
     try:
-        import rerun_notebook  # noqa: F401
+        import rerun_notebook  # noqa: F401  # lazy: defers rerun_notebook
     except ImportError:
         return False
     return True
@@ -29,12 +32,8 @@ def recording_stream(path: str | os.PathLike[str]) -> Any:
     """A rerun ``RecordingStream`` holding the recording in ``path`` (a ``.rrd`` file), read
     through first (:func:`ddarm.viz.rrdfile.check_recording`): one that is not a recording is
     bad input, one cut short (a killed run's) is loaded with a warning."""
-    import warnings
 
-    import rerun as rr
-
-    from ddarm.plant import DdarmWarning
-    from ddarm.viz.rrdfile import check_recording
+    import rerun as rr  # lazy: defers rerun
 
     p = Path(path)
     if p.suffix != ".rrd" or not p.is_file():
@@ -57,7 +56,7 @@ def show_recording(
 ) -> Any:
     """Show the recording in ``path`` inline: returns the object a notebook cell displays
     (rerun's widget, or an ``IPython.display.HTML`` with the viewer)."""
-    import rerun as rr
+    import rerun as rr  # lazy: defers rerun
 
     rec = recording_stream(path)
     if _widget_available() and app_url is None:

@@ -94,7 +94,7 @@ def plot_planar_run(sc: PlanarScenario, field: Field, run: PlanarRun, path: Path
 def write_planar_plots(sc: PlanarScenario, run: PlanarRun, plots_dir: Path) -> Path:
     """``plots_dir``/path.png of a planar run (:func:`plot_planar_run` over the scenario's
     field): what ``ddarm run`` writes beside run.npz and summary.json."""
-    from ddarm.planar import scenario_field
+    from ddarm.planar import scenario_field  # lazy: defers scipy
 
     return plot_planar_run(sc, scenario_field(sc), run, plots_dir / "path.png")
 

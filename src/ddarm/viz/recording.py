@@ -13,6 +13,7 @@ import json
 from pathlib import Path
 from typing import Any, NamedTuple, Protocol
 
+import contourpy
 import mujoco
 import numpy as np
 import rerun as rr
@@ -22,6 +23,8 @@ from ddarm.control import Mode
 from ddarm.errors import InputError
 from ddarm.plant.plant import Plant
 from ddarm.potentials.compiled import pseudo_distance_gradient
+from ddarm.potentials.spec import ObstacleSpec, build_obstacle
+from ddarm.results.checkpoint import FORCE_ARROW_M_PER_N
 from ddarm.results.metrics import IMPACT_WINDOW_S
 from ddarm.results.runlog import RunLog
 from ddarm.viz.modes import MODE_STYLE, MODES
@@ -44,10 +47,6 @@ _AXIS_COLOURS = ((214, 39, 40), (44, 160, 44), (31, 119, 180))
 _JOINT_COLOURS = (
     (31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75),
 )  # fmt: skip
-
-
-#: The commanded-force arrow's default length per newton [m/N]: 20 N is 20 cm.
-FORCE_ARROW_M_PER_N = 0.01
 
 
 class Framing(NamedTuple):
@@ -435,7 +434,6 @@ def _static_geom(rec: rr.RecordingStream, m: mujoco.MjModel, g: int, parent: str
 # -- obstacles and their isopotentials --------------------------------------------------------
 def _obstacle_specs(log: RunLog) -> list[Any]:
     """The potential-field obstacles of the run's controller (or its supervisor's approach)."""
-    from ddarm.potentials.spec import ObstacleSpec
 
     ctrl = log.scenario["controller"]
     gains = ctrl.get("gains", {}) or {}
@@ -462,7 +460,6 @@ def _obstacles(rec: rr.RecordingStream, log: RunLog, sim: Simulation) -> None:
     """Each obstacle's surface and two isopotentials (K = 0.25, 0.6), drawn in the obstacle's
     own frame under an entity placed at its centre: once for a fixed obstacle, over time (at
     the pose rate) for a moving one, so its mesh and isopotentials move with it."""
-    from ddarm.potentials.spec import build_obstacle
 
     z0 = float(log.arrays["x_tool_world_m"][0, 2]) if len(log.arrays["t_s"]) else 0.0
     ticks = _pose_ticks(log)
@@ -544,7 +541,6 @@ def isosurface_meshes(
 
 def _contour_strips(ob: Any, level: float, z: float) -> list[np.ndarray]:
     """The K = ``level`` contour of a 2D obstacle as 3D line strips at height ``z``."""
-    import contourpy
 
     c = np.asarray(ob.shape.centre, float)
     span = 3.0 * (1.0 + level) * max(pr.offset for pr in ob.shape.profiles())
