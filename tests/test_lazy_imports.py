@@ -177,7 +177,12 @@ def in_function_imports() -> list[tuple[str, int, list[str], str]]:
                 continue
             for node in ast.walk(fn):
                 if isinstance(node, ast.Import | ast.ImportFrom):
-                    near = lines[node.lineno - 1] + " " + lines[node.lineno - 2]
+                    # the import's line and the comment lines right above it
+                    above, i = [], node.lineno - 2
+                    while i >= 0 and lines[i].lstrip().startswith("#"):
+                        above.insert(0, lines[i].strip())
+                        i -= 1
+                    near = " ".join([*above, lines[node.lineno - 1]])
                     note = near.partition("# lazy:")[2].strip() if "# lazy:" in near else ""
                     out.append((module, node.lineno, _targets(module, node), note))
     # a nested function's import is found from its outer function too

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import re
 import sys
-import tomllib
 from pathlib import Path
 from typing import Annotated, Any
 
@@ -18,9 +17,10 @@ from ddarm.control.catalog import listed_laws
 from ddarm.core import paths
 from ddarm.core.jsonsafe import dumps
 from ddarm.core.names import natural_key
-from ddarm.errors import InputError, UnknownNameError
+from ddarm.errors import InputError, ScenarioError, UnknownNameError
 from ddarm.plant.environments import listed_environments
 from ddarm.results import checkpoint, outputs
+from ddarm.scenario.files import read_toml
 from ddarm.scenario.schema_reference import keys, markdown_of_rest, schema_markdown
 
 app = typer.Typer(rich_markup_mode="markdown")
@@ -77,11 +77,10 @@ def _catalog() -> dict[str, dict[str, Entry]]:
         "scenarios": {}, "controllers": {}, "laws": {}, "models": {}, "environments": {},
     }  # fmt: skip
     for name, hit in paths.available("scenario").items():
-        try:
-            with hit.path.open("rb") as fh:
-                desc = str(tomllib.load(fh).get("description", ""))
-        except (OSError, tomllib.TOMLDecodeError) as exc:
-            desc = f"(invalid: {exc})"
+        try:  # read as a run reads it: within the size and nesting bounds
+            desc = str(read_toml(hit.path).get("description", ""))
+        except ScenarioError as exc:
+            desc = f"(invalid: {_why(exc)})"
         items["scenarios"][name] = _entry(desc, hit.origin, hit.path)
     laws = listed_laws()
     for name, hit in paths.available("controller").items():
@@ -142,14 +141,18 @@ def _list_stale(folder: Path, clean: bool, json_: bool) -> None:
                                             if n else "")))  # fmt: skip
 
 
+def _why(exc: ScenarioError) -> str:
+    """A file's problem as one line: what read_toml found, without the file's path."""
+    return "; ".join(why for _, why in exc.problems)
+
+
 def _preset_description(path: Path, laws: dict[str, tuple[str, str]]) -> str:
     """A controller preset's description as its file gives it, or why it is invalid: not TOML,
     or a law that is neither a known name nor a spec (a spec's module is not imported here)."""
     try:
-        with path.open("rb") as fh:
-            raw = tomllib.load(fh)
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        return f"(invalid: {exc})"
+        raw = read_toml(path)
+    except ScenarioError as exc:
+        return f"(invalid: {_why(exc)})"
     law = raw.get("law")
     if not isinstance(law, str) or (law not in laws and ":" not in law):
         return f"(invalid: unknown law {law!r})"
