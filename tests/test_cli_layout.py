@@ -248,3 +248,36 @@ def test_the_law_catalog_is_the_laws_own_word():
         assert cls.description == description, name
     read = available_environments()
     assert listed_environments() == read and all(info is not None for info in read.values())
+
+
+def test_the_cold_cache_line_estimates_by_what_compiles(tmp_path, monkeypatch):
+    """The first run's estimate counts the plain kernels at COMPILE_S_PER_KERNEL each and
+    names the potentials' cost apart (only a run that evaluates a field pays it); a kernel
+    inlined into its callers is not counted (it is compiled inside them)."""
+    import importlib.util
+
+    from ddarm.core.kernels import (
+        COMPILE_S_PER_KERNEL,
+        POTENTIALS_COMPILE_S,
+        KernelCache,
+        kernel_cache,
+    )
+
+    press = KernelCache(15, 15, Path("/c"), 6, 9).message()
+    assert f"about {round(6 * COMPILE_S_PER_KERNEL)} s (and about" in press
+    assert f"{POTENTIALS_COMPILE_S:.0f} s more for the potentials'" in press
+    assert "more" not in KernelCache(6, 6, Path("/c"), 6, 0).message()
+    source = tmp_path / "probe_kernels.py"
+    source.write_text(
+        "import numba\n\n"
+        "@numba.njit(cache=True)\ndef plain(x):\n    return x + 1\n\n"
+        "@numba.njit(cache=True, inline='always')\ndef inlined(x):\n    return x + 2\n"
+    )
+    monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
+    before = kernel_cache().kernels
+    spec = importlib.util.spec_from_file_location("ddarm.probe_kernels", source)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    monkeypatch.setitem(sys.modules, "ddarm.probe_kernels", module)
+    spec.loader.exec_module(module)
+    assert kernel_cache().kernels == before + 1

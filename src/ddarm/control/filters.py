@@ -7,7 +7,7 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def filter_step(b: np.ndarray, a: np.ndarray, z: np.ndarray, u: np.ndarray, y: np.ndarray) -> None:
     """One sample of a transposed direct form II filter on each channel, compiled: y = b₀u + z₀,
     then z_{i−1} = b_i u − a_i y + z_i and z_{n−1} = b_n u − a_n y, with ``z`` (max(n, 1), 3)

@@ -14,7 +14,7 @@ from ddarm.control.position import PositionGains, PositionLaw, pd_law
 from ddarm.sensing import Observation
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def select_axes(
     mask: np.ndarray, f_pos: np.ndarray, f_force: np.ndarray, f_out: np.ndarray
 ) -> None:
@@ -23,7 +23,7 @@ def select_axes(
         f_out[i] = (1.0 - mask[i]) * f_pos[i] + mask[i] * f_force[i]
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def explicit_force(
     k_ff: float,
     k_fp: float,

@@ -26,7 +26,7 @@ class PositionGains:
         vector3(self.wrist_kd_Nms_per_rad, "wrist_kd_Nms_per_rad")
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def pd_law(
     gains: np.ndarray,
     kw_qw_ref: np.ndarray,
