@@ -13,6 +13,11 @@ For a scenario (the press by default), in one process:
 A call timed alone runs with the interpreter's caches warm; in the loop, MuJoCo's step
 evicts them between ticks, so the sum of the calls is less than the overhead measured in the
 loop. The difference is the cost of the tick function's own lines and of the colder caches.
+
+Last, the floor of a compiled tick: each tick one numba call that writes the motors and
+records a row (with as many arrays as the loop's kernels take), then the physics split at the
+force sample as the loop splits it; and the same with one Pinocchio evaluation a tick. Its
+ratio to bare physics is what a tick compiled whole (sensors, law, actuation) could reach.
 """
 
 from __future__ import annotations
@@ -21,6 +26,9 @@ import argparse
 import time
 from collections.abc import Callable
 
+import mujoco
+import numba
+import numpy as np
 from bench_loop import bare_physics
 
 from ddarm.run import loop
@@ -85,6 +93,63 @@ def calls(name: str, duration_s: float) -> dict[str, float]:
     }
 
 
+@numba.njit(cache=True)
+def _compiled_tick(
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    ctrl: np.ndarray,
+    rec_q: np.ndarray,
+    rec_qd: np.ndarray,
+    rec_tau: np.ndarray,
+    tau_all: np.ndarray,
+    k: int,
+    a: np.ndarray,
+    b: np.ndarray,
+    c: np.ndarray,
+    d: np.ndarray,
+) -> float:
+    """A stand-in for a whole compiled tick: the motors written and a row recorded."""
+    for j in range(ctrl.shape[0]):
+        ctrl[j] = tau_all[k, j]
+        rec_tau[k, j] = tau_all[k, j]
+    for j in range(qpos.shape[0]):
+        rec_q[k, j] = qpos[j]
+    for j in range(qvel.shape[0]):
+        rec_qd[k, j] = qvel[j]
+    return a[0] + b[0] + c[0] + d[0]
+
+
+def compiled_floor(name: str, duration_s: float) -> tuple[float, float]:
+    """(one compiled call a tick, the same with one Pinocchio evaluation) over bare physics,
+    best of REPEATS alternating runs, replaying the loop's torques."""
+    over = [f"duration_s={duration_s:g}"]
+    tau = loop.run(loop.build(load_scenario(name, over))).arrays["tau_Nm"]
+
+    def floor(pinocchio: bool) -> float:
+        sim = loop.build(load_scenario(name, over))
+        m, dt = sim.plant.model, sim.plant.data
+        n, nsub = len(tau), sim.substeps
+        rec_q, rec_qd, rec_tau = np.zeros((n, m.nq)), np.zeros((n, m.nv)), np.zeros_like(tau)
+        spare = [np.zeros(3) for _ in range(4)]
+        evaluate, q = sim.sensors.arm.evaluate, np.zeros(sim.plant.layout.n_arm)
+        split = nsub // 2
+        t0 = time.perf_counter()
+        for k in range(n):
+            _compiled_tick(dt.qpos, dt.qvel, dt.ctrl, rec_q, rec_qd, rec_tau, tau, k, *spare)
+            if pinocchio:
+                evaluate(q)
+            mujoco.mj_step(m, dt, split)
+            mujoco.mj_step(m, dt, nsub - split)
+        return time.perf_counter() - t0
+
+    bare, plain, with_pin = [], [], []
+    for _ in range(REPEATS):
+        bare.append(bare_physics(loop.build(load_scenario(name, over)), tau))
+        plain.append(floor(False))
+        with_pin.append(floor(True))
+    return min(plain) / min(bare), min(with_pin) / min(bare)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("scenario", nargs="?", default="press_soft")
@@ -98,6 +163,8 @@ def main() -> None:
         print(f"  {label:48s} {us:6.2f} µs")
     top = [v for k, v in each.items() if not k.startswith(" ") and not k.startswith("physics")]
     print(f"  {'sum of the calls (warm caches)':48s} {sum(top):6.2f} µs")
+    plain, with_pin = compiled_floor(a.scenario, a.duration_s)
+    print(f"  a tick of one compiled call: {plain:.2f} x bare; with Pinocchio {with_pin:.2f}")
 
 
 if __name__ == "__main__":

@@ -6,7 +6,8 @@ along the scenario's force axes, with the shipped Cartesian PD on the other axes
 wrist (that is what :class:`ddarm.HybridController` adds). Its integral is a plain rectangle
 rule, to show that a law needs nothing of ddarm's internals.
 
-Run it on any force scenario::
+Run it on any force scenario (from the repository; after ``ddarm example law DIR``, the file
+is ``DIR/pi_force_law.py``)::
 
     ddarm run ch6_fig6_2_integral --controller examples/pi_force_law.py:PIForceLaw
     ddarm run ch6_fig6_2_integral --controller examples/pi_force_law.py:PIForceLaw \\

@@ -250,27 +250,30 @@ def test_the_law_catalog_is_the_laws_own_word():
     assert listed_environments() == read and all(info is not None for info in read.values())
 
 
-def test_the_cold_cache_line_estimates_by_what_compiles(tmp_path, monkeypatch):
-    """The first run's estimate counts the plain kernels at COMPILE_S_PER_KERNEL each and
-    names the potentials' cost apart (only a run that evaluates a field pays it); a kernel
-    inlined into its callers is not counted (it is compiled inside them)."""
+def test_the_cold_cache_line_is_said_when_a_kernel_compiles(tmp_path, monkeypatch):
+    """The first-run line comes from numba's compile event, which fires only on a cache miss:
+    said once per group (the potentials', the others), with the estimate of that group, and
+    the time compiled is counted; a kernel inlined into its callers is not counted as one
+    (it is compiled inside them)."""
     import importlib.util
 
     from ddarm.core.kernels import (
         COMPILE_S_PER_KERNEL,
         POTENTIALS_COMPILE_S,
         KernelCache,
+        compile_notice,
         kernel_cache,
+        notice,
     )
 
-    press = KernelCache(15, 15, Path("/c"), 6, 9).message()
-    assert f"about {round(6 * COMPILE_S_PER_KERNEL)} s (and about" in press
-    assert f"{POTENTIALS_COMPILE_S:.0f} s more for the potentials'" in press
-    assert "more" not in KernelCache(6, 6, Path("/c"), 6, 0).message()
+    cache = KernelCache(15, 15, Path("/c"), 9)
+    assert f"about {round(6 * COMPILE_S_PER_KERNEL)} s" in notice("ddarm.sensing.tick", cache)
+    assert f"about {POTENTIALS_COMPILE_S:.0f} s" in notice("ddarm.potentials.compiled", cache)
     source = tmp_path / "probe_kernels.py"
     source.write_text(
         "import numba\n\n"
         "@numba.njit(cache=True)\ndef plain(x):\n    return x + 1\n\n"
+        "@numba.njit(cache=True)\ndef other(x):\n    return x + 3\n\n"
         "@numba.njit(cache=True, inline='always')\ndef inlined(x):\n    return x + 2\n"
     )
     monkeypatch.setenv("NUMBA_CACHE_DIR", str(tmp_path / "cache"))
@@ -280,4 +283,29 @@ def test_the_cold_cache_line_estimates_by_what_compiles(tmp_path, monkeypatch):
     module = importlib.util.module_from_spec(spec)
     monkeypatch.setitem(sys.modules, "ddarm.probe_kernels", module)
     spec.loader.exec_module(module)
-    assert kernel_cache().kernels == before + 1
+    assert kernel_cache().kernels == before + 2
+    said: list[str] = []
+    with compile_notice(said.append) as watch:
+        assert module.plain(1) == 2 and module.other(1) == 4  # two compilations, one line
+    assert len(said) == 1 and said[0].startswith("compiling ddarm's kernels once: about")
+    assert watch.seconds > 0
+    with compile_notice(said.append) as again:
+        assert module.plain(2) == 3  # compiled in this process: nothing to say
+    assert len(said) == 1 and again.seconds == 0
+
+
+def test_a_missing_dependency_is_named_not_traced(tmp_path):
+    """An installation that lacks a dependency (Pinocchio here) gets one line naming the
+    module and the package to install, and exit 1, not a traceback."""
+    probe = (
+        "import sys\n"
+        "sys.modules['pinocchio'] = None\n"
+        "from ddarm.cli.app import main\n"
+        "sys.argv = ['ddarm', 'run', 'press_soft', '--set', 'duration_s=0.2', '--no-plots']\n"
+        "main()\n"
+    )
+    r = subprocess.run([sys.executable, "-c", probe], cwd=tmp_path, capture_output=True,
+                       text=True, timeout=300)  # fmt: skip
+    assert r.returncode == 1
+    assert "cannot import 'pinocchio'" in r.stderr and "pip install pin" in r.stderr
+    assert "Traceback" not in r.stderr

@@ -147,6 +147,14 @@ def _main(
         raise typer.Exit(0)
 
 
+#: ddarm's dependencies by the module they import as -> the distribution that provides it.
+DEPENDENCIES = {
+    "mujoco": "mujoco", "pinocchio": "pin", "numpy": "numpy", "scipy": "scipy",
+    "numba": "numba", "rerun": "rerun-sdk", "control": "control", "matplotlib": "matplotlib",
+    "pydantic": "pydantic", "rich": "rich",
+}  # fmt: skip
+
+
 def main() -> Any:
     """Console entry point."""
     try:
@@ -154,3 +162,13 @@ def main() -> Any:
     except KeyboardInterrupt:  # outside a run (a run keeps its ticks and exits 130 itself)
         sys.stderr.write("interrupted\n")
         raise SystemExit(130) from None
+    except ModuleNotFoundError as exc:  # an installation without one of its dependencies
+        missing = (exc.name or "").split(".")[0]
+        if missing not in DEPENDENCIES:
+            raise
+        sys.stderr.write(
+            f"error: ddarm cannot import {missing!r} ({exc}): the installation lacks the "
+            f"package {DEPENDENCIES[missing]!r}; install it (pip install "
+            f"{DEPENDENCIES[missing]}) or reinstall ddarm\n"
+        )
+        raise SystemExit(1) from None

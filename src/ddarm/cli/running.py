@@ -25,7 +25,7 @@ from ddarm.cli.common import (
 )
 from ddarm.cli.viewing import has_display, open_viewer
 from ddarm.core.jsonsafe import dumps
-from ddarm.core.kernels import kernel_cache
+from ddarm.core.kernels import compile_notice
 from ddarm.errors import DdarmError, InputError
 from ddarm.planar import load_planar_scenario
 from ddarm.results import outputs
@@ -112,21 +112,22 @@ def run(
         if scenario_kind(scenario) == "planar":
             return _run_planar(scenario, set_ or [], out, json_, plots, force, controller)
         sets = [*(controller_override(controller) if controller else []), *(set_ or [])]
-        with ddarm_warnings():
-            sim = Simulation(load_scenario(scenario, sets))
-        if (kernels := kernel_cache()).cold:  # the law's and the sensors' modules are loaded
-            say(kernels.message())
-        out_dir = out or default_folder(sim.resolved.scenario.name, controller, set_ or [])
-        if rrd is None and view:
-            rrd = out_dir / "recording.rrd"
-        with progress_bar(sim.resolved.scenario, sim.n_ticks) as progress:
-            done = run_into_folder(
-                sim, out_dir, scenario=scenario, sets=sets, force=force, plots=plots, rrd=rrd,
-                force_arrow_m_per_N=force_arrow, checkpoint_s=checkpoint_s, progress=progress,
-            )  # fmt: skip
+        with compile_notice(say) as compiled:  # says so when a kernel is not cached
+            with ddarm_warnings():
+                sim = Simulation(load_scenario(scenario, sets))
+            out_dir = out or default_folder(sim.resolved.scenario.name, controller, set_ or [])
+            if rrd is None and view:
+                rrd = out_dir / "recording.rrd"
+            with progress_bar(sim.resolved.scenario, sim.n_ticks) as progress:
+                done = run_into_folder(
+                    sim, out_dir, scenario=scenario, sets=sets, force=force, plots=plots, rrd=rrd,
+                    force_arrow_m_per_N=force_arrow, checkpoint_s=checkpoint_s, progress=progress,
+                )  # fmt: skip
     except DdarmError as exc:
         raise fail(exc) from None
     _report(done, json_)
+    if compiled.said:
+        say(f"({compiled.seconds:.1f} s of this run went to compiling kernels; later runs skip it)")
     if view and done.rrd is not None:
         try:
             open_viewer(done.rrd, web=not has_display(), port=port)

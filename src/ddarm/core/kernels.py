@@ -1,69 +1,47 @@
 """What numba's cache holds of ddarm's compiled kernels: a run whose kernels are not cached
 compiles them first (once: numba keeps them beside their modules, in ``__pycache__``, or in
-``NUMBA_CACHE_DIR``), and the command line says so before it starts (``ddarm run``)."""
+``NUMBA_CACHE_DIR``), and the command line says so when it happens (``ddarm run``,
+:func:`compile_notice`: numba's compile event, which fires only on a cache miss)."""
 
 from __future__ import annotations
 
 import os
 import sys
-from dataclasses import dataclass
+import time
+from collections.abc import Callable, Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 #: What compiling one kernel costs, on a machine of two cores [s] (``benchmarks/
 #: bench_startup.py``: a press's cold run over its warm one, 2.2 s, for its six kernels).
 COMPILE_S_PER_KERNEL = 0.4
-#: What the potentials' kernels cost on top, compiled when a run first evaluates a field
-#: (``potential_field_force`` and the root solver it inlines: 11-12 s on two cores) [s].
-POTENTIALS_COMPILE_S = 12.0
+#: What the potentials' kernels cost, compiled when a run first evaluates a field
+#: (``potential_field_force`` and the root solver it inlines: 11-12 s of numba's compile alone
+#: on a quiet two-core machine, 19-22 s of a run's wall time on a loaded one) [s].
+POTENTIALS_COMPILE_S = 20.0
 #: The potentials' kernels: compiled only by a run whose law evaluates a field.
 POTENTIALS = "ddarm.potentials."
-#: The modules whose kernels every run calls (the plant's actuation, the sensors, the PD of
-#: the axes under position control): the cache is cold while one of them is not cached. The
-#: others (a law's, the potentials') compile when a run first needs them.
-EVERY_RUN = ("ddarm.plant.", "ddarm.sensing.", "ddarm.control.position", "ddarm.control.hybrid")
 
 
 @dataclass(frozen=True)
 class KernelCache:
-    """The kernels of the loaded modules: how many there are, how many numba's cache lacks,
-    and the folder where it keeps them."""
+    """The kernels of the loaded modules (those compiled on their own: an inlined one is
+    compiled inside its callers): how many there are, how many numba's cache lacks (of them,
+    the potentials'), and the folder where it keeps them."""
 
     kernels: int
     uncached: int
     folder: Path | None
-    uncached_every_run: int = 0
     uncached_potentials: int = 0
-
-    @property
-    def cold(self) -> bool:
-        """A kernel every run calls is not cached."""
-        return self.uncached_every_run > 0
-
-    def message(self) -> str:
-        """The line that says what the first run costs."""
-        where = ""
-        if self.folder is not None:
-            inside = os.environ.get("NUMBA_CACHE_DIR") is None and self.folder.name != "__pycache__"
-            where = f", cached in {self.folder}" + ("/*/__pycache__" if inside else "")
-        plain = self.uncached - self.uncached_potentials
-        about = max(1, round(plain * COMPILE_S_PER_KERNEL))
-        more = (
-            f" (and about {POTENTIALS_COMPILE_S:.0f} s more for the potentials' when a run first "
-            "evaluates a field)"
-            if self.uncached_potentials
-            else ""
-        )
-        return (
-            f"compiling ddarm's kernels once ({self.uncached} of {self.kernels}): about {about} s"
-            f"{more}{where}; later runs start at once"
-        )
 
 
 def kernel_cache() -> KernelCache:
     """The state of numba's cache for the compiled kernels of the ddarm modules imported so
     far (import the run's modules first: a kernel is found on its module)."""
     seen: set[int] = set()
-    kernels = uncached = every_run = potentials = 0
+    kernels = uncached = potentials = 0
     folders: list[str] = []
     for name, module in list(sys.modules.items()):
         if not name.startswith("ddarm.") or module is None:
@@ -83,7 +61,6 @@ def kernel_cache() -> KernelCache:
                 continue
             if not cached:
                 uncached += 1
-                every_run += value.py_func.__module__.startswith(EVERY_RUN)
                 potentials += value.py_func.__module__.startswith(POTENTIALS)
                 folders.append(str(Path(index).parent))
     # NUMBA_CACHE_DIR's folder, or beside ddarm's modules (each package's __pycache__)
@@ -91,4 +68,67 @@ def kernel_cache() -> KernelCache:
         folder = Path(os.path.commonpath(folders)) if folders else None
     except ValueError:  # on several drives
         folder = None
-    return KernelCache(kernels, uncached, folder, every_run, potentials)
+    return KernelCache(kernels, uncached, folder, potentials)
+
+
+@dataclass
+class CompileWatch:
+    """What a :func:`compile_notice` saw: the seconds spent compiling ddarm's kernels (the
+    outermost compilations, each counted once) and the lines it said."""
+
+    seconds: float = 0.0
+    said: list[str] = field(default_factory=list)
+
+
+def notice(kernel_module: str, cache: KernelCache) -> str:
+    """The line said when a kernel of ``kernel_module`` is first compiled: the potentials'
+    (one group, :data:`POTENTIALS_COMPILE_S`) or the others (:data:`COMPILE_S_PER_KERNEL`
+    each, for those the loaded modules have uncached)."""
+    where = ""
+    if cache.folder is not None:
+        inside = os.environ.get("NUMBA_CACHE_DIR") is None and cache.folder.name != "__pycache__"
+        where = f", cached in {cache.folder}" + ("/*/__pycache__" if inside else "")
+    if kernel_module.startswith(POTENTIALS):
+        return (
+            f"compiling the potentials' kernels once: about {POTENTIALS_COMPILE_S:.0f} s{where}; "
+            "later runs start at once"
+        )
+    plain = max(1, cache.uncached - cache.uncached_potentials)
+    return (
+        f"compiling ddarm's kernels once: about {max(1, round(plain * COMPILE_S_PER_KERNEL))} s"
+        f"{where}; later runs start at once"
+    )
+
+
+@contextmanager
+def compile_notice(say: Callable[[str], None]) -> Iterator[CompileWatch]:
+    """Within the block, say (once for the potentials' kernels, once for the others) when
+    numba starts compiling one of ddarm's kernels because the cache lacks it, and time what
+    the compilations take. Nothing is said when every kernel the block calls is cached."""
+    # lazy: numba's event API; the modules that call this have loaded numba already
+    from numba.core import event
+
+    watch = CompileWatch()
+    groups: set[bool] = set()
+    depth = [0, 0.0]
+
+    class Listener(event.Listener):
+        def on_start(self, ev: Any) -> None:
+            if depth[0] == 0:
+                depth[1] = time.perf_counter()
+            depth[0] += 1
+            module = getattr(getattr(ev.data.get("dispatcher"), "py_func", None), "__module__", "")
+            group = module.startswith(POTENTIALS)
+            if module.startswith("ddarm.") and group not in groups:
+                groups.add(group)
+                line = notice(module, kernel_cache())
+                watch.said.append(line)
+                say(line)
+
+        def on_end(self, ev: Any) -> None:
+            depth[0] -= 1
+            if depth[0] == 0:
+                watch.seconds += time.perf_counter() - depth[1]
+
+    with event.install_listener("numba:compile", Listener()):
+        yield watch

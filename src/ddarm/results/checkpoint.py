@@ -360,7 +360,10 @@ def read_meta(folder: Path) -> dict[str, Any]:
     folder = Path(folder)
     meta_path = folder / "meta.json"
     if not meta_path.is_file():
-        raise InputError(f"{folder}: not a checkpoint folder (no meta.json)")
+        beside = folder.parent / f"{folder.name}.checkpoint"
+        found = folder.name and (beside / "meta.json").is_file()
+        hint = f"; the run's checkpoint is {beside}" if found else ""
+        raise InputError(f"{folder}: not a checkpoint folder (no meta.json){hint}")
     try:
         raw = json.loads(meta_path.read_text(encoding="utf-8"))
     except (OSError, ValueError) as exc:

@@ -123,7 +123,8 @@ class PlantConfig(_Strict):
     as stable as the thesis found the real one."""
 
     model: str = "ddarm2"  # the arm's MJCF: a name (ddarm list) or a path
-    #: the environment's MJCF: a name (soft, steel, ...), a path, or "none" for free space
+    #: the environment's MJCF: a name (soft, steel_z, steel_x, ...: ddarm list), a path, or
+    #: "none" for free space
     environment: str = "soft"
     environment_params: EnvironmentParams = EnvironmentParams()
     ideal: bool = False  # true: no imperfections (torque scale 1, exact tool mass)
@@ -388,8 +389,9 @@ class Scenario(_Strict):
     name: str  # an identifier (NAME_PATTERN): the default output folder out/<name> stays in out/
     #: one line: what the run shows (ddarm list prints it)
     description: str = Field("", max_length=MAX_DESCRIPTION)
-    # no fixed cap: a run whose log would not fit in memory is refused before it starts
-    # (ddarm.run.loop.check_memory); 1e6 s (11.6 days) bounds only what a float can sensibly mean
+    #: how long the run lasts, in simulated time. No fixed cap: a run whose log would not fit
+    #: in memory is refused before it starts; 1e6 s (11.6 days) bounds only what a float can
+    #: sensibly mean
     duration_s: float = Field(gt=0, le=1e6)
     seed: int = Field(0, ge=0)  # draws the sensor noise, its phase and random faults
     plant: PlantConfig = PlantConfig()
