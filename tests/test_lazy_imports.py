@@ -14,10 +14,8 @@ from __future__ import annotations
 
 import ast
 from functools import cache
-from pathlib import Path
 
-SRC = Path(__file__).resolve().parents[1] / "src"
-PKG = SRC / "ddarm"
+import test_imports
 
 #: Dependencies worth deferring: each costs a large share of a second (or more) to import, and
 #: some commands never need them. (numba is the compiled kernels; control is python-control.)
@@ -38,15 +36,8 @@ HEAVY = frozenset(
 )
 
 
-@cache
-def modules() -> dict[str, Path]:
-    out = {}
-    for path in PKG.rglob("*.py"):
-        rel = path.relative_to(SRC).with_suffix("")
-        if "data" in rel.parts:
-            continue
-        out[".".join(rel.parts).removesuffix(".__init__")] = path
-    return out
+#: every module of ddarm by its dotted name, walked once
+modules = cache(test_imports.modules)
 
 
 def _is_type_checking(node: ast.If) -> bool:
@@ -177,8 +168,11 @@ def in_function_imports() -> list[tuple[str, int, list[str], str]]:
                 continue
             for node in ast.walk(fn):
                 if isinstance(node, ast.Import | ast.ImportFrom):
-                    # the import's line and the comment lines right above it
+                    # the import's line and the comment lines right above it, or above the
+                    # run of one-line imports it ends (one comment may speak for a group)
                     above, i = [], node.lineno - 2
+                    while i >= 0 and lines[i].lstrip().startswith(("from ", "import ")):
+                        i -= 1
                     while i >= 0 and lines[i].lstrip().startswith("#"):
                         above.insert(0, lines[i].strip())
                         i -= 1

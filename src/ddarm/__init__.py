@@ -151,22 +151,13 @@ def simulate(
     (:mod:`ddarm.results.outputs`). A failed run's log carries the error in ``RunLog.error``
     (it is not raised).
     """
-
-    # lazy: defers mujoco, numba, pinocchio
+    # lazy: the loop's layers load MuJoCo, Pinocchio and numba; `import ddarm` loads none
     from ddarm.control.controller import Controller as _Controller
-
-    # lazy: defers control, matplotlib, mujoco, numba, pinocchio, rerun, scipy
     from ddarm.run.folder import run_into_folder
-
-    # lazy: defers control, mujoco, numba, pinocchio, scipy
     from ddarm.run.loop import Simulation as _Simulation
-
-    # lazy: defers mujoco, numba, pinocchio
     from ddarm.scenario.controllers import resolve_controller, resolve_law_class
-
-    # lazy: defers mujoco, numba, pinocchio
     from ddarm.scenario.load import ResolvedScenario as _Resolved
-    from ddarm.scenario.load import load_scenario as _load  # lazy: defers mujoco, numba, pinocchio
+    from ddarm.scenario.load import load_scenario as _load
 
     resolved = scenario if isinstance(scenario, _Resolved) else _load(scenario)
     instance = None

@@ -324,7 +324,6 @@ def stiffness_schedule(
 def _schedule(
     model: SampledLoop, law: str, stiffnesses_N_per_m: tuple[float, ...]
 ) -> tuple[float | None, ...]:
-
     return tuple(
         replace(model, plant=replace(model.plant, k3=float(k))).stability_limit_gain(law)
         for k in stiffnesses_N_per_m

@@ -210,7 +210,6 @@ def _is_http2_settings(reply: bytes) -> bool:
 
 
 def _versions() -> tuple[str, str]:
-
     return ddarm.__version__, ".".join(map(str, sys.version_info[:2]))
 
 

@@ -109,6 +109,14 @@ class LazyGroup(TyperGroup):
 app = typer.Typer(cls=LazyGroup, add_completion=True, help=__doc__, rich_markup_mode="markdown")
 
 
+#: ddarm's dependencies by the module they import as -> the distribution that provides it.
+DEPENDENCIES = {
+    "mujoco": "mujoco", "pinocchio": "pin", "numpy": "numpy", "scipy": "scipy",
+    "numba": "numba", "rerun": "rerun-sdk", "control": "control", "matplotlib": "matplotlib",
+    "pydantic": "pydantic", "rich": "rich",
+}  # fmt: skip
+
+
 def versions_line() -> str:
     """ddarm's version and those of the libraries that compute a run, read off the installed
     distributions' metadata (nothing is imported)."""
@@ -122,7 +130,8 @@ def versions_line() -> str:
         return "not installed"
 
     python = ".".join(str(v) for v in sys.version_info[:3])
-    return f"ddarm {__version__} (MuJoCo {of('mujoco')}, Pinocchio {of('pin')}, Python {python})"
+    pinocchio = of(DEPENDENCIES["pinocchio"])
+    return f"ddarm {__version__} (MuJoCo {of('mujoco')}, Pinocchio {pinocchio}, Python {python})"
 
 
 def _version(value: bool) -> None:
@@ -145,14 +154,6 @@ def _main(
     if ctx.invoked_subcommand is None:  # no command: the help, and success
         typer.echo(ctx.get_help())
         raise typer.Exit(0)
-
-
-#: ddarm's dependencies by the module they import as -> the distribution that provides it.
-DEPENDENCIES = {
-    "mujoco": "mujoco", "pinocchio": "pin", "numpy": "numpy", "scipy": "scipy",
-    "numba": "numba", "rerun": "rerun-sdk", "control": "control", "matplotlib": "matplotlib",
-    "pydantic": "pydantic", "rich": "rich",
-}  # fmt: skip
 
 
 def main() -> Any:

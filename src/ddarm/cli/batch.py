@@ -276,7 +276,6 @@ def _sweep_report(
 
 
 def _sweep_table(scenario: str, keys: list[str], rows: list[dict[str, Any]]) -> None:
-
     shown = [*keys, "stable", "contact_losses", "peak_force_meas_N", "dominant_freq_rad_s"]
     table = Table(title=escape(f"sweep of {scenario}"))
     for k in shown:  # the whole key: its table path over its name, wrapped but never cut

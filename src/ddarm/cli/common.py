@@ -66,7 +66,6 @@ PROGRESS_MIN_DURATION_S = 5.0
 
 
 def fail(exc: DdarmError) -> typer.Exit:
-
     interrupted = isinstance(exc, RunInterruptedError | OutputsInterruptedError)
     code = 2 if isinstance(exc, InputError) else 130 if interrupted else 1
     # the message is text, not markup: "ddarm[cluster]" or a key's "[0]" must print as written
@@ -211,7 +210,6 @@ AddressOption = Annotated[
 
 
 def backend_of(kind: str, address: str | None) -> Backend:
-
     return Backend(kind, address)
 
 

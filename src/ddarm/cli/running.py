@@ -27,7 +27,6 @@ from ddarm.cli.viewing import has_display, open_viewer
 from ddarm.core.jsonsafe import dumps
 from ddarm.core.kernels import compile_notice
 from ddarm.errors import DdarmError, InputError
-from ddarm.planar import load_planar_scenario
 from ddarm.results import outputs
 from ddarm.run.folder import FolderRun, default_folder, run_into_folder
 from ddarm.run.loop import Simulation
@@ -231,7 +230,7 @@ def _run_planar(
             "(chapter 7), whose potentials are its controller; it takes no law"
         )
 
-    sc = load_planar_scenario(scenario, sets)
+    sc = planar.load_planar_scenario(scenario, sets)
     out_dir = out or default_folder(sc.name, None, sets)
     outputs.claim(out_dir, force, outputs.RUN_FILES)  # before the run
     with err.status(f"{sc.name} …"):

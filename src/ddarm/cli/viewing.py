@@ -25,7 +25,6 @@ app = typer.Typer(rich_markup_mode="markdown")
 
 
 def has_display() -> bool:
-
     return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
 
 

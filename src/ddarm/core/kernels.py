@@ -109,26 +109,28 @@ def compile_notice(say: Callable[[str], None]) -> Iterator[CompileWatch]:
     from numba.core import event
 
     watch = CompileWatch()
-    groups: set[bool] = set()
-    depth = [0, 0.0]
 
     class Listener(event.Listener):
+        def __init__(self) -> None:
+            self.depth = 0  # compilations nest (a kernel's callees): the outermost is timed
+            self.started = 0.0
+            self.groups: set[bool] = set()  # said for: the potentials' (True), the others
+
         def on_start(self, ev: Any) -> None:
-            if depth[0] == 0:
-                depth[1] = time.perf_counter()
-            depth[0] += 1
+            if self.depth == 0:
+                self.started = time.perf_counter()
+            self.depth += 1
             module = getattr(getattr(ev.data.get("dispatcher"), "py_func", None), "__module__", "")
             group = module.startswith(POTENTIALS)
-            if module.startswith("ddarm.") and group not in groups:
-                groups.add(group)
-                line = notice(module, kernel_cache())
-                watch.said.append(line)
-                say(line)
+            if module.startswith("ddarm.") and group not in self.groups:
+                self.groups.add(group)
+                watch.said.append(notice(module, kernel_cache()))
+                say(watch.said[-1])
 
         def on_end(self, ev: Any) -> None:
-            depth[0] -= 1
-            if depth[0] == 0:
-                watch.seconds += time.perf_counter() - depth[1]
+            self.depth -= 1
+            if self.depth == 0:
+                watch.seconds += time.perf_counter() - self.started
 
     with event.install_listener("numba:compile", Listener()):
         yield watch

@@ -227,7 +227,6 @@ def simulated_limit(law: str, k3: float) -> float:
 
 
 def _sampled_claim(law: str, figure: str, thesis: str) -> Claim:
-
     scenario, cases = SAMPLED_CASES[law]
     parts, ok = [], True
     for k3 in cases:

@@ -98,7 +98,6 @@ def planar_run(name: str, *sets: str, alpha: float | None = None) -> tuple[Any, 
 
 @lru_cache(maxsize=64)
 def _planar_cached(name: str, sets: tuple[str, ...], alpha: float | None) -> tuple[Any, Any]:
-
     sc = load_planar_scenario(name, list(sets))
     if alpha is not None:
         first = dataclasses.replace(sc.obstacles[0], alpha=alpha)
@@ -240,7 +239,6 @@ def _tool_xy(name: str) -> np.ndarray:
 
 
 def _obstacles(name: str) -> list[Any]:
-
     return [build_obstacle(o) for o in load_scenario(name).gains.obstacles]
 
 

@@ -220,7 +220,6 @@ class AdaptiveRun:
 
 
 def _true_stiffness(scenario: str, t_s: np.ndarray) -> np.ndarray:
-
     k0 = params_from_scenario(scenario, overlaid()).k3
     faults = load_scenario(scenario, overlaid()).scenario.faults
     return np.array([drifted_stiffness(k0, faults, float(t)) for t in t_s])
@@ -262,7 +261,6 @@ APPROACH_S = 1.0
 
 
 def _model_at(scenario: str, k3: float) -> SampledLoop:
-
     model = sampled_loop(scenario, overlaid())
     return replace(model, plant=replace(model.plant, k3=k3))
 

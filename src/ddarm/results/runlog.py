@@ -231,7 +231,6 @@ class _Force(_Open):
     @field_validator("direction")
     @classmethod
     def _known(cls, v: str) -> str:
-
         if v not in DIRECTIONS:
             raise ValueError(f"expected one of {', '.join(DIRECTIONS)}, got {v!r}")
         return v

@@ -216,7 +216,6 @@ class Simulation:
 
     @controller.setter
     def controller(self, law: Controller) -> None:
-
         period = getattr(law, "period_s", self.period_s)
         if abs(period - self.period_s) > 1e-12:
             raise InputError(

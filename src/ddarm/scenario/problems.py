@@ -90,7 +90,6 @@ def _dataclass_at(cls: type, path: list[str]) -> type | None:
 def gain_problems(
     exc: ValidationError, gains_cls: type, prefix: str = "controller.gains."
 ) -> list[tuple[str, str]]:
-
     out = []
     for key, msg in validation_problems(exc, None, prefix):
         if msg == "unknown key":

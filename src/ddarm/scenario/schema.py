@@ -146,13 +146,11 @@ class PlantConfig(_Strict):
     @field_validator("variant")
     @classmethod
     def _known_variant(cls, v: str) -> str:
-
         return _one_of(v, VARIANTS)
 
     @field_validator("environment")
     @classmethod
     def _known_environment(cls, v: str) -> str:
-
         if v != NONE and paths.locate("environment", v) is None:
             if v.endswith(".xml"):
                 raise ValueError(f"no such environment file {v!r}")

@@ -214,7 +214,6 @@ def analyze(
 
 
 def _linearize(plant: str, scen_sets: list[str], params: FourthOrderParams) -> dict[str, Any]:
-
     if plant in PRESETS:
         raise ScenarioError("--linearize", [("--plant", "needs a scenario, e.g. ch2_tap_test")])
     rs = load_scenario(plant, [*scen_sets, "plant.ideal=true", "sensors.force_noise_N=0.0"])
@@ -232,7 +231,6 @@ def _linearize(plant: str, scen_sets: list[str], params: FourthOrderParams) -> d
 
 
 def _simulate(plant: str, law: str, grid: np.ndarray, scen_sets: list[str]) -> dict[str, Any]:
-
     if plant in PRESETS:
         raise ScenarioError(
             "--simulate", [("--plant", "needs a scenario, e.g. ch6_fig6_1_proportional")]

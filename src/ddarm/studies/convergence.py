@@ -75,7 +75,6 @@ def steel_study(dt_s: float = 1.0 / 12000.0) -> list[ConvergenceRow]:
 
 
 def main() -> None:
-
     for dt in (1.0 / 3000.0, 1.0 / 1500.0):
         table = Table(title=f"implicitfast, dt = 1/{round(1 / dt)} s against dt/2")
         for col in ("scenario", "metric", "dt", "dt/2", "difference"):

@@ -212,6 +212,5 @@ def law_damping_Ns_per_m(log: RunLog) -> float:
 
 
 def _direction(log: RunLog) -> np.ndarray:
-
     ref = log.scenario["reference"].get("force") or {"direction": "-z"}
     return np.array(DIRECTIONS[ref["direction"]])
