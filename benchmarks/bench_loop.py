@@ -4,8 +4,10 @@ Bare physics: ``mj_step`` with the same model and the same substeps per tick, re
 torques the loop sent to the motors, tick by tick: the same trajectory and the same contacts,
 so the ratio is what the loop adds to the physics. Full loop: sensors, Pinocchio, controller
 and recording (``ddarm.run.loop.run``'s tick loop, the time it reports as ``wall_time_s``).
-Targets: full / bare <= 1.3 on the 10 s press; <= 1.5 on ``full_task`` (9 s: potentials in
-free space, then impact, blend and integral force control; issue 12). The two are timed
+Targets: full / bare <= 1.2 on the 10 s press; <= 1.4 on ``full_task`` (9 s: potentials in
+free space, then impact, blend and integral force control; issue 26). Both run through the tick
+compiled whole (``ddarm.run.compiled_tick``); the general tick, which a user's law takes, is
+timed too, outside the targets. The two are timed
 alternately, and each reported as the best of ``REPEATS`` runs, so that a busy machine slows
 both alike; the median of the per-pair ratios is printed too.
 
@@ -32,10 +34,12 @@ from ddarm.scenario import load_scenario
 REPEATS = 25
 #: (scenario, its duration [s], Pinocchio reuse on, the target ratio or None)
 CASES = (
-    ("press_soft", 10.0, True, 1.3),
+    ("press_soft", 10.0, True, 1.2),
     ("press_soft", 10.0, False, None),
-    ("full_task", 9.0, True, 1.5),
+    ("full_task", 9.0, True, 1.4),
 )
+#: (scenario, duration [s]): the same runs through the general tick (a user's Python law)
+GENERAL = (("press_soft", 10.0), ("full_task", 9.0))
 
 
 def bare_physics(sim: loop.Simulation, tau_Nm: np.ndarray | None = None) -> float:
@@ -57,7 +61,12 @@ def bare_physics(sim: loop.Simulation, tau_Nm: np.ndarray | None = None) -> floa
 
 
 def compare(
-    name: str, duration_s: float, reuse: bool, target: float | None, repeats: int = REPEATS
+    name: str,
+    duration_s: float,
+    reuse: bool,
+    target: float | None,
+    repeats: int = REPEATS,
+    compiled: bool = True,
 ) -> None:
     over = [f"duration_s={duration_s:g}"]
     loop.run(loop.build(load_scenario(name, ["duration_s=0.1"])))  # compile, warm up
@@ -67,6 +76,7 @@ def compare(
         bare_times.append(bare_physics(loop.build(load_scenario(name, over)), tau))
         sim = loop.build(load_scenario(name, over))
         sim.sensors.reuse_unchanged = reuse
+        sim.compiled = compiled
         t0 = time.perf_counter()
         log = loop.run(sim)
         whole_times.append(time.perf_counter() - t0)
@@ -76,6 +86,7 @@ def compare(
     q = log.arrays["q_meas"]
     reused = float(np.mean(np.all(q[1:] == q[:-1], axis=1)))
     how = "" if reuse else ", Pinocchio called on every tick"
+    how += "" if compiled else ", the general tick (as a user's Python law runs)"
     print(f"{name}, {log.sim_time_s:.0f} s simulated, {repeats} alternating runs{how}")
     print(f"  bare physics : best {bare:.3f} s  (real-time factor {log.sim_time_s / bare:.1f})")
     print(f"  full loop    : best {full:.3f} s  (real-time factor {log.sim_time_s / full:.1f})")
@@ -117,6 +128,8 @@ def scipy_path() -> None:
 def main() -> None:
     for case in CASES:
         compare(*case)
+    for name, duration_s in GENERAL:
+        compare(name, duration_s, True, None, repeats=7, compiled=False)
     scipy_path()
 
 

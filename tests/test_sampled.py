@@ -26,7 +26,7 @@ def test_the_model_takes_the_loops_own_schedule_and_integrator():
     sim = loop.build(load_scenario("ch6_fig6_2_integral"))
     steps, _ = sim.sensors.force_schedule(3, sim.period_s, sim.plant.dt_s)
     assert m.sample_offsets_s == tuple(j * sim.plant.dt_s for j in steps)
-    f = sim.controller.core._integrator
+    f = sim.controller.core.integrator
     assert m.integrator_b == tuple(f.b) and m.integrator_a == tuple(f.a)
     assert m.integrator_b == (0.0, pytest.approx(1 / 300)) and m.integrator_a == (1.0, -1.0)
     assert m.velocity_cycles == 5 and m.torque_scale == 0.97

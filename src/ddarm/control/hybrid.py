@@ -166,11 +166,12 @@ class ExplicitForceLaw:
     ) -> None:
         self.k_ff, self.k_fp, self.k_fi, self.kv = k_ff, k_fp, k_fi, kv_Ns_per_m
         self.anti_windup_N = anti_windup_N
-        self._integrator = DiscreteFilter([1.0], [1.0, 0.0], period_s)
+        #: the integral's filter (its coefficients and state: the compiled tick's operands)
+        self.integrator = DiscreteFilter([1.0], [1.0, 0.0], period_s)
         self.integral = np.zeros(3)  # ∫(f_c − f_m) dt [N·s], updated in place
 
     def reset(self) -> None:
-        self._integrator.reset()
+        self.integrator.reset()
         self.integral[:] = 0.0
 
     def retune_integral(self, k_fi: float) -> None:
@@ -182,7 +183,7 @@ class ExplicitForceLaw:
         if self.k_fi != 0.0:
             ratio = self.k_fi / k_fi
             self.integral *= ratio
-            self._integrator.state[:] *= ratio
+            self.integrator.state[:] *= ratio
         self.k_fi = k_fi
 
     def integral_limit(self) -> float:
@@ -195,7 +196,7 @@ class ExplicitForceLaw:
     def __call__(self, f_c: np.ndarray, f_m: np.ndarray, xd: np.ndarray) -> np.ndarray:
         k_fi = self.k_fi
         lim = self.integral_limit()
-        f, integ = np.empty(3), self._integrator
+        f, integ = np.empty(3), self.integrator
         explicit_force(
             self.k_ff, self.k_fp, k_fi, self.kv, f_c, f_m, xd, integ.b, integ.a, integ.state,
             self.integral, lim, f,
@@ -228,13 +229,26 @@ class ExplicitForceController(HybridController):
     def force_command(self, obs: Observation, ref: ReferenceSample, f_c: np.ndarray) -> np.ndarray:
         return self.core(f_c, obs.f_world_N, obs.xd_tool_world_m_s)
 
+    def kernel_operands(
+        self, ref: ReferenceSample, n_joints: int
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """What :func:`explicit_hybrid` takes of the law, for a tick compiled whole
+        (:mod:`ddarm.run.compiled_tick`): the PD's gain block and K_w q_w,d at ``ref``'s wrist,
+        the force gains as they act now (K_ff, K_fp, K_fi, K_v, the integral's bound), and the
+        integrator's b, a, state and ∫e, the last two updated in place by the kernel."""
+        gains, kw_qw = self._position.operands(ref, n_joints)
+        c = self.core
+        integ = c.integrator
+        force = np.array([c.k_ff, c.k_fp, c.k_fi, c.kv, c.integral_limit()])
+        return gains, kw_qw, force, integ.b, integ.a, integ.state, c.integral
+
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
         """:meth:`HybridController.compute` with :meth:`force_command`, in one compiled call
         (:func:`explicit_hybrid`)."""
         n = len(obs.q)
         gains, kw_qw = self._position.operands(ref, n)
         c = self.core
-        integ = c._integrator
+        integ = c.integrator
         f, tau = np.empty(3), np.empty(n)
         explicit_hybrid(
             gains, kw_qw, ref.x_world_m, obs.x_tool_world_m, ref.xd_world_m_s,

@@ -130,6 +130,11 @@ class PositionController(Controller):
     def setup(self) -> None:
         self._law = PositionLaw(self.gains)
 
+    def kernel_operands(self, ref: ReferenceSample, n_joints: int) -> tuple[np.ndarray, np.ndarray]:
+        """What :func:`pd_law` takes of the law, for a tick compiled whole
+        (:mod:`ddarm.run.compiled_tick`): the gain block and K_w q_w,d at ``ref``'s wrist."""
+        return self._law.operands(ref, n_joints)
+
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
         f, tau = self._law(obs, ref)
         return Command(f, tau)

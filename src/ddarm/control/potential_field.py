@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import field
-from typing import Annotated
+from typing import Annotated, Any
 
 import numpy as np
 from pydantic import Field
@@ -119,6 +119,19 @@ class PotentialFieldController(Controller):
                 g.well_s_m,
                 g.max_force_N,
             )
+
+    def kernel_operands(self, ref: ReferenceSample, n_joints: int) -> tuple[Any, ...] | None:
+        """What the compiled call of :meth:`compute` takes of the law, for a tick compiled
+        whole (:mod:`ddarm.run.compiled_tick`), or None where the law takes the numpy path or
+        has obstacles that move: the PD's gain block and K_w q_w,d at ``ref``'s wrist (the
+        wrist's torques), the damping, the fixed goal (NaN: the reference position), the
+        well's (kind, k, s, force limit), and the packed obstacles with their warm K."""
+        if not self._fused or self._moving_rows:
+            return None
+        gains, kw_qw = self._position.operands(ref, n_joints)
+        goal = np.full(3, np.nan) if self._goal is None else self._goal
+        well = self._well_args
+        return gains, kw_qw, self._damping, goal, well, self._F, self._I, self._fused_warm
 
     def position_axes(self, mode: Mode, force_axes: np.ndarray) -> np.ndarray:
         # the well pulls to the goal and the obstacles push: no axis follows the path, but z

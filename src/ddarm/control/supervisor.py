@@ -160,7 +160,44 @@ class Supervisor(Controller):
         self._axes_src: np.ndarray | None = None  # the force axes _held was made for
         self._held: tuple[np.ndarray, np.ndarray] = (np.zeros(3), np.ones(3))
 
-    def _switch(self, t: float, to: Mode, force: float | None) -> None:
+    @property
+    def every_ticks(self) -> int:
+        """Ticks between the supervisor's decisions (``rate_hz`` at the loop's period)."""
+        return self._every
+
+    @property
+    def ticks(self) -> int:
+        """The ticks computed since the last reset."""
+        return self._tick
+
+    @property
+    def contact_time_s(self) -> float:
+        """When the last contact was made [s]."""
+        return self._contact_t
+
+    @property
+    def contact_gains(self) -> tuple[float, float, float] | None:
+        """The contact law's own (K_ff, K_fp, K_fi), which a blend moves away from and the
+        end of a blend or a contact loss restores (None: a contact law that does not blend)."""
+        return self._contact_gains
+
+    @property
+    def contact_point(self) -> np.ndarray | None:
+        """Where the tool was at the last contact (3,) [m], None before one."""
+        return self._x_contact
+
+    def adopt(self, ticks: float, contact_time_s: float, contact_point: np.ndarray) -> None:
+        """Take on the state a tick compiled whole (:mod:`ddarm.run.compiled_tick`) reached:
+        the ticks computed and the last contact (the mode comes by :meth:`switch`)."""
+        self._tick = int(ticks)
+        if self.mode != Mode.POSITION:
+            self._contact_t = contact_time_s
+            if self._x_contact is None or not np.array_equal(self._x_contact, contact_point):
+                self._x_contact, self._axes_src = contact_point, None
+
+    def switch(self, t: float, to: Mode, force: float | None) -> None:
+        """Switch to mode ``to`` at ``t``, logged with the measured force (None: a timed
+        switch)."""
         self.switches.append(Switch(t, self.mode.name.lower(), to.name.lower(), force))
         self.mode = to
 
@@ -171,11 +208,11 @@ class Supervisor(Controller):
                 self._contact_t = t
                 self._x_contact = self._x_now
                 self._axes_src = None
-                self._switch(t, Mode.IMPACT if self.impact is not None else Mode.FORCE, force)
+                self.switch(t, Mode.IMPACT if self.impact is not None else Mode.FORCE, force)
             return
         if g.bidirectional and force < g.down_threshold_N:
             self._restore_contact_gains()
-            self._switch(t, Mode.POSITION, force)
+            self.switch(t, Mode.POSITION, force)
 
     def _contact_reference(self, ref: ReferenceSample) -> ReferenceSample:
         """In contact the position reference along the force axes holds the contact point
@@ -202,12 +239,12 @@ class Supervisor(Controller):
             if g.blend_s > 0:
                 assert self._blend[1] is not None
                 self._blend[1].reset()
-                self._switch(t, Mode.BLEND, None)
+                self.switch(t, Mode.BLEND, None)
             else:
-                self._switch(t, Mode.FORCE, None)
+                self.switch(t, Mode.FORCE, None)
         if self.mode == Mode.BLEND and since >= g.impact_hold_s + g.blend_s:
             self._restore_contact_gains()
-            self._switch(t, Mode.FORCE, None)
+            self.switch(t, Mode.FORCE, None)
 
     def position_axes(self, mode: Mode, force_axes: np.ndarray) -> np.ndarray:
         # the phase that reports this mode: approach, impact (or contact without one), contact;

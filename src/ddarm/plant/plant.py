@@ -49,7 +49,8 @@ class Plant:
         # are contiguous in mjtWarning): checking it after each tick is one numpy call, and
         # check_stable's slow path looks at each code itself.
         codes = [code for code, _ in _BAD_STATE_WARNINGS]
-        self._bad_state_counts = self.data.warning.number[min(codes) : max(codes) + 1]
+        #: MuJoCo's counts of its bad-state warnings (a view: nonzero once one was raised)
+        self.bad_state_counts = self.data.warning.number[min(codes) : max(codes) + 1]
 
     # -- state ------------------------------------------------------------------------------
     def set_arm(self, q_arm: np.ndarray) -> None:
@@ -106,7 +107,7 @@ class Plant:
         if status == CLAMPED:
             self.clamp_count += 1
         elif status < 0:
-            self._refuse(status, tau_rows[k])
+            self.refuse(status, tau_rows[k])
 
     def torque(
         self,
@@ -123,10 +124,10 @@ class Plant:
             self._force_joints, np.zeros(len(self._ctrl)), 0, tau, f,
         )  # fmt: skip
         if status < 0:
-            self._refuse(status, tau[0])
+            self.refuse(status, tau[0])
         return tau[0]
 
-    def _refuse(self, status: int, tau_row: np.ndarray) -> None:
+    def refuse(self, status: int, tau_row: np.ndarray) -> None:
         """The error for :func:`~ddarm.plant.actuation.command_torque`'s status −1 − j: motor
         j's torque (left in ``tau_row``) is NaN or infinite."""
         j = -1 - status
@@ -160,7 +161,7 @@ class Plant:
     def check_stable(self, last_good_time_s: float) -> None:
         """Raise :class:`SimulationUnstableError` if MuJoCo flagged a bad state (a non-finite or
         huge qpos, qvel, qacc or ctrl)."""
-        if not _count_nonzero(self._bad_state_counts):
+        if not _count_nonzero(self.bad_state_counts):
             return
         w = self.data.warning
         first = first_bad_state()  # MuJoCo's own first report, where a run collects them

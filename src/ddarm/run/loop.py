@@ -34,6 +34,7 @@ from ddarm.plant.environments import environment_provenance
 from ddarm.plant.faults import PlantFaults
 from ddarm.results.recorder import Recorder, RunContext
 from ddarm.results.runlog import RunLog
+from ddarm.run import compiled_tick
 from ddarm.run.reference import ForceProfile, PositionPath, References, ReferenceSchedule
 from ddarm.scenario import ResolvedScenario, load_scenario
 from ddarm.scenario.schema import DIRECTIONS
@@ -141,6 +142,10 @@ class Simulation:
     controller; :meth:`reset` (called by the first :meth:`step` or :meth:`run` if not before)
     puts the arm at its start and the sensors and controller at their initial state.
     """
+
+    #: Run to the end through the tick compiled whole where the law and sensors allow
+    #: (:mod:`ddarm.run.compiled_tick`: the same bits); False takes the general tick always.
+    compiled = True
 
     def __init__(
         self,
@@ -383,11 +388,7 @@ class Simulation:
         rec_law = rec.telemetry if len(rec.telemetry_names) else None
         law_values = ctrl.telemetry_values
         names = rec.telemetry_names
-        # tick -> [(body, force)]: the disturbances switched on or off at that tick
-        switches: dict[int, list[tuple[int, np.ndarray]]] = {}
-        for first, last, body, f in self.disturbance_ticks:
-            switches.setdefault(first, []).append((body, f))
-            switches.setdefault(last, []).append((body, np.zeros(3)))
+        switches = self.disturbance_switches()
         observe, sample, compute, ref_at = (
             sensors.observe,
             sensors.sample_force,
@@ -470,6 +471,20 @@ class Simulation:
 
         return tick
 
+    def disturbance_switches(self) -> dict[int, list[tuple[int, np.ndarray]]]:
+        """tick -> [(body, force)]: the disturbances switched on or off at that tick."""
+        switches: dict[int, list[tuple[int, np.ndarray]]] = {}
+        for first, last, body, f in self.disturbance_ticks:
+            switches.setdefault(first, []).append((body, f))
+            switches.setdefault(last, []).append((body, np.zeros(3)))
+        return switches
+
+    @property
+    def recorder(self) -> Recorder:
+        """The run's columns as the tick fills them."""
+        self._ensure_started()
+        return self._recorder
+
     def step(self, command: Command | None = None) -> Observation | None:
         """Run one tick: with the simulation's controller, or with ``command`` (an outside
         agent's :class:`~ddarm.control.Command`: the Cartesian force at the tool and the joint
@@ -529,6 +544,9 @@ class Simulation:
             ends = sorted(int(b) for b in chunk_ticks if 0 < b <= n)
         chunk = iter([*ends, -1])
         tick, obs = self._tick, self._obs
+        whole = compiled_tick.make_tick(self, self._k) if self.compiled else None
+        if whole is not None and self.error is None and self._k < n:
+            tick = whole  # type: ignore[assignment]  # the same bits, two compiled calls a tick
         wall0 = time.perf_counter()
         with toollogs.mujoco_messages() as mujoco_said:  # summarized, not streamed
             try:

@@ -52,9 +52,11 @@ class SensorSuite:
         #: Reuse Pinocchio's values on a tick whose readings equal the last tick's (the same
         #: bits either way; False calls Pinocchio every tick, for benchmarks and tests).
         self.reuse_unchanged = True
-        # Pinocchio's J and H at the last readings, for a tick that reads the same (its g is
-        # the last row of the gravity column)
-        self._model_at_reading = (np.zeros((6, 6)), np.eye(4))
+        #: Pinocchio's J and H at the last readings, for a tick that reads the same (its g is
+        #: the last row of the gravity column)
+        self.model_at_reading = (np.zeros((6, 6)), np.eye(4))
+        #: the columns :meth:`start` returned (None before it)
+        self.columns: SensorColumns | None = None
         #: an accelerometer at the tool (``sensors.accelerometer``), or None
         self.accelerometer: Accelerometer | None = None
 
@@ -70,7 +72,7 @@ class SensorSuite:
         of the plant's state (the true velocity ``qd_true`` is not measured), into fresh columns of
         ``n_ticks`` rows, which are returned."""
         self._deflection = deflection_m
-        c = SensorColumns.zeros(n_ticks, len(q_true))
+        c = self.columns = SensorColumns.zeros(n_ticks, len(q_true))
         self.resolvers.bind(q_true, c.q)
         self.velocity.bind(c.q, c.qd)
         if self.accelerometer is not None:
@@ -117,9 +119,9 @@ class SensorSuite:
         q, qd = q_all[k], qd_all[k]
         if changed or not k or not self.reuse_unchanged:
             J, g, H = evaluate(q)
-            self._model_at_reading = J, H
+            self.model_at_reading = J, H
         else:  # the same readings as last tick: the model's values are those of last tick
-            J, H = self._model_at_reading
+            J, H = self.model_at_reading
             g = g_all[k - 1]
         read_tool(H, J, qd, force.held_N, weight, g, k, x_all, xd_all, f_all, g_all)
         if offset is not None:

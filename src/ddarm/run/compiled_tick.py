@@ -1,0 +1,618 @@
+"""The tick compiled whole, for a run to the end of a shipped explicit force law.
+
+The loop's general tick (:meth:`~ddarm.run.loop.Simulation._make_tick`) builds a
+:class:`~ddarm.sensing.Observation` and a :class:`~ddarm.control.ReferenceSample`, calls the
+law's ``compute`` and hands its :class:`~ddarm.control.Command` to the motors: a dozen Python
+calls a tick, each a few hundred nanoseconds, which add a third to the physics of a press.
+Where the law's command is itself one compiled kernel (an
+:class:`~ddarm.control.hybrid.ExplicitForceController` that overrides neither ``compute`` nor
+``force_command``: open-loop, proportional, integral, proportional-integral force control)
+and the sensors are the DD Arm II's own (:class:`~ddarm.sensing.suite.SensorSuite`, without
+an accelerometer, a latency or an offset fault), :func:`make_tick` gives a tick of two
+compiled calls instead:
+
+- :func:`act`: the tool reading through the model (:func:`~ddarm.sensing.tick.read_tool`),
+  the law (:func:`~ddarm.control.hybrid.explicit_hybrid`), the motors
+  (:func:`~ddarm.plant.actuation.command_torque`) and the row of the plant's state, straight
+  from and into the run's columns at row k;
+- :func:`sense`: the resolvers (:func:`~ddarm.sensing.resolver.quantize`) and the averaged
+  velocity (:func:`~ddarm.sensing.velocity.difference`) of the next tick,
+
+with Pinocchio called from Python between them only when a reading changed, and the physics
+stepped (split at the force sample) as the general tick steps it. The kernels are the
+general path's own, called in the same order on the same arrays, so the run's arrays are the
+same bits either way (a test compares them); a run stepped with
+:meth:`~ddarm.run.loop.Simulation.step`, an outside agent's command, a user's law, a posture
+hold or other sensors take the general tick.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from functools import partial
+from typing import TYPE_CHECKING, Any
+
+import numba
+import numpy as np
+
+from ddarm.control.controller import Mode, ReferenceSample
+from ddarm.control.hybrid import ExplicitForceController, explicit_hybrid
+from ddarm.control.position import PositionController, pd_law
+from ddarm.control.potential_field import PotentialFieldController
+from ddarm.control.supervisor import Supervisor
+from ddarm.plant.actuation import CLAMPED, command_torque
+from ddarm.plant.plant import Plant
+from ddarm.potentials.compiled import potential_field_force
+from ddarm.sensing.resolver import quantize
+from ddarm.sensing.suite import SensorSuite
+from ddarm.sensing.tick import read_tool
+from ddarm.sensing.velocity import difference
+
+if TYPE_CHECKING:
+    from ddarm.run.loop import Simulation
+
+#: A compiled tick: (k, the observation the general tick would take, None) -> None.
+CompiledTick = Callable[[int, object, None], None]
+
+
+#: :func:`sense`'s flags: a resolver reading changed; MuJoCo counted a bad state.
+CHANGED, BAD_STATE = 1, 2
+
+
+@numba.njit(cache=True)
+def sense(
+    k: int,
+    q_true: np.ndarray,
+    inv_resolution: np.ndarray,
+    resolution: np.ndarray,
+    last: np.ndarray,
+    q_all: np.ndarray,
+    ring: np.ndarray,
+    past: np.ndarray,
+    inv_span_s: np.ndarray,
+    qd_all: np.ndarray,
+    bad_state_counts: np.ndarray,
+) -> int:
+    """Tick ``k``'s resolver readings and averaged velocity into rows k of ``q_all`` and
+    ``qd_all`` (:func:`quantize`, then :func:`difference`); returns :data:`CHANGED` where a
+    reading changed, plus :data:`BAD_STATE` where one of MuJoCo's bad-state warnings has
+    been counted (the plant's stability check then looks)."""
+    flags = CHANGED if quantize(q_true, inv_resolution, resolution, last, q_all, k) else 0
+    difference(q_all, ring, past, inv_span_s, qd_all, k)
+    for i in range(bad_state_counts.shape[0]):
+        if bad_state_counts[i]:
+            return flags | BAD_STATE
+    return flags
+
+
+#: Where :func:`act`'s ``consts`` (one array: fewer operands to pass each tick) keeps the run's
+#: constants: the force direction, the force axes, the tool weight, the force gains (K_ff, K_fp,
+#: K_fi, K_v, the integral's bound), then the motors' limits and K_w q_w,d, one per joint each.
+DIRECTION, AXES, WEIGHT, FORCE_GAINS, LIMITS = 0, 3, 6, 9, 14
+
+
+@numba.njit(cache=True, inline="always")
+def read_row(
+    k: int,
+    t_s: float,
+    last_gravity: bool,
+    H_tool_world: np.ndarray,
+    J_tool_world: np.ndarray,
+    gravity_Nm: np.ndarray,
+    held_tool_N: np.ndarray,
+    weight_world_N: np.ndarray,
+    held_time_s: float,
+    qd_all: np.ndarray,
+    x_all: np.ndarray,
+    xd_all: np.ndarray,
+    f_all: np.ndarray,
+    g_all: np.ndarray,
+    age_all: np.ndarray,
+) -> None:
+    """The tool's reading at row k (the sensors' ``observe`` after the resolvers and
+    velocity): :func:`read_tool` with the model's pose, Jacobian and gravity torques (those of
+    row k − 1 where ``last_gravity``: the readings did not change), and the sample's age."""
+    g = g_all[k - 1] if last_gravity else gravity_Nm
+    read_tool(
+        H_tool_world, J_tool_world, qd_all[k], held_tool_N, weight_world_N, g, k, x_all, xd_all,
+        f_all, g_all,
+    )  # fmt: skip
+    age_all[k] = t_s - held_time_s
+
+
+@numba.njit(cache=True, inline="always")
+def drive(
+    k: int,
+    f: np.ndarray,
+    tau: np.ndarray,
+    g_all: np.ndarray,
+    J_tool_world: np.ndarray,
+    limit_Nm: np.ndarray,
+    force_joints: int,
+    ctrl: np.ndarray,
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    rec_qpos: np.ndarray,
+    rec_qvel: np.ndarray,
+    rec_tau: np.ndarray,
+    rec_f: np.ndarray,
+) -> int:
+    """The motors (:func:`command_torque`) and, unless the torque was not finite, the plant's
+    state into row k of ``rec_qpos`` and ``rec_qvel``; :func:`command_torque`'s status."""
+    status = command_torque(
+        tau, g_all[k], f, J_tool_world, limit_Nm, force_joints, ctrl, k, rec_tau, rec_f
+    )
+    if status >= 0:
+        for i in range(qpos.shape[0]):
+            rec_qpos[k, i] = qpos[i]
+        for i in range(qvel.shape[0]):
+            rec_qvel[k, i] = qvel[i]
+    return status
+
+
+@numba.njit(cache=True)
+def act(
+    q_all: np.ndarray,
+    qd_all: np.ndarray,
+    x_all: np.ndarray,
+    xd_all: np.ndarray,
+    f_all: np.ndarray,
+    g_all: np.ndarray,
+    age_all: np.ndarray,
+    x_ref_all: np.ndarray,
+    xd_ref_all: np.ndarray,
+    force_ref_all: np.ndarray,
+    consts: np.ndarray,
+    pd_gains: np.ndarray,
+    b: np.ndarray,
+    a: np.ndarray,
+    z: np.ndarray,
+    integral: np.ndarray,
+    force_joints: int,
+    ctrl: np.ndarray,
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    rec_qpos: np.ndarray,
+    rec_qvel: np.ndarray,
+    rec_tau: np.ndarray,
+    rec_f: np.ndarray,
+    held_tool_N: np.ndarray,
+    k: int,
+    t_s: float,
+    read: bool,
+    last_gravity: bool,
+    H_tool_world: np.ndarray,
+    J_tool_world: np.ndarray,
+    gravity_Nm: np.ndarray,
+    held_time_s: float,
+) -> int:
+    """Tick ``k`` of an explicit force law, from the readings to the motors: with ``read``,
+    the tool's reading (:func:`read_row`); the law (:func:`explicit_hybrid`); the motors and
+    the state's row (:func:`drive`), whose status it returns. ``consts`` is laid out as
+    :data:`DIRECTION` says."""
+    n = q_all.shape[1]
+    direction, axes = consts[DIRECTION : DIRECTION + 3], consts[AXES : AXES + 3]
+    fg = consts[FORCE_GAINS : FORCE_GAINS + 5]
+    limit_Nm, kw_qw_ref = consts[LIMITS : LIMITS + n], consts[LIMITS + n : LIMITS + 2 * n]
+    if read:
+        read_row(
+            k, t_s, last_gravity, H_tool_world, J_tool_world, gravity_Nm, held_tool_N,
+            consts[WEIGHT : WEIGHT + 3], held_time_s, qd_all, x_all, xd_all, f_all, g_all,
+            age_all,
+        )  # fmt: skip
+    f = np.empty(3)
+    tau = np.empty(n)
+    explicit_hybrid(
+        pd_gains, kw_qw_ref, x_ref_all[k], x_all[k], xd_ref_all[k], xd_all[k], q_all[k],
+        qd_all[k], axes, force_ref_all[k], direction, fg[0], fg[1], fg[2], fg[3], f_all[k], b,
+        a, z, integral, fg[4], f, tau,
+    )  # fmt: skip
+    return drive(
+        k, f, tau, g_all, J_tool_world, limit_Nm, force_joints, ctrl, qpos, qvel, rec_qpos,
+        rec_qvel, rec_tau, rec_f,
+    )  # fmt: skip
+
+
+#: The supervisor's state in :func:`act_supervised`'s ``state``: its tick count, its mode,
+#: the time of contact, the contact point (3), whether there is one, and the number of
+#: switches this tick took (their rows in ``events``).
+S_TICK, S_MODE, S_CONTACT_T, S_CONTACT_X, S_CONTACT, S_SWITCHES = 0, 1, 2, 3, 6, 7
+#: Its settings in ``settings``: ticks between decisions, the up and down thresholds [N],
+#: bidirectional (0/1), the impact hold and the blend [s], an impact law (0/1), the approach's
+#: kind (:data:`APPROACH_POTENTIALS` or :data:`APPROACH_PD`), whether the well's goal is fixed.
+P_EVERY, P_UP, P_DOWN, P_BIDIRECTIONAL, P_HOLD, P_BLEND, P_IMPACT, P_APPROACH = range(8)
+APPROACH_POTENTIALS, APPROACH_PD = 0, 1
+#: A phase's force gains in ``gains`` rows (impact, contact): K_ff, K_fp, K_fi, K_v, the
+#: integral's anti-windup bound [N] (NaN: none); ``contact_own`` holds the contact law's own
+#: K_ff, K_fp, K_fi, restored after a blend and on contact loss.
+G_KFI, G_KV, G_WINDUP = 2, 3, 4
+
+
+@numba.njit(cache=True, inline="always")
+def integral_bound(k_fi: float, anti_windup_N: float) -> float:
+    """:meth:`~ddarm.control.hybrid.ExplicitForceLaw.integral_limit`: the bound on ∫e."""
+    if not np.isnan(anti_windup_N) and k_fi != 0.0:
+        return anti_windup_N / abs(k_fi)
+    return np.inf
+
+
+@numba.njit(cache=True, inline="always")
+def log_switch(events: np.ndarray, count: int, state: np.ndarray, to: int, force: float) -> int:
+    """Row ``count`` of ``events`` (from, to, force or NaN); the mode set; the new count."""
+    events[count, 0] = state[S_MODE]
+    events[count, 1] = to
+    events[count, 2] = force
+    state[S_MODE] = to
+    return count + 1
+
+
+@numba.njit(cache=True)
+def act_supervised(
+    q_all: np.ndarray,
+    qd_all: np.ndarray,
+    x_all: np.ndarray,
+    xd_all: np.ndarray,
+    f_all: np.ndarray,
+    g_all: np.ndarray,
+    age_all: np.ndarray,
+    x_ref_all: np.ndarray,
+    xd_ref_all: np.ndarray,
+    force_ref_all: np.ndarray,
+    consts: np.ndarray,
+    state: np.ndarray,
+    settings: np.ndarray,
+    events: np.ndarray,
+    pd_gains: np.ndarray,
+    kw_qw_ref: np.ndarray,
+    gains: np.ndarray,
+    contact_own: np.ndarray,
+    b_impact: np.ndarray,
+    a_impact: np.ndarray,
+    z_impact: np.ndarray,
+    integral_impact: np.ndarray,
+    b_contact: np.ndarray,
+    a_contact: np.ndarray,
+    z_contact: np.ndarray,
+    integral_contact: np.ndarray,
+    well: np.ndarray,
+    obstacles_F: np.ndarray,
+    obstacles_I: np.ndarray,
+    obstacles_K: np.ndarray,
+    force_joints: int,
+    ctrl: np.ndarray,
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    rec_qpos: np.ndarray,
+    rec_qvel: np.ndarray,
+    rec_tau: np.ndarray,
+    rec_f: np.ndarray,
+    held_tool_N: np.ndarray,
+    k: int,
+    t_s: float,
+    read: bool,
+    last_gravity: bool,
+    H_tool_world: np.ndarray,
+    J_tool_world: np.ndarray,
+    gravity_Nm: np.ndarray,
+    held_time_s: float,
+) -> int:
+    """Tick ``k`` of the hybrid supervisor (:class:`~ddarm.control.supervisor.Supervisor`,
+    Fig. 6.13) and its phase laws, from the readings to the motors: the same decisions, in
+    the same order, on the same arithmetic as its ``compute``.
+
+    Per phase (approach, impact, contact) a row of ``pd_gains`` (3, 4, joints) and
+    ``kw_qw_ref`` (3, joints); per force phase (impact, contact) a row of ``gains`` and the
+    law's own integral filter (b, a, state and ∫e, updated in place); ``well`` holds the
+    approach's damping (3), its fixed goal (3, NaN: the reference), and its well's kind, k, s
+    and force limit. The switches taken go to the rows of ``events`` (from, to, force or NaN),
+    their number to ``state[S_SWITCHES]``; returns :func:`drive`'s status.
+    """
+    n = q_all.shape[1]
+    direction, axes = consts[DIRECTION : DIRECTION + 3], consts[AXES : AXES + 3]
+    limit_Nm = consts[LIMITS : LIMITS + n]
+    if read:
+        read_row(
+            k, t_s, last_gravity, H_tool_world, J_tool_world, gravity_Nm, held_tool_N,
+            consts[WEIGHT : WEIGHT + 3], held_time_s, qd_all, x_all, xd_all, f_all, g_all,
+            age_all,
+        )  # fmt: skip
+    x, xd, f_m = x_all[k], xd_all[k], f_all[k]
+    count = 0
+    contact = gains[1]
+    tick = int(state[S_TICK])
+    if tick % int(settings[P_EVERY]) == 0:  # the decision (Supervisor._decide)
+        force = direction[0] * f_m[0] + direction[1] * f_m[1] + direction[2] * f_m[2]
+        if state[S_MODE] == 0:  # position
+            if force > settings[P_UP]:
+                state[S_CONTACT_T] = t_s
+                for i in range(3):
+                    state[S_CONTACT_X + i] = x[i]
+                state[S_CONTACT] = 1.0
+                count = log_switch(events, count, state, 1 if settings[P_IMPACT] else 3, force)
+        elif settings[P_BIDIRECTIONAL] and force < settings[P_DOWN]:
+            for i in range(3):
+                contact[i] = contact_own[i]
+            count = log_switch(events, count, state, 0, force)
+    state[S_TICK] = tick + 1
+    mode = state[S_MODE]
+    if mode == 1 or mode == 2:  # timed (Supervisor._timed)
+        since = t_s - state[S_CONTACT_T]
+        if mode == 1 and since >= settings[P_HOLD]:
+            if settings[P_BLEND] > 0:
+                z_contact[:, :] = 0.0  # the contact law's integral starts at the blend
+                integral_contact[:] = 0.0
+                count = log_switch(events, count, state, 2, np.nan)
+            else:
+                count = log_switch(events, count, state, 3, np.nan)
+        if state[S_MODE] == 2 and since >= settings[P_HOLD] + settings[P_BLEND]:
+            for i in range(3):
+                contact[i] = contact_own[i]
+            count = log_switch(events, count, state, 3, np.nan)
+    mode = state[S_MODE]
+    f = np.empty(3)
+    tau = np.empty(n)
+    x_ref, xd_ref = x_ref_all[k], xd_ref_all[k]
+    if mode == 0:  # the approach
+        pd_law(pd_gains[0], kw_qw_ref[0], x_ref, x, xd_ref, xd, q_all[k], qd_all[k], f, tau)
+        if settings[P_APPROACH] == APPROACH_POTENTIALS:
+            goal = x_ref if np.isnan(well[3]) else well[3:6]
+            potential_field_force(
+                x, xd, goal, well[0:3], int(well[6]), well[7], well[8], well[9], obstacles_F,
+                obstacles_I, obstacles_K, f,
+            )  # fmt: skip
+    else:  # the contact reference: the force axes hold the contact point
+        xc = np.empty(3)
+        xdc = np.empty(3)
+        for i in range(3):
+            free = 1.0 - axes[i]
+            xc[i] = axes[i] * state[S_CONTACT_X + i] + free * x_ref[i]
+            xdc[i] = free * xd_ref[i]
+        p = 1 if mode == 1 else 2  # impact, or the contact law (blended or not)
+        row = gains[p - 1]
+        if mode == 2:  # the blend (Fig. 6.13)
+            s = (t_s - state[S_CONTACT_T] - settings[P_HOLD]) / settings[P_BLEND]
+            s = min(max(s, 0.0), 1.0)
+            impact = gains[0]
+            row[0] = (1 - s) * impact[0] + s * contact_own[0]
+            row[1] = (1 - s) * impact[1] + s * contact_own[1]
+            row[2] = s * contact_own[2]
+        if mode == 1:
+            b, a, z, integral = b_impact, a_impact, z_impact, integral_impact
+        else:
+            b, a, z, integral = b_contact, a_contact, z_contact, integral_contact
+        explicit_hybrid(
+            pd_gains[p], kw_qw_ref[p], xc, x, xdc, xd, q_all[k], qd_all[k], axes,
+            force_ref_all[k], direction, row[0], row[1], row[G_KFI], row[G_KV], f_m, b, a, z,
+            integral, integral_bound(row[G_KFI], row[G_WINDUP]), f, tau,
+        )  # fmt: skip
+    state[S_SWITCHES] = count
+    return drive(
+        k, f, tau, g_all, J_tool_world, limit_Nm, force_joints, ctrl, qpos, qvel, rec_qpos,
+        rec_qvel, rec_tau, rec_f,
+    )  # fmt: skip
+
+
+def unchanged(law: object, base: type, *methods: str) -> bool:
+    """``law``'s ``methods`` are ``base``'s own: neither its class nor the instance (a test's
+    patch, a user's wrapper) replaces them."""
+    cls = type(law)
+    own = vars(law) if hasattr(law, "__dict__") else {}
+    return all(getattr(cls, m) is getattr(base, m) and m not in own for m in methods)
+
+
+def explicit(law: object) -> bool:
+    """A shipped explicit force law whose command is :func:`explicit_hybrid` alone."""
+    return (
+        isinstance(law, ExplicitForceController)
+        and unchanged(law, ExplicitForceController, "compute", "force_command")
+        and not law.telemetry
+    )
+
+
+def approach_kind(law: object, ref: object, n_joints: int) -> int | None:
+    """The kind of a supervisor's approach law the compiled tick plays, or None."""
+    if type(law) is PositionController:
+        return APPROACH_PD
+    if (
+        type(law) is PotentialFieldController and law.kernel_operands(ref, n_joints) is not None  # type: ignore[arg-type]
+    ):
+        return APPROACH_POTENTIALS
+    return None
+
+
+def compiles(sim: Simulation) -> bool:
+    """Whether ``sim``'s run to the end takes the compiled tick (see the module)."""
+    law, sensors = sim.controller, sim.sensors
+    sensed = (
+        type(sensors) is SensorSuite
+        and unchanged(sensors, SensorSuite, "observe", "sample_force")
+        and unchanged(sim.plant, Plant, "actuate", "check_stable", "stepper")
+        and sensors.accelerometer is None
+        and sensors.force_offset is None
+        and not sensors.force.delayed
+        and sim.posture is None
+    )
+    if not sensed:
+        return False
+    if explicit(law):
+        return True
+    return (
+        type(law) is Supervisor
+        and unchanged(law, Supervisor, "compute")
+        and not law.telemetry
+        and (law.impact is None or explicit(law.impact))
+        and explicit(law.contact)
+        and approach_kind(law.approach, sim.reference_schedule.sample(0), sim.plant.layout.n_arm)
+        is not None
+    )
+
+
+def make_tick(sim: Simulation, k_first: int) -> CompiledTick | None:
+    """The compiled tick of ``sim``'s run to the end from tick ``k_first`` (whose readings the
+    general path has taken), or None where the run takes the general tick."""
+    if not compiles(sim):
+        return None
+    law, sensors = sim.controller, sim.sensors
+    assert isinstance(sensors, SensorSuite)
+    plant, rec, refs = sim.plant, sim.recorder, sim.reference_schedule
+    d, lay = plant.data, plant.layout
+    n, nsub, period = sim.n_ticks, sim.substeps, sim.period_s
+    sample_step, sample_time = sensors.force_schedule(n, period, plant.dt_s)
+    c, vel, force = sensors.resolvers, sensors.velocity, sensors.force
+    cols = sensors.columns
+    assert cols is not None  # the run has started
+    q_all, qd_all = cols.q, cols.qd  # the columns the general tick's views point into
+    q_true = d.qpos[lay.arm_qpos]  # a view (the arm's joints are contiguous)
+    common = (
+        q_all, qd_all, cols.x_tool_world_m, cols.xd_tool_world_m_s, cols.f_world_N,
+        cols.gravity_Nm, cols.force_age_s, refs.x_world_m, refs.xd_world_m_s,
+        np.ascontiguousarray(refs.force_N, dtype=np.float64),
+    )  # fmt: skip
+    motors = (lay.force_joints, d.ctrl, d.qpos, d.qvel, rec.qpos, rec.qvel, rec.tau_Nm,
+              rec.force_cmd_world_N, force.held_N)  # fmt: skip
+    ref0 = refs.sample(k_first)
+
+    def consts(force_gains: np.ndarray, kw_qw: np.ndarray) -> np.ndarray:
+        return np.concatenate([
+            refs.direction_world, refs.force_axes, sensors.weight_compensation_N, force_gains,
+            plant.torque_limit_Nm, kw_qw,
+        ]).astype(np.float64)  # fmt: skip
+
+    on_switch: Callable[[float], None] | None = None
+    if isinstance(law, Supervisor):
+        kernel, on_switch = _supervised(law, ref0, lay.n_arm, consts, common, motors)
+    else:
+        assert isinstance(law, ExplicitForceController)
+        pd, kw_qw, force_gains, b, a, z, integral = law.kernel_operands(ref0, lay.n_arm)
+        kernel = partial(act, *common, consts(force_gains, kw_qw), pd, b, a, z, integral, *motors)
+    rec_mode, rec_contacts, rec_tau = rec.mode.append, rec.contacts.append, rec.tau_Nm
+    step, sample, check, push = (
+        plant.stepper(),
+        sensors.sample_force,
+        plant.check_stable,
+        plant.apply_force,
+    )
+    faulty = sim.plant_faults.before_step if sim.plant_faults and sim.plant_faults.active else None
+    switches = sim.disturbance_switches()
+    reuse, evaluate, bad = sensors.reuse_unchanged, sim.arm.evaluate, plant.bad_state_counts
+    # the model's values at the last readings: J and H (and g in its data, which a tick
+    # whose readings did not change reads from row k - 1 instead)
+    J, H = sensors.model_at_reading
+    g = np.zeros(lay.n_arm)  # read only where the readings changed, after Pinocchio's call
+    read, last_gravity = False, True
+
+    def tick(k: int, obs: object, command: None) -> None:
+        nonlocal J, H, g, read, last_gravity
+        t = k * period
+        status = kernel(k, t, read, last_gravity, H, J, g, force.held_time_s)
+        if on_switch is not None:
+            on_switch(t)
+        if status:
+            if status == CLAMPED:
+                plant.clamp_count += 1
+            else:
+                plant.refuse(status, rec_tau[k])
+        if faulty is not None:
+            faulty(t)
+        if k in switches:
+            for body, f in switches[k]:
+                push(body, f)
+        rec_contacts(d.ncon)
+        rec_mode(law.mode)
+        j = sample_step[k]
+        if j < 0:
+            step(nsub)
+        else:  # split the tick at the force sample
+            if j:
+                step(j)
+            sample(sample_time[k])
+            if j < nsub:
+                step(nsub - j)
+        k1 = k + 1
+        if k1 == n:
+            check(t)
+            return
+        # the next tick's readings (the general tick's observe, less the tool's)
+        flags = sense(
+            k1, q_true, c.inv_resolution, c.resolution, c.last, q_all, vel.ring, vel.past_slot,
+            vel.inv_span_s, qd_all, bad,
+        )  # fmt: skip
+        if flags & BAD_STATE:
+            check(t)
+        last_gravity = not flags & CHANGED and reuse
+        if not last_gravity:
+            J, g, H = evaluate(q_all[k1])
+            sensors.model_at_reading = J, H
+        read = True
+
+    return tick
+
+
+def _supervised(
+    law: Supervisor,
+    ref: ReferenceSample,
+    n_joints: int,
+    consts: Callable[[np.ndarray, np.ndarray], np.ndarray],
+    common: tuple[np.ndarray, ...],
+    motors: tuple[object, ...],
+) -> tuple[Callable[..., int], Callable[[float], None]]:
+    """:func:`act_supervised` bound to ``law``'s operands, and what a tick does in Python
+    after it: the switches it took logged by the supervisor, which takes them on (its mode,
+    the contact, the contact law's gains)."""
+    approach, impact, contact = law.approach, law.impact, law.contact
+    assert isinstance(contact, ExplicitForceController)
+    kind = approach_kind(approach, ref, n_joints)
+    assert kind is not None  # compiles() checked it
+    pc, kwc, fc, b_c, a_c, z_c, int_c = contact.kernel_operands(ref, n_joints)
+    if impact is not None:
+        assert isinstance(impact, ExplicitForceController)
+        pi, kwi, fi, b_i, a_i, z_i, int_i = impact.kernel_operands(ref, n_joints)
+        windup_i = impact.core.anti_windup_N
+    else:  # never played: the contact law's in its place
+        pi, kwi, fi, b_i, a_i, z_i, int_i = pc, kwc, fc, b_c, a_c, z_c, int_c
+        windup_i = None
+    well = np.full(10, np.nan)
+    obstacles: tuple[np.ndarray, ...] = (np.zeros((1, 1)), np.zeros((1, 1), np.int64), np.zeros(1))
+    if kind == APPROACH_POTENTIALS:
+        assert isinstance(approach, PotentialFieldController)
+        ops = approach.kernel_operands(ref, n_joints)
+        assert ops is not None
+        pa, kwa, damping, goal, well_args = ops[:5]
+        obstacles = tuple(ops[5:])
+        well[:] = [*damping, *goal, *well_args]
+    else:
+        assert isinstance(approach, PositionController)
+        pa, kwa = approach.kernel_operands(ref, n_joints)
+    g = law.gains
+    settings = np.array([law.every_ticks, g.up_threshold_N, g.down_threshold_N,
+                         float(g.bidirectional), g.impact_hold_s, g.blend_s,
+                         float(impact is not None), float(kind)])  # fmt: skip
+    own = np.array(law.contact_gains or contact.force_gains())  # its own, not a blend's
+
+    def row(force_gains: np.ndarray, windup: float | None) -> list[float]:
+        return [*force_gains[:4], np.nan if windup is None else windup]
+
+    gains = np.array([row(fi, windup_i), row(fc, contact.core.anti_windup_N)])
+    state = np.zeros(8)
+    state[S_TICK], state[S_MODE] = law.ticks, int(law.mode)
+    if law.contact_point is not None:
+        state[S_CONTACT_T], state[S_CONTACT] = law.contact_time_s, 1.0
+        state[S_CONTACT_X : S_CONTACT_X + 3] = law.contact_point
+    events = np.zeros((4, 3))
+    supervised: Any = act_supervised  # (numba's dispatcher, untyped for a partial)
+    kernel = partial(
+        supervised, *common, consts(fc, kwc), state, settings, events, np.stack([pa, pi, pc]),
+        np.stack([kwa, kwi, kwc]), gains, own, b_i, a_i, z_i, int_i, b_c, a_c, z_c, int_c, well,
+        *obstacles, *motors,
+    )  # fmt: skip
+
+    def on_switch(t: float) -> None:
+        count = int(state[S_SWITCHES])
+        if not count:
+            return
+        for to, force in events[:count, 1:]:
+            law.switch(t, Mode(int(to)), None if np.isnan(force) else float(force))
+        law.adopt(state[S_TICK], state[S_CONTACT_T], state[S_CONTACT_X : S_CONTACT_X + 3].copy())
+        contact.set_force_gains(*gains[1, :3])
+
+    return kernel, on_switch
