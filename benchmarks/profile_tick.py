@@ -3,12 +3,14 @@
 For a scenario (the press by default), in one process:
 
 - the loop's overhead per tick: (full loop − bare physics) / ticks, best of ``REPEATS``
-  alternating runs (the pair ``bench_loop.py`` times);
-- each call the tick makes, timed alone ``CALLS`` times at the state of the run's middle tick:
-  the reference sample, the law's ``compute``, the sensors' ``observe`` (and inside it the
-  resolvers, the velocity and Pinocchio's evaluation, which a steady press mostly skips), the
-  force sample, the compiled actuation, the stability check, a row of the recorder and the
-  physics' substeps.
+  alternating runs (the pair ``bench_loop.py`` times), through the tick compiled whole
+  (``ddarm.run.compiled_tick``, where the scenario's law has one) and through the general tick
+  (which a user's Python law takes);
+- each call the general tick makes, timed alone ``CALLS`` times at the state of the run's
+  middle tick: the reference sample, the law's ``compute``, the sensors' ``observe`` (and
+  inside it the resolvers, the velocity and Pinocchio's evaluation, which a steady press
+  mostly skips), the force sample, the compiled actuation, the stability check, a row of the
+  recorder and the physics' substeps.
 
 A call timed alone runs with the interpreter's caches warm; in the loop, MuJoCo's step
 evicts them between ticks, so the sum of the calls is less than the overhead measured in the
@@ -45,15 +47,19 @@ def per_call_us(fn: Callable[[], object], calls: int = CALLS) -> float:
     return (time.perf_counter() - t0) / calls * 1e6
 
 
-def overhead(name: str, duration_s: float) -> tuple[int, float, float]:
-    """(ticks, bare µs per tick, full loop µs per tick), best of REPEATS alternating runs."""
+def overhead(name: str, duration_s: float, compiled: bool = True) -> tuple[int, float, float]:
+    """(ticks, bare µs per tick, full loop µs per tick), best of REPEATS alternating runs,
+    through the tick compiled whole where the scenario's law has one (``compiled``), or the
+    general tick."""
     over = [f"duration_s={duration_s:g}"]
     loop.run(loop.build(load_scenario(name, ["duration_s=0.1"])))  # compile, warm up
     tau = loop.run(loop.build(load_scenario(name, over))).arrays["tau_Nm"]
     bare, full = [], []
     for _ in range(REPEATS):
         bare.append(bare_physics(loop.build(load_scenario(name, over)), tau))
-        full.append(loop.run(loop.build(load_scenario(name, over))).wall_time_s)
+        sim = loop.build(load_scenario(name, over))
+        sim.compiled = compiled
+        full.append(loop.run(sim).wall_time_s)
     n = len(tau)
     return n, min(bare) / n * 1e6, min(full) / n * 1e6
 
@@ -155,9 +161,13 @@ def main() -> None:
     ap.add_argument("scenario", nargs="?", default="press_soft")
     ap.add_argument("--duration-s", type=float, default=10.0)
     a = ap.parse_args()
-    n, bare, full = overhead(a.scenario, a.duration_s)
-    print(f"{a.scenario}, {n} ticks: bare physics {bare:.1f} µs/tick, full loop {full:.1f} µs/tick")
-    print(f"  the loop's overhead: {full - bare:.1f} µs/tick (ratio {full / bare:.2f})")
+    for compiled in (True, False):
+        n, bare, full = overhead(a.scenario, a.duration_s, compiled)
+        how = "the tick compiled whole where it applies" if compiled else "the general tick"
+        print(f"{a.scenario}, {n} ticks, {how}: bare physics {bare:.1f} µs/tick, "
+              f"full loop {full:.1f} µs/tick")  # fmt: skip
+        print(f"  the loop's overhead: {full - bare:.1f} µs/tick (ratio {full / bare:.2f})")
+    print("the general tick's calls:")
     each = calls(a.scenario, a.duration_s)
     for label, us in each.items():
         print(f"  {label:48s} {us:6.2f} µs")
