@@ -1,29 +1,34 @@
-"""The tick compiled whole, for a run to the end of a shipped explicit force law.
+"""The tick compiled whole, for a run to the end of a shipped explicit force law or of the
+supervisor over such laws.
 
 The loop's general tick (:meth:`~ddarm.run.loop.Simulation._make_tick`) builds a
 :class:`~ddarm.sensing.Observation` and a :class:`~ddarm.control.ReferenceSample`, calls the
 law's ``compute`` and hands its :class:`~ddarm.control.Command` to the motors: a dozen Python
-calls a tick, each a few hundred nanoseconds, which add a third to the physics of a press.
-Where the law's command is itself one compiled kernel (an
-:class:`~ddarm.control.hybrid.ExplicitForceController` that overrides neither ``compute`` nor
-``force_command``: open-loop, proportional, integral, proportional-integral force control)
-and the sensors are the DD Arm II's own (:class:`~ddarm.sensing.suite.SensorSuite`, without
-an accelerometer, a latency or an offset fault), :func:`make_tick` gives a tick of two
-compiled calls instead:
+calls a tick, each under a microsecond, which add a third to the physics of a press and three
+quarters to that of ``full_task``. Where the law's command is itself compiled arithmetic and
+the sensors are the DD Arm II's own (:class:`~ddarm.sensing.suite.SensorSuite`, without an
+accelerometer, a latency or an offset fault), :func:`make_tick` gives a tick of two compiled
+calls instead:
 
-- :func:`act`: the tool reading through the model (:func:`~ddarm.sensing.tick.read_tool`),
-  the law (:func:`~ddarm.control.hybrid.explicit_hybrid`), the motors
+- :func:`act` (an :class:`~ddarm.control.hybrid.ExplicitForceController` that overrides
+  neither ``compute`` nor ``force_command``: open-loop, proportional, integral and
+  proportional-integral force control) or :func:`act_supervised` (the
+  :class:`~ddarm.control.supervisor.Supervisor` with such laws for impact and contact and a PD
+  or potential-field approach): the tool reading through the model
+  (:func:`~ddarm.sensing.tick.read_tool`), the law, the motors
   (:func:`~ddarm.plant.actuation.command_torque`) and the row of the plant's state, straight
   from and into the run's columns at row k;
 - :func:`sense`: the resolvers (:func:`~ddarm.sensing.resolver.quantize`) and the averaged
-  velocity (:func:`~ddarm.sensing.velocity.difference`) of the next tick,
+  velocity (:func:`~ddarm.sensing.velocity.difference`) of the next tick, and MuJoCo's
+  bad-state counters,
 
 with Pinocchio called from Python between them only when a reading changed, and the physics
-stepped (split at the force sample) as the general tick steps it. The kernels are the
-general path's own, called in the same order on the same arrays, so the run's arrays are the
-same bits either way (a test compares them); a run stepped with
-:meth:`~ddarm.run.loop.Simulation.step`, an outside agent's command, a user's law, a posture
-hold or other sensors take the general tick.
+stepped (split at the force sample) as the general tick steps it. The kernels are the general
+path's own, called in the same order on the same arrays, so the run's arrays are the same bits
+either way (``tests/test_compiled_tick.py`` compares them). A run stepped with
+:meth:`~ddarm.run.loop.Simulation.step`, an outside agent's command, a user's law, a law,
+sensor or plant patched on its instance, a posture hold and other sensors take the general
+tick (:func:`compiles` says which).
 """
 
 from __future__ import annotations
@@ -214,9 +219,9 @@ def act(
 
 
 #: The supervisor's state in :func:`act_supervised`'s ``state``: its tick count, its mode,
-#: the time of contact, the contact point (3), whether there is one, and the number of
-#: switches this tick took (their rows in ``events``).
-S_TICK, S_MODE, S_CONTACT_T, S_CONTACT_X, S_CONTACT, S_SWITCHES = 0, 1, 2, 3, 6, 7
+#: the time of the last contact, the contact point (3), and the number of switches this tick
+#: took (their rows in ``events``: the mode switched to, the force or NaN).
+S_TICK, S_MODE, S_CONTACT_T, S_CONTACT_X, S_SWITCHES = 0, 1, 2, 3, 6
 #: Its settings in ``settings``: ticks between decisions, the up and down thresholds [N],
 #: bidirectional (0/1), the impact hold and the blend [s], an impact law (0/1), the approach's
 #: kind (:data:`APPROACH_POTENTIALS` or :data:`APPROACH_PD`), whether the well's goal is fixed.
@@ -238,10 +243,9 @@ def integral_bound(k_fi: float, anti_windup_N: float) -> float:
 
 @numba.njit(cache=True, inline="always")
 def log_switch(events: np.ndarray, count: int, state: np.ndarray, to: int, force: float) -> int:
-    """Row ``count`` of ``events`` (from, to, force or NaN); the mode set; the new count."""
-    events[count, 0] = state[S_MODE]
-    events[count, 1] = to
-    events[count, 2] = force
+    """Row ``count`` of ``events`` (to, force or NaN); the mode set; the new count."""
+    events[count, 0] = to
+    events[count, 1] = force
     state[S_MODE] = to
     return count + 1
 
@@ -304,8 +308,8 @@ def act_supervised(
     ``kw_qw_ref`` (3, joints); per force phase (impact, contact) a row of ``gains`` and the
     law's own integral filter (b, a, state and ∫e, updated in place); ``well`` holds the
     approach's damping (3), its fixed goal (3, NaN: the reference), and its well's kind, k, s
-    and force limit. The switches taken go to the rows of ``events`` (from, to, force or NaN),
-    their number to ``state[S_SWITCHES]``; returns :func:`drive`'s status.
+    and force limit. The switches taken go to the rows of ``events`` (to, force or NaN), their
+    number to ``state[S_SWITCHES]``; returns :func:`drive`'s status.
     """
     n = q_all.shape[1]
     direction, axes = consts[DIRECTION : DIRECTION + 3], consts[AXES : AXES + 3]
@@ -327,7 +331,6 @@ def act_supervised(
                 state[S_CONTACT_T] = t_s
                 for i in range(3):
                     state[S_CONTACT_X + i] = x[i]
-                state[S_CONTACT] = 1.0
                 count = log_switch(events, count, state, 1 if settings[P_IMPACT] else 3, force)
         elif settings[P_BIDIRECTIONAL] and force < settings[P_DOWN]:
             for i in range(3):
@@ -392,11 +395,11 @@ def act_supervised(
     )  # fmt: skip
 
 
-def unchanged(law: object, base: type, *methods: str) -> bool:
-    """``law``'s ``methods`` are ``base``'s own: neither its class nor the instance (a test's
+def unchanged(obj: object, base: type, *methods: str) -> bool:
+    """``obj``'s ``methods`` are ``base``'s own: neither its class nor the instance (a test's
     patch, a user's wrapper) replaces them."""
-    cls = type(law)
-    own = vars(law) if hasattr(law, "__dict__") else {}
+    cls = type(obj)
+    own = vars(obj) if hasattr(obj, "__dict__") else {}
     return all(getattr(cls, m) is getattr(base, m) and m not in own for m in methods)
 
 
@@ -409,12 +412,14 @@ def explicit(law: object) -> bool:
     )
 
 
-def approach_kind(law: object, ref: object, n_joints: int) -> int | None:
+def approach_kind(law: object, ref: ReferenceSample, n_joints: int) -> int | None:
     """The kind of a supervisor's approach law the compiled tick plays, or None."""
-    if type(law) is PositionController:
+    if type(law) is PositionController and unchanged(law, PositionController, "compute"):
         return APPROACH_PD
     if (
-        type(law) is PotentialFieldController and law.kernel_operands(ref, n_joints) is not None  # type: ignore[arg-type]
+        isinstance(law, PotentialFieldController)
+        and unchanged(law, PotentialFieldController, "compute")
+        and law.kernel_operands(ref, n_joints) is not None
     ):
         return APPROACH_POTENTIALS
     return None
@@ -494,7 +499,7 @@ def make_tick(sim: Simulation, k_first: int) -> CompiledTick | None:
     )
     faulty = sim.plant_faults.before_step if sim.plant_faults and sim.plant_faults.active else None
     switches = sim.disturbance_switches()
-    reuse, evaluate, bad = sensors.reuse_unchanged, sim.arm.evaluate, plant.bad_state_counts
+    reuse, evaluate, bad = sensors.reuse_unchanged, sensors.arm.evaluate, plant.bad_state_counts
     # the model's values at the last readings: J and H (and g in its data, which a tick
     # whose readings did not change reads from row k - 1 instead)
     J, H = sensors.model_at_reading
@@ -593,12 +598,12 @@ def _supervised(
         return [*force_gains[:4], np.nan if windup is None else windup]
 
     gains = np.array([row(fi, windup_i), row(fc, contact.core.anti_windup_N)])
-    state = np.zeros(8)
+    state = np.zeros(S_SWITCHES + 1)
     state[S_TICK], state[S_MODE] = law.ticks, int(law.mode)
     if law.contact_point is not None:
-        state[S_CONTACT_T], state[S_CONTACT] = law.contact_time_s, 1.0
+        state[S_CONTACT_T] = law.contact_time_s
         state[S_CONTACT_X : S_CONTACT_X + 3] = law.contact_point
-    events = np.zeros((4, 3))
+    events = np.zeros((4, 2))  # at most a decision's switch and two timed ones a tick
     supervised: Any = act_supervised  # (numba's dispatcher, untyped for a partial)
     kernel = partial(
         supervised, *common, consts(fc, kwc), state, settings, events, np.stack([pa, pi, pc]),
@@ -610,7 +615,7 @@ def _supervised(
         count = int(state[S_SWITCHES])
         if not count:
             return
-        for to, force in events[:count, 1:]:
+        for to, force in events[:count]:
             law.switch(t, Mode(int(to)), None if np.isnan(force) else float(force))
         law.adopt(state[S_TICK], state[S_CONTACT_T], state[S_CONTACT_X : S_CONTACT_X + 3].copy())
         contact.set_force_gains(*gains[1, :3])
