@@ -63,10 +63,15 @@ CASES = [
     ("ch6_fig6_13_impact_transition", []),
     ("ch6_fig6_19_steel_x_impact", ["duration_s=1.5"]),
     ("full_task", []),
+    # the supervisor without an impact law (straight to integral control), one-way (no
+    # return to position control), and with an anti-windup bound on the contact law
+    ("ch6_fig6_13_impact_transition", ['controller.gains.impact=""', "controller.gains.blend_s=0"]),
+    ("ch6_fig6_10_integral_impact", ["controller.gains.bidirectional=false"]),
+    ("ch6_fig6_13_impact_transition", ["controller.gains.contact_gains={anti_windup_N=4.0}"]),
 ]
 
 
-@pytest.mark.parametrize(("name", "sets"), CASES, ids=[c[0] for c in CASES])
+@pytest.mark.parametrize(("name", "sets"), CASES, ids=[f"{c[0]}-{i}" for i, c in enumerate(CASES)])
 def test_the_compiled_tick_writes_the_general_ticks_bits(name, sets):
     slow, fast, _ = run_both(name, sets)
     assert_same_run(slow, fast)
@@ -104,6 +109,14 @@ def test_a_run_stepped_then_run_to_the_end_is_the_same_run(general):
         sim.step()
     assert compiled_tick.compiles(sim)
     assert_same_run(whole, sim.run())
+
+
+def test_a_run_done_runs_again_to_its_log():
+    """run() on a simulation that has run to its end (or failed) returns its log again."""
+    sim = loop.build(load_scenario("press_soft", ["duration_s=0.05"]))
+    first = sim.run()
+    again = sim.run()
+    assert_same_run(first, again)
 
 
 def test_a_clamped_press_counts_the_same_ticks():
@@ -155,6 +168,29 @@ def test_what_the_compiled_tick_does_not_play_takes_the_general_tick(name, sets)
     sim = loop.build(load_scenario(name, [*sets, "duration_s=0.1"]))
     sim.reset()
     assert not compiled_tick.compiles(sim)
+
+
+def test_a_subclass_that_changes_what_the_kernel_plays_takes_the_general_tick():
+    """A subclass of a shipped explicit law that overrides its reset (the kernel would skip
+    it), and a supervisor whose contact law is such a subclass."""
+    from ddarm.control.integral import IntegralForceController
+
+    class Leaky(IntegralForceController):
+        law = "leaky"
+
+        def reset(self) -> None:
+            super().reset()
+            self.core.integral[:] = 1.0
+
+    sim = loop.build(load_scenario("ch6_fig6_2_integral", ["duration_s=0.1"]))
+    sim.controller = Leaky(sim.controller.gains, sim.period_s, sim.arm)
+    sim.reset()
+    assert not compiled_tick.compiles(sim)
+    sup = loop.build(load_scenario("full_task", ["duration_s=0.1"]))
+    sup.reset()
+    assert compiled_tick.compiles(sup)
+    sup.controller.contact = Leaky(sup.controller.contact.gains, sup.period_s, sup.arm)
+    assert not compiled_tick.compiles(sup)
 
 
 def test_a_patched_law_takes_the_general_tick():

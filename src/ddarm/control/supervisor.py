@@ -6,6 +6,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, NamedTuple
 
+import numba
 import numpy as np
 
 from ddarm.control.controller import Command, Controller, Mode, ReferenceSample
@@ -85,6 +86,84 @@ class Switch(NamedTuple):
     force_N: float | None  # measured force for threshold switches; None for timed ones
 
 
+#: The modes as the kernel compares them.
+POSITION, IMPACT, BLEND, FORCE = (int(m) for m in Mode)
+#: :func:`supervise`'s ``state`` (the supervisor's whole state, in one array): the ticks
+#: computed, the mode, the time of the last contact [s], the contact point (3) [m], and the
+#: number of switches the last tick took (their rows in ``events``: the mode switched to, and
+#: the measured force, NaN for a timed switch).
+S_TICK, S_MODE, S_CONTACT_T, S_CONTACT_X, S_SWITCHES = 0, 1, 2, 3, 6
+#: Its ``settings``: ticks between decisions, the up and down thresholds [N], bidirectional
+#: (0/1), the impact hold and the blend [s], and whether there is an impact law (0/1).
+P_EVERY, P_UP, P_DOWN, P_BIDIRECTIONAL, P_HOLD, P_BLEND, P_IMPACT = range(7)
+#: Its ``blend_ends``: the impact law's K_ff and K_fp, the contact law's own K_ff, K_fp, K_fi.
+B_IMPACT_KFF, B_IMPACT_KFP, B_CONTACT_KFF, B_CONTACT_KFP, B_CONTACT_KFI = range(5)
+
+
+@numba.njit(cache=True, inline="always")
+def _switch_to(state: np.ndarray, events: np.ndarray, count: int, to: int, force: float) -> int:
+    events[count, 0] = to
+    events[count, 1] = force
+    state[S_MODE] = to
+    return count + 1
+
+
+@numba.njit(cache=True)
+def supervise(
+    t_s: float,
+    x_tool_world_m: np.ndarray,
+    f_world_N: np.ndarray,
+    direction_world: np.ndarray,
+    state: np.ndarray,
+    settings: np.ndarray,
+    blend_ends: np.ndarray,
+    blend_out: np.ndarray,
+    events: np.ndarray,
+) -> int:
+    """One tick of the supervisor's decisions (§6.7.3, Fig. 6.13), compiled: every
+    ``settings[P_EVERY]`` ticks, on the measured force along the reference direction, to
+    contact (impact control, or force control without an impact law; the contact time and
+    point kept) above the up threshold, and, bidirectional, back to position control below the
+    down threshold; then the impact hold's end (into the blend, or force control without one)
+    and the blend's end, timed from the contact. In the blend, ``blend_out`` takes the blended
+    K_ff 1 → 0, K_fp −0.75 → 0, K_fi 0 → 15 (from ``blend_ends``). The switches go to the rows
+    of ``events`` and their number to ``state[S_SWITCHES]``; returns it.
+
+    The one implementation of the decisions: :meth:`Supervisor.compute` calls it, and so does
+    the tick compiled whole (:mod:`ddarm.run.compiled_tick`)."""
+    count = 0
+    tick = int(state[S_TICK])
+    if tick % int(settings[P_EVERY]) == 0:
+        force = direction_world[0] * f_world_N[0]
+        force += direction_world[1] * f_world_N[1]
+        force += direction_world[2] * f_world_N[2]
+        if state[S_MODE] == POSITION:
+            if force > settings[P_UP]:
+                state[S_CONTACT_T] = t_s
+                for i in range(3):
+                    state[S_CONTACT_X + i] = x_tool_world_m[i]
+                to = IMPACT if settings[P_IMPACT] else FORCE
+                count = _switch_to(state, events, count, to, force)
+        elif settings[P_BIDIRECTIONAL] and force < settings[P_DOWN]:
+            count = _switch_to(state, events, count, POSITION, force)
+    state[S_TICK] = tick + 1
+    since = t_s - state[S_CONTACT_T]
+    if state[S_MODE] == IMPACT and since >= settings[P_HOLD]:
+        to = BLEND if settings[P_BLEND] > 0 else FORCE
+        count = _switch_to(state, events, count, to, np.nan)
+    if state[S_MODE] == BLEND:
+        if since >= settings[P_HOLD] + settings[P_BLEND]:
+            count = _switch_to(state, events, count, FORCE, np.nan)
+        else:
+            a = (t_s - state[S_CONTACT_T] - settings[P_HOLD]) / settings[P_BLEND]
+            a = min(max(a, 0.0), 1.0)
+            blend_out[0] = (1 - a) * blend_ends[B_IMPACT_KFF] + a * blend_ends[B_CONTACT_KFF]
+            blend_out[1] = (1 - a) * blend_ends[B_IMPACT_KFP] + a * blend_ends[B_CONTACT_KFP]
+            blend_out[2] = a * blend_ends[B_CONTACT_KFI]
+    state[S_SWITCHES] = count
+    return count
+
+
 class Supervisor(Controller):
     """Modes position → impact → blend → force, on measured force (§6.7.3):
 
@@ -145,83 +224,77 @@ class Supervisor(Controller):
         # the blend's ends: the impact law's gains and the contact law's own
         self._blend = (blend_i, blend_c)
         self._contact_gains = blend_c.force_gains() if blend_c is not None else None
-        self._every = max(1, round(1.0 / (g.rate_hz * self.period_s)))
+        every = max(1, round(1.0 / (g.rate_hz * self.period_s)))
+        self._settings = np.array([
+            every, g.up_threshold_N, g.down_threshold_N, float(g.bidirectional), g.impact_hold_s,
+            g.blend_s, float(self.impact is not None),
+        ])  # fmt: skip
+        # the blend's ends: the impact law's gains and the contact law's own
+        ends = np.zeros(5)
+        if blend_i is not None:
+            ends[B_IMPACT_KFF : B_IMPACT_KFP + 1] = blend_i.force_gains()[:2]
+        if blend_c is not None:
+            ends[B_CONTACT_KFF:] = blend_c.force_gains()
+        self._blend_ends = ends
         self.reset()
 
     def reset(self) -> None:
         for c in (self.approach, self.impact, self.contact):
             if c is not None:
                 c.reset()
+        self._restore_contact_gains()  # a reset mid-blend starts from the contact law's own
         self.mode = Mode.POSITION
         self.switches: list[Switch] = []
-        self._tick = 0
-        self._contact_t = 0.0
-        self._x_contact: np.ndarray | None = None
+        #: (the state, the switches of the last tick, the blended gains): :func:`supervise`'s
+        self._state = np.zeros(S_SWITCHES + 1)
+        self._events = np.zeros((4, 2))  # a decision's switch and two timed ones, at most
+        self._blend_out = np.zeros(3)
         self._axes_src: np.ndarray | None = None  # the force axes _held was made for
         self._held: tuple[np.ndarray, np.ndarray] = (np.zeros(3), np.ones(3))
 
-    @property
-    def every_ticks(self) -> int:
-        """Ticks between the supervisor's decisions (``rate_hz`` at the loop's period)."""
-        return self._every
+    def kernel_state(self) -> tuple[np.ndarray, ...]:
+        """What :func:`supervise` takes of the supervisor, for a tick compiled whole
+        (:mod:`ddarm.run.compiled_tick`): its state, settings, blend ends, blended gains and
+        the last tick's switches, updated in place (then :meth:`take_switches`)."""
+        return self._state, self._settings, self._blend_ends, self._blend_out, self._events
 
     @property
-    def ticks(self) -> int:
-        """The ticks computed since the last reset."""
-        return self._tick
-
-    @property
-    def contact_time_s(self) -> float:
-        """When the last contact was made [s]."""
-        return self._contact_t
-
-    @property
-    def contact_gains(self) -> tuple[float, float, float] | None:
-        """The contact law's own (K_ff, K_fp, K_fi), which a blend moves away from and the
-        end of a blend or a contact loss restores (None: a contact law that does not blend)."""
-        return self._contact_gains
+    def contact_gains(self) -> tuple[float, float, float]:
+        """The contact law's own (K_ff, K_fp, K_fi) where it is an explicit force law (which a
+        blend moves away from, and the blend's end and a contact loss restore); zeros else."""
+        ends = self._blend_ends
+        return float(ends[B_CONTACT_KFF]), float(ends[B_CONTACT_KFP]), float(ends[B_CONTACT_KFI])
 
     @property
     def contact_point(self) -> np.ndarray | None:
         """Where the tool was at the last contact (3,) [m], None before one."""
-        return self._x_contact
+        if not self.switches:
+            return None
+        return self._state[S_CONTACT_X : S_CONTACT_X + 3]
 
-    def adopt(self, ticks: float, contact_time_s: float, contact_point: np.ndarray) -> None:
-        """Take on the state a tick compiled whole (:mod:`ddarm.run.compiled_tick`) reached:
-        the ticks computed and the last contact (the mode comes by :meth:`switch`)."""
-        self._tick = int(ticks)
-        if self.mode != Mode.POSITION:
-            self._contact_t = contact_time_s
-            if self._x_contact is None or not np.array_equal(self._x_contact, contact_point):
-                self._x_contact, self._axes_src = contact_point, None
+    def take_switches(self, t: float) -> None:
+        """Log the switches :func:`supervise` took this tick and take them on: the mode, and
+        the contact law's own gains back on contact loss and at the blend's end."""
+        for to, force in self._events[: int(self._state[S_SWITCHES])]:
+            mode = Mode(int(to))
+            if self.mode == Mode.POSITION:  # a new contact: a new contact reference
+                self._axes_src = None
+            if mode in (Mode.POSITION, Mode.FORCE):
+                self._restore_contact_gains()
+            self.switch(t, mode, None if np.isnan(force) else float(force))
 
     def switch(self, t: float, to: Mode, force: float | None) -> None:
-        """Switch to mode ``to`` at ``t``, logged with the measured force (None: a timed
-        switch)."""
+        """Log a switch to mode ``to`` at ``t`` with the measured force (None: a timed one)."""
         self.switches.append(Switch(t, self.mode.name.lower(), to.name.lower(), force))
         self.mode = to
-
-    def _decide(self, t: float, force: float) -> None:
-        g = self.gains
-        if self.mode == Mode.POSITION:
-            if force > g.up_threshold_N:
-                self._contact_t = t
-                self._x_contact = self._x_now
-                self._axes_src = None
-                self.switch(t, Mode.IMPACT if self.impact is not None else Mode.FORCE, force)
-            return
-        if g.bidirectional and force < g.down_threshold_N:
-            self._restore_contact_gains()
-            self.switch(t, Mode.POSITION, force)
 
     def _contact_reference(self, ref: ReferenceSample) -> ReferenceSample:
         """In contact the position reference along the force axes holds the contact point
         (so an impedance law's K Δx is the commanded force there, as in §6.5.3)."""
-        if self._x_contact is None:
-            return ref
         a = ref.force_axes
         if a is not self._axes_src:  # the axes rarely change: a x_c and 1 − a kept
-            self._axes_src, self._held = a, (a * self._x_contact, 1.0 - a)
+            x_contact = self._state[S_CONTACT_X : S_CONTACT_X + 3]
+            self._axes_src, self._held = a, (a * x_contact, 1.0 - a)
         held, free = self._held
         x = held + free * ref.x_world_m
         return ref._replace(x_world_m=x, xd_world_m_s=free * ref.xd_world_m_s)
@@ -230,21 +303,6 @@ class Supervisor(Controller):
         blend_c = self._blend[1]
         if blend_c is not None and self._contact_gains is not None:
             blend_c.set_force_gains(*self._contact_gains)
-
-    def _timed(self, t: float) -> None:
-        """Impact hold and blend: transitions driven by time since contact."""
-        g = self.gains
-        since = t - self._contact_t
-        if self.mode == Mode.IMPACT and since >= g.impact_hold_s:
-            if g.blend_s > 0:
-                assert self._blend[1] is not None
-                self._blend[1].reset()
-                self.switch(t, Mode.BLEND, None)
-            else:
-                self.switch(t, Mode.FORCE, None)
-        if self.mode == Mode.BLEND and since >= g.impact_hold_s + g.blend_s:
-            self._restore_contact_gains()
-            self.switch(t, Mode.FORCE, None)
 
     def position_axes(self, mode: Mode, force_axes: np.ndarray) -> np.ndarray:
         # the phase that reports this mode: approach, impact (or contact without one), contact;
@@ -266,12 +324,15 @@ class Supervisor(Controller):
 
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
         t = ref.t_s
-        self._x_now = obs.x_tool_world_m
-        if self._tick % self._every == 0:
-            self._decide(t, float(ref.force_direction_world.dot(obs.f_world_N)))
-        self._tick += 1
-        if self.mode in (Mode.IMPACT, Mode.BLEND):
-            self._timed(t)
+        if supervise(
+            t, obs.x_tool_world_m, obs.f_world_N, ref.force_direction_world, self._state,
+            self._settings, self._blend_ends, self._blend_out, self._events,
+        ):  # fmt: skip
+            if Mode.BLEND in self._events[: int(self._state[S_SWITCHES]), 0]:
+                blend_c = self._blend[1]
+                assert blend_c is not None
+                blend_c.reset()  # the integrator starts from zero at the blend
+            self.take_switches(t)
         if self.mode == Mode.POSITION:
             return self.approach.compute(obs, ref)
         ref = self._contact_reference(ref)
@@ -279,12 +340,8 @@ class Supervisor(Controller):
             assert self.impact is not None
             return self.impact.compute(obs, ref)
         if self.mode == Mode.BLEND:
-            blend_i, blend_c = self._blend
-            assert blend_i is not None and blend_c is not None
-            assert self._contact_gains is not None
-            a = (t - self._contact_t - self.gains.impact_hold_s) / self.gains.blend_s
-            a = min(max(a, 0.0), 1.0)
-            i_ff, i_fp, _ = blend_i.force_gains()
-            kff, kfp, kfi = self._contact_gains
-            blend_c.set_force_gains((1 - a) * i_ff + a * kff, (1 - a) * i_fp + a * kfp, a * kfi)
+            blend_c = self._blend[1]
+            assert blend_c is not None
+            k_ff, k_fp, k_fi = self._blend_out
+            blend_c.set_force_gains(float(k_ff), float(k_fp), float(k_fi))
         return self.contact.compute(obs, ref)

@@ -35,29 +35,66 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from functools import partial
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 import numba
 import numpy as np
 
-from ddarm.control.controller import Mode, ReferenceSample
-from ddarm.control.hybrid import ExplicitForceController, explicit_hybrid
+from ddarm.control.controller import ReferenceSample
+from ddarm.control.hybrid import ExplicitForceController, ExplicitForceLaw, explicit_hybrid
 from ddarm.control.position import PositionController, pd_law
 from ddarm.control.potential_field import PotentialFieldController
-from ddarm.control.supervisor import Supervisor
+from ddarm.control.supervisor import (
+    BLEND,
+    IMPACT,
+    POSITION,
+    S_CONTACT_X,
+    S_MODE,
+    S_SWITCHES,
+    Supervisor,
+    supervise,
+)
 from ddarm.plant.actuation import CLAMPED, command_torque
 from ddarm.plant.plant import Plant
 from ddarm.potentials.compiled import potential_field_force
-from ddarm.sensing.resolver import quantize
+from ddarm.sensing.force_sensor import ForceSensor
+from ddarm.sensing.resolver import Resolvers, quantize
 from ddarm.sensing.suite import SensorSuite
 from ddarm.sensing.tick import read_tool
-from ddarm.sensing.velocity import difference
+from ddarm.sensing.velocity import AveragedVelocity, difference
 
 if TYPE_CHECKING:
-    from ddarm.run.loop import Simulation
+    from ddarm.control.controller import Command, Controller
+    from ddarm.control.posture import PostureHold
+    from ddarm.plant.faults import PlantFaults
+    from ddarm.results.recorder import Recorder
+    from ddarm.run.reference import ReferenceSchedule
+    from ddarm.sensing import Observation, SensorModel
 
-#: A compiled tick: (k, the observation the general tick would take, None) -> None.
-CompiledTick = Callable[[int, object, None], None]
+#: The general tick's signature (:data:`ddarm.run.loop.Tick`), which a compiled one keeps.
+Tick = Callable[[int, "Observation", "Command | None"], "Observation | None"]
+
+
+class Run(Protocol):
+    """What the compiled tick reads of a :class:`~ddarm.run.loop.Simulation` (which imports
+    this module, and so is not imported here)."""
+
+    controller: Controller
+    sensors: SensorModel
+    plant: Plant
+    plant_faults: PlantFaults | None
+    posture: PostureHold | None
+    n_ticks: int
+    substeps: int
+    period_s: float
+
+    @property
+    def recorder(self) -> Recorder: ...
+
+    @property
+    def reference_schedule(self) -> ReferenceSchedule: ...
+
+    def disturbance_switches(self) -> dict[int, list[tuple[int, np.ndarray]]]: ...
 
 
 #: :func:`sense`'s flags: a resolver reading changed; MuJoCo counted a bad state.
@@ -80,19 +117,21 @@ def sense(
 ) -> int:
     """Tick ``k``'s resolver readings and averaged velocity into rows k of ``q_all`` and
     ``qd_all`` (:func:`quantize`, then :func:`difference`); returns :data:`CHANGED` where a
-    reading changed, plus :data:`BAD_STATE` where one of MuJoCo's bad-state warnings has
-    been counted (the plant's stability check then looks)."""
-    flags = CHANGED if quantize(q_true, inv_resolution, resolution, last, q_all, k) else 0
-    difference(q_all, ring, past, inv_span_s, qd_all, k)
+    reading changed. Where one of MuJoCo's bad-state warnings has been counted in
+    ``bad_state_counts``, returns :data:`BAD_STATE` first, having read nothing (the plant's
+    stability check then looks; pass an empty view to read regardless)."""
     for i in range(bad_state_counts.shape[0]):
         if bad_state_counts[i]:
-            return flags | BAD_STATE
+            return BAD_STATE
+    flags = CHANGED if quantize(q_true, inv_resolution, resolution, last, q_all, k) else 0
+    difference(q_all, ring, past, inv_span_s, qd_all, k)
     return flags
 
 
-#: Where :func:`act`'s ``consts`` (one array: fewer operands to pass each tick) keeps the run's
-#: constants: the force direction, the force axes, the tool weight, the force gains (K_ff, K_fp,
-#: K_fi, K_v, the integral's bound), then the motors' limits and K_w q_w,d, one per joint each.
+#: Where the kernels' ``consts`` (one array: fewer operands to pass each tick) keep the run's
+#: constants: the force direction, the force axes, the tool weight, the force gains (K_ff,
+#: K_fp, K_fi, K_v, the integral's bound), then the motors' limits and K_w q_w,d, one per joint
+#: each (:func:`act_supervised` reads the direction, axes, weight and limits).
 DIRECTION, AXES, WEIGHT, FORCE_GAINS, LIMITS = 0, 3, 6, 9, 14
 
 
@@ -218,19 +257,15 @@ def act(
     )  # fmt: skip
 
 
-#: The supervisor's state in :func:`act_supervised`'s ``state``: its tick count, its mode,
-#: the time of the last contact, the contact point (3), and the number of switches this tick
-#: took (their rows in ``events``: the mode switched to, the force or NaN).
-S_TICK, S_MODE, S_CONTACT_T, S_CONTACT_X, S_SWITCHES = 0, 1, 2, 3, 6
-#: Its settings in ``settings``: ticks between decisions, the up and down thresholds [N],
-#: bidirectional (0/1), the impact hold and the blend [s], an impact law (0/1), the approach's
-#: kind (:data:`APPROACH_POTENTIALS` or :data:`APPROACH_PD`), whether the well's goal is fixed.
-P_EVERY, P_UP, P_DOWN, P_BIDIRECTIONAL, P_HOLD, P_BLEND, P_IMPACT, P_APPROACH = range(8)
+#: A supervisor's approach law as :func:`act_supervised` plays it: the potential field's
+#: compiled force, or the Cartesian PD.
 APPROACH_POTENTIALS, APPROACH_PD = 0, 1
-#: A phase's force gains in ``gains`` rows (impact, contact): K_ff, K_fp, K_fi, K_v, the
-#: integral's anti-windup bound [N] (NaN: none); ``contact_own`` holds the contact law's own
-#: K_ff, K_fp, K_fi, restored after a blend and on contact loss.
-G_KFI, G_KV, G_WINDUP = 2, 3, 4
+#: Where the approach's ``well`` keeps the potential field's damping (3) [N·s/m], its fixed
+#: goal (3) [m] (NaN: the reference position), and its well's kind, k, s and force limit.
+W_DAMPING, W_GOAL, W_KIND, W_K, W_S, W_MAX_FORCE = 0, 3, 6, 7, 8, 9
+#: A force phase's ``gains``: K_ff, K_fp, K_fi, K_v, and the bound on ∫e (impact) or the
+#: anti-windup bound on K_fi ∫e [N] (contact, NaN: none, the bound follows K_fi in a blend).
+G_KFF, G_KFP, G_KFI, G_KV, G_BOUND = range(5)
 
 
 @numba.njit(cache=True, inline="always")
@@ -239,15 +274,6 @@ def integral_bound(k_fi: float, anti_windup_N: float) -> float:
     if not np.isnan(anti_windup_N) and k_fi != 0.0:
         return anti_windup_N / abs(k_fi)
     return np.inf
-
-
-@numba.njit(cache=True, inline="always")
-def log_switch(events: np.ndarray, count: int, state: np.ndarray, to: int, force: float) -> int:
-    """Row ``count`` of ``events`` (to, force or NaN); the mode set; the new count."""
-    events[count, 0] = to
-    events[count, 1] = force
-    state[S_MODE] = to
-    return count + 1
 
 
 @numba.njit(cache=True)
@@ -265,11 +291,14 @@ def act_supervised(
     consts: np.ndarray,
     state: np.ndarray,
     settings: np.ndarray,
+    blend_ends: np.ndarray,
+    blend_out: np.ndarray,
     events: np.ndarray,
+    approach: int,
     pd_gains: np.ndarray,
     kw_qw_ref: np.ndarray,
-    gains: np.ndarray,
-    contact_own: np.ndarray,
+    impact_gains: np.ndarray,
+    contact_gains: np.ndarray,
     b_impact: np.ndarray,
     a_impact: np.ndarray,
     z_impact: np.ndarray,
@@ -301,15 +330,17 @@ def act_supervised(
     held_time_s: float,
 ) -> int:
     """Tick ``k`` of the hybrid supervisor (:class:`~ddarm.control.supervisor.Supervisor`,
-    Fig. 6.13) and its phase laws, from the readings to the motors: the same decisions, in
-    the same order, on the same arithmetic as its ``compute``.
+    Fig. 6.13) and its phase laws, from the readings to the motors: its decisions
+    (:func:`~ddarm.control.supervisor.supervise`, on its own ``state``, ``settings``,
+    ``blend_ends``, ``blend_out`` and ``events``: :meth:`~ddarm.control.supervisor.Supervisor.
+    kernel_state`), then its phase's law as its ``compute`` plays it.
 
     Per phase (approach, impact, contact) a row of ``pd_gains`` (3, 4, joints) and
-    ``kw_qw_ref`` (3, joints); per force phase (impact, contact) a row of ``gains`` and the
-    law's own integral filter (b, a, state and ∫e, updated in place); ``well`` holds the
-    approach's damping (3), its fixed goal (3, NaN: the reference), and its well's kind, k, s
-    and force limit. The switches taken go to the rows of ``events`` (to, force or NaN), their
-    number to ``state[S_SWITCHES]``; returns :func:`drive`'s status.
+    ``kw_qw_ref`` (3, joints); per force phase its ``gains`` (:data:`G_KFF`: the impact law's
+    as they act, the contact law's own) and its own integral filter (b, a, state and ∫e,
+    updated in place); ``well`` the potential field's (:data:`W_DAMPING`). Returns
+    :func:`drive`'s status; the switches taken are in ``events``, for
+    :meth:`~ddarm.control.supervisor.Supervisor.take_switches`.
     """
     n = q_all.shape[1]
     direction, axes = consts[DIRECTION : DIRECTION + 3], consts[AXES : AXES + 3]
@@ -321,47 +352,22 @@ def act_supervised(
             age_all,
         )  # fmt: skip
     x, xd, f_m = x_all[k], xd_all[k], f_all[k]
-    count = 0
-    contact = gains[1]
-    tick = int(state[S_TICK])
-    if tick % int(settings[P_EVERY]) == 0:  # the decision (Supervisor._decide)
-        force = direction[0] * f_m[0] + direction[1] * f_m[1] + direction[2] * f_m[2]
-        if state[S_MODE] == 0:  # position
-            if force > settings[P_UP]:
-                state[S_CONTACT_T] = t_s
-                for i in range(3):
-                    state[S_CONTACT_X + i] = x[i]
-                count = log_switch(events, count, state, 1 if settings[P_IMPACT] else 3, force)
-        elif settings[P_BIDIRECTIONAL] and force < settings[P_DOWN]:
-            for i in range(3):
-                contact[i] = contact_own[i]
-            count = log_switch(events, count, state, 0, force)
-    state[S_TICK] = tick + 1
-    mode = state[S_MODE]
-    if mode == 1 or mode == 2:  # timed (Supervisor._timed)
-        since = t_s - state[S_CONTACT_T]
-        if mode == 1 and since >= settings[P_HOLD]:
-            if settings[P_BLEND] > 0:
-                z_contact[:, :] = 0.0  # the contact law's integral starts at the blend
-                integral_contact[:] = 0.0
-                count = log_switch(events, count, state, 2, np.nan)
-            else:
-                count = log_switch(events, count, state, 3, np.nan)
-        if state[S_MODE] == 2 and since >= settings[P_HOLD] + settings[P_BLEND]:
-            for i in range(3):
-                contact[i] = contact_own[i]
-            count = log_switch(events, count, state, 3, np.nan)
+    count = supervise(t_s, x, f_m, direction, state, settings, blend_ends, blend_out, events)
+    for i in range(count):
+        if events[i, 0] == BLEND:  # the contact law's integrator starts from zero
+            z_contact[:, :] = 0.0
+            integral_contact[:] = 0.0
     mode = state[S_MODE]
     f = np.empty(3)
     tau = np.empty(n)
     x_ref, xd_ref = x_ref_all[k], xd_ref_all[k]
-    if mode == 0:  # the approach
+    if mode == POSITION:
         pd_law(pd_gains[0], kw_qw_ref[0], x_ref, x, xd_ref, xd, q_all[k], qd_all[k], f, tau)
-        if settings[P_APPROACH] == APPROACH_POTENTIALS:
-            goal = x_ref if np.isnan(well[3]) else well[3:6]
+        if approach == APPROACH_POTENTIALS:
+            goal = x_ref if np.isnan(well[W_GOAL]) else well[W_GOAL : W_GOAL + 3]
             potential_field_force(
-                x, xd, goal, well[0:3], int(well[6]), well[7], well[8], well[9], obstacles_F,
-                obstacles_I, obstacles_K, f,
+                x, xd, goal, well[W_DAMPING : W_DAMPING + 3], int(well[W_KIND]), well[W_K],
+                well[W_S], well[W_MAX_FORCE], obstacles_F, obstacles_I, obstacles_K, f,
             )  # fmt: skip
     else:  # the contact reference: the force axes hold the contact point
         xc = np.empty(3)
@@ -370,25 +376,23 @@ def act_supervised(
             free = 1.0 - axes[i]
             xc[i] = axes[i] * state[S_CONTACT_X + i] + free * x_ref[i]
             xdc[i] = free * xd_ref[i]
-        p = 1 if mode == 1 else 2  # impact, or the contact law (blended or not)
-        row = gains[p - 1]
-        if mode == 2:  # the blend (Fig. 6.13)
-            s = (t_s - state[S_CONTACT_T] - settings[P_HOLD]) / settings[P_BLEND]
-            s = min(max(s, 0.0), 1.0)
-            impact = gains[0]
-            row[0] = (1 - s) * impact[0] + s * contact_own[0]
-            row[1] = (1 - s) * impact[1] + s * contact_own[1]
-            row[2] = s * contact_own[2]
-        if mode == 1:
+        if mode == IMPACT:
+            p, g = 1, impact_gains
+            k_ff, k_fp, k_fi, bound = g[G_KFF], g[G_KFP], g[G_KFI], g[G_BOUND]
             b, a, z, integral = b_impact, a_impact, z_impact, integral_impact
-        else:
+        else:  # the contact law, blended or its own
+            p, g = 2, contact_gains
+            if mode == BLEND:
+                k_ff, k_fp, k_fi = blend_out[0], blend_out[1], blend_out[2]
+            else:
+                k_ff, k_fp, k_fi = g[G_KFF], g[G_KFP], g[G_KFI]
+            bound = integral_bound(k_fi, g[G_BOUND])
             b, a, z, integral = b_contact, a_contact, z_contact, integral_contact
         explicit_hybrid(
             pd_gains[p], kw_qw_ref[p], xc, x, xdc, xd, q_all[k], qd_all[k], axes,
-            force_ref_all[k], direction, row[0], row[1], row[G_KFI], row[G_KV], f_m, b, a, z,
-            integral, integral_bound(row[G_KFI], row[G_WINDUP]), f, tau,
+            force_ref_all[k], direction, k_ff, k_fp, k_fi, g[G_KV], f_m, b, a, z, integral,
+            bound, f, tau,
         )  # fmt: skip
-    state[S_SWITCHES] = count
     return drive(
         k, f, tau, g_all, J_tool_world, limit_Nm, force_joints, ctrl, qpos, qvel, rec_qpos,
         rec_qvel, rec_tau, rec_f,
@@ -404,10 +408,20 @@ def unchanged(obj: object, base: type, *methods: str) -> bool:
 
 
 def explicit(law: object) -> bool:
-    """A shipped explicit force law whose command is :func:`explicit_hybrid` alone."""
+    """A shipped explicit force law whose command is :func:`explicit_hybrid` alone: what the
+    kernels play of it (its command, reset, gains and integral) is its class's own."""
     return (
         isinstance(law, ExplicitForceController)
-        and unchanged(law, ExplicitForceController, "compute", "force_command")
+        and unchanged(
+            law,
+            ExplicitForceController,
+            "compute",
+            "force_command",
+            "reset",
+            "force_gains",
+            "set_force_gains",
+        )
+        and type(law.core) is ExplicitForceLaw
         and not law.telemetry
     )
 
@@ -425,12 +439,15 @@ def approach_kind(law: object, ref: ReferenceSample, n_joints: int) -> int | Non
     return None
 
 
-def compiles(sim: Simulation) -> bool:
+def compiles(sim: Run) -> bool:
     """Whether ``sim``'s run to the end takes the compiled tick (see the module)."""
     law, sensors = sim.controller, sim.sensors
     sensed = (
         type(sensors) is SensorSuite
         and unchanged(sensors, SensorSuite, "observe", "sample_force")
+        and type(sensors.resolvers) is Resolvers
+        and type(sensors.velocity) is AveragedVelocity
+        and type(sensors.force) is ForceSensor
         and unchanged(sim.plant, Plant, "actuate", "check_stable", "stepper")
         and sensors.accelerometer is None
         and sensors.force_offset is None
@@ -443,7 +460,9 @@ def compiles(sim: Simulation) -> bool:
         return True
     return (
         type(law) is Supervisor
-        and unchanged(law, Supervisor, "compute")
+        and unchanged(
+            law, Supervisor, "compute", "reset", "take_switches", "switch", "_contact_reference"
+        )
         and not law.telemetry
         and (law.impact is None or explicit(law.impact))
         and explicit(law.contact)
@@ -452,7 +471,7 @@ def compiles(sim: Simulation) -> bool:
     )
 
 
-def make_tick(sim: Simulation, k_first: int) -> CompiledTick | None:
+def make_tick(sim: Run, k_first: int) -> Tick | None:
     """The compiled tick of ``sim``'s run to the end from tick ``k_first`` (whose readings the
     general path has taken), or None where the run takes the general tick."""
     if not compiles(sim):
@@ -506,7 +525,8 @@ def make_tick(sim: Simulation, k_first: int) -> CompiledTick | None:
     g = np.zeros(lay.n_arm)  # read only where the readings changed, after Pinocchio's call
     read, last_gravity = False, True
 
-    def tick(k: int, obs: object, command: None) -> None:
+    def tick(k: int, obs: Observation, command: Command | None) -> Observation | None:
+        # (the general tick's signature; no observation is built, and the command is None)
         nonlocal J, H, g, read, last_gravity
         t = k * period
         status = kernel(k, t, read, last_gravity, H, J, g, force.held_time_s)
@@ -536,19 +556,24 @@ def make_tick(sim: Simulation, k_first: int) -> CompiledTick | None:
         k1 = k + 1
         if k1 == n:
             check(t)
-            return
+            return None
         # the next tick's readings (the general tick's observe, less the tool's)
         flags = sense(
             k1, q_true, c.inv_resolution, c.resolution, c.last, q_all, vel.ring, vel.past_slot,
             vel.inv_span_s, qd_all, bad,
         )  # fmt: skip
-        if flags & BAD_STATE:
-            check(t)
+        if flags & BAD_STATE:  # checked before anything is read, as the general tick does
+            check(t)  # raises, unless MuJoCo's warning was one already seen
+            flags = sense(
+                k1, q_true, c.inv_resolution, c.resolution, c.last, q_all, vel.ring,
+                vel.past_slot, vel.inv_span_s, qd_all, bad[:0],
+            )  # fmt: skip
         last_gravity = not flags & CHANGED and reuse
         if not last_gravity:
             J, g, H = evaluate(q_all[k1])
             sensors.model_at_reading = J, H
         read = True
+        return None
 
     return tick
 
@@ -562,8 +587,7 @@ def _supervised(
     motors: tuple[object, ...],
 ) -> tuple[Callable[..., int], Callable[[float], None]]:
     """:func:`act_supervised` bound to ``law``'s operands, and what a tick does in Python
-    after it: the switches it took logged by the supervisor, which takes them on (its mode,
-    the contact, the contact law's gains)."""
+    after it: the switches it took, taken on by the supervisor (its log, its mode)."""
     approach, impact, contact = law.approach, law.impact, law.contact
     assert isinstance(contact, ExplicitForceController)
     kind = approach_kind(approach, ref, n_joints)
@@ -572,11 +596,9 @@ def _supervised(
     if impact is not None:
         assert isinstance(impact, ExplicitForceController)
         pi, kwi, fi, b_i, a_i, z_i, int_i = impact.kernel_operands(ref, n_joints)
-        windup_i = impact.core.anti_windup_N
     else:  # never played: the contact law's in its place
         pi, kwi, fi, b_i, a_i, z_i, int_i = pc, kwc, fc, b_c, a_c, z_c, int_c
-        windup_i = None
-    well = np.full(10, np.nan)
+    well = np.full(W_MAX_FORCE + 1, np.nan)
     obstacles: tuple[np.ndarray, ...] = (np.zeros((1, 1)), np.zeros((1, 1), np.int64), np.zeros(1))
     if kind == APPROACH_POTENTIALS:
         assert isinstance(approach, PotentialFieldController)
@@ -588,36 +610,19 @@ def _supervised(
     else:
         assert isinstance(approach, PositionController)
         pa, kwa = approach.kernel_operands(ref, n_joints)
-    g = law.gains
-    settings = np.array([law.every_ticks, g.up_threshold_N, g.down_threshold_N,
-                         float(g.bidirectional), g.impact_hold_s, g.blend_s,
-                         float(impact is not None), float(kind)])  # fmt: skip
-    own = np.array(law.contact_gains or contact.force_gains())  # its own, not a blend's
-
-    def row(force_gains: np.ndarray, windup: float | None) -> list[float]:
-        return [*force_gains[:4], np.nan if windup is None else windup]
-
-    gains = np.array([row(fi, windup_i), row(fc, contact.core.anti_windup_N)])
-    state = np.zeros(S_SWITCHES + 1)
-    state[S_TICK], state[S_MODE] = law.ticks, int(law.mode)
-    if law.contact_point is not None:
-        state[S_CONTACT_T] = law.contact_time_s
-        state[S_CONTACT_X : S_CONTACT_X + 3] = law.contact_point
-    events = np.zeros((4, 2))  # at most a decision's switch and two timed ones a tick
+    windup = contact.core.anti_windup_N
+    own = law.contact_gains  # the contact law's own, not a blend's
+    contact_gains = np.array([*own, fc[G_KV], np.nan if windup is None else windup])
+    state, settings, blend_ends, blend_out, events = law.kernel_state()
     supervised: Any = act_supervised  # (numba's dispatcher, untyped for a partial)
     kernel = partial(
-        supervised, *common, consts(fc, kwc), state, settings, events, np.stack([pa, pi, pc]),
-        np.stack([kwa, kwi, kwc]), gains, own, b_i, a_i, z_i, int_i, b_c, a_c, z_c, int_c, well,
-        *obstacles, *motors,
+        supervised, *common, consts(fc, kwc), state, settings, blend_ends, blend_out, events,
+        kind, np.stack([pa, pi, pc]), np.stack([kwa, kwi, kwc]), fi, contact_gains, b_i, a_i,
+        z_i, int_i, b_c, a_c, z_c, int_c, well, *obstacles, *motors,
     )  # fmt: skip
 
     def on_switch(t: float) -> None:
-        count = int(state[S_SWITCHES])
-        if not count:
-            return
-        for to, force in events[:count]:
-            law.switch(t, Mode(int(to)), None if np.isnan(force) else float(force))
-        law.adopt(state[S_TICK], state[S_CONTACT_T], state[S_CONTACT_X : S_CONTACT_X + 3].copy())
-        contact.set_force_gains(*gains[1, :3])
+        if state[S_SWITCHES]:
+            law.take_switches(t)
 
     return kernel, on_switch

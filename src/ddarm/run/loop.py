@@ -544,9 +544,8 @@ class Simulation:
             ends = sorted(int(b) for b in chunk_ticks if 0 < b <= n)
         chunk = iter([*ends, -1])
         tick, obs = self._tick, self._obs
-        whole = compiled_tick.make_tick(self, self._k) if self.compiled else None
-        if whole is not None and self.error is None and self._k < n:
-            tick = whole  # type: ignore[assignment]  # the same bits, two compiled calls a tick
+        if self.compiled and self.error is None and self._k < n:
+            tick = compiled_tick.make_tick(self, self._k) or tick  # the same bits, faster
         wall0 = time.perf_counter()
         with toollogs.mujoco_messages() as mujoco_said:  # summarized, not streamed
             try:
