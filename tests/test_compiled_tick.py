@@ -16,6 +16,13 @@ from ddarm.run import compiled_tick, loop
 from ddarm.scenario import load_scenario
 
 
+@pytest.fixture(autouse=True)
+def always_compiled(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Runs of any length take the compiled tick where they can, cached or not (its policy
+    for short uncached runs is tested on its own, below)."""
+    monkeypatch.setattr(compiled_tick, "WORTH_COMPILING_TICKS", 0)
+
+
 @pytest.fixture
 def general() -> Iterator[None]:
     """Runs to the end take the general tick while the fixture holds."""
@@ -36,7 +43,9 @@ def run_both(name: str, sets: list[str]) -> tuple[RunLog, RunLog, loop.Simulatio
     sim = loop.build(load_scenario(name, sets))
     sim.reset()
     assert compiled_tick.compiles(sim), f"{name} should take the compiled tick"
-    return slow, loop.run(sim), sim
+    fast = loop.run(sim)
+    assert sim.tick_path == "compiled"
+    return slow, fast, sim
 
 
 def assert_same_run(a: RunLog, b: RunLog) -> None:
@@ -208,3 +217,23 @@ def test_a_patched_law_takes_the_general_tick():
     assert not compiled_tick.compiles(sim)
     loop.run(sim)
     assert len(calls) == sim.n_ticks
+
+
+def test_a_short_run_compiles_the_tick_only_where_it_pays(monkeypatch):
+    """A run shorter than WORTH_COMPILING_TICKS takes the general tick while the compiled
+    tick's kernels are not cached (compiling them would cost the first run more than they
+    save it), and the compiled one once they are; a longer run compiles them."""
+    monkeypatch.setattr(compiled_tick, "WORTH_COMPILING_TICKS", 600)
+    held = {"act": False}
+    monkeypatch.setattr(compiled_tick, "cached", lambda kernel: held["act"])
+    ticks = {}
+    for duration, is_cached in ((1.0, False), (1.0, True), (2.0, False)):
+        held["act"] = is_cached
+        sim = loop.build(load_scenario("press_soft", [f"duration_s={duration}"]))
+        loop.run(sim)
+        ticks[duration, is_cached] = sim.tick_path
+    assert ticks == {
+        (1.0, False): "general",  # 300 ticks, not cached
+        (1.0, True): "compiled",
+        (2.0, False): "compiled",  # 600 ticks: worth compiling
+    }

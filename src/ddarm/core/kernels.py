@@ -37,6 +37,19 @@ class KernelCache:
     uncached_potentials: int = 0
 
 
+def cached(kernel: object) -> bool | None:
+    """Whether numba's cache holds ``kernel`` (a dispatcher with ``cache=True``) compiled for
+    its present source: numba's own check, that the index exists and was written for this
+    source; None where that cannot be told (no cache, or another numba's layout)."""
+    cache = getattr(kernel, "_cache", None)
+    if getattr(getattr(cache, "_cache_file", None), "_index_path", None) is None:
+        return None
+    try:
+        return bool(cache._cache_file._load_index())  # type: ignore[union-attr]
+    except Exception:  # another numba's layout
+        return None
+
+
 def kernel_cache() -> KernelCache:
     """The state of numba's cache for the compiled kernels of the ddarm modules imported so
     far (import the run's modules first: a kernel is found on its module)."""
@@ -55,11 +68,10 @@ def kernel_cache() -> KernelCache:
                 continue  # compiled inside the kernels that call it, not on its own
             seen.add(id(value))
             kernels += 1
-            try:  # numba's own check: the index exists and was written for this source
-                cached = bool(cache._cache_file._load_index())  # type: ignore[union-attr]
-            except Exception:  # another numba's layout: say nothing rather than always
+            held = cached(value)
+            if held is None:  # another numba's layout: say nothing rather than always
                 continue
-            if not cached:
+            if not held:
                 uncached += 1
                 potentials += value.py_func.__module__.startswith(POTENTIALS)
                 folders.append(str(Path(index).parent))

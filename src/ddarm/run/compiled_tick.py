@@ -54,6 +54,7 @@ from ddarm.control.supervisor import (
     Supervisor,
     supervise,
 )
+from ddarm.core.kernels import cached
 from ddarm.plant.actuation import CLAMPED, command_torque
 from ddarm.plant.plant import Plant
 from ddarm.potentials.compiled import potential_field_force
@@ -103,7 +104,6 @@ CHANGED, BAD_STATE = 1, 2
 
 @numba.njit(cache=True)
 def sense(
-    k: int,
     q_true: np.ndarray,
     inv_resolution: np.ndarray,
     resolution: np.ndarray,
@@ -114,15 +114,18 @@ def sense(
     inv_span_s: np.ndarray,
     qd_all: np.ndarray,
     bad_state_counts: np.ndarray,
+    check: bool,
+    k: int,
 ) -> int:
     """Tick ``k``'s resolver readings and averaged velocity into rows k of ``q_all`` and
     ``qd_all`` (:func:`quantize`, then :func:`difference`); returns :data:`CHANGED` where a
     reading changed. Where one of MuJoCo's bad-state warnings has been counted in
-    ``bad_state_counts``, returns :data:`BAD_STATE` first, having read nothing (the plant's
-    stability check then looks; pass an empty view to read regardless)."""
-    for i in range(bad_state_counts.shape[0]):
-        if bad_state_counts[i]:
-            return BAD_STATE
+    ``bad_state_counts`` (where ``check``), returns :data:`BAD_STATE` first, having read
+    nothing (the plant's stability check then looks)."""
+    if check:
+        for i in range(bad_state_counts.shape[0]):
+            if bad_state_counts[i]:
+                return BAD_STATE
     flags = CHANGED if quantize(q_true, inv_resolution, resolution, last, q_all, k) else 0
     difference(q_all, ring, past, inv_span_s, qd_all, k)
     return flags
@@ -471,10 +474,28 @@ def compiles(sim: Run) -> bool:
     )
 
 
-def make_tick(sim: Run, k_first: int) -> Tick | None:
-    """The compiled tick of ``sim``'s run to the end from tick ``k_first`` (whose readings the
-    general path has taken), or None where the run takes the general tick."""
-    if not compiles(sim):
+#: A run of fewer ticks than this takes the general tick while the compiled tick's kernels
+#: are not in numba's cache: compiling them (1-2 s, once) saves 10-30 µs a tick, under 0.05 s
+#: over 1500 ticks (5 s at 300 Hz), so a short first run would only wait for it. A longer run
+#: compiles them, and every run after takes the compiled tick.
+WORTH_COMPILING_TICKS = 1500
+
+
+def worth_it(law: object, ticks: int) -> bool:
+    """Whether a run of ``ticks`` more ticks takes the compiled tick: its kernels cached, or
+    the run long enough (:data:`WORTH_COMPILING_TICKS`)."""
+    if ticks >= WORTH_COMPILING_TICKS:
+        return True
+    kernel = act_supervised if isinstance(law, Supervisor) else act
+    return bool(cached(kernel)) and bool(cached(sense))
+
+
+def make_tick(sim: Run, k_first: int, read_first: bool = False) -> Tick | None:
+    """The compiled tick of ``sim``'s run to the end from tick ``k_first``, or None where the
+    run takes the general tick. The general path has taken tick ``k_first``'s readings, unless
+    ``read_first`` (tick 0 of a run just started): the compiled tick then takes them, as the
+    sensors' ``observe`` would."""
+    if not compiles(sim) or not worth_it(sim.controller, sim.n_ticks - k_first):
         return None
     law, sensors = sim.controller, sim.sensors
     assert isinstance(sensors, SensorSuite)
@@ -519,11 +540,20 @@ def make_tick(sim: Run, k_first: int) -> Tick | None:
     faulty = sim.plant_faults.before_step if sim.plant_faults and sim.plant_faults.active else None
     switches = sim.disturbance_switches()
     reuse, evaluate, bad = sensors.reuse_unchanged, sensors.arm.evaluate, plant.bad_state_counts
+    readings = (q_true, c.inv_resolution, c.resolution, c.last, q_all, vel.ring, vel.past_slot,
+                vel.inv_span_s, qd_all)  # fmt: skip
+    read_next = partial(sense, *readings, bad, True)
+    read_regardless = partial(sense, *readings, bad, False)  # a warning already seen
     # the model's values at the last readings: J and H (and g in its data, which a tick
     # whose readings did not change reads from row k - 1 instead)
     J, H = sensors.model_at_reading
     g = np.zeros(lay.n_arm)  # read only where the readings changed, after Pinocchio's call
     read, last_gravity = False, True
+    if read_first:  # tick 0's readings, as observe(0) takes them: Pinocchio called
+        read_regardless(k_first)
+        J, g, H = evaluate(q_all[k_first])
+        sensors.model_at_reading = J, H
+        read, last_gravity = True, False
 
     def tick(k: int, obs: Observation, command: Command | None) -> Observation | None:
         # (the general tick's signature; no observation is built, and the command is None)
@@ -558,16 +588,10 @@ def make_tick(sim: Run, k_first: int) -> Tick | None:
             check(t)
             return None
         # the next tick's readings (the general tick's observe, less the tool's)
-        flags = sense(
-            k1, q_true, c.inv_resolution, c.resolution, c.last, q_all, vel.ring, vel.past_slot,
-            vel.inv_span_s, qd_all, bad,
-        )  # fmt: skip
+        flags = read_next(k1)
         if flags & BAD_STATE:  # checked before anything is read, as the general tick does
             check(t)  # raises, unless MuJoCo's warning was one already seen
-            flags = sense(
-                k1, q_true, c.inv_resolution, c.resolution, c.last, q_all, vel.ring,
-                vel.past_slot, vel.inv_span_s, qd_all, bad[:0],
-            )  # fmt: skip
+            flags = read_regardless(k1)
         last_gravity = not flags & CHANGED and reuse
         if not last_gravity:
             J, g, H = evaluate(q_all[k1])

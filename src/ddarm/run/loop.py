@@ -212,6 +212,7 @@ class Simulation:
         self.plant.set_arm(self.q0)
         self._started = False
         self.error: RunFailedError | None = None
+        self.tick_path: str | None = None  # set by run()
 
     @property
     def controller(self) -> Controller:
@@ -312,6 +313,12 @@ class Simulation:
     def reset(self, seed: int | None = None) -> Observation:
         """Start the run again from the scenario's start, at rest; ``seed`` replaces the
         scenario's (the force sensor's noise and phase). Returns tick 0's observation."""
+        self._restart(seed)
+        return self._first_observation()  # type: ignore[return-value]
+
+    def _restart(self, seed: int | None) -> None:
+        """:meth:`reset` but tick 0's readings, which :meth:`_first_observation` takes (or the
+        compiled tick, for a run to the end that takes it: its kernels read tick 0 too)."""
         reseed = self._started
         if seed is not None and seed != self.resolved.scenario.seed:
             sc = self.resolved.scenario.model_copy(update={"seed": int(seed)})
@@ -341,14 +348,23 @@ class Simulation:
         self.error = None
         self.tool_messages: list[str] = []
         self.wall_time_s = 0.0
-        self._obs = self.sensors.observe(0, 0.0) if n > 0 else None
+        self._obs: Observation | None = None
+        self._unread = n > 0  # tick 0's readings not taken yet
         self._external_ticks = 0
         self._started = True
-        return self._obs  # type: ignore[return-value]
 
-    def _ensure_started(self) -> None:
+    def _first_observation(self) -> Observation | None:
+        """Tick 0's observation, its readings taken now if not before."""
+        if self._unread:
+            self._obs = self.sensors.observe(0, 0.0)
+            self._unread = False
+        return self._obs
+
+    def _ensure_started(self, observe: bool = True) -> None:
         if not self._started:
-            self.reset()
+            self._restart(None)
+        if observe:
+            self._first_observation()
 
     @property
     def tick(self) -> int:
@@ -482,7 +498,7 @@ class Simulation:
     @property
     def recorder(self) -> Recorder:
         """The run's columns as the tick fills them."""
-        self._ensure_started()
+        self._ensure_started(observe=False)
         return self._recorder
 
     def step(self, command: Command | None = None) -> Observation | None:
@@ -531,7 +547,7 @@ class Simulation:
         ``progress(k, n)`` is called about a hundred times; ``on_chunk(k0, k1)`` each time
         ``chunk_ticks`` more ticks are done, or, where ``chunk_ticks`` is a sequence, at each
         tick count it names (a checkpoint: :mod:`ddarm.results.checkpoint`)."""
-        self._ensure_started()
+        self._ensure_started(observe=False)
         n = self.n_ticks
         every = max(1, n // 100)
         if on_chunk is None:
@@ -543,9 +559,15 @@ class Simulation:
         else:
             ends = sorted(int(b) for b in chunk_ticks if 0 < b <= n)
         chunk = iter([*ends, -1])
-        tick, obs = self._tick, self._obs
+        whole = None
         if self.compiled and self.error is None and self._k < n:
-            tick = compiled_tick.make_tick(self, self._k) or tick  # the same bits, faster
+            whole = compiled_tick.make_tick(self, self._k, read_first=self._unread)
+        if whole is None:
+            tick, obs = self._tick, self._first_observation()
+        else:  # the same bits, a few compiled calls a tick (tick 0's readings among them)
+            tick, obs, self._unread = whole, None, False
+        # which tick the last run() took: "compiled" (ddarm.run.compiled_tick) or "general"
+        self.tick_path = "general" if whole is None else "compiled"
         wall0 = time.perf_counter()
         with toollogs.mujoco_messages() as mujoco_said:  # summarized, not streamed
             try:
@@ -630,7 +652,7 @@ class Simulation:
     @property
     def reference_schedule(self) -> ReferenceSchedule:
         """The references at every tick of the run."""
-        self._ensure_started()
+        self._ensure_started(observe=False)
         return self._refs
 
 

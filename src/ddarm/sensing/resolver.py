@@ -9,7 +9,7 @@ import numba
 import numpy as np
 
 
-@numba.njit(cache=True)
+@numba.njit(cache=True, inline="always")
 def quantize(
     q_true: np.ndarray,
     inv_resolution: np.ndarray,
