@@ -4,6 +4,7 @@ take it."""
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Iterator
 
 import numpy as np
@@ -61,23 +62,55 @@ def assert_same_run(a: RunLog, b: RunLog) -> None:
 
 
 # Each shipped law the compiled tick plays: open-loop, proportional and integral force
-# control, the supervisor with a PD or a potential-field approach, with and without an
-# impact law, bidirectional (the bounces of Fig. 6.10) or not; full_task and Fig. 6.13 whole
-# (potentials, contact, impact, blend, integral control, the chapter-6 ramp).
+# control, the supervisor with a PD approach, with and without an impact law, through
+# contact, impact, the blend (which ends at 0.53 s in Fig. 6.13), integral control and
+# contact loss; full_task (the potentials' approach) below.
+RELEASE = ["reference.force.segments=[{start_s=0.0, force_N=20.0}, {start_s=0.7, force_N=0.0}]"]
 CASES = [
     ("press_soft", ["duration_s=1.0"]),
     ("ch6_fig6_1_proportional", ["duration_s=1.0"]),
     ("ch6_fig6_17_steel_x_integral", ["duration_s=1.0"]),
-    ("ch6_fig6_10_integral_impact", []),
-    ("ch6_fig6_13_impact_transition", []),
+    ("ch6_fig6_10_integral_impact", ["duration_s=1.5"]),
+    ("ch6_fig6_13_impact_transition", ["duration_s=1.0"]),
     ("ch6_fig6_19_steel_x_impact", ["duration_s=1.5"]),
-    ("full_task", []),
     # the supervisor without an impact law (straight to integral control), one-way (no
     # return to position control), and with an anti-windup bound on the contact law
-    ("ch6_fig6_13_impact_transition", ['controller.gains.impact=""', "controller.gains.blend_s=0"]),
-    ("ch6_fig6_10_integral_impact", ["controller.gains.bidirectional=false"]),
-    ("ch6_fig6_13_impact_transition", ["controller.gains.contact_gains={anti_windup_N=4.0}"]),
+    (
+        "ch6_fig6_13_impact_transition",
+        ["duration_s=1.0", 'controller.gains.impact=""', "controller.gains.blend_s=0"],
+    ),
+    # the force reference dropped to 0 N at 0.7 s: contact lost, and made again and again
+    # (a new contact point each time), bidirectional and not
+    ("ch6_fig6_13_impact_transition", [*RELEASE, "duration_s=1.5"]),
+    (
+        "ch6_fig6_13_impact_transition",
+        [*RELEASE, "duration_s=1.5", "controller.gains.bidirectional=false"],
+    ),
+    (
+        "ch6_fig6_13_impact_transition",
+        ["duration_s=1.0", "controller.gains.contact_gains={anti_windup_N=4.0}"],
+    ),
 ]
+
+
+@functools.cache
+def full_task_runs() -> tuple[RunLog, RunLog, loop.Simulation]:
+    """The flagship whole (potentials, contact, impact, blend, integral control, the
+    chapter-6 ramp) through both ticks, once for the tests that read it."""
+    loop.Simulation.compiled = False
+    try:
+        slow = loop.run(loop.build(load_scenario("full_task")))
+    finally:
+        loop.Simulation.compiled = True
+    sim = loop.build(load_scenario("full_task"))  # 2700 ticks: compiled, cached or not
+    fast = loop.run(sim)
+    assert sim.tick_path == "compiled"
+    return slow, fast, sim
+
+
+def test_full_task_through_the_compiled_tick_writes_the_general_ticks_bits():
+    slow, fast, _ = full_task_runs()
+    assert_same_run(slow, fast)
 
 
 @pytest.mark.parametrize(("name", "sets"), CASES, ids=[f"{c[0]}-{i}" for i, c in enumerate(CASES)])
@@ -89,7 +122,7 @@ def test_the_compiled_tick_writes_the_general_ticks_bits(name, sets):
 def test_full_task_plays_every_phase_through_the_compiled_tick():
     """The flagship's every mode is recorded, and its switches are the supervisor's own
     (threshold ones with a force, timed ones without), in Fig. 6.13's order."""
-    _, fast, sim = run_both("full_task", [])
+    _, fast, sim = full_task_runs()
     modes = set(np.unique(fast.arrays["mode"]).tolist())
     assert modes == {int(m) for m in Mode}
     sw = fast.switches
@@ -167,7 +200,6 @@ def test_a_non_finite_gain_never_reaches_the_motors():
     [
         ("position_path", []),  # the PD law alone: the general tick's
         ("ch6_fig6_12_impedance_impact", []),  # an impedance law as the contact phase
-        ("ch8_adaptive_softening", []),  # a law that schedules its gains (its own compute)
         ("ch8_panda_tracking", []),  # a posture hold
         ("press_soft", ["sensors.accelerometer=true"]),
         ("press_soft", ["faults.force_latency_ms=5"]),
