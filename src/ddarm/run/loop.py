@@ -34,6 +34,7 @@ from ddarm.plant.environments import environment_provenance
 from ddarm.plant.faults import PlantFaults
 from ddarm.results.recorder import Recorder, RunContext
 from ddarm.results.runlog import RunLog
+from ddarm.run import compiled_tick
 from ddarm.run.reference import ForceProfile, PositionPath, References, ReferenceSchedule
 from ddarm.scenario import ResolvedScenario, load_scenario
 from ddarm.scenario.schema import DIRECTIONS
@@ -142,6 +143,10 @@ class Simulation:
     puts the arm at its start and the sensors and controller at their initial state.
     """
 
+    #: Run to the end through the tick compiled whole where the law and sensors allow
+    #: (:mod:`ddarm.run.compiled_tick`: the same bits); False takes the general tick always.
+    compiled = True
+
     def __init__(
         self,
         resolved: ResolvedScenario | str | os.PathLike[str],
@@ -207,6 +212,7 @@ class Simulation:
         self.plant.set_arm(self.q0)
         self._started = False
         self.error: RunFailedError | None = None
+        self.tick_path: str | None = None  # set by run()
 
     @property
     def controller(self) -> Controller:
@@ -307,6 +313,12 @@ class Simulation:
     def reset(self, seed: int | None = None) -> Observation:
         """Start the run again from the scenario's start, at rest; ``seed`` replaces the
         scenario's (the force sensor's noise and phase). Returns tick 0's observation."""
+        self._restart(seed)
+        return self._first_observation()  # type: ignore[return-value]
+
+    def _restart(self, seed: int | None) -> None:
+        """:meth:`reset` but tick 0's readings, which :meth:`_first_observation` takes (or the
+        compiled tick, for a run to the end that takes it: its kernels read tick 0 too)."""
         reseed = self._started
         if seed is not None and seed != self.resolved.scenario.seed:
             sc = self.resolved.scenario.model_copy(update={"seed": int(seed)})
@@ -336,14 +348,23 @@ class Simulation:
         self.error = None
         self.tool_messages: list[str] = []
         self.wall_time_s = 0.0
-        self._obs = self.sensors.observe(0, 0.0) if n > 0 else None
+        self._obs: Observation | None = None
+        self._unread = n > 0  # tick 0's readings not taken yet
         self._external_ticks = 0
         self._started = True
-        return self._obs  # type: ignore[return-value]
 
-    def _ensure_started(self) -> None:
+    def _first_observation(self) -> Observation | None:
+        """Tick 0's observation, its readings taken now if not before."""
+        if self._unread:
+            self._obs = self.sensors.observe(0, 0.0)
+            self._unread = False
+        return self._obs
+
+    def _ensure_started(self, observe: bool = True) -> None:
         if not self._started:
-            self.reset()
+            self._restart(None)
+        if observe:
+            self._first_observation()
 
     @property
     def tick(self) -> int:
@@ -383,11 +404,7 @@ class Simulation:
         rec_law = rec.telemetry if len(rec.telemetry_names) else None
         law_values = ctrl.telemetry_values
         names = rec.telemetry_names
-        # tick -> [(body, force)]: the disturbances switched on or off at that tick
-        switches: dict[int, list[tuple[int, np.ndarray]]] = {}
-        for first, last, body, f in self.disturbance_ticks:
-            switches.setdefault(first, []).append((body, f))
-            switches.setdefault(last, []).append((body, np.zeros(3)))
+        switches = self.disturbance_switches()
         observe, sample, compute, ref_at = (
             sensors.observe,
             sensors.sample_force,
@@ -470,6 +487,20 @@ class Simulation:
 
         return tick
 
+    def disturbance_switches(self) -> dict[int, list[tuple[int, np.ndarray]]]:
+        """tick -> [(body, force)]: the disturbances switched on or off at that tick."""
+        switches: dict[int, list[tuple[int, np.ndarray]]] = {}
+        for first, last, body, f in self.disturbance_ticks:
+            switches.setdefault(first, []).append((body, f))
+            switches.setdefault(last, []).append((body, np.zeros(3)))
+        return switches
+
+    @property
+    def recorder(self) -> Recorder:
+        """The run's columns as the tick fills them."""
+        self._ensure_started(observe=False)
+        return self._recorder
+
     def step(self, command: Command | None = None) -> Observation | None:
         """Run one tick: with the simulation's controller, or with ``command`` (an outside
         agent's :class:`~ddarm.control.Command`: the Cartesian force at the tool and the joint
@@ -516,7 +547,7 @@ class Simulation:
         ``progress(k, n)`` is called about a hundred times; ``on_chunk(k0, k1)`` each time
         ``chunk_ticks`` more ticks are done, or, where ``chunk_ticks`` is a sequence, at each
         tick count it names (a checkpoint: :mod:`ddarm.results.checkpoint`)."""
-        self._ensure_started()
+        self._ensure_started(observe=False)
         n = self.n_ticks
         every = max(1, n // 100)
         if on_chunk is None:
@@ -528,7 +559,15 @@ class Simulation:
         else:
             ends = sorted(int(b) for b in chunk_ticks if 0 < b <= n)
         chunk = iter([*ends, -1])
-        tick, obs = self._tick, self._obs
+        whole = None
+        if self.compiled and self.error is None and self._k < n:
+            whole = compiled_tick.make_tick(self, self._k, read_first=self._unread)
+        if whole is None:
+            tick, obs = self._tick, self._first_observation()
+        else:  # the same bits, a few compiled calls a tick (tick 0's readings among them)
+            tick, obs, self._unread = whole, None, False
+        # which tick the last run() took: "compiled" (ddarm.run.compiled_tick) or "general"
+        self.tick_path = "general" if whole is None else "compiled"
         wall0 = time.perf_counter()
         with toollogs.mujoco_messages() as mujoco_said:  # summarized, not streamed
             try:
@@ -613,7 +652,7 @@ class Simulation:
     @property
     def reference_schedule(self) -> ReferenceSchedule:
         """The references at every tick of the run."""
-        self._ensure_started()
+        self._ensure_started(observe=False)
         return self._refs
 
 
