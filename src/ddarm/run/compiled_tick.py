@@ -574,7 +574,7 @@ def make_tick(sim: Run, k_first: int, read_first: bool = False) -> Tick | None:
                 push(body, f)
         rec_contacts(d.ncon)
         rec_mode(law.mode)
-        j = sample_step[k]
+        j = sample_step[k]  # the general tick's physics, written out (a call costs per tick)
         if j < 0:
             step(nsub)
         else:  # split the tick at the force sample
