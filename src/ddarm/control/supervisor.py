@@ -223,7 +223,6 @@ class Supervisor(Controller):
             )
         # the blend's ends: the impact law's gains and the contact law's own
         self._blend = (blend_i, blend_c)
-        self._contact_gains = blend_c.force_gains() if blend_c is not None else None
         every = max(1, round(1.0 / (g.rate_hz * self.period_s)))
         self._settings = np.array([
             every, g.up_threshold_N, g.down_threshold_N, float(g.bidirectional), g.impact_hold_s,
@@ -301,8 +300,8 @@ class Supervisor(Controller):
 
     def _restore_contact_gains(self) -> None:
         blend_c = self._blend[1]
-        if blend_c is not None and self._contact_gains is not None:
-            blend_c.set_force_gains(*self._contact_gains)
+        if blend_c is not None:
+            blend_c.set_force_gains(*self.contact_gains)
 
     def position_axes(self, mode: Mode, force_axes: np.ndarray) -> np.ndarray:
         # the phase that reports this mode: approach, impact (or contact without one), contact;
