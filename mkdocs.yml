@@ -64,6 +64,7 @@ nav:
       - Sweeps and reproductions: guide/sweeps.md
       - Faults and robustness: guide/faults.md
       - Analysis: guide/analysis.md
+      - What surface MuJoCo renders: guide/contact.md
       - Artificial potentials: guide/potentials.md
       - Speed: guide/speed.md
   - Tutorials:

@@ -39,7 +39,7 @@ def test_every_shipped_scenario_validates(name):
         ("duration_s=-1", "duration_s", "greater than 0"),
         ("controller.gains.kv_Ns_per_m=-3", "controller.gains.kv_Ns_per_m", "must be in [0, 1000]"),
         ("controller.gains.kq=1", "controller.gains.kq", "expected one of: k_ff, kv_Ns_per_m"),
-        ('plant.environment="glass"', "plant.environment", "expected one of none, soft"),
+        ('plant.environment="glass"', "plant.environment", "expected one of none, contact_"),
         ("sensors.velocity_cycles=[5,5,5,3,3,0]", "sensors.velocity_cycles", "[1, 100]"),
         ("loop.rate_hz=700", "(top level)", "whole number of substeps"),
     ],
@@ -140,7 +140,10 @@ def test_cli_list_json():
     items = json.loads(r.stdout)
     assert set(items) == {"scenarios", "controllers", "laws", "models", "environments"}
     assert "ch2_tap_test" in items["scenarios"] and "ddarm2" in items["models"]
-    assert set(items["environments"]) == {"soft", "steel_z", "steel_x", "none"}
+    assert set(items["environments"]) == {
+        "soft", "steel_z", "steel_x", "none",
+        "contact_plane", "contact_cylinder", "contact_step", "contact_bumpy",
+    }  # fmt: skip
     assert items["scenarios"]["ch2_tap_test"]["origin"] == "packaged"
     assert items["laws"]["integral"]["origin"] == "packaged"
     # fig6_2 before fig6_10: numbers in names sort by value

@@ -15,6 +15,7 @@ from __future__ import annotations
 import hashlib
 import os
 import tempfile
+import warnings
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
 from functools import lru_cache
@@ -25,6 +26,7 @@ import numpy as np
 
 from ddarm.core import paths
 from ddarm.errors import ModelFileError, UnknownNameError
+from ddarm.plant import contact
 from ddarm.plant import environments as envs
 
 #: The arm's site the force sensor is composed onto, and the sensor's file (on the search path).
@@ -33,6 +35,7 @@ FORCE_SENSOR = "force_sensor"
 SENSOR_JOINTS = ("sensor_x", "sensor_y", "sensor_z")  # the force sensor's slides (tool x, y, z)
 TOOL_BODY = "tool"
 TOOL_SITE = "tool_tip"
+TOOL_TIP_GEOM = "tool_tip"  # the one geom of the tool that collides
 ENV_PREFIX = "env_"
 #: The arm file's custom numeric that says how many of its leading joints the Cartesian force
 #: drives (through J_vᵀ); the laws hold the rest in joint space (the DD Arm II: 3, its wrist
@@ -65,6 +68,13 @@ class EnvironmentSpec:
     stiffness_N_per_m: float | None = None
     damping_Ns_per_m: float | None = None
     mass_kg: float | None = None
+    #: a contact-rendered surface's (None: the file's): Coulomb μ, its tilt about the world
+    #: y axis [deg], the radius of its cylinder [m], the pairs' condim (3, or 6 with
+    #: torsional and rolling friction)
+    friction: float | None = None
+    tilt_deg: float = 0.0
+    radius_m: float | None = None
+    condim: int = 3
 
 
 @dataclass(frozen=True)
@@ -86,6 +96,13 @@ class ArmLayout:
     dof_names: tuple[str, ...]
     #: the leading arm joints the Cartesian force drives (:data:`FORCE_JOINTS_NUMERIC`)
     force_joints: int = 0
+    #: the contact pairs of a contact-rendered surface with the tool tip (empty otherwise)
+    env_pairs: tuple[int, ...] = ()
+
+    @property
+    def contact_rendered(self) -> bool:
+        """Whether the environment is fixed geometry MuJoCo's contact renders."""
+        return bool(self.env_pairs)
 
     @property
     def n_arm(self) -> int:
@@ -147,7 +164,19 @@ class ArmLayout:
             env_axis_world=env_axis,
             dof_names=tuple(names),
             force_joints=force_joints(model, len(arm), where),
+            env_pairs=_env_pairs(model),
         )
+
+
+#: The name prefix of the contact pairs the composition makes between the tool tip and a
+#: contact-rendered surface's geoms.
+CONTACT_PAIR_PREFIX = "ddarm_contact_"
+
+
+def _env_pairs(model: mujoco.MjModel) -> tuple[int, ...]:
+    return tuple(
+        p for p in range(model.npair) if model.pair(p).name.startswith(CONTACT_PAIR_PREFIX)
+    )
 
 
 def _numeric(model: mujoco.MjModel, name: str) -> np.ndarray | None:
@@ -458,15 +487,27 @@ def compose_model(
         except Exception as exc:
             raise ModelFileError(str(env_path), str(exc)) from exc
         surface = env_spec.body("surface")
-        joint = env_spec.joint("normal")
-        if environment.stiffness_N_per_m is not None:
-            joint.stiffness = [environment.stiffness_N_per_m] + [0.0] * (len(joint.stiffness) - 1)
-        if environment.damping_Ns_per_m is not None:
-            joint.damping = [environment.damping_Ns_per_m] + [0.0] * (len(joint.damping) - 1)
-        if environment.mass_kg is not None:
-            env_spec.body("surface").mass = environment.mass_kg
+        _warn_depth_dependent(env_spec, env_path)
+        if env.contact:
+            touched = _shape_contact_surface(env_spec, environment, env_path)
+        else:
+            joint = env_spec.joint("normal")
+            if environment.stiffness_N_per_m is not None:
+                joint.stiffness = [environment.stiffness_N_per_m] + [0.0] * (
+                    len(joint.stiffness) - 1
+                )
+            if environment.damping_Ns_per_m is not None:
+                joint.damping = [environment.damping_Ns_per_m] + [0.0] * (len(joint.damping) - 1)
+            if environment.mass_kg is not None:
+                env_spec.body("surface").mass = environment.mass_kg
         frame = spec.worldbody.add_frame()
         frame.attach_body(surface, ENV_PREFIX, "")
+        if env.contact:
+            friction = (
+                environment.friction if environment.friction is not None
+                else env.default("friction")
+            )  # fmt: skip
+            _add_contact_pairs(spec, touched, friction, environment.condim)
     integrators = {
         "implicitfast": mujoco.mjtIntegrator.mjINT_IMPLICITFAST,
         "implicit": mujoco.mjtIntegrator.mjINT_IMPLICIT,
@@ -479,6 +520,13 @@ def compose_model(
         model = spec.compile()
     except Exception as exc:
         raise ModelFileError(str(path), str(exc)) from exc
+    if env is not None and env.contact:
+        layout = ArmLayout.of(model)
+        contact.calibrate(
+            model, list(layout.env_pairs), layout.tool_body,
+            _or(environment.stiffness_N_per_m, env.default("stiffness_N_per_m")),
+            _or(environment.damping_Ns_per_m, env.default("damping_Ns_per_m")),
+        )  # fmt: skip
     if timestep_s is None:
         timestep_s = env.timestep_s if env is not None else envs.FREE_SPACE_TIMESTEP_S
     model.opt.timestep = timestep_s
@@ -486,3 +534,82 @@ def compose_model(
     model.opt.disableflags |= int(mujoco.mjtDisableBit.mjDSBL_AUTORESET)
     model.actuator_gainprm[:, 0] = torque_scale
     return model
+
+
+def _warn_depth_dependent(env_spec: mujoco.MjSpec, path: Path) -> None:
+    """Warn of the contacts in an environment file whose ``solimp`` makes their stiffness
+    depend on depth: a mounted surface's touched geoms, and any pair of the file's own (a
+    contact-rendered surface's touched geoms are ddarm's pairs, calibrated: their own solimp
+    is not used)."""
+    surface = env_spec.body("surface")
+    fixed = surface is not None and not list(surface.joints)
+    parts = [] if fixed or surface is None else [
+        (f"geom {g.name or '(unnamed)'!r}", g.solimp) for g in surface.geoms if g.conaffinity
+    ]  # fmt: skip
+    parts += [(f"pair {p.name or '(unnamed)'!r}", p.solimp) for p in env_spec.pairs]
+    for what, solimp in parts:
+        solimp = np.array(solimp, dtype=float)
+        if contact.depth_dependent(solimp):
+            warnings.warn(
+                f"{path}: {what} has solimp {' '.join(f'{v:g}' for v in solimp)}: its impedance "
+                f"runs from {solimp[0]:g} to {solimp[1]:g} over {solimp[2]:g} m of depth, so the "
+                "stiffness a force controller meets depends on how far it presses "
+                "(docs/guide/contact.md); set d_min = d_max for one stiffness",
+                envs.DepthDependentStiffnessWarning,
+                stacklevel=4,
+            )
+
+
+def _or(value: float | None, default: float) -> float:
+    return default if value is None else value
+
+
+def _shape_contact_surface(
+    env_spec: mujoco.MjSpec, environment: EnvironmentSpec, path: Path
+) -> list[str]:
+    """Apply the scenario's shape keys to a contact-rendered surface (tilt about world y,
+    the cylinder's radius); returns the names of the geoms the tool touches, whose own
+    collisions are switched off (the composition's pairs render them)."""
+    surface = env_spec.body("surface")
+    if environment.tilt_deg:
+        half = np.radians(environment.tilt_deg) / 2
+        turn = np.array([np.cos(half), 0.0, np.sin(half), 0.0])
+        q = np.zeros(4)
+        mujoco.mju_mulQuat(q, turn, np.array(surface.quat, dtype=float))
+        surface.quat = q
+    if environment.radius_m is not None:
+        geom = next((g for g in surface.geoms if g.name == "surface"), None)
+        if geom is None or geom.type != mujoco.mjtGeom.mjGEOM_CYLINDER:
+            raise ModelFileError(str(path), (
+                "plant.environment_params.radius_m sets the radius of the surface's cylinder "
+                "geom named 'surface'; this environment has none"))  # fmt: skip
+        # the body's origin stays on the cylinder's top line: its axis moves down with R
+        geom.size = [environment.radius_m, geom.size[1], geom.size[2]]
+        geom.pos = [geom.pos[0], geom.pos[1], -environment.radius_m]
+    touched = []
+    for geom in surface.geoms:
+        if geom.conaffinity:
+            if not geom.name:
+                raise ModelFileError(str(path), (
+                    "each geom the tool touches on a contact-rendered surface needs a name "
+                    "(ddarm makes a contact pair of it with the tool tip)"))  # fmt: skip
+            touched.append(geom.name)
+            geom.contype, geom.conaffinity = 0, 0
+    return touched
+
+
+def _add_contact_pairs(
+    spec: mujoco.MjSpec, touched: list[str], friction: float, condim: int
+) -> None:
+    """One explicit contact pair of the tool tip with each touched geom (composed under the
+    environment prefix), with Coulomb μ ``friction``; solref and solimp are set once the
+    model is compiled (:func:`ddarm.plant.contact.calibrate`). The elliptic cone and
+    ``impratio``: :mod:`ddarm.plant.contact`."""
+    torsion = friction * contact.TORSION_LENGTH_M
+    for name in touched:
+        spec.add_pair(
+            name=CONTACT_PAIR_PREFIX + name, geomname1=TOOL_TIP_GEOM, geomname2=ENV_PREFIX + name,
+            condim=condim, friction=[friction, friction, torsion, torsion, torsion],
+        )  # fmt: skip
+    spec.option.cone = mujoco.mjtCone.mjCONE_ELLIPTIC
+    spec.option.impratio = contact.IMPRATIO

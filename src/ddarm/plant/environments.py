@@ -1,12 +1,31 @@
 """Environments: MJCF files that describe themselves, found by name on the search path.
 
 An environment file (``models/environments/<name>.xml`` in the package, the current folder or
-a ``DDARM_PATH`` folder) meets this contract:
+a ``DDARM_PATH`` folder) is one of two kinds.
+
+**Mounted** (the thesis' surfaces, ``soft``, ``steel_z``, ``steel_x``): a body on a spring.
 
 - a body named ``surface``, the moving part the tool presses on, at the top of its worldbody;
 - on it a slide joint named ``normal`` (its spring-damper mount: ``stiffness`` and ``damping``
-  are k_e and c_e), and a geom with ``conaffinity="1"`` for the tool tip to touch;
-- a ``<custom>`` block describing it to ddarm::
+  are k_e and c_e), and a geom with ``conaffinity="1"`` for the tool tip to touch.
+
+**Contact-rendered** (``contact_plane``, ``contact_cylinder``, ``contact_step``,
+``contact_bumpy``): fixed geometry whose compliance is MuJoCo's own soft contact, calibrated
+to N/m and N·s/m (:mod:`ddarm.plant.contact`).
+
+- a body named ``surface`` with no joints, at the top of its worldbody, its origin on the
+  surface where the tool starts (``tilt_deg`` turns the body about the world y axis there);
+- on it one or more geoms with ``conaffinity="1"``, the faces the tool tip touches (ddarm
+  makes an explicit contact pair of each with the tip, so that friction and the calibrated
+  stiffness are the pair's, not a mix of two geoms');
+- in its ``<custom>`` block, the surface's defaults, which the scenario's
+  ``plant.environment_params`` override::
+
+      <numeric name="ddarm_stiffness_N_per_m" data="13000"/>
+      <numeric name="ddarm_damping_Ns_per_m" data="26.3"/>
+      <numeric name="ddarm_friction" data="0.3"/>
+
+Both kinds carry a ``<custom>`` block describing them to ddarm::
 
       <custom>
         <text name="ddarm_description" data="one line for `ddarm list`"/>
@@ -14,9 +33,10 @@ a ``DDARM_PATH`` folder) meets this contract:
         <numeric name="ddarm_timestep_s" data="8.333333333333333e-05"/>
       </custom>
 
-  ``ddarm_pressing_direction`` is the world direction the tool pushes it (``+x`` … ``-z``), and
-  ``ddarm_timestep_s`` the physics step its contact needs: a run that leaves
-  ``plant.timestep_s`` unset uses it; a coarser one gets a :class:`CoarseTimestepWarning`.
+``ddarm_pressing_direction`` is the world direction the tool pushes it (``+x`` … ``-z``; for a
+contact-rendered surface, its normal before any tilt), and ``ddarm_timestep_s`` the physics
+step its contact needs: a run that leaves ``plant.timestep_s`` unset uses it; a coarser one
+gets a :class:`CoarseTimestepWarning`.
 
 The composition attaches the body under the prefix ``env_`` (``env_surface``, ``env_normal``).
 """
@@ -28,6 +48,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from xml.etree import ElementTree
 
+import numpy as np
+
 from ddarm.core import paths
 from ddarm.errors import ModelFileError, UnknownNameError
 
@@ -38,6 +60,15 @@ FREE_SPACE_TIMESTEP_S = 1.0 / 3000.0
 DIRECTIONS = ("+x", "-x", "+y", "-y", "+z", "-z")
 #: The coarsest physics step an environment file may recommend [s].
 MAX_TIMESTEP_S = 0.002
+#: The two kinds of environment: a body on a slide joint's spring, or MuJoCo's own contact.
+MOUNTED, CONTACT = "mounted", "contact"
+#: A contact-rendered file's defaults of the surface (custom numerics), by the scenario key
+#: (``plant.environment_params``) that overrides each.
+CONTACT_DEFAULTS = {
+    "stiffness_N_per_m": "ddarm_stiffness_N_per_m",
+    "damping_Ns_per_m": "ddarm_damping_Ns_per_m",
+    "friction": "ddarm_friction",
+}
 
 
 class DdarmWarning(UserWarning):
@@ -46,6 +77,11 @@ class DdarmWarning(UserWarning):
 
 class CoarseTimestepWarning(DdarmWarning):
     """A physics step coarser than the environment's file recommends."""
+
+
+class DepthDependentStiffnessWarning(DdarmWarning):
+    """An environment file's contact whose ``solimp`` makes its stiffness depend on depth
+    (d_min ≠ d_max over a width): the force a controller meets is then no spring of one k."""
 
 
 class EnvironmentMismatchWarning(DdarmWarning):
@@ -62,6 +98,22 @@ class EnvironmentInfo:
     timestep_s: float  # recommended physics step [s]
     path: Path | None  # None for "none"
     origin: str  # "packaged", "current folder", "DDARM_PATH" or "explicit"
+    #: MOUNTED (a body on a slide joint's spring) or CONTACT (MuJoCo's contact, calibrated)
+    rendering: str = MOUNTED
+    #: a contact-rendered file's defaults (CONTACT_DEFAULTS' keys); empty for a mounted one
+    defaults: tuple[tuple[str, float], ...] = ()
+    #: the type of the contact-rendered surface's geom named ``surface`` ("box", "cylinder",
+    #: "hfield", ...; what ``radius_m`` may set), "" for a mounted one
+    surface_geom: str = ""
+
+    @property
+    def contact(self) -> bool:
+        """Whether MuJoCo's contact renders the surface's compliance."""
+        return self.rendering == CONTACT
+
+    def default(self, key: str) -> float:
+        """A contact-rendered file's default of ``key`` (CONTACT_DEFAULTS)."""
+        return dict(self.defaults)[key]
 
 
 def describe(path: Path, origin: str = "explicit") -> EnvironmentInfo:
@@ -75,15 +127,46 @@ def describe(path: Path, origin: str = "explicit") -> EnvironmentInfo:
     texts = {t.name: t.data for t in spec.texts}
     numerics = {n.name: list(n.data) for n in spec.numerics}
     problems = []
-    if spec.body("surface") is None:
-        problems.append("a body named 'surface'")
     surface = spec.body("surface")
+    if surface is None:
+        problems.append("a body named 'surface'")
     joint = spec.joint("normal")
     on_surface = surface is not None and any(j.name == "normal" for j in surface.joints)
-    if joint is None or joint.type != mujoco.mjtJoint.mjJNT_SLIDE or not on_surface:
-        problems.append("a slide joint named 'normal' on the surface body")
-    if surface is not None and not any(g.conaffinity for g in surface.geoms):
+    fixed = surface is not None and not list(surface.joints)
+    rendering = CONTACT if fixed else MOUNTED
+    if (
+        surface is not None
+        and not fixed
+        and (joint is None or joint.type != mujoco.mjtJoint.mjJNT_SLIDE or not on_surface)
+    ):
+        problems.append(
+            "a slide joint named 'normal' on the surface body (a mounted surface), or no joint "
+            "on it at all (a surface MuJoCo's contact renders)"
+        )
+    touched = [g for g in surface.geoms if g.conaffinity] if surface is not None else []
+    if surface is not None and not touched:
         problems.append('a geom on the surface body with conaffinity="1" (what the tool touches)')
+    defaults: list[tuple[str, float]] = []
+    if rendering == CONTACT:
+        for key, name in CONTACT_DEFAULTS.items():
+            value = numerics.get(name, [])
+            if (
+                len(value) != 1
+                or not np.isfinite(value[0])
+                or value[0] < (1.0 if "stiff" in key else 0.0)
+            ):
+                problems.append(
+                    f'<numeric name="{name}"> one value (the surface\'s default '
+                    f"{key}{', at least 1' if 'stiff' in key else ', at least 0'})"
+                )
+            else:
+                defaults.append((key, float(value[0])))
+    shape = ""
+    if rendering == CONTACT and surface is not None:
+        named = [g for g in surface.geoms if g.name == "surface"]
+        geom = named[0] if named else touched[0] if touched else None
+        if geom is not None:
+            shape = str(geom.type).rsplit("_", 1)[-1].lower()  # mjtGeom.mjGEOM_BOX: "box"
     if not texts.get("ddarm_description"):
         problems.append('<custom><text name="ddarm_description" data="…"/></custom>')
     direction = texts.get("ddarm_pressing_direction", "")
@@ -98,8 +181,9 @@ def describe(path: Path, origin: str = "explicit") -> EnvironmentInfo:
     if problems:
         raise ModelFileError(str(path), "an environment file needs " + "; ".join(problems))
     return EnvironmentInfo(
-        path.stem, texts["ddarm_description"], direction, float(step[0]), path, origin
-    )
+        path.stem, texts["ddarm_description"], direction, float(step[0]), path, origin,
+        rendering, tuple(defaults), shape,
+    )  # fmt: skip
 
 
 def available_environments() -> dict[str, EnvironmentInfo | None]:
@@ -138,9 +222,22 @@ def listed_environments() -> dict[str, EnvironmentInfo | None]:
             and direction in DIRECTIONS
             and 0 < step <= MAX_TIMESTEP_S
         )  # what describe() asks of them (nan fails)
+        surface = next((b for b in root.iter("body") if b.get("name") == "surface"), None)
+        rendering, shape = MOUNTED, ""
+        defaults: tuple[tuple[str, float], ...] = ()
+        if surface is not None and surface.find("joint") is None:
+            rendering = CONTACT
+            try:
+                defaults = tuple((key, float(numerics[name]))
+                                 for key, name in CONTACT_DEFAULTS.items())  # fmt: skip
+            except (KeyError, ValueError):
+                described = False
+            geoms = surface.findall("geom")
+            named = [g for g in geoms if g.get("name") == "surface"] or geoms
+            shape = named[0].get("type", "sphere") if named else ""
         out[name] = (
             EnvironmentInfo(name, str(texts["ddarm_description"]), direction, step, hit.path,
-                            hit.origin) if described else None
+                            hit.origin, rendering, defaults, shape) if described else None
         )  # fmt: skip
     return out
 

@@ -86,7 +86,13 @@ class PlantFaults:
         self._drift = faults.environment_stiffness_drift_per_s
         self._env_joint = int(m.dof_jntid[lay.env_dof]) if lay.env_dof >= 0 else -1
         if self._drift and self._env_joint < 0:
-            raise ValueError("faults.environment_stiffness_drift_per_s needs an environment")
+            raise ValueError(
+                "faults.environment_stiffness_drift_per_s needs a mounted environment (a body on "
+                "a spring: soft, steel_z, ...)" + (
+                    "; a contact-rendered surface's stiffness is its contact pair's"
+                    if lay.contact_rendered else ""
+                )
+            )  # fmt: skip
         self._k0 = float(m.jnt_stiffness[self._env_joint]) if self._env_joint >= 0 else 0.0
         self._stiffness = m.jnt_stiffness
         # the lower saturation: a property of the motors, set once

@@ -163,7 +163,14 @@ class Simulation:
         model = compose_model(
             sc.plant.model,
             EnvironmentSpec(
-                sc.plant.environment, ep.stiffness_N_per_m, ep.damping_Ns_per_m, ep.mass_kg
+                sc.plant.environment,
+                ep.stiffness_N_per_m,
+                ep.damping_Ns_per_m,
+                ep.mass_kg,
+                ep.friction,
+                ep.tilt_deg,
+                ep.radius_m,
+                ep.condim,
             ),
             timestep_s=resolved.timestep_s,
             integrator=sc.plant.integrator,
@@ -286,6 +293,7 @@ class Simulation:
     def _disturbances(self) -> list[tuple[int, int, int, np.ndarray]]:
         """(first tick, last tick + 1, body, force) of each disturbance."""
         lay, period = self.plant.layout, self.period_s
+        sc_env = self.resolved.scenario.plant.environment
         out = []
         for dd in self.resolved.scenario.disturbances:
             body = lay.env_body if dd.body == "surface" else lay.tool_body
@@ -294,6 +302,12 @@ class Simulation:
                     self.resolved.source,
                     [("disturbances.body", "'surface' needs an environment other than 'none'")],
                 )
+            if dd.body == "surface" and lay.contact_rendered:
+                fixed = (
+                    f"the {sc_env!r} surface is fixed geometry (MuJoCo's contact renders its "
+                    "compliance): a force on it moves nothing; tap the 'tool' instead"
+                )
+                raise ScenarioError(self.resolved.source, [("disturbances.body", fixed)])
             first = int(np.ceil(dd.start_s / period - 1e-9))
             last = int(np.ceil((dd.start_s + dd.duration_s) / period - 1e-9))
             out.append((first, max(last, first + 1), body, np.array(dd.force_N, dtype=float)))

@@ -12,7 +12,7 @@ import numpy as np
 from ddarm.analysis.fourth_order import FIRST_ESTIMATE_2_7_4, MODIFIED_2_7_5, FourthOrderParams
 from ddarm.control import Controller
 from ddarm.errors import ScenarioError
-from ddarm.plant import Plant
+from ddarm.plant import Plant, contact
 from ddarm.run.reference import References
 from ddarm.scenario import ResolvedScenario
 from ddarm.sensing import SensorModel
@@ -48,7 +48,7 @@ def fourth_order_of(sim: BuiltSimulation) -> FourthOrderParams:
     rs = sim.resolved
     m = sim.plant.model
     lay = sim.plant.layout
-    if lay.env_dof < 0:
+    if lay.env_dof < 0 and not lay.contact_rendered:
         raise ScenarioError(rs.source, [("plant.environment", "analysis needs an environment")])
     quill = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "quill"))
     m_tool = float(m.body_subtreemass[lay.tool_body])
@@ -61,9 +61,15 @@ def fourth_order_of(sim: BuiltSimulation) -> FourthOrderParams:
             "the fourth-order model reads m_A from the DD Arm II's body 'quill' (what moves with "
             "its z slide), or from the inertia of an arm whose force drives every joint; this "
             "arm holds a wrist and has no 'quill'"))])  # fmt: skip
-    mB = m_tool + float(m.body_subtreemass[lay.env_body])
     sensor_z = lay.sensor_dof.start + 2
-    env_j = int(m.dof_jntid[lay.env_dof])
+    if lay.contact_rendered:  # fixed geometry: the tool alone meets MuJoCo's calibrated contact
+        mB = m_tool
+        surface = contact.rendered(m, lay.env_pairs[0], lay.tool_body)
+        k3, c3 = surface.stiffness_N_per_m, surface.damping_Ns_per_m
+    else:  # the tool and the surface's moving body on its slide joint's spring
+        mB = m_tool + float(m.body_subtreemass[lay.env_body])
+        k3 = float(m.jnt_stiffness[m.dof_jntid[lay.env_dof]])
+        c3 = float(m.dof_damping[lay.env_dof])
     gains = rs.gains
     kv = getattr(gains, "kv_Ns_per_m", None)
     if kv is None and hasattr(gains, "contact"):
@@ -72,10 +78,10 @@ def fourth_order_of(sim: BuiltSimulation) -> FourthOrderParams:
         mA=mA,
         mB=mB,
         k2=float(m.jnt_stiffness[m.dof_jntid[sensor_z]]),
-        k3=float(m.jnt_stiffness[env_j]),
+        k3=k3,
         c1=float(kv if kv is not None else 10.0),
         c2=float(m.dof_damping[sensor_z]),
-        c3=float(m.dof_damping[lay.env_dof]),
+        c3=c3,
     )
 
 

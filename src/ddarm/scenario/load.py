@@ -28,7 +28,12 @@ from ddarm.core.moved import moved_names
 from ddarm.dynamics import ArmModel
 from ddarm.errors import InputError, ScenarioError
 from ddarm.plant.compose import arm_structure
-from ddarm.plant.environments import CoarseTimestepWarning, EnvironmentMismatchWarning, environment
+from ddarm.plant.environments import (
+    CoarseTimestepWarning,
+    EnvironmentInfo,
+    EnvironmentMismatchWarning,
+    environment,
+)
 from ddarm.scenario.controllers import (
     find_preset,
     resolve_phases,
@@ -253,6 +258,40 @@ def _files_from(raw: dict[str, Any], base_dir: Path | None, source: str) -> dict
     return out or raw
 
 
+def _check_environment_keys(scenario: Scenario, env: EnvironmentInfo, source: str) -> None:
+    """The ``plant.environment_params`` keys that apply to the environment's kind: friction,
+    condim, tilt and radius to a contact-rendered surface (radius to its cylinder), mass to a
+    mounted one."""
+    ep = scenario.plant.environment_params
+    given = ep.model_fields_set
+    where = f"the {env.name!r} environment"
+    problems = []
+    if env.path is None:
+        if given:
+            key = sorted(given)[0]
+            problems.append((f"plant.environment_params.{key}",
+                             "free space ('none') has no surface to set it on"))  # fmt: skip
+    elif env.contact:
+        if "mass_kg" in given:
+            problems.append(("plant.environment_params.mass_kg", (
+                f"{where} is fixed geometry rendered by MuJoCo's contact: it has no moving "
+                "mass (a mounted surface, soft or steel_z, has)")))  # fmt: skip
+        if ep.radius_m is not None and env.surface_geom != "cylinder":
+            problems.append(("plant.environment_params.radius_m", (
+                f"sets the radius of a cylinder surface (contact_cylinder); {where}'s surface "
+                f"is a {env.surface_geom or 'geom'}")))  # fmt: skip
+    else:
+        for key in ("friction", "condim", "tilt_deg", "radius_m"):
+            if key in given:
+                problems.append((f"plant.environment_params.{key}", (
+                    f"{where} is mounted (a frictionless body on a slide joint's spring, the "
+                    "thesis' reference); friction, condim, tilt and radius apply to a surface "
+                    "MuJoCo's contact renders (contact_plane, contact_cylinder, ...)"
+                )))  # fmt: skip
+    if problems:
+        raise ScenarioError(source, problems)
+
+
 def _fill_timestep(scenario: Scenario, source: str) -> Scenario:
     """The environment's recommended physics step where the scenario sets none; a warning
     where it forces a coarser one."""
@@ -261,6 +300,7 @@ def _fill_timestep(scenario: Scenario, source: str) -> Scenario:
         env = environment(scenario.plant.environment)
     except InputError as exc:
         raise ScenarioError(source, [("plant.environment", str(exc))]) from None
+    _check_environment_keys(scenario, env, source)
     step = scenario.plant.timestep_s
     if step is None:
         plant = scenario.plant.model_copy(update={"timestep_s": env.timestep_s})

@@ -89,11 +89,22 @@ class _Strict(BaseModel):
 
 
 class EnvironmentParams(_Strict):
-    """Overrides of the environment's mount; unset keeps the MJCF file's value."""
+    """Overrides of the environment's physical parameters; unset keeps the MJCF file's value.
+    A mounted surface (a body on a spring: soft, steel_z, ...) takes stiffness, damping and
+    mass; a contact-rendered one (contact_plane, ...: MuJoCo's contact, calibrated) takes
+    stiffness, damping, friction, condim, tilt and radius."""
 
     stiffness_N_per_m: float | None = Field(None, ge=1.0, le=1e8)  # N/m: softer is no surface
     damping_Ns_per_m: float | None = Field(None, ge=0, le=1e5)  # the surface's damping c3
-    mass_kg: float | None = Field(None, gt=0, le=100)  # the moving surface's mass
+    mass_kg: float | None = Field(None, gt=0, le=100)  # the moving surface's mass (mounted)
+    #: Coulomb friction μ of a contact-rendered surface with the tool tip (finite, ≥ 0)
+    friction: float | None = Field(None, ge=0, le=10)
+    #: its contact's dimension: 3 (sliding friction) or 6 (with torsional and rolling)
+    condim: Literal[3, 6] = 3
+    #: its tilt about the world y axis through the tool's start [deg]
+    tilt_deg: float = Field(0.0, ge=-60, le=60)
+    #: the radius of a contact-rendered cylinder [m] (contact_cylinder)
+    radius_m: float | None = Field(None, gt=0, le=2)
 
 
 def _one_of(v: str, names: Iterable[str]) -> str:

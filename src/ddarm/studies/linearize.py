@@ -81,6 +81,11 @@ def linearize_in_contact(
     for _ in range(round(settle_s / m.opt.timestep)):
         d.ctrl[:] = _ideal_torque(sim, ideal, ref, d.qpos, d.qvel)
         mujoco.mj_step(m, d)
+    if lay.env_body >= 0 and d.ncon == 0:
+        raise ScenarioError(sim.resolved.source, [("reference.force", (
+            f"the tool is not in contact after settling {settle_s:g} s under the references at "
+            f"t = 0 (force {ref.force_N:g} N): a linearization in contact needs the force "
+            "reference to press from the start (as ch2_tap_test does)"))])  # fmt: skip
     qpos0, qvel0 = d.qpos.copy(), d.qvel.copy()
     u0 = _ideal_torque(sim, ideal, ref, qpos0, qvel0)
     nv, nu = m.nv, m.nu

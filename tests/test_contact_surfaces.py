@@ -1,0 +1,159 @@
+"""Surfaces rendered by MuJoCo's own contact (ddarm.plant.contact), calibrated to N/m and N·s/m:
+the stiffness the tool meets, the ring it taps, the model the analysis reads, friction."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import mujoco
+import numpy as np
+import pytest
+
+from ddarm.analysis import MODIFIED_2_7_5
+from ddarm.errors import ScenarioError
+from ddarm.plant import contact
+from ddarm.run import loop
+from ddarm.run.models import params_from_scenario
+from ddarm.scenario import load_scenario
+from ddarm.studies.identify import identify_tap
+from ddarm.studies.linearize import linearize_in_contact
+
+#: (k_e [N/m], c_e [N·s/m]): the thesis' soft surface, a softer and a stiffer one
+CALIBRATION = [(13000.0, 26.3), (5000.0, 10.0), (30000.0, 60.0)]
+
+
+def _surface(k: float, c: float) -> list[str]:
+    return [
+        f"plant.environment_params.stiffness_N_per_m={k}",
+        f"plant.environment_params.damping_Ns_per_m={c}",
+    ]
+
+
+@pytest.mark.parametrize(("k", "c"), CALIBRATION)
+def test_the_pressed_plane_is_the_calibrated_spring(k, c):
+    """Held at 20 N (open loop), the contact's normal force over its penetration is k_e within
+    0.5 %: the rigid share of MuJoCo's soft constraint, d = 1e-3 of the tool's weight and push,
+    is the only difference the rendering leaves (ddarm.plant.contact)."""
+    sim = loop.build(load_scenario("contact_tap_plane", [*_surface(k, c), "duration_s=0.9"]))
+    sim.run()
+    m, d = sim.plant.model, sim.plant.data
+    assert d.ncon == 1
+    f = np.zeros(6)
+    mujoco.mj_contactForce(m, d, 0, f)
+    assert f[0] > 15.0
+    assert abs(f[0] / -d.contact.dist[0] / k - 1) < 0.005, f[0] / -d.contact.dist[0]
+
+
+@pytest.mark.parametrize(("k", "c"), CALIBRATION)
+def test_the_tap_rings_as_on_the_slide_surface(k, c):
+    """The tap test on the contact-rendered plane rings within 3 % in ω and 15 % in σ of the
+    slide-joint soft surface's at the same k and c (identified as §2.7.4 does). What differs
+    is the slide surface's own 0.04 kg, which the fixed plane has not: eq. 2.32 puts that at
+    +1.2 % in ω and +2.6 % in σ."""
+    slide = identify_tap(loop.run(loop.build(load_scenario("ch2_tap_test", _surface(k, c)))))
+    plane = identify_tap(loop.run(loop.build(load_scenario("contact_tap_plane", _surface(k, c)))))
+    d_omega = plane.omega_rad_s / slide.omega_rad_s - 1
+    d_sigma = plane.sigma_per_s / slide.sigma_per_s - 1
+    assert abs(d_omega) < 0.03 and abs(d_sigma) < 0.15, (d_omega, d_sigma)
+
+
+def test_the_analysis_reads_the_rendered_surface():
+    """The fourth-order parameters of a contact-rendered plane are the tool alone (m_B, no
+    surface mass) on k_e and c_e read back from the pair's solref; the MuJoCo plant linearized
+    in contact has eq. 2.32's environment pole within 1 % and its slow sensor pole within 5 %
+    (the slide surface's test, tests/reproductions/test_ch2_plant.py, allows 5 % and 10 %)."""
+    sets = _surface(20000.0, 40.0)
+    p = params_from_scenario("contact_tap_plane", sets)
+    assert p.mB == pytest.approx(0.1) and p.k3 == pytest.approx(20000.0)
+    assert p.c3 == pytest.approx(40.0)
+    assert (p.mA, p.k2, p.c2) == (MODIFIED_2_7_5.mA, MODIFIED_2_7_5.k2, MODIFIED_2_7_5.c2)
+    rs = load_scenario("contact_tap_plane", [*sets, "plant.ideal=true", "sensors.force_noise_N=0"])
+    lin = linearize_in_contact(loop.build(rs))
+    model = replace(p, c1=10.0)
+    assert abs(lin.environment_pole() / model.environment_pole() - 1) < 0.01
+    assert abs(lin.slow_sensor_pole() / model.slow_sensor_pole() - 1) < 0.05
+
+
+def test_calibration_reads_back_exactly():
+    """rendered() inverts calibrate(): the pair's solref and solimp give back k_e and c_e, and
+    m* is MuJoCo's own approximated mass of the tool (body_invweight0)."""
+    sim = loop.build(load_scenario("contact_tap_plane", _surface(7000.0, 12.5)))
+    m, lay = sim.plant.model, sim.plant.layout
+    (pair,) = lay.env_pairs
+    r = contact.rendered(m, pair, lay.tool_body)
+    assert (r.stiffness_N_per_m, r.damping_Ns_per_m) == pytest.approx((7000.0, 12.5))
+    assert r.mass_kg == pytest.approx(1 / m.body_invweight0[lay.tool_body, 0], rel=1e-3)
+    assert r.friction == pytest.approx(0.3) and m.pair_dim[pair] == 3
+    assert m.opt.cone == mujoco.mjtCone.mjCONE_ELLIPTIC
+
+
+def test_sliding_meets_coulomb_friction():
+    """Holding 20 N (integral law) while the path moves the tool 0.3 m along the plane at
+    0.1 m/s with μ = 0.3: the friction ratio F_t/F_n while sliding is μ within 2 % (the
+    elliptic cone's boundary), the normal force stays within 0.2 N RMS of 20 N (the large
+    impratio keeps the cone from raising it), and the tool lags its path by μ F_n over the
+    position gain."""
+    sim = loop.build(load_scenario("contact_slide"))
+    log = sim.run()
+    a = log.arrays
+    t, F = a["t_s"], a["force_true_world_N"]
+    sliding = (t > 1.0) & (t < 2.8)
+    ratio = np.abs(F[sliding, 0]).mean() / -F[sliding, 2].mean()
+    assert abs(ratio / 0.3 - 1) < 0.02, ratio
+    assert np.sqrt(np.mean((-F[sliding, 2] - 20.0) ** 2)) < 0.2
+    assert bool(np.all(a["in_contact"][t > 0.5]))
+
+
+def test_keys_that_do_not_fit_the_surface_are_refused():
+    """Friction on a mounted surface, a moving mass on a fixed one, a radius on a plane, a tap
+    on a fixed surface: each exits with the key and why."""
+    cases = [
+        ("ch2_tap_test", "plant.environment_params.friction=0.2", "friction"),
+        ("contact_tap_plane", "plant.environment_params.mass_kg=1", "mass_kg"),
+        ("contact_tap_plane", "plant.environment_params.radius_m=0.1", "radius_m"),
+        ("contact_tap_plane", "plant.environment_params.tilt_deg=61", "tilt_deg"),
+        ("contact_tap_plane", "plant.environment_params.friction=-0.1", "friction"),
+    ]
+    for scenario, override, key in cases:
+        with pytest.raises(ScenarioError) as exc:
+            load_scenario(scenario, [override])
+        assert key in str(exc.value)
+    tap_surface = "disturbances=[{body='surface', start_s=1.0, duration_s=0.01, force_N=[0,0,1]}]"
+    with pytest.raises(ScenarioError, match="fixed geometry"):
+        loop.build(load_scenario("contact_tap_plane", [tap_surface]))
+
+
+def test_contact_runs_are_deterministic():
+    """Two runs of a contact scenario write the same bits."""
+    runs = [loop.run(loop.build(load_scenario("contact_tap_plane", ["duration_s=1.2"])))
+            for _ in range(2)]  # fmt: skip
+    for key, value in runs[0].arrays.items():
+        assert np.array_equal(value, runs[1].arrays[key]), key
+
+
+@pytest.mark.parametrize(
+    ("environment", "sets", "normal"),
+    [
+        ("contact_cylinder", [], (0.0, 0.0, 1.0)),
+        ("contact_cylinder", ["plant.environment_params.radius_m=0.25"], (0.0, 0.0, 1.0)),
+        ("contact_step", [], (0.0, 0.0, 1.0)),
+        ("contact_bumpy", [], (0.0, 0.0, 1.0)),
+        ("contact_plane", ["plant.environment_params.tilt_deg=20"],
+         (np.sin(np.radians(20)), 0.0, np.cos(np.radians(20)))),
+    ],
+)  # fmt: skip
+def test_every_shape_is_the_calibrated_spring_where_the_tool_starts(environment, sets, normal):
+    """Each shipped contact-rendered shape, pressed at its start (the cylinder's top line, the
+    step's lower face, a crest of the bumps, the tilted plane), is k_e within 0.5 % along its
+    surface normal there (the tilt turns the plane about world y through the start)."""
+    rs = load_scenario("contact_tap_plane", [f"plant.environment={environment}", *sets,
+                                             "duration_s=0.9"])  # fmt: skip
+    sim = loop.build(rs)
+    sim.run()
+    m, d = sim.plant.model, sim.plant.data
+    assert d.ncon == 1
+    f = np.zeros(6)
+    mujoco.mj_contactForce(m, d, 0, f)
+    assert abs(f[0] / -d.contact.dist[0] / 13000.0 - 1) < 0.005
+    frame_normal = d.contact.frame[0][:3]
+    assert abs(abs(frame_normal @ np.array(normal)) - 1) < 1e-3, frame_normal
