@@ -80,6 +80,11 @@ SHIPPED_LAWS: dict[str, tuple[str, str]] = {
         "ddarm.control.adaptive:AdaptiveIntegralController",
         "integral force control, K_fi scheduled on the environment identified online",
     ),
+    "surface_following": (
+        "ddarm.control.surface:SurfaceFollowingController",
+        "explicit force control along an estimated surface normal, sliding along it, with "
+        "friction compensation (§8.3)",
+    ),
 }
 
 

@@ -24,6 +24,9 @@ class ReferenceSample(NamedTuple):
     x_world_m: np.ndarray  # (3,) desired tool position
     xd_world_m_s: np.ndarray  # (3,) desired tool velocity
     wrist_rad: np.ndarray  # (3,) desired wrist joint angles
+    #: (3, 3) the force selection S = n nᵀ of a direction off the world axes (position is
+    #: then held on the plane across n, I − S); None: S = diag(force_axes)
+    force_selection: np.ndarray | None = None
 
 
 class Mode(IntEnum):
@@ -77,6 +80,9 @@ class Controller(ABC):
 
     law: ClassVar[str]
     description: ClassVar[str] = ""
+    #: whether the law can select its force along any unit direction (a reference's
+    #: ``force_selection``, S = n nᵀ), not only along world axes (``force_axes``)
+    selects_any_direction: ClassVar[bool] = False
     Gains: ClassVar[type[Any]]
     needs_arm: ClassVar[bool] = False
     needs_loop_model: ClassVar[bool] = False

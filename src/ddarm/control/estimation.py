@@ -74,7 +74,7 @@ class EnvironmentEstimate:
         return self.stiffness_std_N_per_m / k if k > 0 else float("inf")
 
 
-class _ScalarRLS:
+class ScalarRLS:
     """y = θ φ by recursive least squares with forgetting λ: θ, its covariance (scaled by the
     residuals' exponentially weighted variance) and the samples taken."""
 
@@ -138,8 +138,8 @@ class EnvironmentRLS:
         self._rest_P = np.eye(2) * self.initial_covariance
         self._rest_var = 0.0
         self._rest_force_range_N = (np.inf, -np.inf)  # stage 1's lowest and highest force
-        self._k = _ScalarRLS(self.forgetting, self.initial_covariance, self.max_covariance)
-        self._c = _ScalarRLS(self.damping_forgetting, self.initial_covariance, self.max_covariance)
+        self._k = ScalarRLS(self.forgetting, self.initial_covariance, self.max_covariance)
+        self._c = ScalarRLS(self.damping_forgetting, self.initial_covariance, self.max_covariance)
         self.samples = 0
         self._k_then, self._k_steady = 0.0, False  # k_e a memory ago; whether it held since
 

@@ -4,6 +4,7 @@ others and joint PD on the wrist. Every explicit force and impedance law derives
 from __future__ import annotations
 
 from abc import abstractmethod
+from typing import ClassVar
 
 import numba
 import numpy as np
@@ -21,6 +22,19 @@ def select_axes(
     """f = (I − S) f_pos + S f_force with S = diag(mask) (3,), compiled."""
     for i in range(3):
         f_out[i] = (1.0 - mask[i]) * f_pos[i] + mask[i] * f_force[i]
+
+
+@numba.njit(cache=True)
+def select_projected(
+    selection: np.ndarray, f_pos: np.ndarray, f_force: np.ndarray, f_out: np.ndarray
+) -> None:
+    """f = (I − S) f_pos + S f_force with S (3, 3) the projector n nᵀ onto a force direction
+    off the world axes (Raibert and Craig's selection in a frame of the surface), compiled."""
+    for i in range(3):
+        f = f_pos[i]
+        for j in range(3):
+            f += selection[i, j] * (f_force[j] - f_pos[j])
+        f_out[i] = f
 
 
 @numba.njit(cache=True, inline="always")
@@ -114,6 +128,9 @@ class HybridController(Controller):
     """
 
     mode = Mode.FORCE
+    #: the selection may be any direction (a reference's ``force_selection``), not only
+    #: world axes; a law whose own force law reads ``force_axes`` says False
+    selects_any_direction: ClassVar[bool] = True
 
     def _prepare(self) -> None:
         position = getattr(self.gains, "position", None)
@@ -138,7 +155,10 @@ class HybridController(Controller):
             raise ValueError(
                 f"{type(self).__name__}.force_command must return an array of shape (3,), got {got}"
             )
-        select_axes(ref.force_axes, f_pos, f_force, f)
+        if ref.force_selection is None:
+            select_axes(ref.force_axes, f_pos, f_force, f)
+        else:
+            select_projected(ref.force_selection, f_pos, f_force, f)
         return Command(f, tau)
 
     @abstractmethod
@@ -245,6 +265,8 @@ class ExplicitForceController(HybridController):
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
         """:meth:`HybridController.compute` with :meth:`force_command`, in one compiled call
         (:func:`explicit_hybrid`)."""
+        if ref.force_selection is not None:  # a direction off the world axes: S = n nᵀ
+            return self._compute_projected(obs, ref, ref.force_selection)
         n = len(obs.q)
         gains, kw_qw = self._position.operands(ref, n)
         c = self.core
@@ -256,4 +278,17 @@ class ExplicitForceController(HybridController):
             ref.force_direction_world, c.k_ff, c.k_fp, c.k_fi, c.kv, obs.f_world_N, integ.b,
             integ.a, integ.state, c.integral, c.integral_limit(), f, tau,
         )  # fmt: skip
+        return Command(f, tau)
+
+    def _compute_projected(
+        self, obs: Observation, ref: ReferenceSample, selection: np.ndarray
+    ) -> Command:
+        """The tick along a direction n off the world axes: the explicit law on the error
+        S (f_c − f_m) (so that its integral holds only the normal's error, whichever way the
+        friction along the surface pulls the measured force), the PD across n."""
+        f_pos, tau = self._position(obs, ref)
+        f_c = ref.force_N * ref.force_direction_world
+        f_force = self.core(f_c, selection @ obs.f_world_N, obs.xd_tool_world_m_s)
+        f = np.empty(3)
+        select_projected(selection, f_pos, f_force, f)
         return Command(f, tau)

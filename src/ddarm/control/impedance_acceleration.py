@@ -53,6 +53,8 @@ class AccelerationImpedanceController(HybridController):
     of the force-feedback law is ``target_mass_kg = Λ_zz / r``, Λ_zz = 1.685 kg at the
     chapter-6 start (``ArmModel.arm_inertia``)."""
 
+    selects_any_direction = False  # its force law reads the world axes (force_axes)
+
     law = "impedance_acceleration"
     description = "impedance control with acceleration feedback instead of force feedback (§8.3)"
     Gains = AccelerationImpedanceGains

@@ -41,6 +41,8 @@ class ImpedanceDynamicsController(HybridController):
     mass ratio Λ M⁻¹ = r is ``target_mass_kg = 1.56 / r``.
     """
 
+    selects_any_direction = False  # its force law reads the world axes (force_axes)
+
     law = "impedance_dynamics"
     description = "impedance control with dynamics compensation (eq. 6.7)"
     Gains = ImpedanceDynamicsGains

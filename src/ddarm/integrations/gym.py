@@ -55,7 +55,7 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
 from ddarm.control import Command, Mode
 from ddarm.control.controller import ReferenceSample
 from ddarm.control.position import PositionGains, PositionLaw
-from ddarm.errors import RunFailedError
+from ddarm.errors import RunFailedError, ScenarioError
 from ddarm.results.runlog import RunLog
 from ddarm.run.loop import Simulation
 from ddarm.scenario import ResolvedScenario, load_scenario
@@ -109,7 +109,12 @@ class DdarmForceEnv(gymnasium.Env[np.ndarray, np.ndarray]):
             else load_scenario(scenario, overrides)
         )
         force = resolved.scenario.reference.force
-        axes = (force.axes or force.direction[1]) if force is not None else "z"
+        axes = "z"
+        if force is not None:
+            if not isinstance(force.direction, str):
+                why = 'the gym environment acts on world axes: name the direction as one ("-z")'
+                raise ScenarioError(resolved.source, [("reference.force.direction", why)])
+            axes = force.axes or force.direction[1]
         self.axes = np.array(["xyz".index(a) for a in sorted(axes)])
         self.sim = Simulation(resolved)
         #: this arm's observation fields (:func:`observation_fields`; seven joints: 31 values)

@@ -14,9 +14,10 @@ import numpy as np
 
 from ddarm.core.jsonsafe import canonical_hash
 from ddarm.errors import RunFailedError
-from ddarm.plant.compose import ArmLayout
+from ddarm.plant.compose import TOOL_TIP_GEOM, ArmLayout
 from ddarm.results.metrics import compute_metrics
 from ddarm.results.runlog import RunLog
+from ddarm.results.sliding import sliding_metrics, true_normals
 
 if TYPE_CHECKING:
     from ddarm.scenario import ResolvedScenario
@@ -157,6 +158,10 @@ def log_of(
     seg_starts = [x.start_s for x in sc.reference.force.segments] if sc.reference.force else []
     metrics = compute_metrics(arrays, sc.disturbances, seg_starts, error is None, ctx.position_axes)
     metrics["torque_clamp_ticks"] = ctx.torque_clamp_ticks
+    if ctx.layout.contact_rendered and n:  # motion along a surface MuJoCo's contact renders
+        tool_geom = int(mujoco.mj_name2id(ctx.model, mujoco.mjtObj.mjOBJ_GEOM, TOOL_TIP_GEOM))
+        normals = true_normals(ctx.model, arrays["qpos"], tool_geom, ctx.layout.env_pairs)
+        metrics["sliding"] = sliding_metrics(arrays, normals)
     switches = [
         {"t_s": w.t_s, "from": w.from_mode, "to": w.to_mode, "force_N": w.force_N}
         for w in ctx.switches

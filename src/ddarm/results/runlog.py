@@ -18,7 +18,7 @@ from ddarm.errors import InputError, RunFailedError
 from ddarm.results import outputs
 from ddarm.results.outputs import check_complete
 from ddarm.results.provenance import git_commit, versions
-from ddarm.scenario.schema import DIRECTIONS
+from ddarm.scenario.schema import direction_vector
 
 if TYPE_CHECKING:
     pass
@@ -226,13 +226,12 @@ class _Tap(_Open):
 
 
 class _Force(_Open):
-    direction: str
+    direction: str | list[float]
 
     @field_validator("direction")
     @classmethod
-    def _known(cls, v: str) -> str:
-        if v not in DIRECTIONS:
-            raise ValueError(f"expected one of {', '.join(DIRECTIONS)}, got {v!r}")
+    def _known(cls, v: str | list[float]) -> str | list[float]:
+        direction_vector(v)  # a world axis or a unit vector
         return v
 
 

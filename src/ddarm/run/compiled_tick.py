@@ -457,8 +457,8 @@ def compiles(sim: Run) -> bool:
         and not sensors.force.delayed
         and sim.posture is None
     )
-    if not sensed:
-        return False
+    if not sensed or sim.reference_schedule.force_selection is not None:
+        return False  # a force direction off the world axes: the general tick selects it
     if explicit(law):
         return True
     return (

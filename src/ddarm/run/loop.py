@@ -37,7 +37,6 @@ from ddarm.results.runlog import RunLog
 from ddarm.run import compiled_tick
 from ddarm.run.reference import ForceProfile, PositionPath, References, ReferenceSchedule
 from ddarm.scenario import ResolvedScenario, load_scenario
-from ddarm.scenario.schema import DIRECTIONS
 from ddarm.sensing import SENSOR_MODELS, Observation, SensorFactory, SensorModel, SensorSetup
 
 _FORCE_SHAPE = (3,)
@@ -243,7 +242,16 @@ class Simulation:
 
     def _bind(self, law: Controller) -> None:
         """Hand a law that schedules its gains on this simulation's sampled-data loop model
-        (``needs_loop_model``) the model (built when the law first asks)."""
+        (``needs_loop_model``) the model (built when the law first asks); refuse a law that
+        selects only world axes when the force direction is off them."""
+        off_axes = self.references.at(0.0).force_selection is not None
+        if off_axes and not law.selects_any_direction:
+            why = (
+                f"{type(law).__name__} ({getattr(law, 'law', '?')}) selects the force along "
+                'world axes only; give the direction as one ("-z"), or use an explicit force '
+                "law (proportional, integral, ...), which selects along any unit vector"
+            )
+            raise ScenarioError(self.resolved.source, [("reference.force.direction", why)])
         if law.needs_loop_model:
             # lazy: the model's mathematics (python-control, scipy) only for a law that asks
             from ddarm.run.loop_model import SimulationLoopModel
@@ -263,11 +271,11 @@ class Simulation:
                 tuple(x.start_s for x in seg),
                 tuple(x.force_N for x in seg),
                 tuple(x.rate_N_per_s for x in seg),
-                DIRECTIONS[r.force.direction],
+                r.force.direction_world,
             )
         return References(
             force,
-            PositionPath(waypoints, r.path.speed_m_per_s, r.path.accel_m_per_s2),
+            PositionPath(waypoints, r.path.speed_m_per_s, r.path.accel_m_per_s2, r.path.start_s),
             np.array(sc.start.wrist_rad) if self.posture is None else np.zeros(0),
             r.force.axes if r.force is not None else None,
         )
@@ -320,7 +328,7 @@ class Simulation:
         return SensorSetup(
             self.arm, self.plant.model, self.plant.layout, self.period_s, sc.sensors, sc.seed,
             sc.duration_s, sc.faults if sc.faults.any else None,
-            DIRECTIONS[force.direction] if force is not None else (0.0, 0.0, -1.0),
+            force.direction_world if force is not None else (0.0, 0.0, -1.0),
         )  # fmt: skip
 
     # -- the run ------------------------------------------------------------------------------

@@ -42,6 +42,7 @@ class PositionPath:
     waypoints_world_m: np.ndarray  # (n, 3), the first is the start
     speed_m_per_s: float
     accel_m_per_s2: float | None = None
+    start_s: float = 0.0  # the path holds its start until then
 
     def __post_init__(self) -> None:
         seg = np.diff(self.waypoints_world_m, axis=0)
@@ -65,6 +66,9 @@ class PositionPath:
     def at(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
         """Desired tool position (3,) [m] and velocity (3,) [m/s] at ``t_s``."""
         times: list[float] = self._times  # type: ignore[attr-defined]
+        if t_s < self.start_s:
+            return self.waypoints_world_m[0], np.zeros(3)
+        t_s -= self.start_s
         if len(times) == 1 or t_s >= times[-1]:
             return self.waypoints_world_m[-1], np.zeros(3)
         i = bisect.bisect_right(times, t_s) - 1
@@ -98,14 +102,23 @@ class References:
         self.path = path
         self.wrist_rad = np.asarray(wrist_rad, dtype=float)
         self._dir = np.asarray(force.direction_world if force else (0.0, 0.0, -1.0))
-        axes = force_axes if force_axes is not None else "xyz"[int(np.argmax(np.abs(self._dir)))]
-        self._axes = np.array([1.0 if a in axes else 0.0 for a in "xyz"])
+        on_an_axis = np.count_nonzero(self._dir) == 1
+        #: S = n nᵀ for a direction off the world axes (None on one: S = diag(axes))
+        self._selection = None if on_an_axis else np.outer(self._dir, self._dir)
+        if on_an_axis:
+            main = "xyz"[int(np.argmax(np.abs(self._dir)))]
+            axes = force_axes if force_axes is not None else main
+            self._axes = np.array([1.0 if a in axes else 0.0 for a in "xyz"])
+        else:  # the world axes the direction has a part on (what the metrics leave out)
+            self._axes = (self._dir != 0).astype(float)
 
     def at(self, t_s: float) -> ReferenceSample:
         """All references at ``t_s``."""
         x, xd = self.path.at(t_s)
         f = self.force.at(t_s) if self.force else 0.0
-        return ReferenceSample(t_s, f, self._dir, self._axes, x, xd, self.wrist_rad)
+        return ReferenceSample(
+            t_s, f, self._dir, self._axes, x, xd, self.wrist_rad, self._selection
+        )
 
     def schedule(self, n_ticks: int, period_s: float) -> ReferenceSchedule:
         """The references at every tick k·T, computed once before the run."""
@@ -118,6 +131,7 @@ class References:
             force_axes=self._axes,
             wrist_rad=self.wrist_rad,
             period_s=period_s,
+            force_selection=self._selection,
         )
 
 
@@ -132,6 +146,7 @@ class ReferenceSchedule:
     force_axes: np.ndarray  # (3,)
     wrist_rad: np.ndarray  # (3,)
     period_s: float
+    force_selection: np.ndarray | None = None  # (3, 3) S = n nᵀ off the world axes
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "_force_list", self.force_N.tolist())
@@ -146,4 +161,5 @@ class ReferenceSchedule:
             self.x_world_m[k],
             self.xd_world_m_s[k],
             self.wrist_rad,
+            self.force_selection,
         )

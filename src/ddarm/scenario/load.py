@@ -310,7 +310,12 @@ def _fill_timestep(scenario: Scenario, source: str) -> Scenario:
         except ValueError as exc:
             raise ScenarioError(source, [("(top level)", str(exc))]) from None
     force = scenario.reference.force
-    if env.path is not None and force is not None and force.direction != env.pressing_direction:
+    if (
+        env.path is not None
+        and force is not None
+        and isinstance(force.direction, str)
+        and force.direction != env.pressing_direction
+    ):
         warnings.warn(
             f"{source}: reference.force.direction = {force.direction!r}, but the {env.name!r} "
             f"environment is pressed along {env.pressing_direction!r} ({env.path})",

@@ -10,6 +10,7 @@ import re
 from collections.abc import Iterable
 from typing import Annotated, Any, Literal
 
+import numpy as np
 from pydantic import (
     BaseModel,
     BeforeValidator,
@@ -251,8 +252,37 @@ class ForceSegment(_Strict):
     rate_N_per_s: float = Field(0.0, ge=-1000, le=1000)  # its slope: 0 a step, else a ramp
 
 
+#: How far a force direction's length may be from 1 (it is then normalized).
+UNIT_TOLERANCE = 1e-3
+
+
+def direction_vector(value: Any) -> tuple[float, float, float]:
+    """A force direction as a unit vector: a world axis's name ("-z") or a vector of length
+    1 (within :data:`UNIT_TOLERANCE`, then normalized); ValueError otherwise."""
+    if isinstance(value, str):
+        _one_of(value, DIRECTIONS)
+        return DIRECTIONS[value]
+    try:
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"expected a world axis such as '-z' or a unit vector, got {value!r}"
+        ) from None
+    if v.shape != (3,) or not np.all(np.isfinite(v)):
+        raise ValueError(f"expected a world axis such as '-z' or a unit vector, got {value!r}")
+    norm = float(np.linalg.norm(v))
+    if not abs(norm - 1.0) <= UNIT_TOLERANCE:
+        raise ValueError(f"expected a unit vector (length 1 within {UNIT_TOLERANCE:g}), got "
+                         f"{v.tolist()} of length {norm:.4g}")  # fmt: skip
+    x, y, z = (float(c) + 0.0 for c in v / norm)
+    return (x, y, z)
+
+
 class ForceReference(_Strict):
-    direction: str = "-z"  # the world axis the force pushes along, with its sign
+    #: the direction the force pushes along: a world axis with its sign ("-z"), or any unit
+    #: vector in the world frame ([0.342, 0.0, -0.940]: the force is then selected along it,
+    #: S = n nᵀ, and position along the plane across it)
+    direction: str | Vec3 = "-z"
     axes: str | None = None  # force-controlled world axes, e.g. "z" or "xz"; default: direction's
     #: steps and ramps, in time order
     segments: list[ForceSegment] = Field(min_length=1, max_length=MAX_SEGMENTS)
@@ -268,6 +298,11 @@ class ForceReference(_Strict):
                 raise ValueError(
                     f"axes must be a subset of 'xyz' such as 'z' or 'xz', got {self.axes!r}"
                 )
+            if not isinstance(self.direction, str):
+                raise ValueError(
+                    "axes selects world axes; a direction given as a vector selects the force "
+                    "along itself (leave axes unset)"
+                )
             if self.direction[1] not in self.axes:
                 raise ValueError(
                     f"axes {self.axes!r} must include the direction's axis {self.direction[1]!r}"
@@ -276,8 +311,13 @@ class ForceReference(_Strict):
 
     @field_validator("direction")
     @classmethod
-    def _known_direction(cls, v: str) -> str:
-        return _one_of(v, DIRECTIONS)
+    def _known_direction(cls, v: str | tuple[float, float, float]) -> str | tuple[float, ...]:
+        return v if isinstance(v, str) else direction_vector(v)
+
+    @property
+    def direction_world(self) -> tuple[float, float, float]:
+        """The direction as a unit vector in the world frame."""
+        return direction_vector(self.direction)
 
     @field_validator("segments")
     @classmethod
@@ -292,6 +332,8 @@ class PathReference(_Strict):
     #: the tool's path after the start point (each coordinate within ±10 m)
     waypoints_world_m: list[Position3] = Field([], max_length=MAX_WAYPOINTS)
     speed_m_per_s: float = Field(0.05, gt=0, le=5)  # cruise speed along the path
+    #: when the path leaves its start (before: it holds the start) [s]
+    start_s: float = Field(0.0, ge=0)
     #: each segment's acceleration (a trapezoidal speed profile); unset: constant speed
     accel_m_per_s2: float | None = Field(None, gt=0, le=100)
 

@@ -14,7 +14,7 @@ from ddarm.analysis.sampled import SampledLoop, ring_of
 from ddarm.errors import IdentificationError, InputError
 from ddarm.results.ringdown import MIN_CYCLES, MIN_EXPLAINED, fit_ring
 from ddarm.results.runlog import RunLog
-from ddarm.scenario.schema import DIRECTIONS
+from ddarm.scenario.schema import direction_vector
 
 #: The thesis' values read off its tap test (§2.7.4).
 THESIS_TAP = {
@@ -213,4 +213,4 @@ def law_damping_Ns_per_m(log: RunLog) -> float:
 
 def _direction(log: RunLog) -> np.ndarray:
     ref = log.scenario["reference"].get("force") or {"direction": "-z"}
-    return np.array(DIRECTIONS[ref["direction"]])
+    return np.array(direction_vector(ref["direction"]))
