@@ -25,7 +25,9 @@ app = typer.Typer(rich_markup_mode="markdown")
 def reproduce(
     target: Annotated[
         str,
-        typer.Argument(help="all, ch2, ch3, ch4, ch5, ch6, ch7, ch8, or a figure such as fig6.13"),
+        typer.Argument(
+            help="all, ch2, ch3, ch4, ch5, ch6, ch7, ch8, contact, or a figure such as fig6.13"
+        ),
     ] = "all",
     out: Annotated[Path, typer.Option(help="folder for the figures")] = Path("out/reproduce"),
     figures: Annotated[bool, typer.Option(help="write the thesis-style figures")] = True,

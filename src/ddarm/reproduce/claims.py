@@ -115,6 +115,8 @@ def _selected(target: str, name: str, figure: str) -> bool:
     chapter = figure.lstrip("§").split(".")[0]
     if t == "all" or t == name or t == f"ch{chapter}":
         return True
+    if not chapter.isdigit():  # a group beyond the thesis' chapters: "contact" (contact.N)
+        return t == chapter
     if t.startswith("fig"):
         return t[3:] in [f.strip().split("-")[0] for f in figure.split(",")]
     return False

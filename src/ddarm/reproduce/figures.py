@@ -15,6 +15,7 @@ from ddarm.reproduce.ch2_3_5 import MAP_HOLD, soft_map
 from ddarm.reproduce.ch7 import planar_run
 from ddarm.reproduce.ch8 import chapter8_figures
 from ddarm.reproduce.claims import run_cached
+from ddarm.reproduce.contact import contact_figures
 from ddarm.scenario import available_scenarios, load_scenario, scenario_kind
 from ddarm.studies.analyze import analyze
 from ddarm.studies.identify import identify_tap
@@ -59,6 +60,8 @@ def analysis_figures(target: str, out_dir: Path) -> list[Path]:
 
     t = target.lower()
     paths: list[Path] = []
+    if t in ("all", "contact"):
+        paths += contact_figures(out_dir)
     if t in ("all", "ch2"):
         log = run_cached("ch2_tap_test")
         paths += write_run_plots(log, out_dir / "fig2_22_tap_test")

@@ -52,9 +52,12 @@ def fourth_order_of(sim: BuiltSimulation) -> FourthOrderParams:
         raise ScenarioError(rs.source, [("plant.environment", "analysis needs an environment")])
     quill = int(mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "quill"))
     m_tool = float(m.body_subtreemass[lay.tool_body])
-    if quill >= 0 and lay.held_joints:  # the DD Arm II: what moves with its z slide
+    off_axes = sim.references.at(0.0).force_selection is not None
+    if quill >= 0 and lay.held_joints and not off_axes:  # the DD Arm II: what moves with j3
         mA = float(m.body_subtreemass[quill]) - m_tool
-    elif not lay.held_joints:  # an arm whose force drives every joint: its inertia along n
+    elif off_axes or not lay.held_joints:
+        # the inertia along n: an arm whose force drives every joint, or a direction off the
+        # world axes (a tilted surface), whose force loop runs through the planar joints too
         mA = arm_mass_along_force(sim) - m_tool
     else:
         raise ScenarioError(rs.source, [("plant.model", (
@@ -93,9 +96,15 @@ def arm_mass_along_force(sim: BuiltSimulation) -> float:
     tool-tip Jacobian at the start, the sensor slides at rest: not the controller's model,
     which has its modelling errors). The orientation PD is slow beside the contact's ring, so
     the tool turns nearly freely at the ring's frequencies; the rigid-orientation mass
-    nᵀ Λ_vv n is the other bound (tests/test_panda.py compares both with the simulation)."""
+    nᵀ Λ_vv n is the other bound (tests/test_panda.py compares both with the simulation).
+
+    On an arm whose laws hold a wrist (the DD Arm II, along a direction off the world axes:
+    a tilted surface), the force moves the leading joints it drives, the wrist held rigid by
+    its joint PD: M and J_v are theirs."""
     n = sim.references.at(0.0).force_direction_world  # −z without a force reference
     M, Jv = plant_arm_inertia(sim)
+    f = sim.plant.layout.force_joints
+    M, Jv = M[:f, :f], Jv[:, :f]
     return float(1.0 / (n @ Jv @ np.linalg.solve(M, Jv.T) @ n))
 
 

@@ -193,6 +193,10 @@ class SensorConfig(_Strict):
     accelerometer: bool = False
     #: the accelerometer's noise, standard deviation per reading per axis [m/s²]
     accelerometer_noise_m_s2: float = Field(0.02, ge=0, le=100)
+    #: the inertial force reading removed in software (§8.3): the tool mass times its
+    #: acceleration, from the accelerometer ("accelerometer": needs ``accelerometer = true``)
+    #: or from the model's tool velocity, differenced ("model"); "none" leaves it in
+    inertial_compensation: Literal["none", "accelerometer", "model"] = "none"
     #: the velocity estimate's averaging window per joint, in 300 Hz cycles (eq. 6.11), one
     #: per arm joint; unset: 5 on the joints the Cartesian force drives and 3 on a held wrist
     #: (the DD Arm II's 5, 5, 5, 3, 3, 3; a seven-joint Panda's 5 on all seven)
@@ -208,6 +212,15 @@ class SensorConfig(_Strict):
         if any(n < 1 or n > 100 for n in v):
             raise ValueError(f"each cycle count must be in [1, 100], got {list(v)}")
         return v
+
+    @model_validator(mode="after")
+    def _compensated_by_an_accelerometer(self) -> SensorConfig:
+        if self.inertial_compensation == "accelerometer" and not self.accelerometer:
+            raise ValueError(
+                'inertial_compensation = "accelerometer" needs sensors.accelerometer = true '
+                '(or take the acceleration from the model: "model")'
+            )
+        return self
 
     @model_validator(mode="after")
     def _phase_in_period(self) -> SensorConfig:

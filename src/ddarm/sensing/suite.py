@@ -59,6 +59,9 @@ class SensorSuite:
         self.columns: SensorColumns | None = None
         #: an accelerometer at the tool (``sensors.accelerometer``), or None
         self.accelerometer: Accelerometer | None = None
+        #: the inertial reading removed in software (``sensors.inertial_compensation``): None,
+        #: "accelerometer" or "model"
+        self.inertial_compensation: str | None = None
 
     def reset(self, q_true: np.ndarray, deflection_m: np.ndarray) -> None:
         """Start of run: the arm at rest at ``q_true``, a first force sample taken at t = 0."""
@@ -127,11 +130,27 @@ class SensorSuite:
         if offset is not None:
             direction, bias, drift = offset
             f_all[k] += (bias + drift * t_s) * direction
+        if self.inertial_compensation is not None:
+            self._compensate_inertia(k, xdd, xd_all, f_all)
         x = x_all[k]
         age = age_all[k] = t_s - force.held_time_s
         return Observation(
             t_s, q, qd, x, xd_all[k], f_all[k], age, Kinematics(x, H[:3, :3], J, g_all[k]), xdd
         )
+
+    def _compensate_inertia(
+        self, k: int, xdd: np.ndarray | None, xd_all: np.ndarray, f_all: np.ndarray
+    ) -> None:
+        """Remove the tool's inertial reading from row ``k``: the spring that carries the tool
+        also accelerates it, so the reading (the force the tool applies) holds m a beside the
+        force on the environment, a from the accelerometer or the model's differenced
+        velocity."""
+        if self.inertial_compensation == "accelerometer":
+            assert xdd is not None
+            a = xdd
+        else:
+            a = (xd_all[k] - xd_all[k - 1]) / self.velocity.period_s if k else np.zeros(3)
+        f_all[k] -= self.force.params.tool_mass_kg * a
 
     def force_schedule(
         self, n_ticks: int, period_s: float, dt_s: float
@@ -200,4 +219,6 @@ def dd_arm_sensors(setup: SensorSetup) -> SensorSuite:
     if faults is not None and (faults.force_bias_N or faults.force_drift_N_per_s):
         direction = np.asarray(setup.fault_direction_world, dtype=float)
         suite.force_offset = (direction, faults.force_bias_N, faults.force_drift_N_per_s)
+    if s.inertial_compensation != "none":
+        suite.inertial_compensation = s.inertial_compensation
     return suite
