@@ -157,3 +157,83 @@ def test_every_shape_is_the_calibrated_spring_where_the_tool_starts(environment,
     assert abs(f[0] / -d.contact.dist[0] / 13000.0 - 1) < 0.005
     frame_normal = d.contact.frame[0][:3]
     assert abs(abs(frame_normal @ np.array(normal)) - 1) < 1e-3, frame_normal
+
+
+def test_the_surface_law_is_the_same_bits_through_either_tick():
+    """The unknown contour through the tick compiled whole (its law's kernel, μ̂ and the
+    telemetry in Python after it) and through the general tick: the same arrays."""
+    logs = []
+    for compiled in (True, False):
+        sim = loop.build(load_scenario("contact_contour_cylinder"))
+        sim.compiled = compiled
+        logs.append(sim.run())
+        assert sim.tick_path == ("compiled" if compiled else "general")
+    for key, value in logs[0].arrays.items():
+        assert np.array_equal(value, logs[1].arrays[key], equal_nan=True), key
+
+
+def test_the_projected_selection_is_raibert_and_craigs():
+    """Along a direction n off the world axes the command is (I − S) f_pos + S f_force with
+    S = n nᵀ, and the explicit law integrates only the normal's error S (f_c − f_m): friction
+    across n winds nothing up."""
+    from ddarm.control.hybrid import explicit_projected, select_projected
+
+    rng = np.random.default_rng(7)
+    n = rng.normal(size=3)
+    n /= np.linalg.norm(n)
+    S = np.outer(n, n)
+    f_pos, f_force, out = rng.normal(size=3), rng.normal(size=3), np.empty(3)
+    select_projected(S, f_pos, f_force, out)
+    assert np.allclose(out, (np.eye(3) - S) @ f_pos + S @ f_force, rtol=0, atol=1e-12)
+    gains = np.zeros((4, 6))
+    gains[0, :3], gains[1, :3] = 2000.0, 100.0
+    args = [rng.normal(size=3) for _ in range(4)]  # x_ref, x, xd_ref, xd
+    q, qd = rng.normal(size=6), rng.normal(size=6)
+    f_m = 20.0 * n + 6.0 * np.cross(n, [0.0, 1.0, 0.0])  # a normal force and friction
+    b, a = np.array([0.0, 1.0 / 300]), np.array([1.0, -1.0])
+    z, integral, f, tau = np.zeros((1, 3)), np.zeros(3), np.empty(3), np.empty(6)
+    for _ in range(50):
+        explicit_projected(gains, np.zeros(6), *args, q, qd, S, 25.0, n, 0.0, 0.0, 15.0, 10.0,
+                           f_m, b, a, z, integral, np.inf, f, tau)  # fmt: skip
+    assert np.allclose(integral, (integral @ n) * n, atol=1e-12)  # ∫ S e stays along n
+    assert integral @ n == pytest.approx(49 * 5.0 / 300, rel=1e-9)  # T/(z − 1): a tick late
+    e_pos = gains[0, :3] * (args[0] - args[1]) + gains[1, :3] * (args[2] - args[3])
+    assert np.allclose(S @ f, S @ (15.0 * integral - 10.0 * args[3]), atol=1e-9)
+    assert np.allclose((np.eye(3) - S) @ f, (np.eye(3) - S) @ e_pos, atol=1e-9)
+
+
+def test_a_direction_off_the_axes_is_a_unit_vector_for_a_law_that_selects_it():
+    """reference.force.direction takes a unit vector (normalized within 1e-3); a vector of
+    another length, axes beside a vector, or a law that selects world axes only, is refused
+    with the key."""
+    rs = load_scenario("contact_slide", ["reference.force.direction=[0.0, 0.6, -0.8]"])
+    assert rs.scenario.reference.force.direction_world == pytest.approx((0.0, 0.6, -0.8))
+    for sets, key in (
+        (["reference.force.direction=[0.0, 0.0, -0.5]"], "reference.force.direction"),
+        (["reference.force.direction=[0.0, 0.6, -0.8]", 'reference.force.axes="z"'],
+         "reference.force"),
+    ):  # fmt: skip
+        with pytest.raises(ScenarioError) as exc:
+            load_scenario("contact_slide", sets)
+        assert key in str(exc.value)
+    with pytest.raises(ScenarioError, match="world axes only"):
+        loop.build(load_scenario("contact_slide", [
+            "reference.force.direction=[0.0, 0.6, -0.8]", 'controller.preset="impedance_dynamics"',
+            "controller.gains={}",
+        ]))  # fmt: skip
+
+
+def test_a_path_that_leaves_the_surface_says_so():
+    """A waypoint beyond the contact-rendered plane's footprint (0.8 m square about the start)
+    is named when the scenario loads; the shipped contact scenarios stay on their surfaces."""
+    from ddarm.plant.environments import PathOffSurfaceWarning
+
+    off = "reference.path.waypoints_world_m=[[0.4, 0.35, 0.3], [-0.1, 0.35, 0.3]]"
+    with pytest.warns(PathOffSurfaceWarning, match=r"waypoints_world_m\[1\]"):
+        load_scenario("contact_slide", [off])
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", PathOffSurfaceWarning)
+        for name in ("contact_slide", "contact_incline", "contact_step", "contact_fast_approach"):
+            load_scenario(name)

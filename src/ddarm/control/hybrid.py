@@ -118,6 +118,54 @@ def explicit_hybrid(
     select_axes(mask, f_pos, f_force, f_out)
 
 
+@numba.njit(cache=True)
+def explicit_projected(
+    pd_gains: np.ndarray,
+    kw_qw_ref: np.ndarray,
+    x_ref: np.ndarray,
+    x: np.ndarray,
+    xd_ref: np.ndarray,
+    xd: np.ndarray,
+    q: np.ndarray,
+    qd: np.ndarray,
+    selection: np.ndarray,
+    force_N: float,
+    n: np.ndarray,
+    k_ff: float,
+    k_fp: float,
+    k_fi: float,
+    kv_Ns_per_m: float,
+    f_m: np.ndarray,
+    b: np.ndarray,
+    a: np.ndarray,
+    z: np.ndarray,
+    integral: np.ndarray,
+    integral_limit: float,
+    f_out: np.ndarray,
+    tau_out: np.ndarray,
+) -> None:
+    """:func:`explicit_hybrid` along a direction n off the world axes, S = n nᵀ: the position
+    PD, the explicit law on the error S (f_c − f_m) (so that its integral holds only the
+    normal's error, whichever way friction pulls the measured force) and the projected
+    selection (:func:`select_projected`), in one compiled call."""
+    f_pos = np.empty(3)
+    pd_law(pd_gains, kw_qw_ref, x_ref, x, xd_ref, xd, q, qd, f_pos, tau_out)
+    f_c = np.empty(3)
+    f_normal = np.empty(3)
+    for i in range(3):
+        f_c[i] = force_N * n[i]
+        s = 0.0
+        for j in range(3):
+            s += selection[i, j] * f_m[j]
+        f_normal[i] = s
+    f_force = np.empty(3)
+    explicit_force(
+        k_ff, k_fp, k_fi, kv_Ns_per_m, f_c, f_normal, xd, b, a, z, integral, integral_limit,
+        f_force,
+    )  # fmt: skip
+    select_projected(selection, f_pos, f_force, f_out)
+
+
 class HybridController(Controller):
     """f = (I − S) f_pos + S f_force, with S = diag(selected axes) from the reference.
 
@@ -283,12 +331,16 @@ class ExplicitForceController(HybridController):
     def _compute_projected(
         self, obs: Observation, ref: ReferenceSample, selection: np.ndarray
     ) -> Command:
-        """The tick along a direction n off the world axes: the explicit law on the error
-        S (f_c − f_m) (so that its integral holds only the normal's error, whichever way the
-        friction along the surface pulls the measured force), the PD across n."""
-        f_pos, tau = self._position(obs, ref)
-        f_c = ref.force_N * ref.force_direction_world
-        f_force = self.core(f_c, selection @ obs.f_world_N, obs.xd_tool_world_m_s)
-        f = np.empty(3)
-        select_projected(selection, f_pos, f_force, f)
+        """The tick along a direction n off the world axes (:func:`explicit_projected`)."""
+        n = len(obs.q)
+        gains, kw_qw = self._position.operands(ref, n)
+        c = self.core
+        integ = c.integrator
+        f, tau = np.empty(3), np.empty(n)
+        explicit_projected(
+            gains, kw_qw, ref.x_world_m, obs.x_tool_world_m, ref.xd_world_m_s,
+            obs.xd_tool_world_m_s, obs.q, obs.qd, selection, ref.force_N,
+            ref.force_direction_world, c.k_ff, c.k_fp, c.k_fi, c.kv, obs.f_world_N, integ.b,
+            integ.a, integ.state, c.integral, c.integral_limit(), f, tau,
+        )  # fmt: skip
         return Command(f, tau)

@@ -84,6 +84,10 @@ class DepthDependentStiffnessWarning(DdarmWarning):
     (d_min ≠ d_max over a width): the force a controller meets is then no spring of one k."""
 
 
+class PathOffSurfaceWarning(DdarmWarning):
+    """A scenario's path (or start) that leaves its contact-rendered surface's footprint."""
+
+
 class EnvironmentMismatchWarning(DdarmWarning):
     """A scenario presses along another direction than its environment is pressed."""
 
@@ -184,6 +188,33 @@ def describe(path: Path, origin: str = "explicit") -> EnvironmentInfo:
         path.stem, texts["ddarm_description"], direction, float(step[0]), path, origin,
         rendering, tuple(defaults), shape,
     )  # fmt: skip
+
+
+def surface_footprint(info: EnvironmentInfo, tilt_deg: float = 0.0) -> tuple[np.ndarray, ...]:
+    """A contact-rendered surface's footprint: its body's origin (3,) and rotation (3, 3) in the
+    world (turned by ``tilt_deg`` about world y there, as the composition turns it), and the
+    lowest and highest (2,) x, y in the body's frame its touched geoms cover (their bounding
+    boxes, MuJoCo's)."""
+    import mujoco
+
+    assert info.path is not None and info.contact
+    model = mujoco.MjSpec.from_file(str(info.path)).compile()
+    body = int(mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, "surface"))
+    lo, hi = np.full(2, np.inf), np.full(2, -np.inf)
+    signs = np.array([[i, j, k] for i in (-1, 1) for j in (-1, 1) for k in (-1, 1)], float)
+    for g in range(model.ngeom):
+        if model.geom_bodyid[g] != body or not model.geom_conaffinity[g]:
+            continue
+        corners = model.geom_aabb[g, :3] + signs * model.geom_aabb[g, 3:]
+        R = np.zeros(9)
+        mujoco.mju_quat2Mat(R, model.geom_quat[g])
+        local = model.geom_pos[g] + corners @ R.reshape(3, 3).T
+        lo, hi = np.minimum(lo, local[:, :2].min(0)), np.maximum(hi, local[:, :2].max(0))
+    R_body = np.zeros(9)
+    mujoco.mju_quat2Mat(R_body, model.body_quat[body])
+    c, s_ = np.cos(np.radians(tilt_deg)), np.sin(np.radians(tilt_deg))
+    R_tilt = np.array([[c, 0.0, s_], [0.0, 1.0, 0.0], [-s_, 0.0, c]])
+    return model.body_pos[body].copy(), R_tilt @ R_body.reshape(3, 3), lo, hi
 
 
 def available_environments() -> dict[str, EnvironmentInfo | None]:

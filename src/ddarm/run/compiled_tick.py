@@ -54,6 +54,7 @@ from ddarm.control.supervisor import (
     Supervisor,
     supervise,
 )
+from ddarm.control.surface import SurfaceFollowingController, surface_tick
 from ddarm.core.kernels import cached
 from ddarm.plant.actuation import CLAMPED, command_torque
 from ddarm.plant.plant import Plant
@@ -260,6 +261,83 @@ def act(
     )  # fmt: skip
 
 
+@numba.njit(cache=True)
+def act_surface(
+    q_all: np.ndarray,
+    qd_all: np.ndarray,
+    x_all: np.ndarray,
+    xd_all: np.ndarray,
+    f_all: np.ndarray,
+    g_all: np.ndarray,
+    age_all: np.ndarray,
+    x_ref_all: np.ndarray,
+    xd_ref_all: np.ndarray,
+    force_ref_all: np.ndarray,
+    consts: np.ndarray,
+    pd_gains: np.ndarray,
+    b: np.ndarray,
+    a: np.ndarray,
+    z: np.ndarray,
+    integral: np.ndarray,
+    settings: np.ndarray,
+    state: np.ndarray,
+    toward: np.ndarray,
+    mu: np.ndarray,
+    out: np.ndarray,
+    force_joints: int,
+    ctrl: np.ndarray,
+    qpos: np.ndarray,
+    qvel: np.ndarray,
+    rec_qpos: np.ndarray,
+    rec_qvel: np.ndarray,
+    rec_tau: np.ndarray,
+    rec_f: np.ndarray,
+    held_tool_N: np.ndarray,
+    k: int,
+    t_s: float,
+    read: bool,
+    last_gravity: bool,
+    H_tool_world: np.ndarray,
+    J_tool_world: np.ndarray,
+    gravity_Nm: np.ndarray,
+    held_time_s: float,
+) -> int:
+    """:func:`act` of the surface-following law: the law is
+    :func:`~ddarm.control.surface.surface_tick` (its state, μ̂ and outputs in place; μ̂'s
+    update and the telemetry follow in Python, :meth:`SurfaceFollowingController.after_tick`)."""
+    n = q_all.shape[1]
+    direction = consts[DIRECTION : DIRECTION + 3]
+    fg = consts[FORCE_GAINS : FORCE_GAINS + 5]
+    limit_Nm, kw_qw_ref = consts[LIMITS : LIMITS + n], consts[LIMITS + n : LIMITS + 2 * n]
+    if read:
+        read_row(
+            k, t_s, last_gravity, H_tool_world, J_tool_world, gravity_Nm, held_tool_N,
+            consts[WEIGHT : WEIGHT + 3], held_time_s, qd_all, x_all, xd_all, f_all, g_all,
+            age_all,
+        )  # fmt: skip
+    f = np.empty(3)
+    tau = np.empty(n)
+    surface_tick(
+        settings, state, toward, t_s, force_ref_all[k], direction, x_ref_all[k], xd_ref_all[k],
+        mu, pd_gains, kw_qw_ref, x_all[k], xd_all[k], q_all[k], qd_all[k], f_all[k], fg, b, a,
+        z, integral, f, tau, out,
+    )  # fmt: skip
+    return drive(
+        k, f, tau, g_all, J_tool_world, limit_Nm, force_joints, ctrl, qpos, qvel, rec_qpos,
+        rec_qvel, rec_tau, rec_f,
+    )  # fmt: skip
+
+
+def surface(law: object) -> bool:
+    """The shipped surface-following law, its command, reset and telemetry its class's own."""
+    own = ("compute", "reset", "after_tick", "telemetry_values", "kernel_state")
+    return (
+        type(law) is SurfaceFollowingController
+        and unchanged(law, SurfaceFollowingController, *own)
+        and type(law.core) is ExplicitForceLaw
+    )
+
+
 #: A supervisor's approach law as :func:`act_supervised` plays it: the potential field's
 #: compiled force, or the Cartesian PD.
 APPROACH_POTENTIALS, APPROACH_PD = 0, 1
@@ -458,7 +536,11 @@ def compiles(sim: Run) -> bool:
         and not sensors.force.delayed
         and sim.posture is None
     )
-    if not sensed or sim.reference_schedule.force_selection is not None:
+    if not sensed:
+        return False
+    if surface(law):  # its own selection, along its estimate
+        return True
+    if sim.reference_schedule.force_selection is not None:
         return False  # a force direction off the world axes: the general tick selects it
     if explicit(law):
         return True
@@ -487,7 +569,11 @@ def worth_it(law: object, ticks: int) -> bool:
     the run long enough (:data:`WORTH_COMPILING_TICKS`)."""
     if ticks >= WORTH_COMPILING_TICKS:
         return True
-    kernel = act_supervised if isinstance(law, Supervisor) else act
+    kernel = (
+        act_supervised if isinstance(law, Supervisor)
+        else act_surface if isinstance(law, SurfaceFollowingController)
+        else act
+    )  # fmt: skip
     return bool(cached(kernel)) and bool(cached(sense))
 
 
@@ -527,6 +613,20 @@ def make_tick(sim: Run, k_first: int, read_first: bool = False) -> Tick | None:
     on_switch: Callable[[float], None] | None = None
     if isinstance(law, Supervisor):
         kernel, on_switch = _supervised(law, ref0, lay.n_arm, consts, common, motors)
+    elif isinstance(law, SurfaceFollowingController):
+        pd, kw_qw, force_gains, b, a, z, integral = law.kernel_operands(ref0, lay.n_arm)
+        own: tuple[Any, ...] = (*common, consts(force_gains, kw_qw), pd, b, a, z, integral,
+                                *law.kernel_state(), *motors)  # fmt: skip
+        surface_kernel: Callable[..., int] = act_surface
+        bound = partial(surface_kernel, *own)
+        after, values, rec_law = law.after_tick, law.telemetry_values, rec.telemetry
+
+        def kernel(k: int, *args: Any) -> int:  # the law's Python part after its kernel
+            status = bound(k, *args)
+            after()
+            rec_law[k] = values()
+            return int(status)
+
     else:
         assert isinstance(law, ExplicitForceController)
         pd, kw_qw, force_gains, b, a, z, integral = law.kernel_operands(ref0, lay.n_arm)

@@ -13,6 +13,7 @@ from dataclasses import dataclass, fields, is_dataclass, replace
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 from pydantic import ValidationError
 
 from ddarm.control import (
@@ -32,7 +33,9 @@ from ddarm.plant.environments import (
     CoarseTimestepWarning,
     EnvironmentInfo,
     EnvironmentMismatchWarning,
+    PathOffSurfaceWarning,
     environment,
+    surface_footprint,
 )
 from ddarm.scenario.controllers import (
     find_preset,
@@ -290,6 +293,30 @@ def _check_environment_keys(scenario: Scenario, env: EnvironmentInfo, source: st
                 )))  # fmt: skip
     if problems:
         raise ScenarioError(source, problems)
+    if env.path is not None and env.contact:
+        _warn_off_surface(scenario, env, source)
+
+
+def _warn_off_surface(scenario: Scenario, env: EnvironmentInfo, source: str) -> None:
+    """Warn of a start or path waypoint outside a contact-rendered surface's footprint (seen
+    along its normal): the tool would leave the surface there."""
+    origin, R, lo, hi = surface_footprint(env, scenario.plant.environment_params.tilt_deg)
+    points = [("start.tool_world_m", scenario.start.tool_world_m)] + [
+        (f"reference.path.waypoints_world_m[{i}]", w)
+        for i, w in enumerate(scenario.reference.path.waypoints_world_m)
+    ]
+    for key, point in points:
+        local = R.T @ (np.asarray(point, dtype=float) - origin)
+        if np.any(local[:2] < lo - 1e-9) or np.any(local[:2] > hi + 1e-9):
+            span = ", ".join(f"{axis} ∈ [{a:+.3g}, {b:+.3g}] m" for axis, a, b in
+                             zip("xy", lo, hi, strict=True))  # fmt: skip
+            warnings.warn(
+                f"{source}: {key} = {list(point)} leaves the {env.name!r} surface ({env.path}): "
+                f"it covers {span} about its origin {origin.tolist()}, and the point is at "
+                f"{local[0]:+.3g}, {local[1]:+.3g} m",
+                PathOffSurfaceWarning,
+                stacklevel=4,
+            )
 
 
 def _fill_timestep(scenario: Scenario, source: str) -> Scenario:
