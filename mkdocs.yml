@@ -70,6 +70,7 @@ nav:
   - Tutorials:
       - Your own controller: tutorials/own-controller.md
       - Your own environment: tutorials/own-environment.md
+      - Slide along a surface: tutorials/slide-along-a-surface.md
       - Your own sensor model: tutorials/own-sensor.md
       - A sweep on a cluster: tutorials/cluster-sweep.md
       - Reading a run in a notebook: tutorials/notebook.md
@@ -79,6 +80,7 @@ nav:
       - Impact: theory/impact.md
       - Artificial potentials: theory/potentials.md
       - Beyond the thesis: theory/beyond.md
+      - Force control along a surface: theory/surfaces.md
   - Reproduction gallery: gallery.md
   - Reference:
       - Command line: reference/cli.md

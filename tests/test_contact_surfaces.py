@@ -237,3 +237,50 @@ def test_a_path_that_leaves_the_surface_says_so():
         warnings.simplefilter("error", PathOffSurfaceWarning)
         for name in ("contact_slide", "contact_incline", "contact_step", "contact_fast_approach"):
             load_scenario(name)
+
+
+def test_a_file_whose_stiffness_depends_on_depth_is_warned_of(tmp_path):
+    """A mounted surface whose touched geom's solimp runs from d_min to d_max over a width (its
+    stiffness then depends on how far the tool presses) gets a DepthDependentStiffnessWarning
+    naming the file and the geom; the shipped files do not."""
+    import warnings
+    from pathlib import Path
+
+    import ddarm
+    from ddarm.plant.environments import DepthDependentStiffnessWarning
+
+    soft = Path(ddarm.__file__).parents[2] / "models" / "environments" / "soft.xml"
+    if not soft.is_file():  # an installed wheel: the packaged copy
+        from ddarm.plant.environments import environment
+
+        soft = environment("soft").path
+    text = soft.read_text().replace(
+        'solimp="0.99 0.99 0.001 0.5 2"', 'solimp="0.9 0.95 0.001 0.5 2"'
+    )
+    (tmp_path / "graded.xml").write_text(text)
+    with pytest.warns(DepthDependentStiffnessWarning, match="geom 'surface'"):
+        loop.build(load_scenario("press_soft", [f'plant.environment="{tmp_path / "graded.xml"}"']))
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DepthDependentStiffnessWarning)
+        for name in ("soft", "steel_z", "contact_plane", "contact_bumpy"):
+            loop.build(load_scenario("press_soft", [f"plant.environment={name}"]))
+
+
+def test_torsional_friction_keeps_the_sliding_ratio():
+    """condim 6 adds torsional and rolling friction (μ times 1 mm): the sliding ratio is still
+    μ within 2 %, and a mounted surface refuses the key."""
+    log = loop.run(
+        loop.build(load_scenario("contact_slide", ["plant.environment_params.condim=6"]))
+    )
+    assert abs(log.metrics["sliding"]["friction_ratio"] / 0.3 - 1) < 0.02
+    with pytest.raises(ScenarioError, match="condim"):
+        load_scenario("press_soft", ["plant.environment_params.condim=6"])
+
+
+def test_inertial_compensation_from_an_accelerometer_needs_one():
+    """sensors.inertial_compensation = "accelerometer" without an accelerometer exits with the
+    key and the way out."""
+    with pytest.raises(ScenarioError, match=r"sensors\.accelerometer = true"):
+        load_scenario("contact_fast_approach", [
+            'sensors.inertial_compensation="accelerometer"', "sensors.accelerometer=false"
+        ])  # fmt: skip
