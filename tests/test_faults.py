@@ -240,7 +240,7 @@ def test_force_faults_need_the_dd_arm_sensors_and_fault_keys_are_checked():
         load_scenario("press_soft", ["faults.force_dropout_p=1.5"])
     with pytest.raises(ScenarioError, match=r"faults\.colour"):
         load_scenario("press_soft", ["faults.colour=1"])
-    with pytest.raises(ScenarioError, match="needs an environment"):
+    with pytest.raises(ScenarioError, match="needs a mounted environment"):
         loop.build(
             load_scenario(
                 "press_soft",

@@ -195,7 +195,7 @@ def surface_footprint(info: EnvironmentInfo, tilt_deg: float = 0.0) -> tuple[np.
     world (turned by ``tilt_deg`` about world y there, as the composition turns it), and the
     lowest and highest (2,) x, y in the body's frame its touched geoms cover (their bounding
     boxes, MuJoCo's)."""
-    import mujoco
+    import mujoco  # lazy: defers mujoco (a scenario's validation reads the file's footprint)
 
     assert info.path is not None and info.contact
     model = mujoco.MjSpec.from_file(str(info.path)).compile()

@@ -274,6 +274,7 @@ def contact_contour_cylinder() -> Claim:
 #: The contour's cylinder: its axis (along y) at x = 0.4 m, z = 0.2 m; the tool tip's sphere
 #: (10 mm, its centre 10 mm above the tool_tip site on the vertical tool) rolls round it.
 CYLINDER_AXIS_XZ_M = (0.4, 0.2)
+CYLINDER_RADIUS_M = 0.1
 TIP_RADIUS_M = 0.01
 
 
@@ -337,95 +338,29 @@ def contact_fast_approach() -> Claim:
 
 
 def contact_figures(out_dir: Path) -> list[Path]:
-    """The contact claims' figures: the force along the path and the friction ratio (slide,
-    compensated, step), the normal estimate's error (incline), the contour's path over the
-    cylinder."""
-    import matplotlib
+    """The contact claims' figures (:mod:`ddarm.viz.contact_plots`): the force along the path,
+    the friction ratio and the lag (slide, compensated), the normal estimate's error
+    (incline), the contour's path over the cylinder, the force through the step."""
+    from ddarm.viz import contact_plots as plots  # lazy: defers matplotlib
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    out_dir.mkdir(parents=True, exist_ok=True)
-    paths = []
-    fig, axes = plt.subplots(3, 1, figsize=(7, 8), sharex=True)
-    for name, label in (("contact_slide", "uncompensated"),
-                        ("contact_slide_compensated", "friction fed forward")):  # fmt: skip
-        a = run_cached(name).arrays
-        travel = a["x_tool_world_m"][0, 0] - a["x_tool_world_m"][:, 0]
-        f = a["force_meas_world_N"]
-        axes[0].plot(travel, -f[:, 2], label=label)
-        ratio = np.abs(f[:, 0]) / np.maximum(-f[:, 2], 1e-9)
-        axes[1].plot(travel, ratio, label=label)
-        lag = a["x_tool_world_m"][:, 0] - a["x_ref_world_m"][:, 0]  # behind, moving along -x
-        axes[2].plot(travel, 1e3 * lag, label=label)
-    axes[1].axhline(MU, color="k", lw=0.8, ls="--", label="μ")
-    axes[0].set_ylabel("normal force [N]")
-    axes[1].set_ylabel("F_t / F_n (measured)")
-    axes[2].set_ylabel("lag behind the path [mm]")
-    axes[2].set_xlabel("travel along the plane [m]")
-    axes[1].set_ylim(0, 0.5)
-    for ax in axes:
-        ax.legend(fontsize=8)
-        ax.grid(alpha=0.3)
-    fig.suptitle("contact.4-5: sliding at 20 N, μ = 0.3")
-    paths.append(_save(fig, out_dir / "contact_4_5_slide.png"))
-
-    a = run_cached("contact_incline").arrays
-    n = np.stack([a["law_normal_x"], a["law_normal_y"], a["law_normal_z"]], axis=1)
-    err = np.degrees(np.arccos(np.clip(n @ np.array(TILTED_NORMAL), -1, 1)))
-    fig, ax = plt.subplots(figsize=(7, 3.5))
-    ax.plot(a["t_s"], err)
-    ax.axhline(3.0, color="k", lw=0.8, ls="--", label="3°")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("normal estimate's error [deg]")
-    ax.legend()
-    ax.grid(alpha=0.3)
-    fig.suptitle("contact.6: an unknown 20° plane")
-    paths.append(_save(fig, out_dir / "contact_6_incline.png"))
-
-    a = run_cached("contact_contour_cylinder").arrays
-    centre = a["x_tool_world_m"] + np.array([0.0, 0.0, TIP_RADIUS_M])
-    fig, axes = plt.subplots(1, 2, figsize=(9, 4))
-    theta = np.linspace(0, np.pi, 200)
-    ax_x, ax_z = CYLINDER_AXIS_XZ_M
-    for radius, style, label in ((0.1, "k-", "cylinder, R = 0.1 m"),
-                                 (0.1 + TIP_RADIUS_M, "k:", "R + the tip's 10 mm")):  # fmt: skip
-        axes[0].plot(ax_x + radius * np.cos(theta), ax_z + radius * np.sin(theta), style,
-                     lw=1, label=label)  # fmt: skip
-    axes[0].plot(centre[:, 0], centre[:, 2], label="the tip sphere's centre")
-    axes[0].set_aspect("equal")
-    axes[0].set_xlabel("x [m]")
-    axes[0].set_ylabel("z [m]")
-    axes[0].legend(fontsize=8)
-    n = np.stack([a["law_normal_x"], a["law_normal_y"], a["law_normal_z"]], axis=1)
-    f_n = np.einsum("ij,ij->i", a["force_true_world_N"], n)
-    axes[1].plot(a["t_s"], f_n)
-    axes[1].set_xlabel("t [s]")
-    axes[1].set_ylabel("force along the estimated normal [N]")
-    for ax in axes:
-        ax.grid(alpha=0.3)
-    fig.suptitle("contact.7: an unknown contour, R = 0.1 m")
-    paths.append(_save(fig, out_dir / "contact_7_contour.png"))
-
-    a = run_cached("contact_step").arrays
-    fig, ax = plt.subplots(figsize=(7, 3.5))
-    ax.plot(a["x_tool_world_m"][:, 0], -a["force_true_world_N"][:, 2], label="F_z")
-    ax.plot(a["x_tool_world_m"][:, 0], -a["force_true_world_N"][:, 0], label="F_x")
-    ax.axvline(0.3, color="k", lw=0.8, ls="--", label="the edge")
-    ax.invert_xaxis()
-    ax.set_xlabel("x [m] (the tool moves along -x)")
-    ax.set_ylabel("force [N]")
-    ax.legend()
-    ax.grid(alpha=0.3)
-    fig.suptitle("contact.8: a 5 mm step edge at 0.05 m/s")
-    paths.append(_save(fig, out_dir / "contact_8_step.png"))
-    return paths
-
-
-def _save(fig: Any, path: Path) -> Path:
-    import matplotlib.pyplot as plt
-
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
-    return path
+    slides = [
+        ("uncompensated", run_cached("contact_slide").arrays),
+        ("friction fed forward", run_cached("contact_slide_compensated").arrays),
+    ]
+    incline = run_cached("contact_incline").arrays
+    contour = run_cached("contact_contour_cylinder").arrays
+    step = run_cached("contact_step").arrays
+    return [
+        plots.slide_figure(slides, MU, out_dir / "contact_4_5_slide.png"),
+        plots.normal_error_figure(
+            incline, TILTED_NORMAL, TILT_DEG, out_dir / "contact_6_incline.png"
+        ),
+        plots.contour_figure(
+            contour,
+            CYLINDER_AXIS_XZ_M,
+            CYLINDER_RADIUS_M,
+            TIP_RADIUS_M,
+            out_dir / "contact_7_contour.png",
+        ),
+        plots.step_figure(step, STEP_EDGE_X_M, out_dir / "contact_8_step.png"),
+    ]
