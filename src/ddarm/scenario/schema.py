@@ -10,6 +10,7 @@ import re
 from collections.abc import Iterable
 from typing import Annotated, Any, Literal
 
+import numpy as np
 from pydantic import (
     BaseModel,
     BeforeValidator,
@@ -89,11 +90,22 @@ class _Strict(BaseModel):
 
 
 class EnvironmentParams(_Strict):
-    """Overrides of the environment's mount; unset keeps the MJCF file's value."""
+    """Overrides of the environment's physical parameters; unset keeps the MJCF file's value.
+    A mounted surface (a body on a spring: soft, steel_z, ...) takes stiffness, damping and
+    mass; a contact-rendered one (contact_plane, ...: MuJoCo's contact, calibrated) takes
+    stiffness, damping, friction, condim, tilt and radius."""
 
     stiffness_N_per_m: float | None = Field(None, ge=1.0, le=1e8)  # N/m: softer is no surface
     damping_Ns_per_m: float | None = Field(None, ge=0, le=1e5)  # the surface's damping c3
-    mass_kg: float | None = Field(None, gt=0, le=100)  # the moving surface's mass
+    mass_kg: float | None = Field(None, gt=0, le=100)  # the moving surface's mass (mounted)
+    #: Coulomb friction μ of a contact-rendered surface with the tool tip (finite, ≥ 0)
+    friction: float | None = Field(None, ge=0, le=10)
+    #: its contact's dimension: 3 (sliding friction) or 6 (with torsional and rolling)
+    condim: Literal[3, 6] = 3
+    #: its tilt about the world y axis through the tool's start [deg]
+    tilt_deg: float = Field(0.0, ge=-60, le=60)
+    #: the radius of a contact-rendered cylinder [m] (contact_cylinder)
+    radius_m: float | None = Field(None, gt=0, le=2)
 
 
 def _one_of(v: str, names: Iterable[str]) -> str:
@@ -181,6 +193,10 @@ class SensorConfig(_Strict):
     accelerometer: bool = False
     #: the accelerometer's noise, standard deviation per reading per axis [m/s²]
     accelerometer_noise_m_s2: float = Field(0.02, ge=0, le=100)
+    #: the inertial force reading removed in software (§8.3): the tool mass times its
+    #: acceleration, from the accelerometer ("accelerometer": needs ``accelerometer = true``)
+    #: or from the model's tool velocity, differenced ("model"); "none" leaves it in
+    inertial_compensation: Literal["none", "accelerometer", "model"] = "none"
     #: the velocity estimate's averaging window per joint, in 300 Hz cycles (eq. 6.11), one
     #: per arm joint; unset: 5 on the joints the Cartesian force drives and 3 on a held wrist
     #: (the DD Arm II's 5, 5, 5, 3, 3, 3; a seven-joint Panda's 5 on all seven)
@@ -196,6 +212,15 @@ class SensorConfig(_Strict):
         if any(n < 1 or n > 100 for n in v):
             raise ValueError(f"each cycle count must be in [1, 100], got {list(v)}")
         return v
+
+    @model_validator(mode="after")
+    def _compensated_by_an_accelerometer(self) -> SensorConfig:
+        if self.inertial_compensation == "accelerometer" and not self.accelerometer:
+            raise ValueError(
+                'inertial_compensation = "accelerometer" needs sensors.accelerometer = true '
+                '(or take the acceleration from the model: "model")'
+            )
+        return self
 
     @model_validator(mode="after")
     def _phase_in_period(self) -> SensorConfig:
@@ -240,8 +265,37 @@ class ForceSegment(_Strict):
     rate_N_per_s: float = Field(0.0, ge=-1000, le=1000)  # its slope: 0 a step, else a ramp
 
 
+#: How far a force direction's length may be from 1 (it is then normalized).
+UNIT_TOLERANCE = 1e-3
+
+
+def direction_vector(value: Any) -> tuple[float, float, float]:
+    """A force direction as a unit vector: a world axis's name ("-z") or a vector of length
+    1 (within :data:`UNIT_TOLERANCE`, then normalized); ValueError otherwise."""
+    if isinstance(value, str):
+        _one_of(value, DIRECTIONS)
+        return DIRECTIONS[value]
+    try:
+        v = np.asarray(value, dtype=float)
+    except (TypeError, ValueError):
+        raise ValueError(
+            f"expected a world axis such as '-z' or a unit vector, got {value!r}"
+        ) from None
+    if v.shape != (3,) or not np.all(np.isfinite(v)):
+        raise ValueError(f"expected a world axis such as '-z' or a unit vector, got {value!r}")
+    norm = float(np.linalg.norm(v))
+    if not abs(norm - 1.0) <= UNIT_TOLERANCE:
+        raise ValueError(f"expected a unit vector (length 1 within {UNIT_TOLERANCE:g}), got "
+                         f"{v.tolist()} of length {norm:.4g}")  # fmt: skip
+    x, y, z = (float(c) + 0.0 for c in v / norm)
+    return (x, y, z)
+
+
 class ForceReference(_Strict):
-    direction: str = "-z"  # the world axis the force pushes along, with its sign
+    #: the direction the force pushes along: a world axis with its sign ("-z"), or any unit
+    #: vector in the world frame ([0.342, 0.0, -0.940]: the force is then selected along it,
+    #: S = n nᵀ, and position along the plane across it)
+    direction: str | Vec3 = "-z"
     axes: str | None = None  # force-controlled world axes, e.g. "z" or "xz"; default: direction's
     #: steps and ramps, in time order
     segments: list[ForceSegment] = Field(min_length=1, max_length=MAX_SEGMENTS)
@@ -257,6 +311,11 @@ class ForceReference(_Strict):
                 raise ValueError(
                     f"axes must be a subset of 'xyz' such as 'z' or 'xz', got {self.axes!r}"
                 )
+            if not isinstance(self.direction, str):
+                raise ValueError(
+                    "axes selects world axes; a direction given as a vector selects the force "
+                    "along itself (leave axes unset)"
+                )
             if self.direction[1] not in self.axes:
                 raise ValueError(
                     f"axes {self.axes!r} must include the direction's axis {self.direction[1]!r}"
@@ -265,8 +324,13 @@ class ForceReference(_Strict):
 
     @field_validator("direction")
     @classmethod
-    def _known_direction(cls, v: str) -> str:
-        return _one_of(v, DIRECTIONS)
+    def _known_direction(cls, v: str | tuple[float, float, float]) -> str | tuple[float, ...]:
+        return v if isinstance(v, str) else direction_vector(v)
+
+    @property
+    def direction_world(self) -> tuple[float, float, float]:
+        """The direction as a unit vector in the world frame."""
+        return direction_vector(self.direction)
 
     @field_validator("segments")
     @classmethod
@@ -281,6 +345,8 @@ class PathReference(_Strict):
     #: the tool's path after the start point (each coordinate within ±10 m)
     waypoints_world_m: list[Position3] = Field([], max_length=MAX_WAYPOINTS)
     speed_m_per_s: float = Field(0.05, gt=0, le=5)  # cruise speed along the path
+    #: when the path leaves its start (before: it holds the start) [s]
+    start_s: float = Field(0.0, ge=0)
     #: each segment's acceleration (a trapezoidal speed profile); unset: constant speed
     accel_m_per_s2: float | None = Field(None, gt=0, le=100)
 
