@@ -87,7 +87,7 @@ class SurfaceFollowingGains:
         toward = np.asarray(self.slide_toward_world, dtype=float)
         if not (np.all(np.isfinite(toward)) and np.linalg.norm(toward) > 1e-9):
             raise ValueError(
-                f"slide_toward_world must be a nonzero finite vector, got {list(toward)}"
+                f"slide_toward_world must be a nonzero finite vector, got {toward.tolist()}"
             )
         check_range("friction_forgetting", self.friction_forgetting, 0.5, 1.0)
 
