@@ -271,16 +271,6 @@ class SurfaceFollowingController(ExplicitForceController):
         self._friction = ScalarRLS(self.gains.friction_forgetting, 1.0, 1e3)
         self._values = (math.nan, math.nan, math.nan, math.nan, 0.0)
 
-    @property
-    def normal(self) -> np.ndarray | None:
-        """The present normal estimate (3,), into the surface (None before the first tick)."""
-        return self._state[S_NORMAL : S_NORMAL + 3].copy() if self._state[S_NORMAL_SET] else None
-
-    @property
-    def friction_estimate(self) -> float:
-        """μ̂ (nan before the tool has slid)."""
-        return self._friction.theta if self._friction.n else math.nan
-
     def kernel_state(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """What :func:`surface_tick` takes of the law beyond an explicit law's operands: its
         settings, its state, the slide's direction, μ̂ (1,) and its outputs (4,), the last

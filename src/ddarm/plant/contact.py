@@ -125,13 +125,6 @@ def rendered(model: mujoco.MjModel, pair: int, body: int) -> Rendering:
                      float(model.pair_friction[pair, 0]), mass, d)  # fmt: skip
 
 
-def friction_slope_N_s_per_m(model: mujoco.MjModel, pair: int, mass_kg: float) -> float:
-    """The viscous slope c_f of pair ``pair``'s soft friction below the cone: b_f m* impratio
-    (the creep under a tangential load f_t below μ f_n is about f_t / c_f)."""
-    b_f = -float(model.pair_solreffriction[pair, 1])
-    return b_f * mass_kg * float(model.opt.impratio)
-
-
 def depth_dependent(solimp: np.ndarray) -> bool:
     """Whether a ``solimp`` makes the contact's stiffness depend on its depth: d_min ≠ d_max
     with a width over which it changes."""

@@ -160,7 +160,7 @@ def log_of(
     metrics["torque_clamp_ticks"] = ctx.torque_clamp_ticks
     if ctx.layout.contact_rendered and n:  # motion along a surface MuJoCo's contact renders
         tool_geom = int(mujoco.mj_name2id(ctx.model, mujoco.mjtObj.mjOBJ_GEOM, TOOL_TIP_GEOM))
-        normals = true_normals(ctx.model, arrays["qpos"], tool_geom, ctx.layout.env_pairs)
+        normals = true_normals(ctx.model, arrays["qpos"], tool_geom)
         metrics["sliding"] = sliding_metrics(arrays, normals)
     switches = [
         {"t_s": w.t_s, "from": w.from_mode, "to": w.to_mode, "force_N": w.force_N}

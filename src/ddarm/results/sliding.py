@@ -43,9 +43,7 @@ SETTLE_S = 0.5
 RECOVERED_N = 1.0
 
 
-def true_normals(
-    model: mujoco.MjModel, qpos: np.ndarray, tool_geom: int, pairs: tuple[int, ...]
-) -> np.ndarray:
+def true_normals(model: mujoco.MjModel, qpos: np.ndarray, tool_geom: int) -> np.ndarray:
     """(n, 3) the surface's normal at the tool's contact, into the surface, at each logged
     ``qpos`` (NaN where the tool touches nothing)."""
     data = mujoco.MjData(model)
