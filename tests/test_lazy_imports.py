@@ -18,7 +18,8 @@ from functools import cache
 import test_imports
 
 #: Dependencies worth deferring: each costs a large share of a second (or more) to import, and
-#: some commands never need them. (numba is the compiled kernels; control is python-control.)
+#: some commands never need them. (numba is the compiled kernels; control is python-control;
+#: rosbags, the extra ddarm[ros], and pyarrow are what the exports to a bag and Parquet need.)
 HEAVY = frozenset(
     {
         "matplotlib",
@@ -32,6 +33,8 @@ HEAVY = frozenset(
         "mujoco",
         "pinocchio",
         "numba",
+        "rosbags",
+        "pyarrow",
     }
 )
 
