@@ -34,6 +34,7 @@ COMMANDS: dict[str, str] = {
     "reproduce": "ddarm.cli.reproducing",
     "analyze": "ddarm.cli.studies",
     "identify": "ddarm.cli.studies",
+    "export": "ddarm.cli.exporting",
     "list": "ddarm.cli.listing",
     "schema": "ddarm.cli.listing",
     "example": "ddarm.cli.examples",
