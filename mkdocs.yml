@@ -60,6 +60,7 @@ nav:
       - Scenarios and controllers: guide/scenarios.md
       - The model: guide/model.md
       - Outputs: guide/outputs.md
+      - Exports for other tools: guide/export.md
       - The timeline viewer: guide/viewer.md
       - Sweeps and reproductions: guide/sweeps.md
       - Faults and robustness: guide/faults.md
