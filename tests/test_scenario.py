@@ -134,16 +134,17 @@ def test_cli_unstable_run_exits_1_and_keeps_partial_log(tmp_path: Path):
 
 
 def test_cli_list_json():
-    """`ddarm list --json` names every scenario, controller, model and environment."""
+    """`ddarm list --json` names every scenario, controller, model, environment and tool."""
     r = _ddarm("list", "--json")
     assert r.returncode == 0
     items = json.loads(r.stdout)
-    assert set(items) == {"scenarios", "controllers", "laws", "models", "environments"}
+    assert set(items) == {"scenarios", "controllers", "laws", "models", "environments", "tools"}
     assert "ch2_tap_test" in items["scenarios"] and "ddarm2" in items["models"]
     assert set(items["environments"]) == {
         "soft", "steel_z", "steel_x", "none",
-        "contact_plane", "contact_cylinder", "contact_step", "contact_bumpy",
+        "contact_plane", "contact_cylinder", "contact_step", "contact_bumpy", "peg_hole",
     }  # fmt: skip
+    assert set(items["tools"]) == {"sphere_tip", "peg"}
     assert items["scenarios"]["ch2_tap_test"]["origin"] == "packaged"
     assert items["laws"]["integral"]["origin"] == "packaged"
     # fig6_2 before fig6_10: numbers in names sort by value

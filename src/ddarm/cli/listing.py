@@ -75,6 +75,7 @@ def _catalog() -> dict[str, dict[str, Entry]]:
 
     items: dict[str, dict[str, Entry]] = {
         "scenarios": {}, "controllers": {}, "laws": {}, "models": {}, "environments": {},
+        "tools": {},
     }  # fmt: skip
     for name, hit in paths.available("scenario").items():
         try:  # read as a run reads it: within the size and nesting bounds
@@ -97,7 +98,22 @@ def _catalog() -> dict[str, dict[str, Entry]]:
             items["environments"][name] = _entry(why, hit.origin, hit.path)
         else:
             items["environments"][name] = _entry(info.description, info.origin, info.path)
+    sensor = paths.find("sensor", "force_sensor")
+    items["tools"]["sphere_tip"] = _entry(
+        "the force sensor's own tool: a 20 mm sphere at the end of a shaft (the default)",
+        "packaged", sensor,
+    )  # fmt: skip
+    for name, hit in paths.available("tool").items():
+        items["tools"][name] = _entry(_tool_description(hit.path), hit.origin, hit.path)
     return items
+
+
+def _tool_description(path: Path) -> str:
+    """A tool file's ``ddarm_description`` text, else its comment's first sentence."""
+    found = re.search(
+        r'<text\s+name="ddarm_description"\s+data="([^"]*)"', path.read_text(errors="replace")
+    )
+    return found.group(1) if found else _model_description(path)
 
 
 def _list_stale(folder: Path, clean: bool, json_: bool) -> None:

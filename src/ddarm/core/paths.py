@@ -31,6 +31,7 @@ KINDS: dict[str, tuple[str, str]] = {
     "model": ("models", ".xml"),
     "environment": ("models/environments", ".xml"),
     "sensor": ("models/sensors", ".xml"),
+    "tool": ("models/tools", ".xml"),
 }
 
 #: The environment variable listing extra search folders.

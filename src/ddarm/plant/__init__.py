@@ -10,6 +10,7 @@ if TYPE_CHECKING:
     from ddarm.plant.compose import (
         ArmLayout,
         EnvironmentSpec,
+        ToolSpec,
         available_models,
         compose_model,
         model_path,
@@ -32,6 +33,7 @@ __all__ = [
     "EnvironmentMismatchWarning",
     "EnvironmentSpec",
     "Plant",
+    "ToolSpec",
     "available_environments",
     "available_models",
     "compose_model",
@@ -43,7 +45,14 @@ __getattr__, __dir__ = exports(
     __name__,
     {
         **dict.fromkeys(
-            ["ArmLayout", "EnvironmentSpec", "available_models", "compose_model", "model_path"],
+            [
+                "ArmLayout",
+                "EnvironmentSpec",
+                "ToolSpec",
+                "available_models",
+                "compose_model",
+                "model_path",
+            ],
             "ddarm.plant.compose",
         ),
         **dict.fromkeys(

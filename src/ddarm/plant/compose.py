@@ -25,8 +25,8 @@ import mujoco
 import numpy as np
 
 from ddarm.core import paths
-from ddarm.errors import ModelFileError, UnknownNameError
-from ddarm.plant import contact
+from ddarm.errors import InputError, ModelFileError, UnknownNameError
+from ddarm.plant import contact, fixtures
 from ddarm.plant import environments as envs
 
 #: The arm's site the force sensor is composed onto, and the sensor's file (on the search path).
@@ -75,6 +75,28 @@ class EnvironmentSpec:
     tilt_deg: float = 0.0
     radius_m: float | None = None
     condim: int = 3
+    #: a hole fixture's (:mod:`ddarm.plant.fixtures`; None: the file's): the diametral
+    #: clearance over the tool's diameter, the chamfer's radial width and its angle from the
+    #: hole's axis, the hole's depth
+    clearance_m: float | None = None
+    chamfer_width_m: float | None = None
+    chamfer_angle_deg: float | None = None
+    hole_depth_m: float | None = None
+
+
+#: The tool of the force sensor's own file: a 10 mm sphere at the end of a shaft.
+SPHERE_TIP = "sphere_tip"
+
+
+@dataclass(frozen=True)
+class ToolSpec:
+    """The tool on the force sensor: :data:`SPHERE_TIP` (the sensor file's own), or a tool
+    file's name on the search path (``models/tools/<name>.xml``: ``peg``) or its path, with the
+    overrides of its cylinder's diameter and length [m] (None: the file's)."""
+
+    name: str = SPHERE_TIP
+    diameter_m: float | None = None
+    length_m: float | None = None
 
 
 @dataclass(frozen=True)
@@ -446,8 +468,10 @@ def compose_model(
     z_joint_damping_Ns_per_m: float | None = None,
     sensor_damping_Ns_per_m: float | None = None,
     sensor_stiffness_N_per_m: float | None = None,
+    tool: ToolSpec | None = None,
 ) -> mujoco.MjModel:
-    """Compile the arm ``model_name`` with ``environment`` attached.
+    """Compile the arm ``model_name`` with ``environment`` attached and ``tool`` on its force
+    sensor (:func:`mount_tool`; None: the sphere tip).
 
     ``z_joint_damping_Ns_per_m`` is the z joint's (j3's) passive viscous damping and
     ``sensor_damping_Ns_per_m`` the force sensor's c2 on each of its three slides, and
@@ -464,6 +488,7 @@ def compose_model(
     path = model_path(model_name)
     env = envs.environment(environment.name) if environment.name != envs.NONE else None
     spec = arm_spec(model_name)
+    tool_diameter_m = mount_tool(spec, tool or ToolSpec())
     for names, attr, value in (
         (("j3",), "damping", z_joint_damping_Ns_per_m),
         (SENSOR_JOINTS, "damping", sensor_damping_Ns_per_m),
@@ -489,7 +514,7 @@ def compose_model(
         surface = env_spec.body("surface")
         _warn_depth_dependent(env_spec, env_path)
         if env.contact:
-            touched = _shape_contact_surface(env_spec, environment, env_path)
+            touched = _shape_contact_surface(env_spec, environment, env_path, env, tool_diameter_m)
         else:
             joint = env_spec.joint("normal")
             if environment.stiffness_N_per_m is not None:
@@ -565,12 +590,18 @@ def _or(value: float | None, default: float) -> float:
 
 
 def _shape_contact_surface(
-    env_spec: mujoco.MjSpec, environment: EnvironmentSpec, path: Path
+    env_spec: mujoco.MjSpec,
+    environment: EnvironmentSpec,
+    path: Path,
+    info: envs.EnvironmentInfo,
+    tool_diameter_m: float,
 ) -> list[str]:
     """Apply the scenario's shape keys to a contact-rendered surface (tilt about world y,
-    the cylinder's radius); returns the names of the geoms the tool touches, whose own
-    collisions are switched off (the composition's pairs render them)."""
+    the cylinder's radius, a hole fixture's geometry); returns the names of the geoms the tool
+    touches, whose own collisions are switched off (the composition's pairs render them)."""
     surface = env_spec.body("surface")
+    if info.fixture == fixtures.CHAMFERED_HOLE:
+        _build_hole(surface, environment, path, info, tool_diameter_m)
     if environment.tilt_deg:
         half = np.radians(environment.tilt_deg) / 2
         turn = np.array([np.cos(half), 0.0, np.sin(half), 0.0])
@@ -596,6 +627,94 @@ def _shape_contact_surface(
             touched.append(geom.name)
             geom.contype, geom.conaffinity = 0, 0
     return touched
+
+
+def _build_hole(
+    surface: mujoco.MjsBody,
+    environment: EnvironmentSpec,
+    path: Path,
+    info: envs.EnvironmentInfo,
+    tool_diameter_m: float,
+) -> None:
+    """Build a chamfered hole on ``surface`` for a tool ``tool_diameter_m`` across, with the
+    scenario's keys over the file's defaults, and put the file's floor at the hole's depth."""
+
+    def value(key: str) -> float:
+        return _or(getattr(environment, key), info.default(key))
+
+    try:
+        hole = fixtures.Hole(
+            tool_diameter_m + value("clearance_m"), value("hole_depth_m"),
+            value("chamfer_width_m"), value("chamfer_angle_deg"),
+        )  # fmt: skip
+    except ValueError as exc:
+        raise ModelFileError(str(path), str(exc)) from None
+    floor = next((g for g in surface.geoms if g.name == fixtures.FLOOR), None)
+    if floor is None:
+        raise ModelFileError(str(path), (
+            f"a hole fixture needs its floor: a box geom named {fixtures.FLOOR!r} on the surface "
+            "body"))  # fmt: skip
+    floor.pos = [floor.pos[0], floor.pos[1], -hole.depth_m - floor.size[2]]
+    fixtures.build_hole(surface, hole)
+
+
+def mount_tool(spec: mujoco.MjSpec, tool: ToolSpec) -> float:
+    """Put ``tool`` on the composed force sensor of ``spec``: the tool file's geoms and sites
+    replace the sensor file's tip and shaft, on the same body (its mass and inertia stay the
+    sensor file's, so the sensor's dynamics and the contact's calibrated mass do not change).
+    A cylinder's size takes ``tool.diameter_m`` and ``length_m``, its end face staying at the
+    tool-tip site. Returns the colliding geom's diameter [m] (a hole fixture is bored to it)."""
+    body = spec.body(TOOL_BODY)
+    tip = spec.geom(TOOL_TIP_GEOM)
+    if tool.name == SPHERE_TIP:
+        if tool.diameter_m is not None or tool.length_m is not None:
+            raise InputError(
+                "plant.tool_params: the sphere tip takes no diameter_m or length_m (a tool "
+                'file\'s cylinder does: plant.tool = "peg")'
+            )
+        return 2.0 * float(tip.size[0]) if tip is not None else 0.0
+    path = paths.find("tool", tool.name)
+    try:
+        tool_spec = mujoco.MjSpec.from_file(str(path))
+    except Exception as exc:
+        raise ModelFileError(str(path), str(exc)) from exc
+    source = tool_spec.body(TOOL_BODY)
+    geoms = list(source.geoms) if source is not None else []
+    sites = list(source.sites) if source is not None else []
+    if not any(g.name == TOOL_TIP_GEOM for g in geoms) or not any(
+        s.name == TOOL_SITE for s in sites
+    ):
+        raise ModelFileError(str(path), (
+            f"a tool file needs a body named {TOOL_BODY!r} with a geom and a site named "
+            f"{TOOL_TIP_GEOM!r} (the one that collides, the point the laws control)"))  # fmt: skip
+    for element in [*body.geoms, *body.sites]:
+        spec.delete(element)
+    diameter = 0.0
+    for g in geoms:
+        size, pos = np.array(g.size, dtype=float), np.array(g.pos, dtype=float)
+        if g.name == TOOL_TIP_GEOM and g.type == mujoco.mjtGeom.mjGEOM_CYLINDER:
+            end_z = pos[2] - size[1]  # the end face's centre, kept where the file put it
+            if tool.diameter_m is not None:
+                size[0] = tool.diameter_m / 2
+            if tool.length_m is not None:
+                size[1] = tool.length_m / 2
+                pos[2] = end_z + size[1]
+        elif g.name == TOOL_TIP_GEOM and (tool.diameter_m is not None or tool.length_m is not None):
+            raise ModelFileError(str(path), (
+                "plant.tool_params sets the size of a cylinder; this tool's geom "
+                f"{TOOL_TIP_GEOM!r} is not one"))  # fmt: skip
+        if g.name == TOOL_TIP_GEOM:
+            diameter = 2.0 * float(size[0])
+        body.add_geom(
+            name=g.name, type=g.type, size=list(size), pos=list(pos), quat=list(g.quat),
+            fromto=list(g.fromto), contype=g.contype, conaffinity=g.conaffinity, condim=g.condim,
+            rgba=list(g.rgba), friction=list(g.friction), solref=list(g.solref),
+            solimp=list(g.solimp),
+        )  # fmt: skip
+    for site in sites:
+        body.add_site(name=site.name, pos=list(site.pos), quat=list(site.quat),
+                      size=list(site.size))  # fmt: skip
+    return diameter
 
 
 def _add_contact_pairs(

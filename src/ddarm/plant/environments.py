@@ -52,6 +52,7 @@ import numpy as np
 
 from ddarm.core import paths
 from ddarm.errors import ModelFileError, UnknownNameError
+from ddarm.plant import fixtures
 
 #: The free-space "environment": nothing is attached.
 NONE = "none"
@@ -109,6 +110,9 @@ class EnvironmentInfo:
     #: the type of the contact-rendered surface's geom named ``surface`` ("box", "cylinder",
     #: "hfield", ...; what ``radius_m`` may set), "" for a mounted one
     surface_geom: str = ""
+    #: the fixture the composition builds on the surface (:mod:`ddarm.plant.fixtures`:
+    #: "chamfered_hole"), "" for none; its defaults are in ``defaults`` too
+    fixture: str = ""
 
     @property
     def contact(self) -> bool:
@@ -165,6 +169,21 @@ def describe(path: Path, origin: str = "explicit") -> EnvironmentInfo:
                 )
             else:
                 defaults.append((key, float(value[0])))
+    fixture = texts.get(fixtures.FIXTURE_TEXT, "")
+    if fixture and rendering != CONTACT:
+        problems.append(f'no <text name="{fixtures.FIXTURE_TEXT}"> on a mounted surface (a '
+                        "fixture is fixed geometry MuJoCo's contact renders)")  # fmt: skip
+    elif fixture and fixture not in fixtures.FIXTURES:
+        problems.append(f'<text name="{fixtures.FIXTURE_TEXT}"> one of '
+                        f"{', '.join(fixtures.FIXTURES)} (got {fixture!r})")  # fmt: skip
+    elif fixture:
+        for key, name in fixtures.HOLE_DEFAULTS.items():
+            value = numerics.get(name, [])
+            if len(value) != 1 or not np.isfinite(value[0]) or value[0] < 0:
+                problems.append(f'<numeric name="{name}"> one value (the hole\'s default {key}, '
+                                "at least 0)")  # fmt: skip
+            else:
+                defaults.append((key, float(value[0])))
     shape = ""
     if rendering == CONTACT and surface is not None:
         named = [g for g in surface.geoms if g.name == "surface"]
@@ -186,7 +205,7 @@ def describe(path: Path, origin: str = "explicit") -> EnvironmentInfo:
         raise ModelFileError(str(path), "an environment file needs " + "; ".join(problems))
     return EnvironmentInfo(
         path.stem, texts["ddarm_description"], direction, float(step[0]), path, origin,
-        rendering, tuple(defaults), shape,
+        rendering, tuple(defaults), shape, fixture,
     )  # fmt: skip
 
 
@@ -256,11 +275,12 @@ def listed_environments() -> dict[str, EnvironmentInfo | None]:
         surface = next((b for b in root.iter("body") if b.get("name") == "surface"), None)
         rendering, shape = MOUNTED, ""
         defaults: tuple[tuple[str, float], ...] = ()
+        fixture = str(texts.get(fixtures.FIXTURE_TEXT, ""))
         if surface is not None and surface.find("joint") is None:
             rendering = CONTACT
+            keys = {**CONTACT_DEFAULTS, **(fixtures.HOLE_DEFAULTS if fixture else {})}
             try:
-                defaults = tuple((key, float(numerics[name]))
-                                 for key, name in CONTACT_DEFAULTS.items())  # fmt: skip
+                defaults = tuple((key, float(numerics[name])) for key, name in keys.items())
             except (KeyError, ValueError):
                 described = False
             geoms = surface.findall("geom")
@@ -268,7 +288,7 @@ def listed_environments() -> dict[str, EnvironmentInfo | None]:
             shape = named[0].get("type", "sphere") if named else ""
         out[name] = (
             EnvironmentInfo(name, str(texts["ddarm_description"]), direction, step, hit.path,
-                            hit.origin, rendering, defaults, shape) if described else None
+                            hit.origin, rendering, defaults, shape, fixture) if described else None
         )  # fmt: skip
     return out
 

@@ -28,7 +28,7 @@ from ddarm.errors import (
     RunInterruptedError,
     ScenarioError,
 )
-from ddarm.plant import EnvironmentSpec, Plant, compose_model
+from ddarm.plant import EnvironmentSpec, Plant, ToolSpec, compose_model
 from ddarm.plant.compose import arm_structure
 from ddarm.plant.environments import environment_provenance
 from ddarm.plant.faults import PlantFaults
@@ -170,6 +170,10 @@ class Simulation:
                 ep.tilt_deg,
                 ep.radius_m,
                 ep.condim,
+                ep.clearance_m,
+                ep.chamfer_width_m,
+                ep.chamfer_angle_deg,
+                ep.hole_depth_m,
             ),
             timestep_s=resolved.timestep_s,
             integrator=sc.plant.integrator,
@@ -177,6 +181,9 @@ class Simulation:
             z_joint_damping_Ns_per_m=sc.plant.z_joint_damping_Ns_per_m,
             sensor_damping_Ns_per_m=sc.plant.sensor_damping_Ns_per_m,
             sensor_stiffness_N_per_m=sc.plant.sensor_stiffness_N_per_m,
+            tool=ToolSpec(
+                sc.plant.tool, sc.plant.tool_params.diameter_m, sc.plant.tool_params.length_m
+            ),
         )
         self.plant = Plant(model)
         self.environment = environment_provenance(sc.plant.environment)
@@ -276,9 +283,15 @@ class Simulation:
         return References(
             force,
             PositionPath(waypoints, r.path.speed_m_per_s, r.path.accel_m_per_s2, r.path.start_s),
-            np.array(sc.start.wrist_rad) if self.posture is None else np.zeros(0),
+            self._start_wrist() if self.posture is None else np.zeros(0),
             r.force.axes if r.force is not None else None,
         )
+
+    def _start_wrist(self) -> np.ndarray:
+        """The held wrist's joints at the start (3,) [rad]: ``start.wrist_rad`` with the pitch
+        (j5) turned by ``start.misalignment_deg``."""
+        start = self.resolved.scenario.start
+        return np.array(start.wrist_rad) + np.array([0.0, np.radians(start.misalignment_deg), 0.0])
 
     def _start_pose(self) -> tuple[np.ndarray, PostureHold | None]:
         """The arm's start joints, and the posture hold of an arm whose every joint the
@@ -286,10 +299,10 @@ class Simulation:
         rs, lay = self.resolved, self.plant.layout
         sc = rs.scenario
         n, held = lay.n_arm, lay.held_joints  # the keys fit the arm: checked at load
-        x0 = np.array(sc.start.tool_world_m)
+        x0 = np.array(sc.start.tool_world_m) + np.array([*sc.start.misalignment_m, 0.0])
         try:
             if held:
-                return self.arm.inverse_kinematics(x0, np.array(sc.start.wrist_rad)), None
+                return self.arm.inverse_kinematics(x0, self._start_wrist()), None
             posture = sc.start.posture_rad or arm_structure(sc.plant.model).posture
             rest = np.array(posture) if posture is not None else np.zeros(n)
             R0 = self.arm.tool_pose(rest)[1]  # the tool keeps the posture's orientation

@@ -37,6 +37,7 @@ from ddarm.plant.environments import (
     environment,
     surface_footprint,
 )
+from ddarm.plant.fixtures import CHAMFERED_HOLE, HOLE_DEFAULTS
 from ddarm.scenario.controllers import (
     find_preset,
     resolve_phases,
@@ -261,6 +262,10 @@ def _files_from(raw: dict[str, Any], base_dir: Path | None, source: str) -> dict
     return out or raw
 
 
+#: The ``plant.environment_params`` keys of a hole fixture.
+HOLE_KEYS = tuple(HOLE_DEFAULTS)
+
+
 def _check_environment_keys(scenario: Scenario, env: EnvironmentInfo, source: str) -> None:
     """The ``plant.environment_params`` keys that apply to the environment's kind: friction,
     condim, tilt and radius to a contact-rendered surface (radius to its cylinder), mass to a
@@ -279,12 +284,16 @@ def _check_environment_keys(scenario: Scenario, env: EnvironmentInfo, source: st
             problems.append(("plant.environment_params.mass_kg", (
                 f"{where} is fixed geometry rendered by MuJoCo's contact: it has no moving "
                 "mass (a mounted surface, soft or steel_z, has)")))  # fmt: skip
+        for key in HOLE_KEYS:
+            if key in given and env.fixture != CHAMFERED_HOLE:
+                problems.append((f"plant.environment_params.{key}", (
+                    f"sets a hole fixture's geometry (peg_hole); {where} has none")))  # fmt: skip
         if ep.radius_m is not None and env.surface_geom != "cylinder":
             problems.append(("plant.environment_params.radius_m", (
                 f"sets the radius of a cylinder surface (contact_cylinder); {where}'s surface "
                 f"is a {env.surface_geom or 'geom'}")))  # fmt: skip
     else:
-        for key in ("friction", "condim", "tilt_deg", "radius_m"):
+        for key in ("friction", "condim", "tilt_deg", "radius_m", *HOLE_KEYS):
             if key in given:
                 problems.append((f"plant.environment_params.{key}", (
                     f"{where} is mounted (a frictionless body on a slide joint's spring, the "

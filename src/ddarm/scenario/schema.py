@@ -67,6 +67,8 @@ MAX_POSITION_M = 10.0
 _Coordinate = Annotated[float, Field(ge=-MAX_POSITION_M, le=MAX_POSITION_M)]
 #: A position in the world frame [m], each coordinate within ±MAX_POSITION_M.
 Position3 = Annotated[tuple[_Coordinate, _Coordinate, _Coordinate], BeforeValidator(_array)]
+_Offset = Annotated[float, Field(ge=-0.02, le=0.02)]  # a misalignment's coordinate [m]
+Misalignment2 = Annotated[tuple[_Offset, _Offset], BeforeValidator(_array)]
 
 
 #: A scenario's name: letters, digits, "_", "-" and "." from a letter or digit, at most 100
@@ -106,6 +108,14 @@ class EnvironmentParams(_Strict):
     tilt_deg: float = Field(0.0, ge=-60, le=60)
     #: the radius of a contact-rendered cylinder [m] (contact_cylinder)
     radius_m: float | None = Field(None, gt=0, le=2)
+    #: a hole fixture's (peg_hole): the bore's diametral clearance over the tool's diameter [m]
+    clearance_m: float | None = Field(None, ge=0, le=0.005)
+    #: the chamfer's radial width at the hole's mouth [m] (0: a sharp edge)
+    chamfer_width_m: float | None = Field(None, ge=0, le=0.02)
+    #: the chamfer's angle from the hole's axis [deg]
+    chamfer_angle_deg: float | None = Field(None, ge=5, le=85)
+    #: the hole's depth below the fixture's top face [m]
+    hole_depth_m: float | None = Field(None, gt=0, le=0.05)
 
 
 def _one_of(v: str, names: Iterable[str]) -> str:
@@ -129,6 +139,13 @@ class Imperfections(_Strict):
     model_tool_mass_error_kg: float = Field(0.125, ge=-0.09, le=2.0)
 
 
+class ToolParams(_Strict):
+    """Overrides of a tool file's cylinder (the peg); unset keeps the file's."""
+
+    diameter_m: float | None = Field(None, gt=0, le=0.05)  # the peg's diameter
+    length_m: float | None = Field(None, gt=0, le=0.1)  # its length, its end at the tool tip
+
+
 class PlantConfig(_Strict):
     """The plant. ``variant`` names a set of keys (:data:`ddarm.scenario.variants.VARIANTS`)
     that apply wherever the scenario does not set them itself: ``as_measured`` is a DD Arm II
@@ -139,6 +156,10 @@ class PlantConfig(_Strict):
     #: "none" for free space
     environment: str = "soft"
     environment_params: EnvironmentParams = EnvironmentParams()
+    #: the tool on the force sensor: "sphere_tip" (the sensor's own), a tool's name (peg:
+    #: ddarm list) or a path to a tool file
+    tool: str = "sphere_tip"
+    tool_params: ToolParams = ToolParams()
     ideal: bool = False  # true: no imperfections (torque scale 1, exact tool mass)
     imperfections: Imperfections = Imperfections()
     variant: str = "default"  # a name of ddarm.scenario.variants.VARIANTS
@@ -242,6 +263,12 @@ class StartConfig(_Strict):
     tool_world_m: Position3 = (0.4, 0.35, 0.30)
     #: joints j4-j6 at the start (an arm with a held wrist), each within its joint's range
     wrist_rad: Vec3 = (0.0, 0.0, 0.0)
+    #: an insertion's lateral misalignment [m]: the tool starts (and its law holds) this far
+    #: along world x and y from ``tool_world_m``, where the part is
+    misalignment_m: Misalignment2 = (0.0, 0.0)  # fmt: skip
+    #: its angular misalignment [deg]: the tool tilted about the wrist's pitch axis (j5,
+    #: added to ``wrist_rad``'s)
+    misalignment_deg: float = Field(0.0, ge=-10, le=10)
     #: an arm whose every joint the force drives (the Panda): the posture its tool's
     #: orientation is taken from, the inverse kinematics starts from and the null-space
     #: posture law holds nearest to (one angle per joint; unset: the arm file's
