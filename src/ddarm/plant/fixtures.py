@@ -101,7 +101,7 @@ class Hole:
 
 
 def _quat_about(axis: tuple[float, float, float], angle_rad: float) -> np.ndarray:
-    import mujoco  # lazy: the environments' listing reads this module's names
+    import mujoco  # lazy: mujoco only to build; the listing reads this module's names
 
     q = np.zeros(4)
     mujoco.mju_axisAngle2Quat(q, np.array(axis, dtype=float), angle_rad)
@@ -111,7 +111,7 @@ def _quat_about(axis: tuple[float, float, float], angle_rad: float) -> np.ndarra
 def build_hole(body: mujoco.MjsBody, hole: Hole) -> list[str]:
     """Add the hole's walls, chamfers and top faces to ``body`` (the surface body, its origin at
     the centre of the hole's mouth); returns the names of the geoms added."""
-    import mujoco  # lazy: the environments' listing reads this module's names
+    import mujoco  # lazy: mujoco only to build; the listing reads this module's names
 
     R, w, h_c, t, n = (
         hole.diameter_m / 2,
