@@ -20,10 +20,18 @@ from ddarm.errors import InputError
 from ddarm.results import outputs
 
 
-#: The metrics each sweep row carries (all of a run's metrics but the per-segment table).
+#: The metrics each sweep row carries (all of a run's metrics but the per-segment table; a
+#: group of them, ``sliding`` or ``insertion``, flattened as ``insertion_inserted``, its numbers
+#: only).
 def row_of(point: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
     m = dict(summary["metrics"])
     segments = m.pop("segments", [])
+    for group in [k for k, v in m.items() if isinstance(v, dict)]:
+        for key, value in m.pop(group).items():
+            if isinstance(value, bool):
+                value = int(value)
+            if value is None or (isinstance(value, int | float) and math.isfinite(value)):
+                m[f"{group}_{key}"] = value
     row = {**point, "status": summary["status"], "law": summary["law"].get("spec"), **m}
     if summary.get("tool_messages"):  # MuJoCo's warnings at this point, one line
         row["tool_messages"] = summary["tool_messages"]

@@ -20,7 +20,9 @@ import numpy as np
 from ddarm.batch.jobs import Backend
 from ddarm.batch.rows import results_name
 from ddarm.batch.sweep import MAX_POINTS, override_text, sweep
+from ddarm.control.jamming import chamfer_crossing_limit_m
 from ddarm.errors import InputError
+from ddarm.plant.environments import environment
 from ddarm.results import outputs
 from ddarm.scenario import load_scenario
 from ddarm.viz.map_plots import stability_map_figure
@@ -30,7 +32,11 @@ METRICS: dict[str, tuple[str, str]] = {
     "stable": ("stable", "stable (1) or not (0)"),
     "growth_rate": ("force_growth_rate_per_s", "growth rate of the hold's ring σ [1/s]"),
     "rms_error": ("force_rms_error_true_N", "true-force RMS error [N]"),
+    "inserted": ("insertion_inserted", "inserted (1) or not (0)"),
 }
+#: The keys of an insertion's map whose chamfer-crossing limit is drawn (x the misalignment
+#: along x, y the insertion law's lateral stiffness; ddarm.control.jamming).
+INSERTION_KEYS = ("start.misalignment_m", "controller.gains.lateral_kp_N_per_m")
 #: Plant keys the continuous model follows (the y of a boundary).
 PLANT_KEYS = (
     "plant.environment_params.stiffness_N_per_m",
@@ -118,7 +124,28 @@ def continuous_boundary(
             law, params_from_scenario(scenario, overrides).tf_fourth_order()
         )
 
+    if (x_key, y_key) == INSERTION_KEYS:
+        return chamfer_boundary(scenario, y_values, sets)
     return _boundary(scenario, x_key, y_key, y_values, sets, None, limit)
+
+
+def chamfer_boundary(
+    scenario: str, y_values: Sequence[float], sets: Sequence[str] = ()
+) -> tuple[np.ndarray, np.ndarray] | None:
+    """The largest misalignment that crosses the chamfer at each lateral stiffness y,
+    F_z cot(α + atan μ) / K (:func:`ddarm.control.jamming.chamfer_crossing_limit_m`), with the
+    scenario's force, its hole's chamfer angle and friction; None without a hole."""
+    sc = load_scenario(scenario, list(sets)).scenario
+    env = environment(sc.plant.environment)
+    if not env.fixture or sc.reference.force is None:
+        return None
+    ep = sc.plant.environment_params
+    angle = ep.chamfer_angle_deg if ep.chamfer_angle_deg is not None else env.default(
+        "chamfer_angle_deg")  # fmt: skip
+    mu = ep.friction if ep.friction is not None else env.default("friction")
+    force = sc.reference.force.segments[0].force_N
+    ys = np.asarray(sorted(set(float(v) for v in y_values)))
+    return ys, np.array([chamfer_crossing_limit_m(k, force, angle, mu) for k in ys])
 
 
 def sampled_boundary(
@@ -183,10 +210,16 @@ def plot(
     (and, given, the sampled-data) stability boundary drawn over it
     (:func:`ddarm.viz.map_plots.stability_map_figure`)."""
     failed = [(r[m.x_key], r[m.y_key]) for r in m.rows if r.get("status") != "ok"]
+    insertion = (m.x_key, m.y_key) == INSERTION_KEYS
+    # an insertion's run is not a force hold: its "stable" (a ring's growth) is not drawn
+    stable = np.ones_like(m.grid(metric)) if insertion else m.grid("stable")
+    label = ("the chamfer's crossing, K e = F_z cot(α + atan μ)" if insertion
+             else "continuous model's limit (eq. 2.32)")  # fmt: skip
     return stability_map_figure(
-        m.grid(metric), m.grid("stable"), m.x_values, m.y_values, path,
+        m.grid(metric), stable, m.x_values, m.y_values, path,
         x_key=m.x_key, y_key=m.y_key, scenario=m.scenario, metric=metric,
         metric_label=METRICS[metric][1], failed=failed, boundary=boundary, sampled=sampled,
+        boundary_label=label,
     )  # fmt: skip
 
 

@@ -85,6 +85,11 @@ SHIPPED_LAWS: dict[str, tuple[str, str]] = {
         "explicit force control along an estimated surface normal, sliding along it, with "
         "friction compensation (§8.3)",
     ),
+    "insertion": (
+        "ddarm.control.insertion:InsertionController",
+        "peg-in-hole: guarded approach, integral force along the hole's axis, lateral "
+        "compliance, spiral search, jamming and wedging told by Whitney's conditions",
+    ),
 }
 
 

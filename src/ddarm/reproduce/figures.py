@@ -11,6 +11,7 @@ from ddarm import potentials as pot
 from ddarm.batch.stability_map import plot as plot_map
 from ddarm.batch.stability_map import sampled_boundary
 from ddarm.potentials.spec import build_field
+from ddarm.reproduce.assembly import assembly_figures
 from ddarm.reproduce.ch2_3_5 import MAP_HOLD, soft_map
 from ddarm.reproduce.ch7 import planar_run
 from ddarm.reproduce.ch8 import chapter8_figures
@@ -62,6 +63,8 @@ def analysis_figures(target: str, out_dir: Path) -> list[Path]:
     paths: list[Path] = []
     if t in ("all", "contact"):
         paths += contact_figures(out_dir)
+    if t in ("all", "assembly"):
+        paths += assembly_figures(out_dir)
     if t in ("all", "ch2"):
         log = run_cached("ch2_tap_test")
         paths += write_run_plots(log, out_dir / "fig2_22_tap_test")

@@ -19,7 +19,7 @@ def _figure_keys(figure: str) -> list[str]:
         m = re.fullmatch(r"\s*(\d+)\.(\d+)\s*", part)
         if m:
             keys.append(f"fig{m.group(1)}_{m.group(2)}")
-        g = re.fullmatch(r"\s*(contact)\.(\d+)\s*", part)
+        g = re.fullmatch(r"\s*(contact|assembly)\.(\d+)\s*", part)
         if g:
             keys.append(f"{g.group(1)}_{g.group(2)}")
     return keys
@@ -29,8 +29,8 @@ def _pattern(key: str) -> str:
     """The file-name pattern of a figure key: fig6_1 (not fig6_13), contact_5 (in
     contact_5_… or contact_4_5_…)."""
     group, _, number = key.rpartition("_")
-    if group == "contact":
-        return rf"contact(?:_\d+)*_{number}(?!\d)"
+    if group in ("contact", "assembly"):
+        return rf"{group}(?:_\d+)*_{number}(?!\d)"
     return rf"{key}(?!\d)"
 
 

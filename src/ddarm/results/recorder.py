@@ -15,6 +15,7 @@ import numpy as np
 from ddarm.core.jsonsafe import canonical_hash
 from ddarm.errors import RunFailedError
 from ddarm.plant.compose import TOOL_TIP_GEOM, ArmLayout
+from ddarm.results.insertion import insertion_metrics
 from ddarm.results.metrics import compute_metrics
 from ddarm.results.runlog import RunLog
 from ddarm.results.sliding import sliding_metrics, true_normals
@@ -162,6 +163,9 @@ def log_of(
         tool_geom = int(mujoco.mj_name2id(ctx.model, mujoco.mjtObj.mjOBJ_GEOM, TOOL_TIP_GEOM))
         normals = true_normals(ctx.model, arrays["qpos"], tool_geom)
         metrics["sliding"] = sliding_metrics(arrays, normals)
+        insertion = insertion_metrics(arrays, ctx.model)  # a peg in a hole fixture
+        if insertion is not None:
+            metrics["insertion"] = insertion
     switches = [
         {"t_s": w.t_s, "from": w.from_mode, "to": w.to_mode, "force_N": w.force_N}
         for w in ctx.switches

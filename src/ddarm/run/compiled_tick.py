@@ -531,6 +531,7 @@ def compiles(sim: Run) -> bool:
         and type(sensors.force) is ForceSensor
         and unchanged(sim.plant, Plant, "actuate", "check_stable", "stepper")
         and sensors.accelerometer is None
+        and sensors.moment is None
         and sensors.inertial_compensation is None
         and sensors.force_offset is None
         and not sensors.force.delayed

@@ -341,7 +341,7 @@ class Simulation:
         return SensorSetup(
             self.arm, self.plant.model, self.plant.layout, self.period_s, sc.sensors, sc.seed,
             sc.duration_s, sc.faults if sc.faults.any else None,
-            force.direction_world if force is not None else (0.0, 0.0, -1.0),
+            force.direction_world if force is not None else (0.0, 0.0, -1.0), self.plant.data,
         )  # fmt: skip
 
     # -- the run ------------------------------------------------------------------------------

@@ -68,7 +68,16 @@ _Coordinate = Annotated[float, Field(ge=-MAX_POSITION_M, le=MAX_POSITION_M)]
 #: A position in the world frame [m], each coordinate within ±MAX_POSITION_M.
 Position3 = Annotated[tuple[_Coordinate, _Coordinate, _Coordinate], BeforeValidator(_array)]
 _Offset = Annotated[float, Field(ge=-0.02, le=0.02)]  # a misalignment's coordinate [m]
-Misalignment2 = Annotated[tuple[_Offset, _Offset], BeforeValidator(_array)]
+
+
+def _along_x(value: Any) -> Any:
+    """A misalignment given as one number: that far along x."""
+    if isinstance(value, int | float) and not isinstance(value, bool):
+        return (value, 0.0)
+    return _array(value)
+
+
+Misalignment2 = Annotated[tuple[_Offset, _Offset], BeforeValidator(_along_x)]
 
 
 #: A scenario's name: letters, digits, "_", "-" and "." from a letter or digit, at most 100
@@ -214,6 +223,11 @@ class SensorConfig(_Strict):
     accelerometer: bool = False
     #: the accelerometer's noise, standard deviation per reading per axis [m/s²]
     accelerometer_noise_m_s2: float = Field(0.02, ge=0, le=100)
+    #: the force sensor's torque channels: the moment about the tool tip, sampled with the
+    #: force (an insertion's jamming is told from it; ddarm.sensing.moment)
+    moment: bool = False
+    #: their noise, standard deviation per sample per axis [N·m]
+    moment_noise_Nm: float = Field(0.002, ge=0, le=10)
     #: the inertial force reading removed in software (§8.3): the tool mass times its
     #: acceleration, from the accelerometer ("accelerometer": needs ``accelerometer = true``)
     #: or from the model's tool velocity, differenced ("model"); "none" leaves it in
@@ -264,7 +278,7 @@ class StartConfig(_Strict):
     #: joints j4-j6 at the start (an arm with a held wrist), each within its joint's range
     wrist_rad: Vec3 = (0.0, 0.0, 0.0)
     #: an insertion's lateral misalignment [m]: the tool starts (and its law holds) this far
-    #: along world x and y from ``tool_world_m``, where the part is
+    #: along world x and y from ``tool_world_m``, where the part is (one number: along x)
     misalignment_m: Misalignment2 = (0.0, 0.0)  # fmt: skip
     #: its angular misalignment [deg]: the tool tilted about the wrist's pitch axis (j5,
     #: added to ``wrist_rad``'s)

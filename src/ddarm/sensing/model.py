@@ -40,6 +40,9 @@ class SensorSetup:
     #: the world direction its force bias and drift act along
     faults: Any = None
     fault_direction_world: tuple[float, float, float] = (0.0, 0.0, -1.0)
+    #: the plant's ``mujoco.MjData``, for a sensor that reads the contacts (the torque
+    #: channels, :mod:`ddarm.sensing.moment`); None where there is no plant
+    data: Any = None
 
 
 class SensorModel(Protocol):

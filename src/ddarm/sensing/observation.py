@@ -28,6 +28,10 @@ class Observation(NamedTuple):
     #: (3,) the accelerometer's reading (the tool's acceleration, gravity removed), None
     #: without one (``sensors.accelerometer``)
     xdd_tool_world_m_s2: np.ndarray | None = None
+    #: (3,) the force sensor's moment about the tool tip, of the forces the tool applies on
+    #: the environment, in world [N·m] (:mod:`ddarm.sensing.moment`); None unless
+    #: ``sensors.moment``
+    m_world_Nm: np.ndarray | None = None
 
 
 @dataclass(frozen=True)
@@ -44,10 +48,12 @@ class SensorColumns:
     gravity_Nm: np.ndarray  # (n, joints) the model's gravity torques at the readings
     #: (n, 3) the accelerometer's readings (zeros without one)
     xdd_tool_world_m_s2: np.ndarray | None = None
+    #: (n, 3) the moment readings [N·m] (zeros without the torque channels)
+    m_world_Nm: np.ndarray | None = None
 
     @classmethod
     def zeros(cls, n: int, n_arm: int = 6) -> SensorColumns:
         """Columns of ``n`` ticks for an arm of ``n_arm`` joints."""
         z = np.zeros
         return cls(z((n, n_arm)), z((n, n_arm)), z((n, 3)), z((n, 3)), z((n, 3)), z(n),
-                   z((n, n_arm)), z((n, 3)))  # fmt: skip
+                   z((n, n_arm)), z((n, 3)), z((n, 3)))  # fmt: skip

@@ -11,6 +11,7 @@ from ddarm.dynamics import ArmModel, Kinematics
 from ddarm.sensing.accelerometer import Accelerometer
 from ddarm.sensing.force_sensor import ForceSensor, ForceSensorParams
 from ddarm.sensing.model import SensorSetup, slide_spans
+from ddarm.sensing.moment import TipMomentSensor
 from ddarm.sensing.observation import Observation, SensorColumns
 from ddarm.sensing.resolver import Resolvers
 from ddarm.sensing.tick import read_tool
@@ -62,6 +63,8 @@ class SensorSuite:
         #: the inertial reading removed in software (``sensors.inertial_compensation``): None,
         #: "accelerometer" or "model"
         self.inertial_compensation: str | None = None
+        #: the force sensor's torque channels (``sensors.moment``), or None
+        self.moment: TipMomentSensor | None = None
 
     def reset(self, q_true: np.ndarray, deflection_m: np.ndarray) -> None:
         """Start of run: the arm at rest at ``q_true``, a first force sample taken at t = 0."""
@@ -81,6 +84,9 @@ class SensorSuite:
         if self.accelerometer is not None:
             assert c.xdd_tool_world_m_s2 is not None
             self.accelerometer.bind(q_true, qd_true, c.xdd_tool_world_m_s2)
+        if self.moment is not None:
+            assert c.m_world_Nm is not None
+            self.moment.bind(c.m_world_Nm)
         # Everything observe() reads, looked up once: the 300 Hz path unpacks one tuple.
         self._bound = (
             self.resolvers.tick,
@@ -134,8 +140,18 @@ class SensorSuite:
             self._compensate_inertia(k, xdd, xd_all, f_all)
         x = x_all[k]
         age = age_all[k] = t_s - force.held_time_s
+        m = self.moment.tick(k) if self.moment is not None else None
         return Observation(
-            t_s, q, qd, x, xd_all[k], f_all[k], age, Kinematics(x, H[:3, :3], J, g_all[k]), xdd
+            t_s,
+            q,
+            qd,
+            x,
+            xd_all[k],
+            f_all[k],
+            age,
+            Kinematics(x, H[:3, :3], J, g_all[k]),
+            xdd,
+            m,
         )
 
     def _compensate_inertia(
@@ -159,8 +175,11 @@ class SensorSuite:
         return self.force.schedule(n_ticks, period_s, dt_s)
 
     def sample_force(self, t_s: float) -> None:
-        """Take a force sample at ``t_s`` from the bound deflection view."""
+        """Take a force sample at ``t_s`` from the bound deflection view (and the moment's,
+        with the torque channels)."""
         self.force.sample(self._deflection, t_s)
+        if self.moment is not None:
+            self.moment.sample()
 
 
 #: The dropout fault's random stream: apart from the noise's, so that a run without it is
@@ -221,4 +240,12 @@ def dd_arm_sensors(setup: SensorSetup) -> SensorSuite:
         suite.force_offset = (direction, faults.force_bias_N, faults.force_drift_N_per_s)
     if s.inertial_compensation != "none":
         suite.inertial_compensation = s.inertial_compensation
+    if s.moment:
+        if setup.data is None:
+            raise ValueError("the torque channels (sensors.moment) read the plant's contacts: "
+                             "the sensor setup has no plant data")  # fmt: skip
+        n_ticks = round(setup.duration_s / setup.period_s) + 1
+        suite.moment = TipMomentSensor(
+            setup.model, setup.data, setup.layout, s.moment_noise_Nm, n_ticks, setup.seed
+        )
     return suite

@@ -28,6 +28,7 @@ def stability_map_figure(
     failed: Sequence[tuple[float, float]] = (),
     boundary: tuple[np.ndarray, np.ndarray] | None = None,
     sampled: tuple[np.ndarray, np.ndarray] | None = None,
+    boundary_label: str = "continuous model's limit (eq. 2.32)",
 ) -> Path:
     """The heat map of ``grid`` (len(y), len(x)): ``metric`` (``growth_rate`` and ``stable``
     have their own colour maps), the points where ``stable`` is 0 crossed, the ``failed``
@@ -53,9 +54,7 @@ def stability_map_figure(
         fx, fy = zip(*failed, strict=True)
         ax.scatter(fx, fy, marker="s", facecolor="none", edgecolor="red", s=30, label="failed run")
     if boundary is not None:
-        ax.plot(
-            boundary[1], boundary[0], "k--", lw=1.6, label="continuous model's limit (eq. 2.32)"
-        )
+        ax.plot(boundary[1], boundary[0], "k--", lw=1.6, label=boundary_label)
     if sampled is not None:
         ax.plot(sampled[1], sampled[0], "m-", lw=1.6, label="sampled-data model's limit")
     ax.set_xlim(xs.min() - 0.5 * _step(xs), xs.max() + 0.5 * _step(xs))
