@@ -14,8 +14,10 @@ import os
 import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import replace
+from typing import Any
 
 import numpy as np
+from pydantic import ValidationError
 
 from ddarm.control import Command, Controller, Mode, ref_of
 from ddarm.control.posture import PostureGains, PostureHold
@@ -37,6 +39,7 @@ from ddarm.results.runlog import RunLog
 from ddarm.run import compiled_tick
 from ddarm.run.reference import ForceProfile, PositionPath, References, ReferenceSchedule
 from ddarm.scenario import ResolvedScenario, load_scenario
+from ddarm.scenario.problems import validation_problems
 from ddarm.sensing import SENSOR_MODELS, Observation, SensorFactory, SensorModel, SensorSetup
 
 _FORCE_SHAPE = (3,)
@@ -343,6 +346,26 @@ class Simulation:
             sc.duration_s, sc.faults if sc.faults.any else None,
             force.direction_world if force is not None else (0.0, 0.0, -1.0),
         )  # fmt: skip
+
+    def set_start(self, **keys: Any) -> None:
+        """Move the start: the scenario's ``start`` keys (``misalignment_m``,
+        ``misalignment_deg``, ``tool_world_m``, ...) replaced by ``keys``, checked as a
+        scenario's are (a :class:`~ddarm.errors.ScenarioError` naming the key). The arm's start
+        joints and the references' first waypoint follow; the next :meth:`reset` (or
+        :meth:`step`, :meth:`run`) starts there, and the log's scenario names the new start.
+        Cheaper than building the simulation again (an agent's randomized start)."""
+        rs = self.resolved
+        start = rs.scenario.start
+        try:
+            moved = type(start).model_validate({**start.model_dump(), **keys})
+        except ValidationError as exc:
+            problems = validation_problems(exc, type(start), "start.")
+            raise ScenarioError(rs.source, problems) from None
+        self.resolved = replace(rs, scenario=rs.scenario.model_copy(update={"start": moved}))
+        self.q0, self.posture = self._start_pose()
+        self.references = self._references()
+        self.plant.set_arm(self.q0)
+        self._started = False
 
     # -- the run ------------------------------------------------------------------------------
     def reset(self, seed: int | None = None) -> Observation:
