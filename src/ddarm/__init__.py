@@ -41,6 +41,11 @@ from ddarm.core import moved as _moved  # noqa: E402
 
 _moved.install()
 
+# gymnasium's ids of the tasks (ddarm/Force-v0, ...), without importing gymnasium
+from ddarm.integrations import gym_registration as _gym_registration  # noqa: E402
+
+_gym_registration.install()
+
 #: public name -> the module that defines it
 _EXPORTS: dict[str, str] = {
     "load_scenario": "ddarm.scenario.load",
