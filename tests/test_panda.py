@@ -180,7 +180,8 @@ def test_a_hold_settles_its_force_orientation_and_posture():
 def test_the_gym_environment_runs_the_seven_joint_arm():
     """The agent's observation holds seven joint readings and velocities (31 values), and
     its force on z with the loop's posture hold keeps the arm on the surface: a constant
-    10 N action gives 10 N ± 1 after 1 s (the action is the force the arm applies)."""
+    10 N action gives 10 N ± 1 after 1 s (the action is the force the arm applies); the
+    wrench action has no wrist part (every joint is the force's)."""
     pytest.importorskip("gymnasium")
     from ddarm.integrations.gym import DdarmForceEnv
 
@@ -189,9 +190,10 @@ def test_the_gym_environment_runs_the_seven_joint_arm():
     assert obs.shape == (31,) == env.observation_space.shape
     assert [f[1] for f in env.observation_fields[:2]] == [7, 7]
     for _ in range(300):
-        obs, *_ = env.step(np.array([-10.0]))
+        obs, *_ = env.step(np.array([0.0, 0.0, -10.0 / env.max_force_N]))
     f_z = obs[14 + 6 + 2]  # q, qd (14), x, ẋ (6), then f_world_N's z
     assert f_z == pytest.approx(-10.0, abs=1.0)
+    assert DdarmForceEnv("ch8_panda_tracking", action="wrench").action_space.shape == (3,)
 
 
 def test_the_arm_files_posture_is_the_default_start():

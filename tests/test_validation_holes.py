@@ -294,8 +294,8 @@ def env():
         (1 + 2j, "expected real numbers (float64)"),
         (True, "expected real numbers (float64)"),
         (np.array([True]), "expected real numbers (float64)"),
-        (np.zeros(2), "expected shape (1,) (the force on axes z)"),
-        (1.0, "expected shape (1,)"),
+        (np.zeros(2), "expected shape (3,) (offset_x_m, offset_y_m, force_z_N)"),
+        (1.0, "expected shape (3,)"),
         ([[1.0], [2.0, 3.0]], "expected an array in Box"),
     ],
 )
@@ -304,7 +304,7 @@ def test_a_gym_action_outside_the_action_space_is_a_clear_value_error(env, actio
     with a ValueError naming the action space; the episode goes on."""
     with pytest.raises(ValueError, match=re.escape(words)):
         env.step(action)
-    _, _, terminated, _, _ = env.step(np.array([-5.0]))
+    _, _, terminated, _, _ = env.step(np.array([0.0, 0.0, -0.025]))
     assert not terminated
 
 
