@@ -57,6 +57,7 @@ nav:
   - Guide:
       - The command line: guide/command-line.md
       - The Python API: guide/python-api.md
+      - Learning tasks (gymnasium): guide/gym.md
       - Scenarios and controllers: guide/scenarios.md
       - The model: guide/model.md
       - Outputs: guide/outputs.md
