@@ -16,10 +16,11 @@ angular compliance.
 **Search.** A peg that missed the chamfer stops on the part's face: no progress along n for
 ``search_wait_s`` while its tip is above the chamfer (``part_top_m`` along n, less the chamfer's
 height). The law then presses with ``search_force_N`` and moves the lateral reference on an
-Archimedean spiral about where it stopped, radius ``search_pitch_m`` per turn at
-``search_speed_m_per_s``, with the stiffer ``search_kp_N_per_m``; a drop along n of ``drop_m``
-(the tip falling into the chamfer) ends it, the lateral reference held where the peg is, the
-compliance and the force restored. Beyond ``search_radius_m`` it gives up (the outcome "missed").
+Archimedean spiral about where it stopped, radius ``search_pitch_m`` per turn, along which it
+moves at ``search_speed_m_per_s``, with the stiffer ``search_kp_N_per_m``; a drop along n of
+``drop_m`` (the tip falling into the chamfer) ends it, the lateral reference held where the peg
+is, the compliance and the force restored. Beyond ``search_radius_m`` it gives up (the outcome
+"missed").
 
 **In.** Once the tip is ``insertion_depth_m`` below the face the peg is in (the outcome
 "inserted"), and the PD holds it there (position control again: it is not driven onto the
@@ -46,6 +47,7 @@ from collections.abc import Sequence
 from dataclasses import field
 
 import numpy as np
+from scipy.optimize import brentq
 
 from ddarm.control import jamming
 from ddarm.control.controller import Command, Mode, ReferenceSample
@@ -274,17 +276,22 @@ class InsertionController(ExplicitForceController):
             elif self._spiral_radius(t) > g.search_radius_m:
                 self.phase, self.outcome = STALL, MISSED
             return
-        if self.phase == PRESS and t - self._progress_t >= g.stall_time_s:
-            if depth < g.drop_m and g.search:  # on the face: the chamfer was missed
-                if t - self._progress_t >= g.search_wait_s:
-                    self.phase = SEARCH
-                    self._search_t0, self._search_depth = t, depth
-                    self._x_hold = np.array(obs.x_tool_world_m, dtype=float)
-                    self._preload(g.search_force_N * n)
-            elif depth < entrance + BORE_MARGIN_M:  # held off the bore on the chamfer
-                self.phase, self.outcome = STALL, ON_CHAMFER
+        if self.phase != PRESS:
+            return
+        still_s = t - self._progress_t  # how long the tip has not gone deeper
+        if depth < g.drop_m:  # on the face: the chamfer was missed
+            if g.search and still_s >= g.search_wait_s:
+                self.phase = SEARCH
+                self._search_t0, self._search_depth = t, depth
+                self._x_hold = np.array(obs.x_tool_world_m, dtype=float)
+                self._preload(g.search_force_N * n)
+            elif not g.search and still_s >= g.stall_time_s:
+                self.phase, self.outcome = STALL, MISSED
+        elif still_s >= g.stall_time_s:
+            self.phase = STALL
+            if depth < entrance + BORE_MARGIN_M:  # held off the bore on the chamfer
+                self.outcome = ON_CHAMFER
             else:  # in the bore: why it stopped
-                self.phase = STALL
                 self.outcome = self._classify(obs, n, depth)
 
     def _classify(self, obs: Observation, n: np.ndarray, depth: float) -> str:
@@ -297,10 +304,19 @@ class InsertionController(ExplicitForceController):
         return jamming.classify(ratios, g.friction)
 
     def _spiral_radius(self, t: float) -> float:
-        """The spiral's radius [m] at ``t``: r = p θ / 2π, its arc s = v (t − t₀) ≈ p θ² / 4π."""
+        """The spiral's radius [m] at ``t``: r = p θ / 2π at the angle θ whose arc from the
+        centre, (p / 4π) (θ √(1 + θ²) + asinh θ), the search has run at its speed."""
         g = self.gains
-        s = g.search_speed_m_per_s * max(t - self._search_t0, 0.0)
-        theta = math.sqrt(4.0 * math.pi * s / g.search_pitch_m)
+        arc_m = g.search_speed_m_per_s * max(t - self._search_t0, 0.0)
+        if arc_m <= 0.0:
+            return 0.0
+        scale = g.search_pitch_m / (4.0 * math.pi)
+
+        def short(theta: float) -> float:
+            return scale * (theta * math.sqrt(1.0 + theta * theta) + math.asinh(theta)) - arc_m
+
+        top = math.sqrt(arc_m / scale) + 1.0  # the arc exceeds scale θ² there
+        theta = brentq(short, 0.0, top, xtol=1e-12)
         return g.search_pitch_m * theta / (2.0 * math.pi)
 
     def _press(self, obs: Observation, ref: ReferenceSample, n: np.ndarray, depth: float,

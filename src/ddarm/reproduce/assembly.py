@@ -15,7 +15,6 @@ from typing import Any
 import numpy as np
 
 from ddarm.batch.insertion import InsertionBatch, misalignments, run_batch
-from ddarm.batch.stability_map import chamfer_boundary, plot, run_map
 from ddarm.control.insertion import STALL
 from ddarm.reproduce.claims import Claim, ClaimSet, overlaid, run_cached
 from ddarm.results.insertion import two_point_ticks
@@ -163,6 +162,8 @@ def assembly_whitney_jam() -> Claim:
 @cache
 def crossing_map() -> Any:
     """The chamfer's crossing map: assembly_peg_in_hole over misalignment × lateral stiffness."""
+    from ddarm.batch.stability_map import run_map  # lazy: defers matplotlib
+
     return run_map("assembly_peg_in_hole", (MAP_KEYS[0], list(MAP_MISALIGNMENTS_M)),
                    (MAP_KEYS[1], list(MAP_STIFFNESSES_N_PER_M)), overlaid("duration_s=1.0"),
                    workers=2)  # fmt: skip
@@ -173,6 +174,8 @@ def assembly_chamfer_crossing() -> Claim:
     """Over misalignment × lateral stiffness, the peg goes in where K e < F_z cot(α + atan μ)
     and stops on the chamfer beyond: at every point but those within one grid step of the
     line, the map agrees with the prediction."""
+    from ddarm.batch.stability_map import chamfer_boundary  # lazy: defers matplotlib
+
     m = crossing_map()
     grid = m.grid("inserted")
     step = MAP_MISALIGNMENTS_M[1] - MAP_MISALIGNMENTS_M[0]
@@ -203,15 +206,13 @@ def assembly_chamfer_crossing() -> Claim:
 @CLAIMS.claim("assembly_physics_step", "assembly.5")
 def assembly_physics_step() -> Claim:
     """The clearance's contact at the packaged 1/3000 s step gives what 1/12000 s gives: the
-    same outcomes for the compliant and the stiff tilted peg (the finer runs to 1.6 s, the jam
-    at 1.35 s), and the jam's depth within 0.2 mm."""
+    same outcomes for the compliant and the stiff tilted peg, and the jam's depth within 0.2 mm."""
     rows = []
     ok = True
     for k in (COMPLIANT_N_PER_M, STIFF_N_PER_M):
         coarse = tilted(k).metrics["insertion"]
         fine = run_cached("assembly_peg_tilted", f"controller.gains.lateral_kp_N_per_m={k}",
-                          f"plant.timestep_s={FINE_STEP_S!r}", "duration_s=1.6",
-                          ).metrics["insertion"]  # fmt: skip
+                          f"plant.timestep_s={FINE_STEP_S!r}").metrics["insertion"]  # fmt: skip
         same = coarse["outcome"] == fine["outcome"]
         close = coarse["inserted"] or abs(coarse["depth_m"] - fine["depth_m"]) <= 2e-4
         ok = ok and same and bool(close)
@@ -229,6 +230,7 @@ def assembly_physics_step() -> Claim:
 def assembly_figures(out_dir: Path) -> list[Path]:
     """The assembly claims' figures (:mod:`ddarm.viz.assembly_plots`): the batches' outcomes,
     Whitney's diagram with the tilted peg's ratios, the chamfer's crossing map."""
+    from ddarm.batch.stability_map import chamfer_boundary, plot  # lazy: defers matplotlib
     from ddarm.viz import assembly_plots as plots  # lazy: defers matplotlib
 
     out_dir.mkdir(parents=True, exist_ok=True)
