@@ -4,8 +4,9 @@ pushed by f = −∇U(x) − D ẋ of a field of superquadric obstacles and a we
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import field
-from typing import Annotated, Any
+from typing import Annotated, Any, Protocol
 
 import numpy as np
 from pydantic import Field
@@ -18,6 +19,15 @@ from ddarm.potentials.energies import WELLS, ConicalWell, make_well
 from ddarm.potentials.moving import MovingObstacle
 from ddarm.potentials.spec import MAX_OBSTACLES, ObstacleSpec, build_field, build_obstacle
 from ddarm.sensing import Observation
+
+
+class ObstacleCentres(Protocol):
+    """Where a sensor reports the law's moving obstacles (§8.3: visual feedback of object
+    position): :meth:`centres_at` gives each one's centre (d,) [m] at a tick's time, in the
+    order of the law's ``moving`` list. The run layer's camera and estimator are one
+    (:mod:`ddarm.run.perception`)."""
+
+    def centres_at(self, t_s: float) -> Sequence[np.ndarray]: ...
 
 
 @gains
@@ -56,6 +66,10 @@ class PotentialFieldController(Controller):
     The well's centre is the scenario's reference position, so a path moves the goal. The
     thesis' DD Arm II experiments used a conical well k = 150 N/m, s = 0.1 m and damping
     150 N·s/m (§7.7).
+
+    A moving obstacle is placed at its true centre at the tick's time, or, once
+    :meth:`perceive` has given the law a sensor (a camera, ``[perception]``), where that sensor
+    reports it: the law then never asks its obstacles where they are.
     """
 
     law = "potential_field"
@@ -94,6 +108,7 @@ class PotentialFieldController(Controller):
             *zip(self.field_xy.obstacles, self._warm_xy, [2] * len(self._warm_xy), strict=True),
         ]
         self._max_force2 = g.max_force_N**2
+        self._perceived: ObstacleCentres | None = None
         # the tick in one compiled call (well, damping, obstacles, limit) where every obstacle
         # has the superquadric metric; moving ones get their centre written in each tick
         every = [ob for ob, _, _ in self._fixed] + [m.obstacle for m, _ in self.moving]
@@ -119,6 +134,10 @@ class PotentialFieldController(Controller):
                 g.well_s_m,
                 g.max_force_N,
             )
+
+    def perceive(self, centres: ObstacleCentres | None) -> None:
+        """Read the moving obstacles' centres from ``centres`` (None: their true motion)."""
+        self._perceived = centres
 
     def kernel_operands(self, ref: ReferenceSample, n_joints: int) -> tuple[Any, ...] | None:
         """What the compiled call of :meth:`compute` takes of the law, for a tick compiled
@@ -148,10 +167,15 @@ class PotentialFieldController(Controller):
     def compute(self, obs: Observation, ref: ReferenceSample) -> Command:
         x = obs.x_tool_world_m
         f_pos, tau = self._position(obs, ref)  # the PD force, and the wrist's torques
+        seen = None if self._perceived is None else self._perceived.centres_at(ref.t_s)
         if self._fused:
             goal = ref.x_world_m if self._goal is None else self._goal
-            for row, mob, d in self._moving_rows:
-                self._F[row, :d] = mob.centre_at(ref.t_s)
+            if seen is None:
+                for row, mob, d in self._moving_rows:
+                    self._F[row, :d] = mob.centre_at(ref.t_s)
+            else:
+                for (row, _, d), centre in zip(self._moving_rows, seen, strict=True):
+                    self._F[row, :d] = centre
             f = np.empty(3)
             compiled.potential_field_force(
                 x, obs.xd_tool_world_m_s, goal, self._damping, *self._well_args,
@@ -170,8 +194,12 @@ class PotentialFieldController(Controller):
                 f += ob.gradient_at(x, K)
             else:
                 f[:2] += ob.gradient_at(x[:2], K)
-        for (mob, d), K in zip(self.moving, self._warm_moving, strict=True):
-            f[:d] += mob.gradient_at(x[:d], ref.t_s, K)
+        if seen is None:
+            for (mob, d), K in zip(self.moving, self._warm_moving, strict=True):
+                f[:d] += mob.gradient_at(x[:d], ref.t_s, K)
+        else:
+            for (mob, d), K, centre in zip(self.moving, self._warm_moving, seen, strict=True):
+                f[:d] += mob.gradient_at_centre(x[:d], centre, K)
         np.negative(f, out=f)
         norm2 = float(f @ f)
         if norm2 > self._max_force2:

@@ -6,6 +6,7 @@ from __future__ import annotations
 
 #: A key's unit, read off its suffix (the project's naming convention), longest first.
 UNITS = (
+    ("_m2_per_s3", "m²/s³"),
     ("_m_per_s2", "m/s²"),
     ("_Ns_per_m", "N·s/m"),
     ("_N_per_m", "N/m"),

@@ -28,21 +28,37 @@ class MovingObstacle:
         args[1] = self._centre  # ShapeParameters' centre
         self._args: tuple[Any, ...] = tuple(args)
 
+    @property
+    def spec_centre(self) -> tuple[float, ...]:
+        """The centre its spec gives (d,): what is known of it before it is seen."""
+        return self._centre0
+
     def centre_at(self, t_s: float) -> np.ndarray:
         """The centre (d,) at ``t_s``."""
         return self.motion.centre_at(t_s, self._centre0)
 
     def at(self, t_s: float) -> Obstacle:
         """The obstacle placed where it is at ``t_s`` (an ordinary, fixed obstacle)."""
-        shape = dataclasses.replace(self.obstacle.shape, centre=tuple(self.centre_at(t_s)))
+        return self.placed(self.centre_at(t_s))
+
+    def placed(self, centre: np.ndarray) -> Obstacle:
+        """The obstacle placed at ``centre`` (d,) (an ordinary, fixed obstacle)."""
+        shape = dataclasses.replace(self.obstacle.shape, centre=tuple(centre))
         return dataclasses.replace(self.obstacle, shape=shape)
 
     def gradient_at(self, point: np.ndarray, t_s: float, K_warm: np.ndarray) -> np.ndarray:
         """∇U (d,) at one point (d,) at time ``t_s``, warm-started from ``K_warm`` (1,) and
         writing its K there (see :meth:`Obstacle.gradient_at`)."""
+        return self.gradient_at_centre(point, self.centre_at(t_s), K_warm)
+
+    def gradient_at_centre(
+        self, point: np.ndarray, centre: np.ndarray, K_warm: np.ndarray
+    ) -> np.ndarray:
+        """∇U (d,) at one point (d,) of the obstacle placed at ``centre`` (d,): where it is,
+        or where a sensor reports it (:meth:`gradient_at`'s evaluation)."""
         if self.obstacle.metric != "superquadric":
-            return self.at(t_s).gradient_at(point, K_warm)
-        self._centre[:] = self.centre_at(t_s)
+            return self.placed(centre).gradient_at(point, K_warm)
+        self._centre[:] = centre
         grad = np.empty(len(point))
         compiled.obstacle_gradient_point(point, *self._args, K_warm, grad)  # type: ignore[call-arg]
         return grad

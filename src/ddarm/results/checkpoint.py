@@ -403,17 +403,18 @@ def _read_chunk(path: Path, k0: int, k1: int) -> tuple[dict[str, np.ndarray], di
         raise ValueError(f"its chunk record is damaged ({exc})") from None
     if (info["k0"], info["k1"]) != (k0, k1):
         raise ValueError(f"holds ticks {info['k0']}-{info['k1']}, expected {k0}-{k1}")
-    from ddarm.results.runlog import ARRAYS  # lazy: defers mujoco
+    from ddarm.results.runlog import ARRAYS, OPTIONAL_ARRAYS  # lazy: defers mujoco
 
     absent = sorted(set(ARRAYS) - set(part))
     if absent:
         raise ValueError(f"lacks the columns {', '.join(absent[:4])}")
-    bad = [k for k in ARRAYS if part[k].ndim < 1 or len(part[k]) != k1 - k0]
+    kept = [*ARRAYS, *(k for k in OPTIONAL_ARRAYS if k in part)]  # a camera's columns too
+    bad = [k for k in kept if part[k].ndim < 1 or len(part[k]) != k1 - k0]
     if bad:
         raise ValueError(f"the column {bad[0]} holds {len(part[bad[0]])} rows, expected {k1 - k0}")
     if columns_digest(part) != info["sha256"]:  # every column the chunk holds (its meta popped)
         raise ValueError("its columns do not match their checksum (bytes overwritten)")
-    return {k: part[k] for k in ARRAYS}, info
+    return {k: part[k] for k in kept}, info
 
 
 def read(folder: str | os.PathLike[str]) -> Checkpoint:

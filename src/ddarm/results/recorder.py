@@ -16,6 +16,7 @@ from ddarm.core.jsonsafe import canonical_hash
 from ddarm.errors import RunFailedError
 from ddarm.plant.compose import TOOL_TIP_GEOM, ArmLayout
 from ddarm.results.metrics import compute_metrics
+from ddarm.results.perception import PERCEPTION_ARRAYS, PerceptionRecord, perception_metrics
 from ddarm.results.runlog import RunLog
 from ddarm.results.sliding import sliding_metrics, true_normals
 
@@ -57,6 +58,8 @@ class RunContext:
     #: per controller mode, (3,) bool: the world axes the law holds to the reference position
     #: (Controller.position_axes); none: every axis, in every mode
     position_axes: dict[int, np.ndarray] | None = None
+    #: the camera of a run with ``[perception]``: its columns and what its metrics need
+    perception: PerceptionRecord | None = None
 
 
 class Recorder:
@@ -111,6 +114,7 @@ class Recorder:
         dirs = refs.direction_world
         law = {f"law_{name}": self.telemetry[w, i].copy()
                for i, name in enumerate(self.telemetry_names)}  # fmt: skip
+        seen = {} if ctx.perception is None else ctx.perception.columns(k0, k1)
         return {
             "t_s": np.arange(k0, k1) * ctx.period_s,
             "q": qpos[:, lay.arm_qpos],
@@ -135,6 +139,7 @@ class Recorder:
             "x_ref_world_m": refs.x_world_m[w].copy(),
             "mode": np.array(self.mode[w], dtype=np.int8),
             "in_contact": np.array(self.contacts[w], dtype=np.int64) > 0,
+            **seen,
             **law,
         }
 
@@ -162,6 +167,8 @@ def log_of(
         tool_geom = int(mujoco.mj_name2id(ctx.model, mujoco.mjtObj.mjOBJ_GEOM, TOOL_TIP_GEOM))
         normals = true_normals(ctx.model, arrays["qpos"], tool_geom)
         metrics["sliding"] = sliding_metrics(arrays, normals)
+    if ctx.perception is not None and all(k in arrays for k in PERCEPTION_ARRAYS):
+        metrics["perception"] = perception_metrics(arrays, ctx.perception)
     switches = [
         {"t_s": w.t_s, "from": w.from_mode, "to": w.to_mode, "force_N": w.force_N}
         for w in ctx.switches

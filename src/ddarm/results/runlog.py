@@ -87,6 +87,24 @@ ARRAYS: dict[str, tuple[str, str, str, str]] = {
     "in_contact": ("(n,)", "bool", "-", "the tool tip touches the environment (MuJoCo contact)"),
 }
 
+#: The arrays only some runs write, in the same form: a run with a camera (``[perception]``)
+#: logs each watched obstacle's centre as the law saw it and as it was (NaN on a planar
+#: obstacle's z).
+OPTIONAL_ARRAYS: dict[str, tuple[str, str, str, str]] = {
+    "obstacle_centre_est_world_m": (
+        "(n, obstacles, 3)",
+        "m",
+        "world",
+        "each moving obstacle's centre as the potential field read it (the camera's estimate)",
+    ),
+    "obstacle_centre_true_world_m": (
+        "(n, obstacles, 3)",
+        "m",
+        "world",
+        "each moving obstacle's true centre",
+    ),
+}
+
 
 @dataclass(frozen=True)
 class RunLog:
@@ -381,10 +399,11 @@ def read_arrays(path: Path) -> dict[str, np.ndarray]:
             raise InputError(f"{path}: {k}: not an array (a member that is not .npy data)")
         if a.dtype.kind not in "biuf":
             raise InputError(f"{path}: {k}: expected numbers, got an array of {a.dtype}")
-        shape = ARRAYS[k][0] if k in ARRAYS else "(n,)"  # a law's telemetry: one per tick
+        known = ARRAYS.get(k) or OPTIONAL_ARRAYS.get(k)
+        shape = known[0] if known else "(n,)"  # a law's telemetry: one per tick
         cols = shape.removeprefix("(n").removesuffix(")").lstrip(", ")
-        ndim = 1 if not cols else 2
-        if a.ndim != ndim or a.shape[0] != n or (cols == "3" and a.shape[1] != 3):
+        ndim = 1 + len(cols.split(", ")) if cols else 1
+        if a.ndim != ndim or a.shape[0] != n or (cols.endswith("3") and a.shape[-1] != 3):
             raise InputError(
                 f"{path}: {k}: expected shape {shape.replace('n', str(n), 1)} "
                 f"(one row per tick of t_s), got {a.shape}"

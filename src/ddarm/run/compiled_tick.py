@@ -27,8 +27,8 @@ stepped (split at the force sample) as the general tick steps it. The kernels ar
 path's own, called in the same order on the same arrays, so the run's arrays are the same bits
 either way (``tests/test_compiled_tick.py`` compares them). A run stepped with
 :meth:`~ddarm.run.loop.Simulation.step`, an outside agent's command, a user's law, a law,
-sensor or plant patched on its instance, a posture hold and other sensors take the general
-tick (:func:`compiles` says which).
+sensor or plant patched on its instance, a posture hold, a camera (``[perception]``) and
+other sensors take the general tick (:func:`compiles` says which).
 """
 
 from __future__ import annotations
@@ -92,6 +92,9 @@ class Run(Protocol):
 
     @property
     def recorder(self) -> Recorder: ...
+
+    @property
+    def perception(self) -> object | None: ...  # a camera feeding the law (run.perception)
 
     @property
     def reference_schedule(self) -> ReferenceSchedule: ...
@@ -535,6 +538,7 @@ def compiles(sim: Run) -> bool:
         and sensors.force_offset is None
         and not sensors.force.delayed
         and sim.posture is None
+        and getattr(sim, "perception", None) is None  # a camera's frames: Python each tick
     )
     if not sensed:
         return False

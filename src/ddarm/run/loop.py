@@ -35,6 +35,7 @@ from ddarm.plant.faults import PlantFaults
 from ddarm.results.recorder import Recorder, RunContext
 from ddarm.results.runlog import RunLog
 from ddarm.run import compiled_tick
+from ddarm.run.perception import Perception, perceiving_law
 from ddarm.run.reference import ForceProfile, PositionPath, References, ReferenceSchedule
 from ddarm.scenario import ResolvedScenario, load_scenario
 from ddarm.sensing import SENSOR_MODELS, Observation, SensorFactory, SensorModel, SensorSetup
@@ -257,6 +258,23 @@ class Simulation:
             from ddarm.run.loop_model import SimulationLoopModel
 
             law.bind_loop_model(SimulationLoopModel(self))
+        self.perception = self._perception(law)
+
+    def _perception(self, law: Controller) -> Perception | None:
+        """The camera of a scenario with ``[perception]``, feeding ``law``'s potential field
+        (:mod:`ddarm.run.perception`); None without one."""
+        sc = self.resolved.scenario
+        if sc.perception is None:
+            return None
+        seen = perceiving_law(law)
+        if seen is None or not seen.moving:
+            why = (
+                f"a camera watches moving obstacles: {type(law).__name__} "
+                f"({getattr(law, 'law', '?')}) is no potential_field law, nor a supervisor "
+                "whose approach is one, with an obstacle that moves"
+            )
+            raise ScenarioError(self.resolved.source, [("perception", why)])
+        return Perception(sc.perception, seen, sc.seed, self.n_ticks)
 
     # -- construction -------------------------------------------------------------------------
     def _references(self) -> References:
@@ -348,6 +366,8 @@ class Simulation:
             reseed = True
         if reseed:  # new sensors: their noise (and phase) drawn from the seed
             self.sensors = self._sensor_factory(self.sensor_setup())
+        if self.perception is not None:  # before its first frame, drawn from the seed
+            self.perception.reset(self.resolved.scenario.seed)
         plant = self.plant
         if self.plant_faults is not None:
             self.plant_faults.reset()
@@ -507,7 +527,17 @@ class Simulation:
             check(t)
             return observe(k + 1, (k + 1) * period) if k + 1 < n else None
 
-        return tick
+        if self.perception is None:
+            return tick
+        record, general = self.perception.record, tick
+
+        def tick_seen(k: int, obs: Observation, command: Command | None) -> Observation | None:
+            # the camera's frames delivered by the tick's time, its estimate recorded (the law
+            # reads the same), then the tick
+            record(k, k * period)
+            return general(k, obs, command)
+
+        return tick_seen
 
     def disturbance_switches(self) -> dict[int, list[tuple[int, np.ndarray]]]:
         """tick -> [(body, force)]: the disturbances switched on or off at that tick."""
@@ -664,6 +694,7 @@ class Simulation:
             environment=self.environment,
             external_ticks=self._external_ticks,
             position_axes=self._position_axes(),
+            perception=None if self.perception is None else self.perception.log_record(),
         )
 
     def _position_axes(self) -> dict[int, np.ndarray]:

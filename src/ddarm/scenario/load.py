@@ -20,6 +20,10 @@ from ddarm.control import (
     Controller,
     LawRef,
     Phase,
+    PotentialFieldController,
+    PotentialFieldGains,
+    Supervisor,
+    SupervisorGains,
     make_controller,
     ref_of,
     resolve_law,
@@ -100,6 +104,8 @@ class ResolvedScenario:
         """The resolved scenario as plain data (JSON-serialisable); its ``controller`` names
         the law that runs: preset, law, spec, class, source SHA-256 and the gains."""
         d = self.scenario.model_dump(mode="json")
+        if d.get("perception") is None:  # no camera: the same dict, and hash, as before one
+            d.pop("perception", None)
         d["controller"] = {
             "preset": self.preset,
             **self.law.provenance(),
@@ -167,9 +173,39 @@ def validate_scenario(
         raise
     gains = resolve_phases(gains, source, "controller.gains", base_dir)
     problems = ref.cls.check_scenario(gains, scenario)  # what the law needs of the scenario
+    problems += _perception_problems(ref.cls, gains, scenario)
     if problems:
         raise ScenarioError(source, problems)
     return ResolvedScenario(scenario, source, ref, gains, preset_name)
+
+
+def perceived_obstacles(law: type[Controller], gains: Any) -> int:
+    """How many moving obstacles a camera (``[perception]``) would watch for a law with
+    ``gains``: those with a ``motion`` of a ``potential_field`` law, run itself or as a
+    supervisor's approach (its first resolved phase)."""
+    if issubclass(law, Supervisor) and isinstance(gains, SupervisorGains) and gains.phases:
+        approach = gains.phases[0]
+        if approach is None:
+            return 0
+        law, gains = approach.law, approach.gains
+    if not (issubclass(law, PotentialFieldController) and isinstance(gains, PotentialFieldGains)):
+        return 0
+    return sum(o.motion is not None for o in gains.obstacles)
+
+
+def _perception_problems(
+    law: type[Controller], gains: Any, scenario: Scenario
+) -> list[tuple[str, str]]:
+    """``[perception]`` needs obstacles that move, seen by a potential-field law."""
+    if scenario.perception is None or perceived_obstacles(law, gains):
+        return []
+    return [(
+        "perception",
+        "a camera watches moving obstacles: it needs a potential_field law (or a supervisor "
+        "whose approach is one) with an obstacle that has a motion = { waypoints = … } or "
+        f"{{ velocity = … }}; {law.__name__} has none here (remove [perception], or give an "
+        "obstacle a motion)",
+    )]  # fmt: skip
 
 
 def _arm_problems(scenario: Scenario) -> list[tuple[str, str]]:

@@ -448,6 +448,48 @@ class FaultConfig(_Strict):
         return self != FaultConfig()
 
 
+class PerceptionConfig(_Strict):
+    """A camera reporting the moving obstacles' centres to the potential-field law (§8.3:
+    "realtime visual feedback of object position for artificial potential update";
+    :mod:`ddarm.sensing.camera`): frames at ``rate_hz``, each seen ``latency_s`` after it is
+    taken, with Gaussian noise of ``noise_m`` per axis (drawn from the scenario's seed), a
+    share ``dropout_p`` lost. The law reads the latest frame, held (``estimator = "raw"``), or
+    a constant-velocity Kalman predictor's centre at the tick's time (``"kalman"``,
+    :mod:`ddarm.sensing.obstacle_estimate`). It needs a ``potential_field`` law, or a
+    supervisor's approach, with an obstacle that moves; without ``[perception]`` the law reads
+    the obstacles' true motion."""
+
+    #: frames taken a second (a frame at t = 0, then every 1 / rate_hz): from a slow camera
+    #: to a fast one, never faster than 1 kHz
+    rate_hz: float = Field(30.0, ge=1.0, le=1000.0)
+    #: from a frame's taking to its delivery to the law (at most 1 s)
+    latency_s: float = Field(0.05, ge=0.0, le=1.0)
+    #: standard deviation of a frame's error on each axis of each centre (at most 10 cm)
+    noise_m: float = Field(0.002, ge=0.0, le=0.1)
+    #: the share of frames lost (the law keeps the last one, or predicts on)
+    dropout_p: float = Field(0.0, ge=0.0, le=0.99)
+    #: losses in bursts of this mean length [frames] (a Markov chain; at least
+    #: dropout_p / (1 - dropout_p)); unset: each frame lost independently
+    dropout_burst_frames: float | None = Field(None, ge=1.0, le=1000.0)
+    #: what the law reads: "raw", the latest frame held; "kalman", a constant-velocity
+    #: predictor at the tick's time (it compensates the latency)
+    estimator: Literal["raw", "kalman"] = "kalman"
+    #: the predictor's white acceleration, spectral density q (how fast it believes a
+    #: velocity may change); "raw" does not use it
+    process_noise_m2_per_s3: float = Field(3.0, gt=0.0, le=1e4)
+
+    @model_validator(mode="after")
+    def _bursts_can_lose_that_share(self) -> PerceptionConfig:
+        L, p = self.dropout_burst_frames, self.dropout_p
+        if L is not None and p / (1.0 - p) > L:
+            raise ValueError(
+                f"dropout_burst_frames must be at least dropout_p / (1 - dropout_p) = "
+                f"{p / (1.0 - p):.4g} frames (shorter bursts cannot lose {p:g} of the frames); "
+                f"got {L:g}"
+            )
+        return self
+
+
 class Scenario(_Strict):
     kind: Literal["arm"] = "arm"  # "planar" files are read by ddarm.planar.scenario
     name: str  # an identifier (NAME_PATTERN): the default output folder out/<name> stays in out/
@@ -469,6 +511,8 @@ class Scenario(_Strict):
     reference: ReferenceConfig = ReferenceConfig()
     disturbances: list[Disturbance] = Field([], max_length=MAX_DISTURBANCES)
     faults: FaultConfig = FaultConfig()
+    #: a camera reporting the moving obstacles (§8.3); unset: the law reads their true motion
+    perception: PerceptionConfig | None = None
     figure: FigureSpec | None = None
 
     @field_validator("name")
