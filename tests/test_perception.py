@@ -257,3 +257,15 @@ def test_a_user_runs_a_camera_scenario_from_an_empty_folder(tmp_path: Path):
     r = ddarm("run", "full_task_moving_camera", "--set", "perception.latency_s=-1", "--json")
     assert r.returncode == 2 and "perception.latency_s" in r.stderr
     assert "Traceback" not in r.stderr and r.stdout == ""
+
+
+def test_a_table_becomes_an_override_text_that_reads_back_to_it():
+    """``toml_value`` writes tables, arrays, strings, numbers and booleans as TOML inline
+    values that ``--set`` reads back to the same data (a quoted key where it needs quotes);
+    a non-finite number is refused."""
+    from ddarm.scenario.overrides import parse_override, toml_value
+
+    value = {"a": [1, 2.5, {"b": 'x"y', "c": True}], "d": [1e-05, -3.0], "two words": "z"}
+    assert parse_override("k=" + toml_value(value)) == (["k"], value)
+    with pytest.raises(ValueError, match="no TOML value"):
+        toml_value(float("inf"))

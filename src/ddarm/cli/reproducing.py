@@ -26,7 +26,8 @@ def reproduce(
     target: Annotated[
         str,
         typer.Argument(
-            help="all, ch2, ch3, ch4, ch5, ch6, ch7, ch8, contact, or a figure such as fig6.13"
+            help="all, ch2, ch3, ch4, ch5, ch6, ch7, ch8, contact, perception, or a figure such "
+            "as fig6.13"
         ),
     ] = "all",
     out: Annotated[Path, typer.Option(help="folder for the figures")] = Path("out/reproduce"),

@@ -8,20 +8,20 @@ writes the figures.
 
 from collections.abc import Callable
 
-from ddarm.reproduce import ch2_3_5, ch4, ch6, ch7, ch8, contact
+from ddarm.reproduce import ch2_3_5, ch4, ch6, ch7, ch8, contact, perception
 from ddarm.reproduce import claims as _claims
 from ddarm.reproduce.claims import Claim, ClaimFn, run_cached
 
 #: Every claim by name, in chapter order: the chapter modules, listed here.
 CLAIMS: dict[str, tuple[str, ClaimFn]] = {
     **ch2_3_5.CLAIMS, **ch4.CLAIMS, **ch6.CLAIMS, **ch7.CLAIMS, **ch8.CLAIMS,
-    **contact.CLAIMS,
+    **contact.CLAIMS, **perception.CLAIMS,
 }  # fmt: skip
 
 
 def run_claims(target: str = "all", progress: Callable[[str], None] | None = None) -> list[Claim]:
-    """Evaluate the claims of ``target``: "all", a chapter ("ch6"), "contact" or a figure
-    ("fig6.13");
+    """Evaluate the claims of ``target``: "all", a chapter ("ch6"), "contact", "perception"
+    or a figure ("fig6.13");
     ``progress(name)`` is called as each one is done."""
     return _claims.run_claims(CLAIMS, target, progress)
 
@@ -41,6 +41,7 @@ __all__ = [
     "ch8",
     "contact",
     "count_claims",
+    "perception",
     "run_cached",
     "run_claims",
 ]

@@ -16,6 +16,7 @@ from ddarm.reproduce.ch7 import planar_run
 from ddarm.reproduce.ch8 import chapter8_figures
 from ddarm.reproduce.claims import run_cached
 from ddarm.reproduce.contact import contact_figures
+from ddarm.reproduce.perception import perception_figures
 from ddarm.scenario import available_scenarios, load_scenario, scenario_kind
 from ddarm.studies.analyze import analyze
 from ddarm.studies.identify import identify_tap
@@ -56,12 +57,15 @@ def write_figure(name: str, out_dir: Path) -> Path:
 
 
 def analysis_figures(target: str, out_dir: Path) -> list[Path]:
-    """The figures of chapters 2, 3, 5, 7 and 8 for ``target`` ("all", "ch2", …)."""
+    """The figures of chapters 2, 3, 5, 7 and 8 and of the contact and perception groups for
+    ``target`` ("all", "ch2", …)."""
 
     t = target.lower()
     paths: list[Path] = []
     if t in ("all", "contact"):
         paths += contact_figures(out_dir)
+    if t in ("all", "perception"):
+        paths += perception_figures(out_dir)
     if t in ("all", "ch2"):
         log = run_cached("ch2_tap_test")
         paths += write_run_plots(log, out_dir / "fig2_22_tap_test")

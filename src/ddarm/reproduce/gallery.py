@@ -13,13 +13,14 @@ from ddarm.reproduce.claims import Claim
 
 def _figure_keys(figure: str) -> list[str]:
     """ "6.1" → ["fig6_1"], "7.13-7.14" → ["fig7_13", "fig7_14"], "§6.7.1" → [],
-    "contact.4" → ["contact_4"] (whose files may share a plot: contact_4_5_slide.png)."""
+    "contact.4" → ["contact_4"] (whose files may share a plot: contact_4_5_slide.png),
+    "perception.1" → ["perception_1"]."""
     keys = []
     for part in re.split(r"[,\-]", figure):
         m = re.fullmatch(r"\s*(\d+)\.(\d+)\s*", part)
         if m:
             keys.append(f"fig{m.group(1)}_{m.group(2)}")
-        g = re.fullmatch(r"\s*(contact)\.(\d+)\s*", part)
+        g = re.fullmatch(r"\s*(contact|perception)\.(\d+)\s*", part)
         if g:
             keys.append(f"{g.group(1)}_{g.group(2)}")
     return keys
@@ -27,10 +28,10 @@ def _figure_keys(figure: str) -> list[str]:
 
 def _pattern(key: str) -> str:
     """The file-name pattern of a figure key: fig6_1 (not fig6_13), contact_5 (in
-    contact_5_… or contact_4_5_…)."""
+    contact_5_… or contact_4_5_…), perception_1 likewise."""
     group, _, number = key.rpartition("_")
-    if group == "contact":
-        return rf"contact(?:_\d+)*_{number}(?!\d)"
+    if group in ("contact", "perception"):
+        return rf"{group}(?:_\d+)*_{number}(?!\d)"
     return rf"{key}(?!\d)"
 
 

@@ -59,7 +59,7 @@ def reproduce(
             if not claims:
                 raise InputError(
                     f"no claims for {target!r}; expected all, ch2, ch3, ch4, ch5, ch6, ch7, "
-                    "ch8, contact or e.g. fig6.13"
+                    "ch8, contact, perception or e.g. fig6.13"
                 )
             if staged is not None:
                 for name in figure_scenarios(target):

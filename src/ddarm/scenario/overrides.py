@@ -6,6 +6,8 @@ from __future__ import annotations
 
 import copy
 import json
+import math
+import re
 import tomllib
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -78,6 +80,31 @@ def override_pairs(overrides: Overrides) -> list[tuple[list[str], Any, str]]:
     if isinstance(overrides, str):
         raise TypeError("overrides: expected a dict or a list of 'KEY=VALUE' strings, got a str")
     return [(*parse_override(text), text) for text in overrides]
+
+
+def toml_value(value: Any) -> str:
+    """``value`` (a table, an array, a string, a number, a boolean) as a TOML inline value:
+    what :func:`parse_override` reads back to it, so a ``KEY=VALUE`` text can carry a whole
+    table or list (a scenario's obstacles, rewritten)."""
+    if isinstance(value, bool):
+        return "true" if value else "false"
+    if isinstance(value, int | float):
+        if isinstance(value, float) and not math.isfinite(value):
+            raise ValueError(f"no TOML value for {value!r} here")
+        return repr(value)
+    if isinstance(value, str):
+        return json.dumps(value)  # a TOML basic string (JSON's escapes are TOML's)
+    if isinstance(value, Mapping):
+        items = [f"{_toml_key(str(k))} = {toml_value(v)}" for k, v in value.items()]
+        return "{ " + ", ".join(items) + " }"
+    if isinstance(value, list | tuple):
+        return "[" + ", ".join(toml_value(v) for v in value) + "]"
+    raise TypeError(f"no TOML value for a {type(value).__name__}")
+
+
+def _toml_key(key: str) -> str:
+    """A bare TOML key, or a quoted one where it needs quotes."""
+    return key if re.fullmatch(r"[A-Za-z0-9_-]+", key) else json.dumps(key)
 
 
 def controller_override(spec: str) -> list[str]:
