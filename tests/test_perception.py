@@ -269,3 +269,16 @@ def test_a_table_becomes_an_override_text_that_reads_back_to_it():
     assert parse_override("k=" + toml_value(value)) == (["k"], value)
     with pytest.raises(ValueError, match="no TOML value"):
         toml_value(float("inf"))
+
+
+def test_the_run_summary_prints_the_perception_metrics_as_a_table(tmp_path: Path):
+    """``ddarm run``'s table shows metrics.perception as a table of its own, units in its
+    rows' names, no Python reprs."""
+    r = CliRunner().invoke(
+        cli.app, ["run", "full_task_moving_camera", "--set", "duration_s=0.3", "--no-plots",
+                  "--out", str(tmp_path / "run")],
+    )  # fmt: skip
+    assert r.exit_code == 0, r.output
+    for repr_ in ("{'", "None", "np.float64"):
+        assert repr_ not in r.output, r.output
+    assert "min_clearance (m)" in r.output and "frames_lost" in r.output

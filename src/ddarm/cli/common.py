@@ -4,7 +4,7 @@ the summary table, the batch options."""
 from __future__ import annotations
 
 import warnings
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Annotated, Any
@@ -155,7 +155,8 @@ def print_summary(summary: dict, out_dir: Path) -> None:
 
 def print_table(title: str, head: list[tuple[str, str]], values: dict) -> None:
     """A summary as a two-column table (numbers to 4 significant figures with their units, no
-    Python reprs), and each list of records in it (a run's segments) as a table of its own."""
+    Python reprs), and each list of records in it (a run's segments) or table of values (its
+    sliding or perception metrics) as a table of its own."""
 
     t = Table(title=escape(title), show_header=False)
     for k, v in head:
@@ -165,6 +166,9 @@ def print_table(title: str, head: list[tuple[str, str]], values: dict) -> None:
         if is_records(v):
             nested.append((k, v))
             t.add_row(k, f"{len(v)}, below")
+        elif isinstance(v, Mapping) and v:
+            nested.append((k, [v]))
+            t.add_row(escape(k), "below")
         else:
             t.add_row(escape(k), escape(text(k, v)))
     err.print(t)
