@@ -282,3 +282,35 @@ def test_the_run_summary_prints_the_perception_metrics_as_a_table(tmp_path: Path
     for repr_ in ("{'", "None", "np.float64"):
         assert repr_ not in r.output, r.output
     assert "min_clearance (m)" in r.output and "frames_lost" in r.output
+
+
+def test_a_camera_run_recovered_from_its_checkpoint_is_the_run(tmp_path: Path):
+    """A camera run's checkpoint (every chunk on disk, as a run killed while writing its
+    outputs) recovers to the uninterrupted run: the camera's columns bit for bit, and
+    metrics.perception, frame counts included (the camera replayed from the seed)."""
+    from ddarm.results import checkpoint
+    from ddarm.run import checkpointing
+
+    sets = ("duration_s=2.5",)
+    whole = loop.run(loop.build(load_scenario("full_task_moving_camera", list(sets))))
+    sim = loop.build(load_scenario("full_task_moving_camera", list(sets)))
+    folder = tmp_path / "out" / "cam.checkpoint"
+    inv = checkpoint.Invocation("full_task_moving_camera", sets, str(tmp_path), "out/cam", None)
+    ends = checkpoint.schedule(sim.n_ticks, 300.0)
+    cp = checkpointing.Checkpointer(folder, sim, ends, inv)
+    cp.start()
+    sim.run(on_chunk=cp.chunk, chunk_ticks=ends)
+    cp.close()
+    old = os.getcwd()
+    os.chdir(tmp_path)
+    try:
+        r = CliRunner().invoke(cli.app, ["recover", str(folder), "--json"])
+    finally:
+        os.chdir(old)
+    assert r.exit_code == 0, r.output
+    assert json.loads(r.stdout)["metrics"]["perception"] == json.loads(
+        json.dumps(whole.metrics["perception"])
+    )
+    back = RunLog.load(tmp_path / "out" / "cam")
+    for key in ("obstacle_centre_est_world_m", "obstacle_centre_true_world_m"):
+        np.testing.assert_array_equal(back.arrays[key], whole.arrays[key])

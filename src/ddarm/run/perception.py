@@ -94,6 +94,15 @@ class Perception:
         self.estimated_world_m[:] = np.nan
         self.true_world_m[:] = np.nan
 
+    def replay(self, times_s: np.ndarray, seed: int) -> None:
+        """The camera and estimator taken again through the ticks at ``times_s``, its columns
+        left empty: what a run recovered from its checkpoint (:mod:`ddarm.run.recover`) needs
+        of them for its metrics (the frames taken and lost, the first frame's tick). The
+        frames depend on the seed and the obstacles' motion only, not on the arm."""
+        self.reset(seed)
+        for t in times_s:
+            self.centres_at(float(t))
+
     def true_centres(self, t_s: float) -> np.ndarray:
         """Every watched coordinate (m,) [m] at ``t_s``: the obstacles' true motion, which
         only the camera and the log read."""

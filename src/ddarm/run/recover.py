@@ -102,6 +102,8 @@ def _recover(
     sim = Simulation(resolved)
     if sim.n_ticks != cp.meta["n_ticks"] or not math.isclose(sim.period_s, cp.meta["period_s"]):
         raise InputError(f"{cp.folder}/meta.json: its ticks and period do not match its scenario")
+    if sim.perception is not None:  # its frame counts, as the run had them at its last tick
+        sim.perception.replay(cp.arrays["t_s"], resolved.scenario.seed)
     switches = [types.SimpleNamespace(**s) for s in cp.last["switches"]]
     ctx = replace(
         sim.context(), switches=switches, torque_clamp_ticks=cp.last["torque_clamp_ticks"]
