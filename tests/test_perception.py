@@ -314,3 +314,16 @@ def test_a_camera_run_recovered_from_its_checkpoint_is_the_run(tmp_path: Path):
     back = RunLog.load(tmp_path / "out" / "cam")
     for key in ("obstacle_centre_est_world_m", "obstacle_centre_true_world_m"):
         np.testing.assert_array_equal(back.arrays[key], whole.arrays[key])
+
+
+def test_a_sweeps_rows_carry_the_perception_numbers_and_resume_from_them():
+    """A sweep row of a camera run holds metrics.perception's numbers as perception.KEY
+    columns (not a table, which a row read back refuses), and reads back as a valid row."""
+    from ddarm.batch.rows import Row, row_of
+
+    log = _run("duration_s=0.5", "perception.noise_m=0.002")
+    row = row_of({"perception.noise_m": 0.002}, log.summary())
+    assert row["perception.min_clearance_m"] == log.metrics["perception"]["min_clearance_m"]
+    assert "perception" not in row and "perception.estimator" not in row
+    row["scenario_hash"] = log.scenario_hash  # as the sweep adds it
+    Row.model_validate(json.loads(json.dumps(row)), context={"point_keys": ["perception.noise_m"]})

@@ -20,10 +20,18 @@ from ddarm.errors import InputError
 from ddarm.results import outputs
 
 
-#: The metrics each sweep row carries (all of a run's metrics but the per-segment table).
+#: The metrics each sweep row carries (all of a run's metrics but the per-segment table); a
+#: table of metrics (metrics.perception, metrics.sliding) gives its numbers as TABLE.KEY
+#: columns (perception.min_clearance_m), its words (perception.estimator) left to the summary.
 def row_of(point: dict[str, Any], summary: dict[str, Any]) -> dict[str, Any]:
     m = dict(summary["metrics"])
     segments = m.pop("segments", [])
+    for name in [k for k, v in m.items() if isinstance(v, dict)]:
+        table = m.pop(name)
+        m.update({
+            f"{name}.{k}": v for k, v in table.items()
+            if v is None or (isinstance(v, int | float) and not isinstance(v, bool))
+        })  # fmt: skip
     row = {**point, "status": summary["status"], "law": summary["law"].get("spec"), **m}
     if summary.get("tool_messages"):  # MuJoCo's warnings at this point, one line
         row["tool_messages"] = summary["tool_messages"]
