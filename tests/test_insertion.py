@@ -153,7 +153,7 @@ def test_insertion_metrics_for_another_law(tmp_path):
     assert m["outcome"] == "inserted" and m["inserted"] == 1 and m["search_s"] == 0.0
     assert m["max_depth_m"] >= 0.8 * 0.025
     row = row_of({"k": 1}, {"metrics": log.metrics, "status": "ok", "law": {"spec": "integral"}})
-    assert row["insertion_inserted"] == 1 and "insertion_outcome" not in row
+    assert row["insertion.inserted"] == 1 and "insertion.outcome" not in row
     assert "insertion" not in row and "sliding" not in row
 
 

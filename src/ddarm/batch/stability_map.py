@@ -32,7 +32,7 @@ METRICS: dict[str, tuple[str, str]] = {
     "stable": ("stable", "stable (1) or not (0)"),
     "growth_rate": ("force_growth_rate_per_s", "growth rate of the hold's ring σ [1/s]"),
     "rms_error": ("force_rms_error_true_N", "true-force RMS error [N]"),
-    "inserted": ("insertion_inserted", "inserted (1) or not (0)"),
+    "inserted": ("insertion.inserted", "inserted (1) or not (0)"),
 }
 #: The keys of an insertion's map whose chamfer-crossing limit is drawn (x the misalignment
 #: along x, y the insertion law's lateral stiffness; ddarm.control.jamming).
