@@ -50,7 +50,7 @@ test-prerequisites:
 	@.ci/test-prerequisites
 
 bench: $(STAMP)
-	cd benchmarks && ../$(BIN)/python bench_startup.py && ../$(BIN)/python bench_loop.py && ../$(BIN)/python bench_floor.py && ../$(BIN)/python bench_potentials.py && ../$(BIN)/python bench_recording.py && ../$(BIN)/python bench_contact.py && ../$(BIN)/python bench_sweep.py && ../$(BIN)/python bench_gym.py
+	cd benchmarks && ../$(BIN)/python bench_startup.py && ../$(BIN)/python bench_loop.py && ../$(BIN)/python bench_floor.py && ../$(BIN)/python bench_potentials.py && ../$(BIN)/python bench_recording.py && ../$(BIN)/python bench_contact.py && ../$(BIN)/python bench_assembly.py && ../$(BIN)/python bench_sweep.py && ../$(BIN)/python bench_gym.py
 
 convergence: $(STAMP)
 	$(BIN)/python -m ddarm.studies.convergence

@@ -67,6 +67,7 @@ nav:
       - Faults and robustness: guide/faults.md
       - Analysis: guide/analysis.md
       - What surface MuJoCo renders: guide/contact.md
+      - Peg-in-hole: guide/assembly.md
       - Artificial potentials: guide/potentials.md
       - Speed: guide/speed.md
   - Tutorials:
@@ -83,6 +84,7 @@ nav:
       - Artificial potentials: theory/potentials.md
       - Beyond the thesis: theory/beyond.md
       - Force control along a surface: theory/surfaces.md
+      - "Insertion: Whitney's conditions": theory/assembly.md
   - Reproduction gallery: gallery.md
   - Reference:
       - Command line: reference/cli.md

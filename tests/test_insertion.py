@@ -177,3 +177,18 @@ def test_misalignments_fill_the_annulus_from_their_seed():
     mid = 0.003
     expected = (mid**2 - 0.002**2) / (0.004**2 - 0.002**2)
     assert np.mean(r < mid) == pytest.approx(expected, abs=0.03)
+
+
+def test_the_tuning_example_runs_its_quick_search(capsys):
+    """examples/tune_insertion.py's quick search runs from the package's API, prints its
+    generations and result, and returns a stiffness among those it may draw with success rates."""
+    import runpy
+    from pathlib import Path
+
+    example = Path(__file__).resolve().parents[1] / "examples" / "tune_insertion.py"
+    main = runpy.run_path(str(example))["main"]
+    out = main(quick=True)
+    assert 10.0 <= out["stiffness_N_per_m"] <= 10**4.3
+    assert 0.0 <= out["success_rate"] <= 1.0 and 0.0 <= out["start_success_rate"] <= 1.0
+    printed = capsys.readouterr().out
+    assert "generation 1" in printed and "fresh misalignments in" in printed

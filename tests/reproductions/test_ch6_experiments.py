@@ -28,10 +28,11 @@ def test_claims_select_by_figure():
 
 
 def test_the_claim_registry_lists_every_chapter_once():
-    """ddarm.reproduce.CLAIMS is the chapter modules' claims and the contact group's, listed
-    explicitly: none lost, none twice, whatever was imported before."""
-    from ddarm.reproduce import CLAIMS, ch2_3_5, ch4, ch6, ch7, ch8, contact
+    """ddarm.reproduce.CLAIMS is the chapter modules' claims and the contact, perception and
+    assembly groups', listed explicitly: none lost, none twice, whatever was imported before."""
+    from ddarm.reproduce import CLAIMS, assembly, ch2_3_5, ch4, ch6, ch7, ch8, contact, perception
 
-    chapters = [ch2_3_5.CLAIMS, ch4.CLAIMS, ch6.CLAIMS, ch7.CLAIMS, ch8.CLAIMS, contact.CLAIMS]
+    chapters = [ch2_3_5.CLAIMS, ch4.CLAIMS, ch6.CLAIMS, ch7.CLAIMS, ch8.CLAIMS, contact.CLAIMS,
+                perception.CLAIMS, assembly.CLAIMS]  # fmt: skip
     assert len(CLAIMS) == sum(len(c) for c in chapters)
     assert list(CLAIMS) == [n for c in chapters for n in c]

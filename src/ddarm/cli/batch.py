@@ -136,7 +136,7 @@ def map_(
     x: Annotated[str, typer.Option("--x", help="KEY=START:STOP:COUNT (or V1,V2,...) across")],
     y: Annotated[str, typer.Option("--y", help="KEY=START:STOP:COUNT (or V1,V2,...) up")],
     metric: Annotated[
-        str, typer.Option(help="what the map shows: stable, growth_rate or rms_error")
+        str, typer.Option(help="what the map shows: stable, growth_rate, rms_error or inserted")
     ] = "growth_rate",
     set_: Annotated[list[str] | None, typer.Option("--set", help="override KEY=VALUE")] = None,
     workers: WorkersOption = None,

@@ -32,7 +32,8 @@ Whitney's conditions (:mod:`ddarm.control.jamming`): wedged where λ = l/(μD) <
 the ratios lie on or beyond the jamming line, stalled otherwise. One that stops on the chamfer
 (within :data:`BORE_MARGIN_M` of its foot) is "on_chamfer": its lateral stiffness holds it off
 the hole against the chamfer's push. The law's telemetry logs the
-phase, the depth, Whitney's ratios and the spiral; the run's ``metrics.insertion`` reads them.
+phase, the depth, Whitney's ratios and the margin to the jamming line (with its μ), and the
+spiral; the run's ``metrics.insertion`` reads them.
 
 The law knows the part as an assembly program does: its face's height along n
 (``part_top_m``, the coordinate x · (−n) of the face), the chamfer's height, the peg's
@@ -154,6 +155,7 @@ class InsertionController(ExplicitForceController):
         "whitney_f",
         "whitney_m",
         "whitney_lambda",
+        "whitney_margin",
         "spiral_radius_m",
         "moment_x_Nm",
         "moment_y_Nm",
@@ -196,7 +198,7 @@ class InsertionController(ExplicitForceController):
         self._progress_t = 0.0
         self._search_t0 = 0.0
         self._search_depth = 0.0
-        self._values: tuple[float, ...] = (APPROACH, 0.0, 0.0) + (math.nan,) * 4 + (0.0,) * 3
+        self._values: tuple[float, ...] = (APPROACH, 0.0, 0.0) + (math.nan,) * 5 + (0.0,) * 3
 
     def _depth(self, x: np.ndarray, n: np.ndarray) -> float:
         """The tip's depth below the part's face along n [m]."""
@@ -360,7 +362,8 @@ class InsertionController(ExplicitForceController):
         r = ratios
         self._values = (
             self.phase, OUTCOME_CODES.get(self.outcome, 0.0), depth,
-            r.f if r else math.nan, r.m if r else math.nan, r.lam if r else math.nan, radius,
+            r.f if r else math.nan, r.m if r else math.nan, r.lam if r else math.nan,
+            r.jam_margin(self.gains.friction) if r else math.nan, radius,
             float(m[0]), float(m[1]), float(m[2]),
         )  # fmt: skip
 

@@ -104,11 +104,16 @@ def assembly_spiral_search() -> Claim:
     )  # fmt: skip
 
 
-def tilted(stiffness_N_per_m: float) -> RunLog:
-    """The 1°-tilted peg with the lateral stiffness ``stiffness_N_per_m``."""
-    return run_cached(
-        "assembly_peg_tilted", f"controller.gains.lateral_kp_N_per_m={stiffness_N_per_m}"
-    )
+#: The tilt [deg] at which two-point contact comes before l = μD: a wedge.
+WEDGE_TILT_DEG = 3.0
+
+
+def tilted(stiffness_N_per_m: float, tilt_deg: float = 1.0) -> RunLog:
+    """The tilted peg (1° as the scenario) with the lateral stiffness ``stiffness_N_per_m``."""
+    sets = [f"controller.gains.lateral_kp_N_per_m={stiffness_N_per_m}"]
+    if tilt_deg != 1.0:
+        sets.append(f"start.misalignment_deg={tilt_deg}")
+    return run_cached("assembly_peg_tilted", *sets)
 
 
 def jam_margins(a: dict[str, np.ndarray]) -> np.ndarray:
@@ -130,7 +135,9 @@ def assembly_whitney_jam() -> Claim:
     measured ratios inside Whitney's parallelogram (median margin > :data:`ON_LINE`) through
     two-point contact; with 5000 N/m it stops in the bore, the law calls it jammed (λ ≥ 1, not a
     wedge), and over the stall its ratios are on the jamming line (|median margin| ≤
-    :data:`ON_LINE`): the friction at its limit holds the whole axial force."""
+    :data:`ON_LINE`): the friction at its limit holds the whole axial force. Tilted 3°, it
+    meets two-point contact shallower than μD and wedges (λ < 1) with either gain: no
+    compliance frees a wedge."""
     soft, stiff = tilted(COMPLIANT_N_PER_M), tilted(STIFF_N_PER_M)
     ms, mf = soft.metrics["insertion"], stiff.metrics["insertion"]
     inside = float(np.median(jam_margins(soft.arrays)))
@@ -139,8 +146,12 @@ def assembly_whitney_jam() -> Claim:
     end = {k: v[stalled] for k, v in a.items() if k.startswith("law_") or k == "force_meas_world_N"}
     beyond = float(np.median(jam_margins(end))) if stalled.any() else float("nan")
     lam = mf["whitney_lambda"]
+    wedges = [tilted(k, WEDGE_TILT_DEG).metrics["insertion"]
+              for k in (COMPLIANT_N_PER_M, STIFF_N_PER_M)]  # fmt: skip
+    wedged = all(w["outcome"] == "wedged" and (w["whitney_lambda"] or 2.0) < 1.0 for w in wedges)
     ok = (
-        ms["inserted"] == 1
+        wedged
+        and ms["inserted"] == 1
         and mf["inserted"] == 0
         and mf["outcome"] == "jammed"
         and lam is not None
@@ -154,7 +165,10 @@ def assembly_whitney_jam() -> Claim:
         f"{COMPLIANT_N_PER_M:g} N/m: {ms['outcome']} in {ms['insertion_time_s']:.2f} s, median "
         f"margin {inside:+.2f}; {STIFF_N_PER_M:g} N/m: {mf['outcome']} at "
         f"{1e3 * mf['depth_m']:.1f} mm, λ {lam:.2f}, f {mf['whitney_f']:+.2f}, "
-        f"m {mf['whitney_m']:+.2f}, median margin over the stall {beyond:+.2f}",
+        f"m {mf['whitney_m']:+.2f}, median margin over the stall {beyond:+.2f}; tilted "
+        f"{WEDGE_TILT_DEG:g}°: " + ", ".join(
+            f"{k:g} N/m {w['outcome']} at λ {w['whitney_lambda']:.2f}"
+            for k, w in zip((COMPLIANT_N_PER_M, STIFF_N_PER_M), wedges, strict=True)),
         ok,
     )  # fmt: skip
 
@@ -240,8 +254,10 @@ def assembly_figures(out_dir: Path) -> list[Path]:
     ]
     stiff = tilted(STIFF_N_PER_M)
     lam = stiff.metrics["insertion"]["whitney_lambda"] or 1.0
-    runs = [(f"{COMPLIANT_N_PER_M:g} N/m (in)", tilted(COMPLIANT_N_PER_M).arrays),
-            (f"{STIFF_N_PER_M:g} N/m (jammed)", stiff.arrays)]  # fmt: skip
+    runs = [(f"1°, {COMPLIANT_N_PER_M:g} N/m (in)", tilted(COMPLIANT_N_PER_M).arrays),
+            (f"1°, {STIFF_N_PER_M:g} N/m (jammed)", stiff.arrays),
+            (f"{WEDGE_TILT_DEG:g}°, {STIFF_N_PER_M:g} N/m (wedged)",
+             tilted(STIFF_N_PER_M, WEDGE_TILT_DEG).arrays)]  # fmt: skip
     m = crossing_map()
     boundary = chamfer_boundary("assembly_peg_in_hole", m.y_values, overlaid())
     return [

@@ -12,7 +12,11 @@ columns and its hole fixture's geometry (:mod:`ddarm.plant.fixtures`), for any l
   ``missed``, ``stalled``; :mod:`ddarm.control.insertion`), or, for another law, ``inserted`` or
   ``not_inserted``;
 - ``whitney_f``, ``whitney_m``, ``whitney_lambda``: Whitney's ratios the law measured at the
-  end (None where it had none).
+  end (None where it had none);
+- ``jam_margin_median``: how far inside Whitney's jamming line the law's ratios kept in two-point
+  contact under most of the force: the median of λ − |m + μ(1 + λ) f| (≤ 0: on or beyond the
+  line, as a jam sits; None without two-point contact). A median, because the ratios swing
+  through the line for a tick or two where the contact changes.
 """
 
 from __future__ import annotations
@@ -68,7 +72,8 @@ def insertion_metrics(
         start = float(t[touched[0]]) if len(touched) and touched[0] < reached[0] else float(t[0])
         time_s = float(t[reached[0]]) - start
     law = {k: arrays[f"law_{k}"] for k in ("phase", "outcome", "whitney_f", "whitney_m",
-                                           "whitney_lambda") if f"law_{k}" in arrays}  # fmt: skip
+                                           "whitney_lambda", "whitney_margin")
+           if f"law_{k}" in arrays}  # fmt: skip
     if "outcome" in law:
         outcome = _OUTCOMES.get(float(law["outcome"][-1]), "pressing")
     else:
@@ -92,7 +97,13 @@ def insertion_metrics(
         "whitney_f": last("whitney_f"),
         "whitney_m": last("whitney_m"),
         "whitney_lambda": last("whitney_lambda"),
+        "jam_margin_median": _closest(arrays) if "whitney_margin" in law else None,
     }
+
+
+def _closest(arrays: dict[str, np.ndarray]) -> float | None:
+    use = two_point_ticks(arrays) & np.isfinite(arrays["law_whitney_margin"])
+    return float(np.median(arrays["law_whitney_margin"][use])) if use.any() else None
 
 
 def two_point_ticks(arrays: dict[str, np.ndarray], share: float = 0.5) -> np.ndarray:

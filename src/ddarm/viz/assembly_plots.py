@@ -68,10 +68,12 @@ def batch_figure(
 def whitney_figure(
     runs: Sequence[tuple[str, Arrays]], friction: float, lam: float, path: Path
 ) -> Path:
-    """Whitney's jamming diagram at λ (the jam's): the lines |m + μ(1 + λ) f| = λ that bound
-    the parallelogram, the region beyond them (jam), and, over it, the ratios (f, m) each run's
-    law measured in two-point contact under most of its force, the last one ringed."""
-    fig, ax = plt.subplots(figsize=(7, 5.5))
+    """Whitney's jamming diagram at λ (the jam's): the lines |m + μ(1 + λ) f| = λ that bound the
+    parallelogram and the jam beyond them, with the ratios (f, m) each run's law measured in
+    two-point contact under most of its force (the last ringed); and beside it each run's
+    |m + μ(1 + λ) f| against λ as it goes deeper, the jamming line the diagonal, the wedge the
+    band λ < 1."""
+    fig, (ax, bx) = plt.subplots(1, 2, figsize=(12, 5.2))
     f = np.linspace(-1.5, 1.5, 3)
     slope = friction * (1.0 + lam)
     m_hi, m_lo = lam - slope * f, -lam - slope * f
@@ -80,19 +82,34 @@ def whitney_figure(
     ax.fill_between(f, -top * 1.5, m_lo, color="tab:red", alpha=0.12)
     ax.plot(f, m_hi, "k-", lw=1)
     ax.plot(f, m_lo, "k-", lw=1)
+    reach = 1.0
     for label, a in runs:
         use = two_point_ticks(a)
-        ax.plot(a["law_whitney_f"][use], a["law_whitney_m"][use], ".", ms=3, label=label)
+        fs, ms, ls = a["law_whitney_f"][use], a["law_whitney_m"][use], a["law_whitney_lambda"][use]
+        (line,) = ax.plot(fs, ms, ".", ms=3, label=label)
+        ratio = np.abs(ms + friction * (1.0 + ls) * fs)
+        bx.plot(ls, ratio, ".", ms=3, color=line.get_color(), label=label)
         if use.any():
-            last = np.flatnonzero(use)[-1]
-            ax.plot(a["law_whitney_f"][last], a["law_whitney_m"][last], "o", mfc="none", ms=10,
-                    color=ax.lines[-1].get_color())  # fmt: skip
+            ax.plot(fs[-1], ms[-1], "o", mfc="none", ms=10, color=line.get_color())
+            bx.plot(ls[-1], ratio[-1], "o", mfc="none", ms=10, color=line.get_color())
+            reach = max(reach, float(np.nanmax(ls)), float(np.nanmax(ratio)))
     ax.set_xlim(-0.6, 0.6)
     ax.set_ylim(-top, top)
     ax.set_xlabel("f = F_x / F_z")
     ax.set_ylabel("m = M / (r F_z)")
-    ax.set_title(f"λ = l/(μD) = {lam:.2f}, μ = {friction:g} (the lines at the jam's depth)")
+    ax.set_title(f"at λ = l/(μD) = {lam:.2f} (the jam's), μ = {friction:g}")
     ax.legend(fontsize=8, loc="lower left")
     ax.grid(alpha=0.3)
-    fig.suptitle("assembly.3: Whitney's jamming diagram, a peg tilted 1°")
+    span = np.array([0.0, 1.1 * reach])
+    bx.fill_between(span, span, 1.1 * reach, color="tab:red", alpha=0.12, label="jam")
+    bx.axvspan(0.0, 1.0, color="tab:purple", alpha=0.12, label="wedge possible (λ < 1)")
+    bx.plot(span, span, "k-", lw=1)
+    bx.set_xlim(0, 1.1 * reach)
+    bx.set_ylim(0, 1.1 * reach)
+    bx.set_xlabel("λ = l / (μ D), as the peg goes deeper")
+    bx.set_ylabel("|m + μ (1 + λ) f|")
+    bx.set_title("jammed on the diagonal, wedged in the band")
+    bx.legend(fontsize=8, loc="upper left")
+    bx.grid(alpha=0.3)
+    fig.suptitle("assembly.3: Whitney's conditions on the measured force and moment")
     return save_figure(fig, path)
