@@ -164,16 +164,16 @@ def print_table(title: str, head: list[tuple[str, str]], values: dict) -> None:
     nested = []
     for k, v in values.items():
         if is_records(v):
-            nested.append((k, v))
+            nested.append((k, v, True))
             t.add_row(k, f"{len(v)}, below")
         elif isinstance(v, Mapping) and v:
-            nested.append((k, [v]))
+            nested.append((k, [v], False))
             t.add_row(escape(k), "below")
         else:
             t.add_row(escape(k), escape(text(k, v)))
     err.print(t)
-    for k, v in nested:
-        err.print(records(k, v))
+    for k, v, numbered in nested:
+        err.print(records(k, v, numbered))
 
 
 @contextmanager

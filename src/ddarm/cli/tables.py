@@ -47,11 +47,12 @@ def text(key: str, v: Any) -> str:
     return str(v)
 
 
-def records(title: str, rows: Sequence[Mapping[str, Any]]) -> Table:
+def records(title: str, rows: Sequence[Mapping[str, Any]], numbered: bool = True) -> Table:
     """A list of records (a run's segments) as a table: one row per key (its unit beside
-    its name), one column per record, so that a few records fit a terminal's width."""
+    its name), one column per record, numbered, so that a few records fit a terminal's width;
+    ``numbered=False``: one table of values (a run's sliding metrics), its column unheaded."""
     keys = list(dict.fromkeys(k for r in rows for k in r))
-    t = Table(title=title, title_justify="left")
+    t = Table(title=title, title_justify="left", show_header=numbered)
     t.add_column("", no_wrap=True)
     for n in range(1, len(rows) + 1):
         t.add_column(f"{n}", justify="right", no_wrap=True)

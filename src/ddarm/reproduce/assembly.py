@@ -119,7 +119,11 @@ def tilted(stiffness_N_per_m: float, tilt_deg: float = 1.0) -> RunLog:
 def jam_margins(a: dict[str, np.ndarray]) -> np.ndarray:
     """λ − |m + μ(1 + λ) f| on the two-point ticks: > 0 inside Whitney's parallelogram."""
     use = two_point_ticks(a)
-    lam, f, m = a["law_whitney_lambda"][use], a["law_whitney_f"][use], a["law_whitney_m"][use]
+    lam, f, m = (
+        a["law_whitney_lambda"][use],
+        a["law_whitney_force_ratio"][use],
+        a["law_whitney_moment_ratio"][use],
+    )
     return lam - np.abs(m + MU * (1.0 + lam) * f)
 
 
@@ -164,8 +168,8 @@ def assembly_whitney_jam() -> Claim:
         "Whitney: jammed where |m + μ(1 + λ) f| ≥ λ",
         f"{COMPLIANT_N_PER_M:g} N/m: {ms['outcome']} in {ms['insertion_time_s']:.2f} s, median "
         f"margin {inside:+.2f}; {STIFF_N_PER_M:g} N/m: {mf['outcome']} at "
-        f"{1e3 * mf['depth_m']:.1f} mm, λ {lam:.2f}, f {mf['whitney_f']:+.2f}, "
-        f"m {mf['whitney_m']:+.2f}, median margin over the stall {beyond:+.2f}; tilted "
+        f"{1e3 * mf['depth_m']:.1f} mm, λ {lam:.2f}, f {mf['whitney_force_ratio']:+.2f}, "
+        f"m {mf['whitney_moment_ratio']:+.2f}, median margin over the stall {beyond:+.2f}; tilted "
         f"{WEDGE_TILT_DEG:g}°: " + ", ".join(
             f"{k:g} N/m {w['outcome']} at λ {w['whitney_lambda']:.2f}"
             for k, w in zip((COMPLIANT_N_PER_M, STIFF_N_PER_M), wedges, strict=True)),

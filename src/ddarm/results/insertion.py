@@ -11,8 +11,8 @@ columns and its hole fixture's geometry (:mod:`ddarm.plant.fixtures`), for any l
 - ``outcome``: the insertion law's (``inserted``, ``jammed``, ``wedged``, ``on_chamfer``,
   ``missed``, ``stalled``; :mod:`ddarm.control.insertion`), or, for another law, ``inserted`` or
   ``not_inserted``;
-- ``whitney_f``, ``whitney_m``, ``whitney_lambda``: Whitney's ratios the law measured at the
-  end (None where it had none);
+- ``whitney_force_ratio``, ``whitney_moment_ratio``, ``whitney_lambda``: Whitney's ratios
+  F_x/F_z, M/(r F_z) and l/(μD) the law measured at the end (None where it had none);
 - ``jam_margin_median``: how far inside Whitney's jamming line the law's ratios kept in two-point
   contact under most of the force: the median of λ − |m + μ(1 + λ) f| (≤ 0: on or beyond the
   line, as a jam sits; None without two-point contact). A median, because the ratios swing
@@ -71,9 +71,9 @@ def insertion_metrics(
     if inserted:
         start = float(t[touched[0]]) if len(touched) and touched[0] < reached[0] else float(t[0])
         time_s = float(t[reached[0]]) - start
-    law = {k: arrays[f"law_{k}"] for k in ("phase", "outcome", "whitney_f", "whitney_m",
-                                           "whitney_lambda", "whitney_margin")
-           if f"law_{k}" in arrays}  # fmt: skip
+    names = ("phase", "outcome", "whitney_force_ratio", "whitney_moment_ratio", "whitney_lambda",
+             "whitney_margin")  # fmt: skip
+    law = {k: arrays[f"law_{k}"] for k in names if f"law_{k}" in arrays}
     if "outcome" in law:
         outcome = _OUTCOMES.get(float(law["outcome"][-1]), "pressing")
     else:
@@ -94,8 +94,8 @@ def insertion_metrics(
         if "phase" in law
         else 0.0,
         "outcome": outcome,
-        "whitney_f": last("whitney_f"),
-        "whitney_m": last("whitney_m"),
+        "whitney_force_ratio": last("whitney_force_ratio"),
+        "whitney_moment_ratio": last("whitney_moment_ratio"),
         "whitney_lambda": last("whitney_lambda"),
         "jam_margin_median": _closest(arrays) if "whitney_margin" in law else None,
     }

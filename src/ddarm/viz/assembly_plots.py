@@ -85,7 +85,11 @@ def whitney_figure(
     reach = 1.0
     for label, a in runs:
         use = two_point_ticks(a)
-        fs, ms, ls = a["law_whitney_f"][use], a["law_whitney_m"][use], a["law_whitney_lambda"][use]
+        fs, ms, ls = (
+            a["law_whitney_force_ratio"][use],
+            a["law_whitney_moment_ratio"][use],
+            a["law_whitney_lambda"][use],
+        )
         (line,) = ax.plot(fs, ms, ".", ms=3, label=label)
         ratio = np.abs(ms + friction * (1.0 + ls) * fs)
         bx.plot(ls, ratio, ".", ms=3, color=line.get_color(), label=label)
