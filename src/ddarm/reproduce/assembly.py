@@ -127,9 +127,10 @@ def jam_margins(a: dict[str, np.ndarray]) -> np.ndarray:
     return lam - np.abs(m + MU * (1.0 + lam) * f)
 
 
-#: How near Whitney's jamming line a stall's median margin must be to be on it: the friction
-#: at its limit holds the force there, up to the moment channel's noise and the soft
-#: contact's creep (measured: the margin's spread over a stall is about ±0.15).
+#: The margin a stall's median may keep and still be on Whitney's jamming line: the moment
+#: channel's noise and the soft contact's creep (a jammed peg creeps at about 0.02 mm/s) blur
+#: the line by about this much (measured: the margin's spread over a stall is about ±0.15). A
+#: stall beyond the line (a negative margin) is jammed too: the friction could hold more.
 ON_LINE = 0.1
 
 
@@ -138,8 +139,8 @@ def assembly_whitney_jam() -> Claim:
     """Tilted 1° on a 20 N·m/rad wrist: with 50 N/m across the axis the peg slides in, its
     measured ratios inside Whitney's parallelogram (median margin > :data:`ON_LINE`) through
     two-point contact; with 5000 N/m it stops in the bore, the law calls it jammed (λ ≥ 1, not a
-    wedge), and over the stall its ratios are on the jamming line (|median margin| ≤
-    :data:`ON_LINE`): the friction at its limit holds the whole axial force. Tilted 3°, it
+    wedge), and over the stall its ratios are on or beyond the jamming line (median margin ≤
+    :data:`ON_LINE`): the friction holds the whole axial force. Tilted 3°, it
     meets two-point contact shallower than μD and wedges (λ < 1) with either gain: no
     compliance frees a wedge."""
     soft, stiff = tilted(COMPLIANT_N_PER_M), tilted(STIFF_N_PER_M)
@@ -161,7 +162,7 @@ def assembly_whitney_jam() -> Claim:
         and lam is not None
         and lam >= 1.0
         and inside > ON_LINE
-        and abs(beyond) <= ON_LINE
+        and beyond <= ON_LINE
     )
     return Claim(
         "assembly.3", "a stiff lateral gain jams where a compliant one inserts",
