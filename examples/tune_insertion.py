@@ -36,7 +36,7 @@ def score(stiffness_N_per_m: float, points: list[tuple[float, float]]) -> float:
 
 def main(quick: bool = False) -> dict[str, float]:
     rng = np.random.default_rng(2026)
-    generations, population, per_candidate = (1, 3, 2) if quick else (3, 6, 10)
+    generations, population, per_candidate = (1, 2, 2) if quick else (3, 6, 10)
     elite = max(1, population // 3)
     points = misalignments(per_candidate, 0.0, 0.0015, seed=5)
     mean, sigma = np.log10(5000.0), 0.8  # log10 K [N/m]
@@ -55,7 +55,7 @@ def main(quick: bool = False) -> dict[str, float]:
             f"mean {10**mean:7.0f} N/m ({time.perf_counter() - start:.0f} s)",
             flush=True,
         )
-    fresh = misalignments(3 if quick else 20, 0.0, 0.0015, seed=6)
+    fresh = misalignments(2 if quick else 20, 0.0, 0.0015, seed=6)
     rate, start_rate = score(best[1], fresh), score(5000.0, fresh)
     print(
         f"\nK = {best[1]:.0f} N/m: {rate:.0%} of {len(fresh)} fresh misalignments in; the start, "

@@ -44,11 +44,11 @@ FINE_STEP_S = 1.0 / 12000.0
 
 
 #: Each batch's scenario and its overrides: long enough for the slowest point to be in (the
-#: within batch's take under 0.3 s from contact, the search's under 1.3 s), or, without the
-#: search, for the peg to have stopped on the face or gone in.
+#: within batch's take under 0.3 s from contact, the search's under 1.2 s, after an approach of
+#: 0.2 s), or, without the search, for the peg to have stopped on the face or gone in.
 BATCHES = {
     "within": ("assembly_peg_in_hole", ("duration_s=1.0",)),
-    "beyond": ("assembly_peg_search", ("duration_s=2.5",)),
+    "beyond": ("assembly_peg_search", ("duration_s=2.0",)),
     "beyond_no_search": (
         "assembly_peg_search",
         ("duration_s=1.0", "controller.gains.search=false"),
