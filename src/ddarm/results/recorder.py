@@ -15,6 +15,7 @@ import numpy as np
 from ddarm.core.jsonsafe import canonical_hash
 from ddarm.errors import RunFailedError
 from ddarm.plant.compose import TOOL_TIP_GEOM, ArmLayout
+from ddarm.results.insertion import insertion_metrics
 from ddarm.results.metrics import compute_metrics
 from ddarm.results.perception import PERCEPTION_ARRAYS, PerceptionRecord, perception_metrics
 from ddarm.results.runlog import RunLog
@@ -167,6 +168,9 @@ def log_of(
         tool_geom = int(mujoco.mj_name2id(ctx.model, mujoco.mjtObj.mjOBJ_GEOM, TOOL_TIP_GEOM))
         normals = true_normals(ctx.model, arrays["qpos"], tool_geom)
         metrics["sliding"] = sliding_metrics(arrays, normals)
+        insertion = insertion_metrics(arrays, ctx.model)  # a peg in a hole fixture
+        if insertion is not None:
+            metrics["insertion"] = insertion
     if ctx.perception is not None and all(k in arrays for k in PERCEPTION_ARRAYS):
         metrics["perception"] = perception_metrics(arrays, ctx.perception)
     switches = [
