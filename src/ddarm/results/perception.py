@@ -16,11 +16,12 @@ vary along an axis, have no such closed form here and are left out of it.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from ddarm.potentials.shapes import Shape
+if TYPE_CHECKING:  # the potentials' compiled kernels load only for a run that has obstacles
+    from ddarm.potentials.shapes import Shape
 
 #: The columns a run with a camera adds to its log.
 PERCEPTION_ARRAYS = ("obstacle_centre_est_world_m", "obstacle_centre_true_world_m")
