@@ -18,7 +18,7 @@ from typing import Any
 
 import numpy as np
 
-from ddarm.batch.jobs import Backend, check_workers, run_jobs
+from ddarm.batch.jobs import Backend, check_workers, collect_rows
 from ddarm.errors import InputError
 from ddarm.run import loop
 from ddarm.scenario import ResolvedScenario, load_scenario
@@ -90,21 +90,11 @@ def run_batch(
         backend.check()
     resolved = [load_scenario(scenario, [*overrides, f"start.misalignment_m=[{x!r}, {y!r}]"])
                 for x, y in points]  # fmt: skip
-    rows: list[dict[str, Any] | None] = [None] * len(points)
-    done = 0
 
-    def record(i: int, row: dict[str, Any]) -> None:
-        nonlocal done
-        rows[i] = row
-        done += 1
-        if progress:
-            progress(done, len(points))
-
-    def fail(i: int, why: str, kind: str) -> None:
-        record(i, {"misalignment_m": list(points[i]), "status": "failed", "error": why,
-                   "error_kind": kind, "inserted": 0})  # fmt: skip
+    def failed(i: int, why: str, kind: str) -> dict[str, Any]:
+        return {"misalignment_m": list(points[i]), "status": "failed", "error": why,
+                "error_kind": kind, "inserted": 0}  # fmt: skip
 
     n_workers = max(1, min(check_workers(workers), len(points)))
-    run_jobs({i: (_run, (resolved[i], p)) for i, p in enumerate(points)}, n_workers, record,
-             fail, backend)  # fmt: skip
-    return InsertionBatch([r for r in rows if r is not None])
+    jobs = {i: (_run, (resolved[i], p)) for i, p in enumerate(points)}
+    return InsertionBatch(collect_rows(jobs, failed, n_workers, progress, backend))

@@ -122,6 +122,27 @@ def run_jobs(
                      WORKER_DIED)  # fmt: skip
 
 
+def collect_rows(
+    jobs: Mapping[int, Job],
+    failed_row: Callable[[int, str, str], dict[str, Any]],
+    workers: int | None,
+    progress: Callable[[int, int], None] | None = None,
+    backend: Backend | None = None,
+) -> list[dict[str, Any]]:
+    """:func:`run_jobs`'s rows in the jobs' order: a job's own, or, where it failed,
+    ``failed_row(index, why, kind)``; ``progress(done, total)`` after each."""
+    rows: dict[int, dict[str, Any]] = {}
+
+    def record(i: int, row: dict[str, Any]) -> None:
+        rows[i] = row
+        if progress:
+            progress(len(rows), len(jobs))
+
+    run_jobs(jobs, workers, record, lambda i, why, kind: record(i, failed_row(i, why, kind)),
+             backend)  # fmt: skip
+    return [rows[i] for i in jobs if i in rows]
+
+
 def _run_pool(
     jobs: Mapping[int, Job],
     todo: list[int],

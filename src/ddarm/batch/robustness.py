@@ -17,7 +17,7 @@ from typing import TYPE_CHECKING, Any
 from rich.markup import escape
 from rich.table import Table
 
-from ddarm.batch.jobs import Backend, check_workers, run_jobs
+from ddarm.batch.jobs import Backend, check_workers, collect_rows
 from ddarm.batch.sweep import run_point
 from ddarm.scenario import load_scenario
 from ddarm.viz.robustness_plots import robustness_figure
@@ -132,29 +132,19 @@ def run(
             extra = [] if p["key"] is None else [f"{p['key']}={p['value']}"]
             resolved.append(load_scenario(sc, [*overrides, *extra]))
             jobs.append((sc, p))
-    rows: list[dict[str, Any] | None] = [None] * len(jobs)
-    done = 0
 
-    def record(i: int, row: dict[str, Any]) -> None:
-        nonlocal done
-        rows[i] = row
-        done += 1
-        if progress:
-            progress(done, len(jobs))
-
-    def fail(i: int, why: str, kind: str) -> None:
+    def failed(i: int, why: str, kind: str) -> dict[str, Any]:
         sc, p = jobs[i]
         keep = dict.fromkeys(METRICS, None)
-        record(i, {**p, "scenario": sc, "status": "failed", "law": None, **keep,
-                   "stable": False, "error": why, "error_kind": kind})  # fmt: skip
+        return {**p, "scenario": sc, "status": "failed", "law": None, **keep,
+                "stable": False, "error": why, "error_kind": kind}  # fmt: skip
 
     on_cluster = backend is not None and backend.kind != "local"
     n_workers: int | None = None  # a cluster's default: its own CPUs
     if workers is not None or not on_cluster:
         n_workers = max(1, min(check_workers(workers), len(jobs)))
-    run_jobs({i: (_run, (resolved[i], sc, p)) for i, (sc, p) in enumerate(jobs)},
-             n_workers, record, fail, backend)  # fmt: skip
-    return [r for r in rows if r is not None]
+    return collect_rows({i: (_run, (resolved[i], sc, p)) for i, (sc, p) in enumerate(jobs)},
+                        failed, n_workers, progress, backend)  # fmt: skip
 
 
 def cell(row: dict[str, Any]) -> str:

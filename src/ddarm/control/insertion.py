@@ -193,7 +193,6 @@ class InsertionController(ExplicitForceController):
         self.mode = Mode.POSITION  # position while approaching, force from contact on
         self.outcome = ""
         self._x_hold: np.ndarray | None = None  # the lateral reference (3,)
-        self._z0 = math.nan  # the approach's start along the axis
         self._progress_at = math.nan  # the depth at the last progress, and its time
         self._progress_t = 0.0
         self._search_t0 = 0.0
@@ -213,28 +212,42 @@ class InsertionController(ExplicitForceController):
         t = obs.t_s
         if self._x_hold is None:
             self._x_hold = np.array(ref.x_world_m, dtype=float)
-            self._z0 = float(self._x_hold @ n)
             self._progress_at, self._progress_t = depth, t
         if self.phase == APPROACH and f_n >= g.contact_force_N:
             self.phase, self.mode = PRESS, Mode.FORCE
             self._preload(f_n * n)
             self._progress_at, self._progress_t = depth, t
-        if self.phase == APPROACH:
-            return self._approach(obs, ref, n, t)
-        self._watch(obs, ref, n, depth, t)
-        if self.phase == INSERTED:
-            return self._hold(obs, ref, depth)
-        return self._press(obs, ref, n, depth, t)
+        if self.phase == APPROACH:  # down the axis at the approach speed
+            assert self._x_hold is not None
+            v = n * g.approach_speed_m_per_s
+            self._telemetry(obs, depth, None)
+            return self._pd(obs, ref, self._x_hold + v * t, v)
+        ratios = self._ratios(obs, n, depth)  # once a tick: the stall's and the telemetry's
+        self._watch(obs, n, depth, t, ratios)
+        if self.phase == INSERTED:  # in: the PD holds the peg where it reached the depth
+            assert self._x_hold is not None
+            self._telemetry(obs, depth, None)
+            return self._pd(obs, ref, self._x_hold, np.zeros(3))
+        return self._press(obs, ref, n, depth, t, ratios)
 
-    def _hold(self, obs: Observation, ref: ReferenceSample, depth: float) -> Command:
-        """In: the PD holds the peg where it reached the insertion depth."""
-        assert self._x_hold is not None
+    def _pd(self, obs: Observation, ref: ReferenceSample, x_ref: np.ndarray,
+            xd_ref: np.ndarray) -> Command:  # fmt: skip
+        """Position control on every axis toward ``x_ref`` moving at ``xd_ref``."""
         f, tau = np.empty(3), np.empty(len(obs.q))
         gains, kw_qw = self._position.operands(ref, len(obs.q))
-        pd_law(gains, kw_qw, self._x_hold, obs.x_tool_world_m, np.zeros(3),
-               obs.xd_tool_world_m_s, obs.q, obs.qd, f, tau)  # fmt: skip
-        self._telemetry(obs, depth, None)
+        pd_law(gains, kw_qw, x_ref, obs.x_tool_world_m, xd_ref, obs.xd_tool_world_m_s, obs.q,
+               obs.qd, f, tau)  # fmt: skip
         return Command(f, tau)
+
+    def _ratios(self, obs: Observation, n: np.ndarray,
+                depth: float) -> jamming.JammingRatios | None:  # fmt: skip
+        """Whitney's ratios of the tick's measured force and moment with the tip in the bore
+        (None above it, or without the torque channels)."""
+        g = self.gains
+        if obs.m_world_Nm is None or depth <= g.chamfer_height_m:
+            return None
+        return jamming.jamming_ratios(obs.f_world_N, obs.m_world_Nm, n, depth - g.chamfer_height_m,
+                                      g.peg_diameter_m, g.friction)  # fmt: skip
 
     def _preload(self, f_world_N: np.ndarray) -> None:
         """The integral set so that the force law commands ``f_world_N`` at once (bumpless)."""
@@ -242,20 +255,8 @@ class InsertionController(ExplicitForceController):
         c.integral[:] = f_world_N / c.k_fi
         c.integrator.state[0, :] = c.integral
 
-    def _approach(self, obs: Observation, ref: ReferenceSample, n: np.ndarray,
-                  t: float) -> Command:  # fmt: skip
-        assert self._x_hold is not None
-        x_ref = self._x_hold + n * (self.gains.approach_speed_m_per_s * t)
-        xd_ref = n * self.gains.approach_speed_m_per_s
-        f, tau = np.empty(3), np.empty(len(obs.q))
-        gains, kw_qw = self._position.operands(ref, len(obs.q))
-        pd_law(gains, kw_qw, x_ref, obs.x_tool_world_m, xd_ref, obs.xd_tool_world_m_s, obs.q,
-               obs.qd, f, tau)  # fmt: skip
-        self._telemetry(obs, float(obs.x_tool_world_m @ n) + self.gains.part_top_m, None)
-        return Command(f, tau)
-
-    def _watch(self, obs: Observation, ref: ReferenceSample, n: np.ndarray, depth: float,
-               t: float) -> None:  # fmt: skip
+    def _watch(self, obs: Observation, n: np.ndarray, depth: float, t: float,
+               ratios: jamming.JammingRatios | None) -> None:  # fmt: skip
         """Progress, the search's start and end, and the stall's classification."""
         g = self.gains
         if depth > self._progress_at + g.stall_speed_m_per_s * max(t - self._progress_t, 0.0):
@@ -294,16 +295,9 @@ class InsertionController(ExplicitForceController):
             if depth < entrance + BORE_MARGIN_M:  # held off the bore on the chamfer
                 self.outcome = ON_CHAMFER
             else:  # in the bore: why it stopped
-                self.outcome = self._classify(obs, n, depth)
-
-    def _classify(self, obs: Observation, n: np.ndarray, depth: float) -> str:
-        g = self.gains
-        if obs.m_world_Nm is None:
-            return jamming.STALLED
-        ratios = jamming.jamming_ratios(obs.f_world_N, obs.m_world_Nm, n,
-                                        max(depth - g.chamfer_height_m, 0.0), g.peg_diameter_m,
-                                        g.friction)  # fmt: skip
-        return jamming.classify(ratios, g.friction)
+                # why it stopped, by Whitney's conditions (without the torque channels: stalled)
+                self.outcome = jamming.STALLED if ratios is None else jamming.classify(
+                    ratios, g.friction)  # fmt: skip
 
     def _spiral_radius(self, t: float) -> float:
         """The spiral's radius [m] at ``t``: r = p θ / 2π at the angle θ whose arc from the
@@ -322,7 +316,7 @@ class InsertionController(ExplicitForceController):
         return g.search_pitch_m * theta / (2.0 * math.pi)
 
     def _press(self, obs: Observation, ref: ReferenceSample, n: np.ndarray, depth: float,
-               t: float) -> Command:  # fmt: skip
+               t: float, ratios: jamming.JammingRatios | None) -> Command:  # fmt: skip
         g = self.gains
         assert self._x_hold is not None
         x_ref = self._x_hold.copy()
@@ -342,17 +336,11 @@ class InsertionController(ExplicitForceController):
         c = self.core
         integ = c.integrator
         f, tau = np.empty(3), np.empty(nj)
-        mask = np.abs(n) > 0.5  # the axis the force selects (the hole's, a world axis)
         explicit_hybrid(
             gains, kw_qw, x_ref, obs.x_tool_world_m, np.zeros(3), obs.xd_tool_world_m_s, obs.q,
-            obs.qd, mask.astype(float), force, n, c.k_ff, c.k_fp, c.k_fi, c.kv, obs.f_world_N,
+            obs.qd, ref.force_axes, force, n, c.k_ff, c.k_fp, c.k_fi, c.kv, obs.f_world_N,
             integ.b, integ.a, integ.state, c.integral, c.integral_limit(), f, tau,
         )  # fmt: skip
-        ratios = None
-        if obs.m_world_Nm is not None and depth > g.chamfer_height_m:
-            ratios = jamming.jamming_ratios(obs.f_world_N, obs.m_world_Nm, n,
-                                            depth - g.chamfer_height_m, g.peg_diameter_m,
-                                            g.friction)  # fmt: skip
         self._telemetry(obs, depth, ratios, radius)
         return Command(f, tau)
 

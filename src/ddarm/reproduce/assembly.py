@@ -117,14 +117,9 @@ def tilted(stiffness_N_per_m: float, tilt_deg: float = 1.0) -> RunLog:
 
 
 def jam_margins(a: dict[str, np.ndarray]) -> np.ndarray:
-    """λ − |m + μ(1 + λ) f| on the two-point ticks: > 0 inside Whitney's parallelogram."""
-    use = two_point_ticks(a)
-    lam, f, m = (
-        a["law_whitney_lambda"][use],
-        a["law_whitney_force_ratio"][use],
-        a["law_whitney_moment_ratio"][use],
-    )
-    return lam - np.abs(m + MU * (1.0 + lam) * f)
+    """The margin λ − |m + μ(1 + λ) f| the law logged (> 0 inside Whitney's parallelogram), on
+    the two-point ticks (:func:`~ddarm.results.insertion.two_point_ticks`)."""
+    return a["law_whitney_margin"][two_point_ticks(a)]
 
 
 #: The margin a stall's median may keep and still be on Whitney's jamming line: the moment
@@ -145,7 +140,7 @@ def assembly_whitney_jam() -> Claim:
     compliance frees a wedge."""
     soft, stiff = tilted(COMPLIANT_N_PER_M), tilted(STIFF_N_PER_M)
     ms, mf = soft.metrics["insertion"], stiff.metrics["insertion"]
-    inside = float(np.median(jam_margins(soft.arrays)))
+    inside = ms["jam_margin_median"] if ms["jam_margin_median"] is not None else float("nan")
     a = stiff.arrays
     stalled = a["law_phase"] == STALL
     end = {k: v[stalled] for k, v in a.items() if k.startswith("law_") or k == "force_meas_world_N"}

@@ -91,7 +91,7 @@ def whitney_figure(
             a["law_whitney_lambda"][use],
         )
         (line,) = ax.plot(fs, ms, ".", ms=3, label=label)
-        ratio = np.abs(ms + friction * (1.0 + ls) * fs)
+        ratio = ls - a["law_whitney_margin"][use]  # |m + μ(1 + λ) f|, from the law's margin
         bx.plot(ls, ratio, ".", ms=3, color=line.get_color(), label=label)
         if use.any():
             ax.plot(fs[-1], ms[-1], "o", mfc="none", ms=10, color=line.get_color())
