@@ -5,6 +5,10 @@ BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 OUT    ?= out/demo
 GALLERY := out/reproduce/gallery.md
+# pytest's worker processes (pytest-xdist): most tests run one process at a time (a ddarm
+# command, a run), so two workers keep both of a two-core machine's cores busy; `make test
+# TEST_WORKERS=auto` takes every core, `TEST_WORKERS=0` runs in this process alone.
+TEST_WORKERS ?= 2
 
 .PHONY: demo test test-prerequisites lint docs gallery bench convergence clean
 
@@ -28,7 +32,7 @@ lint: $(STAMP)
 	$(BIN)/mypy
 
 test: test-prerequisites $(STAMP) lint docs
-	$(BIN)/pytest -q
+	$(BIN)/pytest -q -n $(TEST_WORKERS)
 
 # The documentation site (mkdocs-material) into build/site; --strict: a broken link fails it.
 docs: $(STAMP) $(GALLERY)

@@ -22,14 +22,17 @@ def test_demo_writes_a_recording_and_says_how_to_open_it():
 
 
 def test_make_test_installs_its_prerequisites_first_and_ci_only_calls_it():
-    """make test runs .ci/test-prerequisites before anything else; .ci/run is make test."""
+    """make test runs .ci/test-prerequisites before anything else, then the suite in two
+    pytest workers; .ci/run is make test."""
     out = subprocess.run(
         ["make", "--no-print-directory", "-n", "-W", ".venv/.installed", "test"],
         cwd=ROOT, capture_output=True, text=True, check=True,
     ).stdout.splitlines()  # fmt: skip
     steps = [line.strip() for line in out if not line.startswith("make")]
     assert steps[0].endswith(".ci/test-prerequisites")  # before the venv, the lint, the tests
-    assert any("pytest" in line for line in steps)
+    pytest = [line.split() for line in steps if "bin/pytest" in line]
+    # two workers (pytest-xdist): the suite keeps within CI's budget on two cores
+    assert len(pytest) == 1 and pytest[0][pytest[0].index("-n") + 1] == "2", pytest
     commands = [
         line for line in (ROOT / ".ci" / "run").read_text().splitlines()
         if line.strip() and not line.startswith("#") and not line.startswith(("set ", "cd "))
