@@ -8,6 +8,7 @@ The claims' figures are ``assembly.N``; :func:`assembly_figures` writes their pl
 
 from __future__ import annotations
 
+import math
 from functools import cache
 from pathlib import Path
 from typing import Any
@@ -17,7 +18,7 @@ import numpy as np
 from ddarm.batch.insertion import InsertionBatch, misalignments, run_batch
 from ddarm.control.insertion import STALL
 from ddarm.reproduce.claims import Claim, ClaimSet, overlaid, run_cached
-from ddarm.results.insertion import two_point_ticks
+from ddarm.results.insertion import jam_margin_median
 from ddarm.results.runlog import RunLog
 
 CLAIMS = ClaimSet()
@@ -116,10 +117,8 @@ def tilted(stiffness_N_per_m: float, tilt_deg: float = 1.0) -> RunLog:
     return run_cached("assembly_peg_tilted", *sets)
 
 
-def jam_margins(a: dict[str, np.ndarray]) -> np.ndarray:
-    """The margin λ − |m + μ(1 + λ) f| the law logged (> 0 inside Whitney's parallelogram), on
-    the two-point ticks (:func:`~ddarm.results.insertion.two_point_ticks`)."""
-    return a["law_whitney_margin"][two_point_ticks(a)]
+def _or_nan(value: float | None) -> float:
+    return math.nan if value is None else value
 
 
 #: The margin a stall's median may keep and still be on Whitney's jamming line: the moment
@@ -140,11 +139,11 @@ def assembly_whitney_jam() -> Claim:
     compliance frees a wedge."""
     soft, stiff = tilted(COMPLIANT_N_PER_M), tilted(STIFF_N_PER_M)
     ms, mf = soft.metrics["insertion"], stiff.metrics["insertion"]
-    inside = ms["jam_margin_median"] if ms["jam_margin_median"] is not None else float("nan")
+    inside = _or_nan(ms["jam_margin_median"])
     a = stiff.arrays
     stalled = a["law_phase"] == STALL
     end = {k: v[stalled] for k, v in a.items() if k.startswith("law_") or k == "force_meas_world_N"}
-    beyond = float(np.median(jam_margins(end))) if stalled.any() else float("nan")
+    beyond = _or_nan(jam_margin_median(end)) if stalled.any() else math.nan
     lam = mf["whitney_lambda"]
     wedges = [tilted(k, WEDGE_TILT_DEG).metrics["insertion"]
               for k in (COMPLIANT_N_PER_M, STIFF_N_PER_M)]  # fmt: skip

@@ -97,11 +97,13 @@ def insertion_metrics(
         "whitney_force_ratio": last("whitney_force_ratio"),
         "whitney_moment_ratio": last("whitney_moment_ratio"),
         "whitney_lambda": last("whitney_lambda"),
-        "jam_margin_median": _closest(arrays) if "whitney_margin" in law else None,
+        "jam_margin_median": jam_margin_median(arrays) if "whitney_margin" in law else None,
     }
 
 
-def _closest(arrays: dict[str, np.ndarray]) -> float | None:
+def jam_margin_median(arrays: dict[str, np.ndarray]) -> float | None:
+    """The median of the margin λ − |m + μ(1 + λ) f| the insertion law logged (> 0 inside
+    Whitney's parallelogram) over :func:`two_point_ticks`; None where there are none."""
     use = two_point_ticks(arrays) & np.isfinite(arrays["law_whitney_margin"])
     return float(np.median(arrays["law_whitney_margin"][use])) if use.any() else None
 
